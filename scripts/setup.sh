@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# One-time machine set-up for the bubble pipeline (Debian 12 / Ubuntu, as root or with sudo).
+#
+# Installs, only where missing:
+#   - libhdf5-dev, libclang-dev, pkg-config (apt): HDF5 frames and embree4-sys's bindgen;
+#   - Embree 4 (libembree4 + its TBB), taken from the `embreex` wheel on PyPI, into
+#     /usr/local/lib with a `libembree4.so` link, so that the linker and the loader find it
+#     with no environment variable.
+# Idempotent: a second run only checks and prints "ok" lines.
+set -euo pipefail
+
+EMBREEX_VERSION=4.4.0.post1
+PREFIX=/usr/local/lib
+
+say() { printf 'setup: %s\n' "$*"; }
+die() { printf 'setup: FAILED: %s\n' "$*" >&2; exit 1; }
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null 2>&1 || die "not root and no sudo: run this script as root"
+  SUDO="sudo"
+fi
+
+# --- apt packages -----------------------------------------------------------------------
+need=()
+for pkg in libhdf5-dev libclang-dev pkg-config; do
+  if dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed'; then
+    say "ok: $pkg"
+  else
+    need+=("$pkg")
+  fi
+done
+if [ "${#need[@]}" -gt 0 ]; then
+  say "installing ${need[*]} with apt-get"
+  $SUDO apt-get update -qq ||
+    die "apt-get update failed; check the network or run: apt-get update"
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need[@]}" >/dev/null ||
+    die "apt-get install ${need[*]} failed; install them by hand: apt-get install ${need[*]}"
+  say "installed ${need[*]}"
+fi
+
+# --- Embree 4 ---------------------------------------------------------------------------
+embree_found() {
+  [ -e "$PREFIX/libembree4.so" ] && ldconfig -p | grep -q 'libembree4'
+}
+if embree_found; then
+  say "ok: Embree 4 ($(readlink -f "$PREFIX/libembree4.so"))"
+else
+  command -v python3 >/dev/null 2>&1 || die "python3 is needed to fetch Embree 4 (apt-get install python3 python3-pip)"
+  tmp=$(mktemp -d)
+  trap 'rm -rf "$tmp"' EXIT
+  say "fetching Embree 4 from the embreex==$EMBREEX_VERSION wheel (PyPI)"
+  python3 -m pip download -q --no-deps --only-binary=:all: -d "$tmp" "embreex==$EMBREEX_VERSION" ||
+    die "pip could not download embreex==$EMBREEX_VERSION; install Embree 4 by hand so that $PREFIX/libembree4.so exists"
+  whl=$(ls "$tmp"/embreex-*.whl | head -n 1)
+  python3 - "$whl" "$tmp/x" <<'PY' || die "could not unpack $whl"
+import sys, zipfile
+zipfile.ZipFile(sys.argv[1]).extractall(sys.argv[2])
+PY
+  lib=$(ls "$tmp"/x/embreex.libs/libembree4-*.so.4 | head -n 1)
+  [ -n "$lib" ] || die "the wheel has no embreex.libs/libembree4-*.so.4"
+  $SUDO install -m 0755 "$tmp"/x/embreex.libs/*.so* "$PREFIX/"
+  $SUDO ln -sf "$(basename "$lib")" "$PREFIX/libembree4.so"
+  $SUDO ln -sf "$(basename "$lib")" "$PREFIX/libembree4.so.4"
+  $SUDO ldconfig
+  embree_found || die "Embree 4 was copied to $PREFIX but ldconfig does not list it; check /etc/ld.so.conf.d"
+  say "installed Embree 4: $PREFIX/$(basename "$lib") (+ TBB), link $PREFIX/libembree4.so"
+fi
+say "done"

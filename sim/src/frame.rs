@@ -1,0 +1,226 @@
+//! Particle frames in HDF5: one file per output frame.
+//!
+//! Layout (`N` particles):
+//!
+//! | name       | type        | content                                                  |
+//! |------------|-------------|----------------------------------------------------------|
+//! | `position` | f64, N x 3  | m                                                        |
+//! | `velocity` | f64, N x 3  | m/s                                                      |
+//! | `pressure` | f64, N      | Pa (gauge)                                               |
+//! | `kind`     | u8, N       | 0 water, 1 free-surface water, 2 film, 3 air, 4 wall     |
+//! | `id`       | u32, N      | stable across frames                                     |
+//!
+//! Attributes: `time` (s), `step`, `l0` (m), `scene`, `config_hash`, `version`,
+//! `kind_names`. A dataset that a scene does not produce is left out. A frame is written
+//! under a temporary name and renamed into place, so a killed run never leaves half a frame.
+
+use std::path::{Path, PathBuf};
+
+use hdf5::types::VarLenUnicode;
+
+use crate::particles::{Kind, Particles};
+
+/// The format version written to every frame; readers refuse other versions.
+pub const FORMAT_VERSION: u32 = 1;
+
+#[derive(Debug, thiserror::Error)]
+pub enum FrameError {
+    #[error("cannot write frame {path}: {source}")]
+    Write { path: PathBuf, source: Box<dyn std::error::Error + Send + Sync> },
+    #[error("cannot read frame {path}: {what}")]
+    Read { path: PathBuf, what: String },
+}
+
+/// Frame metadata.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameMeta {
+    /// Simulated time (s).
+    pub time: f64,
+    pub step: u64,
+    /// Particle spacing (m).
+    pub l0: f64,
+    pub scene: String,
+    /// Hash of the config sections the frame depends on (hex).
+    pub config_hash: String,
+    /// Version of the program that wrote it.
+    pub version: String,
+}
+
+/// A frame as read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    pub meta: FrameMeta,
+    pub position: Vec<[f64; 3]>,
+    pub velocity: Option<Vec<[f64; 3]>>,
+    pub pressure: Option<Vec<f64>>,
+    pub kind: Vec<u8>,
+    pub id: Vec<u32>,
+}
+
+fn attr_str(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
+    let v: VarLenUnicode = value.parse().map_err(|e| hdf5::Error::from(format!("{e}")))?;
+    loc.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&v)
+}
+
+fn flat3(v: &[glam::DVec3]) -> Vec<f64> {
+    v.iter().flat_map(|p| p.to_array()).collect()
+}
+
+/// Writes `particles` to `path` (via `path` + `.tmp` and a rename).
+pub fn write(path: &Path, particles: &Particles, meta: &FrameMeta) -> Result<(), FrameError> {
+    let tmp = path.with_extension("h5.tmp");
+    let wrap = |e: hdf5::Error| FrameError::Write { path: path.to_path_buf(), source: Box::new(e) };
+    {
+        let f = hdf5::File::create(&tmp).map_err(wrap)?;
+        let n = particles.len();
+        let write3 = |name: &str, v: &[glam::DVec3]| -> hdf5::Result<()> {
+            f.new_dataset::<f64>().shape((n, 3)).create(name)?.write_raw(&flat3(v)[..])
+        };
+        write3("position", &particles.position).map_err(wrap)?;
+        write3("velocity", &particles.velocity).map_err(wrap)?;
+        f.new_dataset::<f64>().shape(n).create("pressure").and_then(|d| d.write_raw(&particles.pressure[..])).map_err(wrap)?;
+        let kind: Vec<u8> = particles.kind.iter().map(|k| k.frame_code()).collect();
+        f.new_dataset::<u8>().shape(n).create("kind").and_then(|d| d.write_raw(&kind[..])).map_err(wrap)?;
+        f.new_dataset::<u32>().shape(n).create("id").and_then(|d| d.write_raw(&particles.id[..])).map_err(wrap)?;
+        let attrs = || -> hdf5::Result<()> {
+            f.new_attr::<f64>().create("time")?.write_scalar(&meta.time)?;
+            f.new_attr::<u64>().create("step")?.write_scalar(&meta.step)?;
+            f.new_attr::<f64>().create("l0")?.write_scalar(&meta.l0)?;
+            f.new_attr::<u32>().create("format_version")?.write_scalar(&FORMAT_VERSION)?;
+            attr_str(&f, "scene", &meta.scene)?;
+            attr_str(&f, "config_hash", &meta.config_hash)?;
+            attr_str(&f, "version", &meta.version)?;
+            attr_str(&f, "kind_names", &Kind::FRAME_NAMES.join(","))
+        };
+        attrs().map_err(wrap)?;
+        f.close().map_err(wrap)?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| FrameError::Write { path: path.to_path_buf(), source: Box::new(e) })
+}
+
+/// Reads the metadata of a frame only.
+pub fn read_meta(path: &Path) -> Result<FrameMeta, FrameError> {
+    let f = open(path)?;
+    meta_of(&f, path)
+}
+
+fn open(path: &Path) -> Result<hdf5::File, FrameError> {
+    if !path.exists() {
+        return Err(FrameError::Read { path: path.to_path_buf(), what: "no such file".into() });
+    }
+    hdf5::File::open(path).map_err(|e| FrameError::Read {
+        path: path.to_path_buf(),
+        what: format!("not a readable HDF5 file ({e})"),
+    })
+}
+
+fn meta_of(f: &hdf5::File, path: &Path) -> Result<FrameMeta, FrameError> {
+    let err = |what: String| FrameError::Read { path: path.to_path_buf(), what };
+    let version: u32 = f
+        .attr("format_version")
+        .and_then(|a| a.read_scalar())
+        .map_err(|_| err("no `format_version` attribute: not a frame written by this program".into()))?;
+    if version != FORMAT_VERSION {
+        return Err(err(format!("frame format version {version}, this program reads {FORMAT_VERSION}")));
+    }
+    let num = |name: &str| f.attr(name).and_then(|a| a.read_scalar::<f64>()).map_err(|e| err(format!("attribute `{name}`: {e}")));
+    let text = |name: &str| {
+        f.attr(name)
+            .and_then(|a| a.read_scalar::<VarLenUnicode>())
+            .map(|s| s.as_str().to_string())
+            .map_err(|e| err(format!("attribute `{name}`: {e}")))
+    };
+    Ok(FrameMeta {
+        time: num("time")?,
+        step: f.attr("step").and_then(|a| a.read_scalar::<u64>()).map_err(|e| err(format!("attribute `step`: {e}")))?,
+        l0: num("l0")?,
+        scene: text("scene")?,
+        config_hash: text("config_hash")?,
+        version: text("version")?,
+    })
+}
+
+/// Reads a whole frame, checking that every dataset has the particle count.
+pub fn read(path: &Path) -> Result<Frame, FrameError> {
+    let f = open(path)?;
+    let meta = meta_of(&f, path)?;
+    let err = |what: String| FrameError::Read { path: path.to_path_buf(), what };
+    let kind: Vec<u8> = f.dataset("kind").and_then(|d| d.read_raw()).map_err(|e| err(format!("dataset `kind`: {e}")))?;
+    let n = kind.len();
+    let vec3 = |name: &str| -> Result<Option<Vec<[f64; 3]>>, FrameError> {
+        if !f.link_exists(name) {
+            return Ok(None);
+        }
+        let raw: Vec<f64> = f.dataset(name).and_then(|d| d.read_raw()).map_err(|e| err(format!("dataset `{name}`: {e}")))?;
+        if raw.len() != 3 * n {
+            return Err(err(format!("dataset `{name}` has {} values, expected {} x 3", raw.len(), n)));
+        }
+        Ok(Some(raw.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()))
+    };
+    let position = vec3("position")?.ok_or_else(|| err("no `position` dataset".into()))?;
+    let velocity = vec3("velocity")?;
+    let pressure = if f.link_exists("pressure") {
+        let v: Vec<f64> = f.dataset("pressure").and_then(|d| d.read_raw()).map_err(|e| err(format!("dataset `pressure`: {e}")))?;
+        if v.len() != n {
+            return Err(err(format!("dataset `pressure` has {} values, expected {n}", v.len())));
+        }
+        Some(v)
+    } else {
+        None
+    };
+    let id: Vec<u32> = f.dataset("id").and_then(|d| d.read_raw()).map_err(|e| err(format!("dataset `id`: {e}")))?;
+    if id.len() != n {
+        return Err(err(format!("dataset `id` has {} values, expected {n}", id.len())));
+    }
+    if let Some(k) = kind.iter().find(|&&k| k as usize >= Kind::FRAME_NAMES.len()) {
+        return Err(err(format!("dataset `kind` holds the unknown code {k}")));
+    }
+    Ok(Frame { meta, position, velocity, pressure, kind, id })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    #[test]
+    fn round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("frame_000003.h5");
+        let mut p = Particles::default();
+        p.push(DVec3::new(1.0, 2.0, 3.0), Kind::Water);
+        p.push(DVec3::new(-1.0, 0.5, 0.25), Kind::Dummy);
+        p.push(DVec3::new(0.1, 0.2, 0.3), Kind::Surface);
+        p.velocity[0] = DVec3::new(0.5, -0.5, 1e-9);
+        p.pressure[2] = 123.456;
+        let meta = FrameMeta {
+            time: 0.06,
+            step: 600,
+            l0: 1e-3,
+            scene: "dam_break".into(),
+            config_hash: "abc123".into(),
+            version: "0.1.0".into(),
+        };
+        write(&path, &p, &meta).unwrap();
+        assert!(!path.with_extension("h5.tmp").exists());
+        let f = read(&path).unwrap();
+        assert_eq!(f.meta, meta);
+        assert_eq!(f.kind, vec![0, 4, 1]);
+        assert_eq!(f.id, vec![0, 1, 2]);
+        assert_eq!(f.position[1], [-1.0, 0.5, 0.25]);
+        assert_eq!(f.velocity.unwrap()[0], [0.5, -0.5, 1e-9]);
+        assert_eq!(f.pressure.unwrap()[2], 123.456);
+        assert_eq!(read_meta(&path).unwrap(), meta);
+    }
+
+    #[test]
+    fn foreign_and_missing_files_name_the_path() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("frame_000000.h5");
+        let e = read(&path).unwrap_err().to_string();
+        assert!(e.contains("frame_000000.h5") && e.contains("no such file"), "{e}");
+        std::fs::write(&path, b"not hdf5 at all").unwrap();
+        let e = read(&path).unwrap_err().to_string();
+        assert!(e.contains("frame_000000.h5") && e.contains("HDF5"), "{e}");
+    }
+}

@@ -1,0 +1,176 @@
+//! Neighbour search on a uniform cell grid of cell size `re`, and neighbour lists in
+//! compressed-row form.
+//!
+//! Particles are bucketed by a counting sort over cells (no hashing, no atomics); each
+//! particle's list is then gathered from the 27 (3D) cells around it. Lists are built in
+//! fixed-size chunks in parallel and concatenated in particle order, so the result is the
+//! same at any thread count.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Particles per parallel chunk: fixed, so the work split never depends on thread count.
+const CHUNK: usize = 2048;
+
+/// Neighbours within `re` of every particle (the particle itself excluded), with the
+/// distance to each, in compressed-row form: particle `i`'s neighbours are
+/// `index[start[i]..start[i + 1]]`.
+#[derive(Debug, Default, Clone)]
+pub struct Neighbours {
+    pub start: Vec<u32>,
+    pub index: Vec<u32>,
+    /// Distance `|r_j - r_i|` (m) for each entry of `index`.
+    pub dist: Vec<f64>,
+}
+
+impl Neighbours {
+    /// The neighbours of particle `i` and their distances.
+    #[inline]
+    pub fn of(&self, i: usize) -> (&[u32], &[f64]) {
+        let (a, b) = (self.start[i] as usize, self.start[i + 1] as usize);
+        (&self.index[a..b], &self.dist[a..b])
+    }
+
+    /// Finds every pair closer than `re` (m). `positions` may lie anywhere: the grid covers
+    /// their bounding box.
+    pub fn build(positions: &[DVec3], re: f64) -> Self {
+        let n = positions.len();
+        if n == 0 {
+            return Self { start: vec![0], ..Default::default() };
+        }
+        let grid = CellGrid::new(positions, re);
+        let re2 = re * re;
+        let parts: Vec<(Vec<u32>, Vec<u32>, Vec<f64>)> = (0..n)
+            .collect::<Vec<_>>()
+            .par_chunks(CHUNK)
+            .map(|chunk| {
+                let mut counts = Vec::with_capacity(chunk.len());
+                let mut index = Vec::new();
+                let mut dist = Vec::new();
+                for &i in chunk {
+                    let before = index.len();
+                    let pi = positions[i];
+                    grid.for_each_candidate(pi, |j| {
+                        if j != i {
+                            let d2 = positions[j].distance_squared(pi);
+                            if d2 < re2 {
+                                index.push(j as u32);
+                                dist.push(d2.sqrt());
+                            }
+                        }
+                    });
+                    counts.push((index.len() - before) as u32);
+                }
+                (counts, index, dist)
+            })
+            .collect();
+        let total: usize = parts.iter().map(|p| p.1.len()).sum();
+        let mut start = Vec::with_capacity(n + 1);
+        let mut index = Vec::with_capacity(total);
+        let mut dist = Vec::with_capacity(total);
+        start.push(0u32);
+        for (counts, idx, d) in parts {
+            for c in counts {
+                let last = *start.last().unwrap_or(&0);
+                start.push(last + c);
+            }
+            index.extend_from_slice(&idx);
+            dist.extend_from_slice(&d);
+        }
+        Self { start, index, dist }
+    }
+}
+
+/// Particles bucketed by cell; cells ordered x fastest, then y, then z.
+pub struct CellGrid {
+    origin: DVec3,
+    cell: f64,
+    dims: [usize; 3],
+    /// `cell_start[c]..cell_start[c + 1]` indexes `sorted` for cell `c`.
+    cell_start: Vec<u32>,
+    sorted: Vec<u32>,
+}
+
+impl CellGrid {
+    pub fn new(positions: &[DVec3], cell: f64) -> Self {
+        let (lo, hi) = positions.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        );
+        let origin = lo - DVec3::splat(cell);
+        let ext = ((hi - origin) / cell).floor() + DVec3::splat(2.0);
+        let dims = [ext.x as usize, ext.y as usize, ext.z as usize];
+        let ncell = dims[0] * dims[1] * dims[2];
+        let cell_of: Vec<u32> = positions
+            .par_iter()
+            .map(|p| {
+                let c = ((*p - origin) / cell).floor();
+                (c.x as usize + dims[0] * (c.y as usize + dims[1] * c.z as usize)) as u32
+            })
+            .collect();
+        let mut cell_start = vec![0u32; ncell + 1];
+        for &c in &cell_of {
+            cell_start[c as usize + 1] += 1;
+        }
+        for c in 0..ncell {
+            cell_start[c + 1] += cell_start[c];
+        }
+        let mut fill = cell_start.clone();
+        let mut sorted = vec![0u32; positions.len()];
+        for (i, &c) in cell_of.iter().enumerate() {
+            sorted[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
+        }
+        Self { origin, cell, dims, cell_start, sorted }
+    }
+
+    /// Calls `f(j)` for every particle in the 3 x 3 x 3 cells around `p`, in a fixed order.
+    #[inline]
+    pub fn for_each_candidate(&self, p: DVec3, mut f: impl FnMut(usize)) {
+        let c = ((p - self.origin) / self.cell).floor();
+        let (cx, cy, cz) = (c.x as isize, c.y as isize, c.z as isize);
+        let [nx, ny, nz] = self.dims.map(|d| d as isize);
+        for z in (cz - 1).max(0)..=(cz + 1).min(nz - 1) {
+            for y in (cy - 1).max(0)..=(cy + 1).min(ny - 1) {
+                let row = (nx * (y + ny * z)) as usize;
+                let x0 = (cx - 1).max(0) as usize;
+                let x1 = (cx + 1).min(nx - 1) as usize;
+                let a = self.cell_start[row + x0] as usize;
+                let b = self.cell_start[row + x1 + 1] as usize;
+                for &j in &self.sorted[a..b] {
+                    f(j as usize);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lists_match_brute_force() {
+        let mut pts = Vec::new();
+        let mut s = 12345u64;
+        for _ in 0..500 {
+            let mut r = || {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 53) as f64
+            };
+            pts.push(DVec3::new(r(), r() * 0.5, r() * 0.3));
+        }
+        let re = 0.08;
+        let nb = Neighbours::build(&pts, re);
+        for i in 0..pts.len() {
+            let mut brute: Vec<u32> = (0..pts.len())
+                .filter(|&j| j != i && pts[i].distance(pts[j]) < re)
+                .map(|j| j as u32)
+                .collect();
+            let mut got = nb.of(i).0.to_vec();
+            brute.sort();
+            got.sort();
+            assert_eq!(got, brute, "particle {i}");
+        }
+    }
+}

@@ -1,0 +1,57 @@
+//! # sim: the MPS solver
+//!
+//! The particle simulation stage of the pipeline: the Moving Particle Semi-implicit method
+//! (Koshizuka & Oka 1996, Nucl. Sci. Eng. 123:421, doi 10.13182/NSE96-A24205) as used by
+//! Mita, Chang & Mukai (2015), "3D Simulation of Bubble Rupture by Considering High Density
+//! Ratio" (../shared/paper, digest in MODEL.md). Implemented here (paper section 2.2):
+//!
+//! - the weight function of eq. (7), finite at r = 0, and the number density of eq. (8)
+//!   ([`kernel`]);
+//! - the MPS gradient, divergence and Laplacian ([`operators`]);
+//! - free-surface detection `n_i < beta n0` (eq. 3);
+//! - the semi-implicit step ([`solver::Simulation::step`]): explicit viscosity and gravity
+//!   (eq. 2), a collision model, the pressure Poisson equation for incompressibility
+//!   (eq. 9) solved by preconditioned conjugate gradients ([`ppe`]), and the pressure
+//!   gradient correction;
+//! - scene builders ([`scene`]) and HDF5 frames ([`frame`]).
+//!
+//! PPE source term: the default is the mixed source of Tanaka & Masunaga (2010) (velocity
+//! divergence plus a small number-density part, `gamma = 0.01`); the classic number-density
+//! source of eq. (9) is the option `ppe.source = "number_density"`. See [`params::PpeSource`].
+//!
+//! Every parallel loop writes one output per particle and every reduction is summed in
+//! fixed chunks, so results are the same, bit for bit, at any thread count.
+
+pub mod frame;
+pub mod grid;
+pub mod kernel;
+pub mod operators;
+pub mod params;
+pub mod particles;
+pub mod ppe;
+pub mod scene;
+pub mod solver;
+
+pub use params::{Numerics, Physics, Ppe, PpeSource};
+pub use particles::{Kind, Particles};
+pub use scene::{DamBreak, Geometry};
+pub use solver::{SceneSpec, Simulation, Timings};
+
+/// Errors of the simulation stage.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("invalid scene: {0}")]
+    Invalid(String),
+    /// A numerical blow-up: the run stops here; frames written before are kept.
+    #[error("blow-up at step {step} (t = {time:.6} s): particle id {id} ({kind}) has {what}, after {term}")]
+    BlowUp {
+        step: u64,
+        time: f64,
+        id: u32,
+        kind: &'static str,
+        term: &'static str,
+        what: String,
+    },
+    #[error(transparent)]
+    Frame(#[from] frame::FrameError),
+}

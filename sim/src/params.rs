@@ -1,0 +1,120 @@
+//! Physical and numerical parameters of a scene, SI units throughout.
+//!
+//! These types are deserialised straight from a scene's tables in `pipeline.toml`; unknown
+//! keys are errors and every key has the default given in its doc comment.
+
+use serde::{Deserialize, Serialize};
+
+/// Fluid properties.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Physics {
+    /// Water density `rho0'` (kg/m^3). Default 1000 (Table 1).
+    pub density: f64,
+    /// Kinematic viscosity `nu` (m^2/s). Default 1.0e-6 (water at 20 C).
+    pub viscosity: f64,
+    /// External acceleration `alpha` of eq. (2) (m/s^2). Default `[0, 0, -9.81]` (z up).
+    pub gravity: [f64; 3],
+}
+
+impl Default for Physics {
+    fn default() -> Self {
+        Self { density: 1000.0, viscosity: 1.0e-6, gravity: [0.0, 0.0, -9.81] }
+    }
+}
+
+/// Source term of the pressure Poisson equation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PpeSource {
+    /// Eq. (9): `-lap P = rho/dt^2 (n* - n0)/n0` (Koshizuka & Oka 1996). Keeps the number
+    /// density, but its pressure is noisy.
+    NumberDensity,
+    /// Tanaka & Masunaga (2010), J. Comput. Phys. 229:4279, doi 10.1016/j.jcp.2010.02.011:
+    /// `-lap P = -(1 - gamma) rho/dt div u* + gamma rho/dt^2 (n* - n0)/n0`. The velocity
+    /// divergence gives a smooth pressure; the small density part stops volume drift.
+    Mixed,
+}
+
+/// The pressure Poisson equation and its solver (preconditioned conjugate gradient).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ppe {
+    /// Source term. Default `mixed`.
+    pub source: PpeSource,
+    /// Weight `gamma` of the number-density part of the `mixed` source (dimensionless,
+    /// 0 < gamma <= 1). Default 0.01 (Tanaka & Masunaga suggest 0.01-0.05).
+    pub gamma: f64,
+    /// Relative residual `|b - Ax| / |b|` at which CG stops (dimensionless). Default 1e-8.
+    pub tolerance: f64,
+    /// Most CG iterations per solve. Default 1000.
+    pub max_iterations: usize,
+    /// Artificial compressibility (1/Pa) added to the diagonal as `rho c / dt^2`; it makes
+    /// a pocket of water with no free surface solvable. Default 1e-9 (MPS practice,
+    /// e.g. 0.45e-9 in MPS-Basic).
+    pub compressibility: f64,
+}
+
+impl Default for Ppe {
+    fn default() -> Self {
+        Self {
+            source: PpeSource::Mixed,
+            gamma: 0.01,
+            tolerance: 1e-8,
+            max_iterations: 1000,
+            compressibility: 1e-9,
+        }
+    }
+}
+
+/// Numerical parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Numerics {
+    /// Initial particle spacing `l0` (m). Required.
+    pub l0: f64,
+    /// Influence radius `re` in units of `l0` (dimensionless). Default 3.1 (Table 1:
+    /// re = 3.1 mm at l0 = 1 mm).
+    #[serde(default = "default_re_over_l0")]
+    pub re_over_l0: f64,
+    /// Time step `dt` (s). Required.
+    pub dt: f64,
+    /// Free-surface threshold `beta` of eq. (3) (dimensionless). Default 0.97.
+    #[serde(default = "default_beta")]
+    pub beta: f64,
+    /// Pairs closer than this fraction of `l0` that approach each other collide
+    /// (dimensionless). Default 0.5.
+    #[serde(default = "default_collision_distance")]
+    pub collision_distance: f64,
+    /// Coefficient of restitution of the collision model (dimensionless). Default 0.2.
+    #[serde(default = "default_restitution")]
+    pub restitution: f64,
+    /// A particle faster than this stops the run as a blow-up (m/s). Default 50.
+    #[serde(default = "default_max_speed")]
+    pub max_speed: f64,
+    #[serde(default)]
+    pub ppe: Ppe,
+}
+
+fn default_re_over_l0() -> f64 {
+    3.1
+}
+fn default_beta() -> f64 {
+    0.97
+}
+fn default_collision_distance() -> f64 {
+    0.5
+}
+fn default_restitution() -> f64 {
+    0.2
+}
+fn default_max_speed() -> f64 {
+    50.0
+}
+
+impl Numerics {
+    /// The influence radius `re` (m).
+    pub fn re(&self) -> f64 {
+        self.re_over_l0 * self.l0
+    }
+}

@@ -1,0 +1,134 @@
+//! The pressure Poisson equation: assembly as a sparse symmetric matrix over the particles
+//! that carry an unknown pressure, and its solution by conjugate gradients with a Jacobi
+//! (diagonal) preconditioner, warm-started from the last step's pressure.
+//!
+//! Row `k` (particle `i`) reads, with `c = 2d/(lambda n0)` from the MPS Laplacian:
+//!
+//! ```text
+//!   c sum_j w_ij (P_i - P_j)  +  (rho kappa / dt^2) P_i  =  b_i
+//!   ^ -lap P_i                   ^ artificial compressibility kappa (1/Pa)
+//! ```
+//!
+//! Neighbours on the free surface (Dirichlet, P = 0) drop out of the sum's `P_j` part but
+//! keep their `w_ij P_i` part; dummy wall layers are not in the system at all. The matrix is
+//! symmetric positive definite. Dot products are summed over fixed-size chunks in a fixed
+//! order, so the solve gives the same bits at any thread count.
+
+use rayon::prelude::*;
+
+/// Rows per chunk of every reduction: fixed so that results do not depend on thread count.
+const CHUNK: usize = 4096;
+
+/// A square sparse matrix in compressed-row form.
+#[derive(Debug, Default, Clone)]
+pub struct Csr {
+    pub row_start: Vec<u32>,
+    pub col: Vec<u32>,
+    pub val: Vec<f64>,
+}
+
+impl Csr {
+    pub fn rows(&self) -> usize {
+        self.row_start.len() - 1
+    }
+
+    /// `y = A x`.
+    pub fn mul(&self, x: &[f64], y: &mut [f64]) {
+        y.par_iter_mut().enumerate().for_each(|(r, yr)| {
+            let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
+            *yr = self.col[a..b].iter().zip(&self.val[a..b]).map(|(&c, &v)| v * x[c as usize]).sum();
+        });
+    }
+
+    pub fn diagonal(&self) -> Vec<f64> {
+        (0..self.rows())
+            .into_par_iter()
+            .map(|r| {
+                let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
+                (a..b).find(|&k| self.col[k] as usize == r).map_or(0.0, |k| self.val[k])
+            })
+            .collect()
+    }
+}
+
+/// How a solve went.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SolveStats {
+    pub iterations: usize,
+    /// Final relative residual `|b - Ax| / |b|` (0 when `b = 0`).
+    pub residual: f64,
+    pub converged: bool,
+}
+
+/// Deterministic parallel dot product.
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let partial: Vec<f64> = a
+        .par_chunks(CHUNK)
+        .zip(b.par_chunks(CHUNK))
+        .map(|(x, y)| x.iter().zip(y).map(|(p, q)| p * q).sum())
+        .collect();
+    partial.iter().sum()
+}
+
+/// Solves `A x = b` by Jacobi-preconditioned conjugate gradients, starting from `x`.
+pub fn pcg(a: &Csr, b: &[f64], x: &mut [f64], tolerance: f64, max_iterations: usize) -> SolveStats {
+    let n = b.len();
+    let b_norm = dot(b, b).sqrt();
+    if b_norm == 0.0 {
+        x.fill(0.0);
+        return SolveStats { iterations: 0, residual: 0.0, converged: true };
+    }
+    let inv_diag: Vec<f64> = a.diagonal().into_par_iter().map(|d| if d > 0.0 { 1.0 / d } else { 1.0 }).collect();
+    let mut r = vec![0.0; n];
+    a.mul(x, &mut r);
+    r.par_iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
+    let mut z: Vec<f64> = r.par_iter().zip(&inv_diag).map(|(ri, d)| ri * d).collect();
+    let mut p = z.clone();
+    let mut q = vec![0.0; n];
+    let mut rz = dot(&r, &z);
+    let mut res = dot(&r, &r).sqrt() / b_norm;
+    let mut it = 0;
+    while res > tolerance && it < max_iterations {
+        a.mul(&p, &mut q);
+        let alpha = rz / dot(&p, &q);
+        x.par_iter_mut().zip(&p).for_each(|(xi, pi)| *xi += alpha * pi);
+        r.par_iter_mut().zip(&q).for_each(|(ri, qi)| *ri -= alpha * qi);
+        z.par_iter_mut().zip(&r).zip(&inv_diag).for_each(|((zi, ri), d)| *zi = ri * d);
+        let rz_new = dot(&r, &z);
+        let beta = rz_new / rz;
+        rz = rz_new;
+        p.par_iter_mut().zip(&z).for_each(|(pi, zi)| *pi = zi + beta * *pi);
+        res = dot(&r, &r).sqrt() / b_norm;
+        it += 1;
+    }
+    SolveStats { iterations: it, residual: res, converged: res <= tolerance }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 1D Poisson matrix tridiag(-1, 2, -1): CG must reproduce a known solution.
+    #[test]
+    fn pcg_solves_poisson_1d() {
+        let n: usize = 200;
+        let mut m = Csr { row_start: vec![0], ..Default::default() };
+        for r in 0..n as usize {
+            for c in [r.wrapping_sub(1), r, r + 1] {
+                if c < n {
+                    m.col.push(c as u32);
+                    m.val.push(if c == r { 2.0 } else { -1.0 });
+                }
+            }
+            m.row_start.push(m.col.len() as u32);
+        }
+        let exact: Vec<f64> = (0..n).map(|i| (i as f64 * 0.1).sin()).collect();
+        let mut b = vec![0.0; n];
+        m.mul(&exact, &mut b);
+        let mut x = vec![0.0; n];
+        let s = pcg(&m, &b, &mut x, 1e-12, 1000);
+        assert!(s.converged, "{s:?}");
+        let err = x.iter().zip(&exact).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(err < 1e-8, "max error {err}");
+    }
+}
