@@ -31,9 +31,10 @@ impl Neighbours {
         (&self.index[a..b], &self.dist[a..b])
     }
 
-    /// Finds every pair closer than `re` (m). `positions` may lie anywhere: the grid covers
-    /// their bounding box.
-    pub fn build(positions: &[DVec3], re: f64) -> Self {
+    /// Finds, for every particle with `wanted[i]`, the particles closer than `re` (m); the
+    /// others get empty lists (but are found as neighbours). `positions` may lie anywhere:
+    /// the grid covers their bounding box.
+    pub fn build(positions: &[DVec3], re: f64, wanted: impl Fn(usize) -> bool + Sync) -> Self {
         let n = positions.len();
         if n == 0 {
             return Self { start: vec![0], ..Default::default() };
@@ -49,6 +50,10 @@ impl Neighbours {
                 let mut dist = Vec::new();
                 for &i in chunk {
                     let before = index.len();
+                    if !wanted(i) {
+                        counts.push(0);
+                        continue;
+                    }
                     let pi = positions[i];
                     grid.for_each_candidate(pi, |j| {
                         if j != i {
@@ -161,7 +166,7 @@ mod tests {
             pts.push(DVec3::new(r(), r() * 0.5, r() * 0.3));
         }
         let re = 0.08;
-        let nb = Neighbours::build(&pts, re);
+        let nb = Neighbours::build(&pts, re, |_| true);
         for i in 0..pts.len() {
             let mut brute: Vec<u32> = (0..pts.len())
                 .filter(|&j| j != i && pts[i].distance(pts[j]) < re)

@@ -149,7 +149,7 @@ mod tests {
     fn number_density_of_interior_lattice_particle_is_n0() {
         let l0 = 0.01;
         let pts = lattice(9, l0);
-        let nb = Neighbours::build(&pts, 3.1 * l0);
+        let nb = Neighbours::build(&pts, 3.1 * l0, |_| true);
         let op = ops(l0);
         let n = op.number_density(&nb);
         assert!((n[centre(&pts)] - op.n0).abs() < 1e-12);
@@ -161,7 +161,7 @@ mod tests {
     fn laplacian_of_quadratic_is_exact() {
         let l0 = 0.01;
         let pts = lattice(9, l0);
-        let nb = Neighbours::build(&pts, 3.1 * l0);
+        let nb = Neighbours::build(&pts, 3.1 * l0, |_| true);
         let op = ops(l0);
         let kind = vec![Kind::Water; pts.len()];
         let u: Vec<DVec3> = pts.iter().map(|p| DVec3::new(p.length_squared(), 3.0 * p.x * p.x, 0.0)).collect();
@@ -180,7 +180,7 @@ mod tests {
     fn gradient_of_linear_field_is_exact() {
         let l0 = 0.01;
         let pts = lattice(9, l0);
-        let nb = Neighbours::build(&pts, 3.1 * l0);
+        let nb = Neighbours::build(&pts, 3.1 * l0, |_| true);
         let op = ops(l0);
         let kind = vec![Kind::Water; pts.len()];
         let a = DVec3::new(3.0, -2.0, 0.5);

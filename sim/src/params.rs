@@ -86,6 +86,12 @@ pub struct Numerics {
     /// (dimensionless). Default 0.5.
     #[serde(default = "default_collision_distance")]
     pub collision_distance: f64,
+    /// The same against wall particles (dimensionless). Default 0.8: above 1/sqrt(2) = 0.707
+    /// the wall lattice has no gap that a water particle can slip through between four
+    /// wall particles when the free surface has switched the wall's pressure off (a
+    /// one-particle sheet on a floor), yet below 1, the water-wall spacing at rest.
+    #[serde(default = "default_wall_collision_distance")]
+    pub wall_collision_distance: f64,
     /// Coefficient of restitution of the collision model (dimensionless). Default 0.2.
     #[serde(default = "default_restitution")]
     pub restitution: f64,
@@ -104,6 +110,9 @@ fn default_beta() -> f64 {
 }
 fn default_collision_distance() -> f64 {
     0.5
+}
+fn default_wall_collision_distance() -> f64 {
+    0.8
 }
 fn default_restitution() -> f64 {
     0.2

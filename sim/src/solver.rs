@@ -111,7 +111,7 @@ impl Simulation {
         let mut t0 = Instant::now();
 
         // 1. Neighbours at r^n.
-        let nb = Neighbours::build(&self.particles.position, ops.re);
+        let nb = self.neighbours();
         t0 = lap(&mut self.timings.neighbours, t0);
 
         // 2. Explicit terms of eq. (2): viscosity nu lap u and gravity alpha; provisional
@@ -130,7 +130,7 @@ impl Simulation {
         t0 = lap(&mut self.timings.explicit, t0);
 
         // 3. Neighbours at r*, and the collision model for pairs closer than a fraction of l0.
-        let nb = Neighbours::build(&self.particles.position, ops.re);
+        let nb = self.neighbours();
         t0 = lap(&mut self.timings.neighbours, t0);
         self.collide(&nb);
         self.check("collision model")?;
@@ -185,6 +185,12 @@ impl Simulation {
         self.check("pressure gradient (eq. 2, first term)")?;
         lap(&mut self.timings.correction, t0);
         Ok(())
+    }
+
+    /// Neighbour lists of every particle but the dummy wall layers, which need none.
+    fn neighbours(&self) -> Neighbours {
+        let kind = &self.particles.kind;
+        Neighbours::build(&self.particles.position, self.ops.re, |i| kind[i] != Kind::Dummy)
     }
 
     /// Assembles the PPE (see [`crate::ppe`]) over the particles marked `unknown`.
@@ -252,11 +258,13 @@ impl Simulation {
 
     /// Collision model: water particles closer than `collision_distance * l0` that approach
     /// each other exchange the approaching part of their relative velocity with restitution
-    /// `e` (equal masses); against a wall particle the water particle alone bounces. All
+    /// `e` (equal masses); a water particle closer than `wall_collision_distance * l0` to a
+    /// wall particle bounces off it alone. All
     /// impulses use the velocities from before the model, so the order of pairs is moot.
     fn collide(&mut self, nb: &Neighbours) {
         let num = &self.spec.numerics;
-        let (dist, e, dt) = (num.collision_distance * num.l0, num.restitution, num.dt);
+        let (dist, wall_dist) = (num.collision_distance * num.l0, num.wall_collision_distance * num.l0);
+        let (e, dt) = (num.restitution, num.dt);
         let p = &self.particles;
         let dv: Vec<DVec3> = (0..p.len())
             .into_par_iter()
@@ -268,13 +276,14 @@ impl Simulation {
                 let mut dv = DVec3::ZERO;
                 for (&j, &r) in idx.iter().zip(d) {
                     let j = j as usize;
-                    if r >= dist || r == 0.0 {
+                    let water = p.kind[j].is_water();
+                    if r >= if water { dist } else { wall_dist } || r == 0.0 {
                         continue;
                     }
                     let n = (p.position[j] - p.position[i]) / r;
                     let approach = (p.velocity[i] - p.velocity[j]).dot(n);
                     if approach > 0.0 {
-                        let share = if p.kind[j].is_water() { 0.5 } else { 1.0 };
+                        let share = if water { 0.5 } else { 1.0 };
                         dv -= n * ((1.0 + e) * share * approach);
                     }
                 }

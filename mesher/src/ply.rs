@@ -1,0 +1,323 @@
+//! PLY meshes (Turk 1994, <http://paulbourke.net/dataformats/ply/>).
+//!
+//! Written: `binary_little_endian 1.0`, vertices with float `x y z nx ny nz`, faces as
+//! `list uchar int vertex_indices`, plus `comment key value` lines for metadata (the hash
+//! of the inputs, the simulated time), through a temporary file and a rename.
+//! Read: binary little-endian or ASCII files with any vertex properties (x, y, z and,
+//! when present, nx, ny, nz are used) and polygon faces, which are split into fans.
+
+use std::io::{BufRead, BufReader, BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+
+use crate::mesh::Mesh;
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlyError {
+    #[error("cannot write mesh {path}: {source}")]
+    Write { path: PathBuf, source: std::io::Error },
+    #[error("cannot read mesh {path}: {what}")]
+    Read { path: PathBuf, what: String },
+}
+
+/// Writes `mesh` with `comments` (`(key, value)` pairs, no newlines) to `path`.
+pub fn write(path: &Path, mesh: &Mesh, comments: &[(&str, String)]) -> Result<(), PlyError> {
+    let tmp = path.with_extension("ply.tmp");
+    let wrap = |source| PlyError::Write { path: path.to_path_buf(), source };
+    let mut w = BufWriter::new(std::fs::File::create(&tmp).map_err(wrap)?);
+    let mut header = String::from("ply\nformat binary_little_endian 1.0\n");
+    for (k, v) in comments {
+        header += &format!("comment {k} {v}\n");
+    }
+    header += &format!(
+        "element vertex {}\nproperty float x\nproperty float y\nproperty float z\n\
+         property float nx\nproperty float ny\nproperty float nz\n\
+         element face {}\nproperty list uchar int vertex_indices\nend_header\n",
+        mesh.positions.len(),
+        mesh.triangles.len()
+    );
+    let mut body = Vec::with_capacity(header.len() + mesh.positions.len() * 24 + mesh.triangles.len() * 13);
+    body.extend_from_slice(header.as_bytes());
+    for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
+        for v in [p.x, p.y, p.z, n.x, n.y, n.z] {
+            body.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    for t in &mesh.triangles {
+        body.push(3);
+        for i in t {
+            body.extend_from_slice(&(*i as i32).to_le_bytes());
+        }
+    }
+    w.write_all(&body).map_err(wrap)?;
+    w.flush().map_err(wrap)?;
+    drop(w);
+    std::fs::rename(&tmp, path).map_err(wrap)
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn parse(s: &str) -> Option<Self> {
+        Some(match s {
+            "char" | "int8" => Self::I8,
+            "uchar" | "uint8" => Self::U8,
+            "short" | "int16" => Self::I16,
+            "ushort" | "uint16" => Self::U16,
+            "int" | "int32" => Self::I32,
+            "uint" | "uint32" => Self::U32,
+            "float" | "float32" => Self::F32,
+            "double" | "float64" => Self::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Self::I8 | Self::U8 => 1,
+            Self::I16 | Self::U16 => 2,
+            Self::I32 | Self::U32 | Self::F32 => 4,
+            Self::F64 => 8,
+        }
+    }
+
+    fn decode(self, b: &[u8]) -> f64 {
+        match self {
+            Self::I8 => b[0] as i8 as f64,
+            Self::U8 => b[0] as f64,
+            Self::I16 => i16::from_le_bytes([b[0], b[1]]) as f64,
+            Self::U16 => u16::from_le_bytes([b[0], b[1]]) as f64,
+            Self::I32 => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+            Self::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+            Self::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+            Self::F64 => f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]),
+        }
+    }
+}
+
+enum Property {
+    Scalar(String, Scalar),
+    List(String, Scalar, Scalar),
+}
+
+struct Element {
+    name: String,
+    count: usize,
+    props: Vec<Property>,
+}
+
+/// A mesh read back, with the header's `comment key value` lines.
+pub struct PlyFile {
+    pub mesh: Mesh,
+    pub comments: Vec<(String, String)>,
+}
+
+/// Reads only the header's comments (cheap: stops at `end_header`).
+pub fn read_comments(path: &Path) -> Result<Vec<(String, String)>, PlyError> {
+    let f = std::fs::File::open(path).map_err(|e| PlyError::Read { path: path.to_path_buf(), what: e.to_string() })?;
+    let mut r = BufReader::new(f);
+    Ok(header(&mut r, path)?.2)
+}
+
+type Header = (bool, Vec<Element>, Vec<(String, String)>);
+
+fn header(r: &mut impl BufRead, path: &Path) -> Result<Header, PlyError> {
+    let err = |what: String| PlyError::Read { path: path.to_path_buf(), what };
+    let mut line = String::new();
+    let mut next = |line: &mut String| -> Result<bool, PlyError> {
+        line.clear();
+        let mut raw = Vec::new();
+        let n = r.read_until(b'\n', &mut raw).map_err(|e| err(e.to_string()))?;
+        if raw.len() > 4096 {
+            return Err(err("header line longer than 4096 bytes: not a PLY file".into()));
+        }
+        *line = String::from_utf8_lossy(&raw).trim_end().to_string();
+        Ok(n > 0)
+    };
+    if !next(&mut line)? || line != "ply" {
+        return Err(err("does not start with `ply`: not a PLY file".into()));
+    }
+    let (mut binary, mut elements, mut comments) = (None, Vec::<Element>::new(), Vec::new());
+    loop {
+        if !next(&mut line)? {
+            return Err(err("the header has no `end_header` (truncated file?)".into()));
+        }
+        let words: Vec<&str> = line.split_whitespace().collect();
+        match words.as_slice() {
+            ["end_header"] => break,
+            ["format", "binary_little_endian", _] => binary = Some(true),
+            ["format", "ascii", _] => binary = Some(false),
+            ["format", f, ..] => return Err(err(format!("format `{f}` is not supported (binary_little_endian or ascii)"))),
+            ["comment", key, rest @ ..] => comments.push((key.to_string(), rest.join(" "))),
+            ["comment"] | ["obj_info", ..] => {}
+            ["element", name, count] => elements.push(Element {
+                name: name.to_string(),
+                count: count.parse().map_err(|_| err(format!("bad element count `{count}`")))?,
+                props: Vec::new(),
+            }),
+            ["property", "list", c, v, name] => {
+                let (c, v) = (Scalar::parse(c), Scalar::parse(v));
+                let (Some(c), Some(v), Some(e)) = (c, v, elements.last_mut()) else {
+                    return Err(err(format!("bad property line `{line}`")));
+                };
+                e.props.push(Property::List(name.to_string(), c, v));
+            }
+            ["property", t, name] => {
+                let (Some(t), Some(e)) = (Scalar::parse(t), elements.last_mut()) else {
+                    return Err(err(format!("bad property line `{line}`")));
+                };
+                e.props.push(Property::Scalar(name.to_string(), t));
+            }
+            _ => return Err(err(format!("unexpected header line `{line}`"))),
+        }
+    }
+    let binary = binary.ok_or_else(|| err("the header has no `format` line".into()))?;
+    Ok((binary, elements, comments))
+}
+
+/// Reads a mesh. Faces with more than three corners are split into fans; missing normals
+/// are left empty.
+pub fn read(path: &Path) -> Result<PlyFile, PlyError> {
+    let err = |what: String| PlyError::Read { path: path.to_path_buf(), what };
+    let f = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+    let mut r = BufReader::new(f);
+    let (binary, elements, comments) = header(&mut r, path)?;
+    let mut rest = Vec::new();
+    r.read_to_end(&mut rest).map_err(|e| err(e.to_string()))?;
+    let mut src = Source { binary, bytes: &rest, pos: 0, words: None };
+    let mut mesh = Mesh::default();
+    for e in &elements {
+        let col = |n: &str| e.props.iter().position(|p| matches!(p, Property::Scalar(m, _) if m == n));
+        let (xyz, nrm) = ([col("x"), col("y"), col("z")], [col("nx"), col("ny"), col("nz")]);
+        for _ in 0..e.count {
+            let mut scalars = Vec::with_capacity(e.props.len());
+            let mut list = Vec::new();
+            for p in &e.props {
+                match p {
+                    Property::Scalar(_, t) => scalars.push(src.value(*t).ok_or_else(|| err(format!("element `{}` ends early (truncated file?)", e.name)))?),
+                    Property::List(name, c, v) => {
+                        scalars.push(0.0);
+                        let n = src.value(*c).ok_or_else(|| err(format!("element `{}` ends early (truncated file?)", e.name)))?;
+                        if !(0.0..=1024.0).contains(&n) {
+                            return Err(err(format!("list `{name}` has {n} entries")));
+                        }
+                        list.clear();
+                        for _ in 0..n as usize {
+                            list.push(src.value(*v).ok_or_else(|| err(format!("element `{}` ends early (truncated file?)", e.name)))?);
+                        }
+                    }
+                }
+            }
+            match e.name.as_str() {
+                "vertex" => {
+                    let get = |c: Option<usize>| c.map(|k| scalars[k] as f32);
+                    let [Some(x), Some(y), Some(z)] = xyz.map(get) else {
+                        return Err(err("vertices lack x, y or z".into()));
+                    };
+                    mesh.positions.push(Vec3::new(x, y, z));
+                    if let [Some(a), Some(b), Some(c)] = nrm.map(get) {
+                        mesh.normals.push(Vec3::new(a, b, c));
+                    }
+                }
+                "face" => {
+                    for k in 1..list.len().saturating_sub(1) {
+                        mesh.triangles.push([list[0] as u32, list[k] as u32, list[k + 1] as u32]);
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    let n = mesh.positions.len() as u32;
+    if let Some(t) = mesh.triangles.iter().find(|t| t.iter().any(|&i| i >= n)) {
+        return Err(err(format!("face {t:?} indexes past the {n} vertices")));
+    }
+    if !mesh.normals.is_empty() && mesh.normals.len() != mesh.positions.len() {
+        mesh.normals.clear();
+    }
+    Ok(PlyFile { mesh, comments })
+}
+
+/// Sequential values from a binary or ASCII body.
+struct Source<'a> {
+    binary: bool,
+    bytes: &'a [u8],
+    pos: usize,
+    words: Option<std::str::SplitAsciiWhitespace<'a>>,
+}
+
+impl Source<'_> {
+    fn value(&mut self, t: Scalar) -> Option<f64> {
+        if self.binary {
+            let b = self.bytes.get(self.pos..self.pos + t.size())?;
+            self.pos += t.size();
+            Some(t.decode(b))
+        } else {
+            if self.words.is_none() {
+                self.words = Some(std::str::from_utf8(self.bytes).ok()?.split_ascii_whitespace());
+            }
+            self.words.as_mut()?.next()?.parse().ok()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tetra() -> Mesh {
+        Mesh {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z],
+            normals: vec![Vec3::ONE.normalize(); 4],
+            triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        }
+    }
+
+    #[test]
+    fn round_trip_with_comments() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.ply");
+        write(&path, &tetra(), &[("input_hash", "ab12".into()), ("time", "0.002".into())]).unwrap();
+        let back = read(&path).unwrap();
+        assert_eq!(back.mesh, tetra());
+        assert_eq!(back.comments, vec![("input_hash".into(), "ab12".into()), ("time".into(), "0.002".into())]);
+        assert_eq!(read_comments(&path).unwrap(), back.comments);
+        assert!((tetra().volume() - 1.0 / 6.0).abs() < 1e-9);
+        assert_eq!(tetra().open_edges(), 0);
+    }
+
+    #[test]
+    fn reads_ascii_quads() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("q.ply");
+        std::fs::write(&path, "ply\nformat ascii 1.0\nelement vertex 4\nproperty double x\nproperty double y\n\
+            property double z\nproperty uchar red\nelement face 1\nproperty list uchar uint vertex_indices\nend_header\n\
+            0 0 0 1\n1 0 0 2\n1 1 0 3\n0 1 0 4\n4 0 1 2 3\n").unwrap();
+        let m = read(&path).unwrap().mesh;
+        assert_eq!(m.positions.len(), 4);
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        assert!(m.normals.is_empty());
+    }
+
+    #[test]
+    fn truncated_file_is_an_error_naming_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.ply");
+        write(&path, &tetra(), &[]).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::write(&path, &bytes[..bytes.len() - 5]).unwrap();
+        let e = read(&path).err().unwrap().to_string();
+        assert!(e.contains("t.ply") && e.contains("truncated"), "{e}");
+    }
+}
