@@ -1,1 +1,237 @@
-//! render
+//! # render: ray-traced refractive water
+//!
+//! The third stage of the pipeline (paper section 3, "ray tracing"; the paper used
+//! POV-Ray): each frame's water mesh is put into an Embree 4 scene (Wald et al. 2014,
+//! "Embree: a kernel framework for efficient CPU ray tracing", ACM TOG 33(4),
+//! doi 10.1145/2601097.2601199) and traced from a pinhole camera ([`camera`]).
+//!
+//! The water is a smooth dielectric (index of refraction 1.333): exact unpolarised Fresnel
+//! reflectance, Snell refraction and total internal reflection ([`scattering`], after
+//! pbrt-v4's `Refract`/`FrDielectric`), Beer-Lambert absorption inside
+//! ([`integrator`]). A checker floor under the water makes refraction visible.
+//!
+//! Antialiasing uses stratified samples per pixel; random numbers come from a hash of
+//! (pixel, sample, seed) ([`sampling`]), so an image is the same, bit for bit, at any
+//! thread count. Radiance is linear; the PNG holds it scaled by `exposure`, clamped and
+//! encoded as sRGB.
+
+pub mod camera;
+pub mod integrator;
+pub mod sampling;
+pub mod scattering;
+pub mod scene;
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+pub use camera::{Camera, Projection};
+pub use scene::{RenderScene, Stage};
+
+use mesher::Mesh;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("Embree: {0}")]
+    Embree(String),
+    #[error("cannot write image {path}: {what}")]
+    Write { path: PathBuf, what: String },
+    #[error("cannot read image {path}: {what}")]
+    Read { path: PathBuf, what: String },
+}
+
+/// Image and material settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderParams {
+    /// Image width (px). Default 512 (the high-speed video's).
+    pub width: u32,
+    /// Image height (px). Default 384.
+    pub height: u32,
+    /// Samples per pixel, stratified. Default 16.
+    pub spp: u32,
+    /// Bounces before Russian roulette may end a path. Default 8.
+    pub max_depth: u32,
+    /// Index of refraction of water (dimensionless). Default 1.333.
+    pub ior: f32,
+    /// Beer-Lambert absorption coefficient of water per RGB channel (1/m). Default
+    /// [0.45, 0.07, 0.02] (pure water, Pope & Fry 1997, at about 650, 550, 450 nm).
+    pub absorption: [f32; 3],
+    /// Sky radiance straight up (linear RGB). Default [1.0, 1.0, 1.0].
+    pub sky_zenith: [f32; 3],
+    /// Sky radiance at the horizon (linear RGB). Default [0.55, 0.6, 0.68].
+    pub sky_horizon: [f32; 3],
+    /// Radiance below the horizon beyond the floor (linear RGB). Default [0.2, 0.2, 0.2].
+    pub sky_ground: [f32; 3],
+    /// Light falling on the floor, as the radiance of a white floor (linear RGB).
+    /// Default [1.0, 1.0, 1.0].
+    pub floor_light: [f32; 3],
+    /// Scale from radiance to display value before clamping (dimensionless). Default 1.
+    pub exposure: f32,
+    /// Seed of the sample hash. Default 0.
+    pub seed: u64,
+}
+
+impl Default for RenderParams {
+    fn default() -> Self {
+        Self {
+            width: 512,
+            height: 384,
+            spp: 16,
+            max_depth: 8,
+            ior: 1.333,
+            absorption: [0.45, 0.07, 0.02],
+            sky_zenith: [1.0, 1.0, 1.0],
+            sky_horizon: [0.55, 0.6, 0.68],
+            sky_ground: [0.2, 0.2, 0.2],
+            floor_light: [1.0, 1.0, 1.0],
+            exposure: 1.0,
+            seed: 0,
+        }
+    }
+}
+
+/// An image in linear radiance, row-major from the top row.
+pub struct LinearImage {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<Vec3>,
+}
+
+/// Linear to sRGB-encoded 8 bit.
+fn srgb8(v: f32) -> u8 {
+    let v = v.clamp(0.0, 1.0);
+    let s = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+    (s * 255.0 + 0.5) as u8
+}
+
+impl LinearImage {
+    /// The display image: radiance times `exposure`, clamped, sRGB-encoded.
+    pub fn to_rgb8(&self, exposure: f32) -> image::RgbImage {
+        let mut img = image::RgbImage::new(self.width, self.height);
+        for (px, v) in img.pixels_mut().zip(&self.pixels) {
+            let v = *v * exposure;
+            *px = image::Rgb([srgb8(v.x), srgb8(v.y), srgb8(v.z)]);
+        }
+        img
+    }
+}
+
+/// Renders `mesh` seen by `camera`. Rows are traced in parallel; each pixel's samples depend
+/// only on its coordinates, the sample index and the seed.
+pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &RenderParams) -> Result<LinearImage, RenderError> {
+    let scene = RenderScene::new(mesh, stage, params)?;
+    let (w, h) = (params.width, params.height);
+    let proj = Projection::new(camera, w, h);
+    let spp = params.spp.max(1);
+    let strata = (spp as f32).sqrt().ceil() as u32;
+    let pixels: Vec<Vec3> = (0..w * h)
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|p| {
+            let (x, y) = (p % w, p / w);
+            let mut sum = Vec3::ZERO;
+            for s in 0..spp {
+                let mut rng = sampling::PixelSampler::new(p as u64, s as u64, params.seed);
+                let (sx, sy) = (s % strata, s / strata % strata);
+                let jx = (sx as f32 + rng.next()) / strata as f32;
+                let jy = (sy as f32 + rng.next()) / strata as f32;
+                let d = proj.direction(x as f32 + jx, y as f32 + jy);
+                sum += integrator::radiance(&scene, params, proj.origin, d, &mut rng);
+            }
+            sum / spp as f32
+        })
+        .collect();
+    Ok(LinearImage { width: w, height: h, pixels })
+}
+
+/// Writes an 8-bit RGB PNG with `text` as tEXt chunks, via a temporary file and a rename.
+pub fn write_png(path: &Path, img: &image::RgbImage, text: &[(&str, String)]) -> Result<(), RenderError> {
+    let err = |what: String| RenderError::Write { path: path.to_path_buf(), what };
+    let tmp = path.with_extension("png.tmp");
+    {
+        let f = std::fs::File::create(&tmp).map_err(|e| err(e.to_string()))?;
+        let mut enc = png::Encoder::new(std::io::BufWriter::new(f), img.width(), img.height());
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        for (k, v) in text {
+            enc.add_text_chunk(k.to_string(), v.clone()).map_err(|e| err(e.to_string()))?;
+        }
+        let mut w = enc.write_header().map_err(|e| err(e.to_string()))?;
+        w.write_image_data(img.as_raw()).map_err(|e| err(e.to_string()))?;
+        w.finish().map_err(|e| err(e.to_string()))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+}
+
+/// The tEXt chunks of a PNG (without decoding the image).
+pub fn read_png_text(path: &Path) -> Result<Vec<(String, String)>, RenderError> {
+    let err = |what: String| RenderError::Read { path: path.to_path_buf(), what };
+    let f = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+    let dec = png::Decoder::new(std::io::BufReader::new(f));
+    let reader = dec.read_info().map_err(|e| err(e.to_string()))?;
+    Ok(reader.info().uncompressed_latin1_text.iter().map(|t| (t.keyword.clone(), t.text.clone())).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An octahedron-ish closed ball of radius `r` at `c` (m).
+    fn ball(c: Vec3, r: f32) -> Mesh {
+        let mut m = Mesh::default();
+        let (nu, nv) = (32u32, 16u32);
+        for j in 0..=nv {
+            for i in 0..nu {
+                let (th, ph) = (std::f32::consts::PI * j as f32 / nv as f32, std::f32::consts::TAU * i as f32 / nu as f32);
+                let n = Vec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos());
+                m.positions.push(c + n * r);
+                m.normals.push(n);
+            }
+        }
+        for j in 0..nv {
+            for i in 0..nu {
+                let (a, b) = (j * nu + i, j * nu + (i + 1) % nu);
+                let (c2, d) = (a + nu, b + nu);
+                m.triangles.push([a, c2, b]);
+                m.triangles.push([b, c2, d]);
+            }
+        }
+        m
+    }
+
+    fn setup() -> (Mesh, Camera, Stage, RenderParams) {
+        let mesh = ball(Vec3::new(0.0, 0.0, 0.02), 0.015);
+        let cam = Camera { position: [0.0, -0.15, 0.08], target: [0.0, 0.0, 0.015], fov_deg: 30.0 };
+        let params = RenderParams { width: 64, height: 48, spp: 4, ..Default::default() };
+        (mesh, cam, Stage::default(), params)
+    }
+
+    #[test]
+    fn same_image_at_any_thread_count() {
+        let (mesh, cam, stage, params) = setup();
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let a = one.install(|| render_frame(&mesh, &cam, &stage, &params)).unwrap();
+        let b = two.install(|| render_frame(&mesh, &cam, &stage, &params)).unwrap();
+        assert_eq!(a.pixels, b.pixels);
+    }
+
+    #[test]
+    fn png_text_round_trip() {
+        let (mesh, cam, stage, params) = setup();
+        let img = render_frame(&mesh, &cam, &stage, &params).unwrap().to_rgb8(1.0);
+        let dir = std::env::temp_dir().join(format!("render_test_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("f.png");
+        write_png(&path, &img, &[("time", "0.002".into()), ("input_hash", "abc".into())]).unwrap();
+        let text = read_png_text(&path).unwrap();
+        assert!(text.contains(&("time".into(), "0.002".into())));
+        assert!(text.contains(&("input_hash".into(), "abc".into())));
+        let back = image::open(&path).unwrap().to_rgb8();
+        assert_eq!(back, img);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

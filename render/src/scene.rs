@@ -1,0 +1,140 @@
+//! The scene to trace: the water mesh in Embree, an analytic floor and the sky.
+
+use embree4_rs::geometry::TriangleMeshGeometry;
+use embree4_rs::{CommittedScene, Device, Scene, SceneOptions};
+use embree4_sys::{RTCBuildQuality, RTCRay, RTCSceneFlags};
+use glam::Vec3;
+use mesher::Mesh;
+use serde::{Deserialize, Serialize};
+
+use crate::{RenderError, RenderParams};
+
+/// The set around the water: a checker floor at the tank's bottom. Lengths in metres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Stage {
+    /// Height of the floor plane (m). Default 0.
+    pub floor_z: f32,
+    /// Side of a checker square (m). Default 0.01.
+    pub checker_size: f32,
+    /// The two checker albedos (linear RGB, 0..1). Default light and dark grey.
+    pub checker_albedo: [[f32; 3]; 2],
+}
+
+impl Default for Stage {
+    fn default() -> Self {
+        Self { floor_z: 0.0, checker_size: 0.01, checker_albedo: [[0.8, 0.8, 0.8], [0.15, 0.15, 0.18]] }
+    }
+}
+
+/// What a ray meets first.
+pub enum Hit {
+    Sky,
+    Floor { point: Vec3 },
+    Water {
+        t: f32,
+        point: Vec3,
+        /// Outward geometric normal of the triangle.
+        geometric: Vec3,
+        /// Interpolated vertex normal (outward).
+        shading: Vec3,
+    },
+}
+
+pub struct RenderScene<'a> {
+    embree: Option<CommittedScene>,
+    mesh: &'a Mesh,
+    stage: Stage,
+    sky_zenith: Vec3,
+    sky_horizon: Vec3,
+    sky_ground: Vec3,
+    floor_light: Vec3,
+    /// Offset (m) of a new ray's origin from the surface it leaves.
+    pub epsilon: f32,
+}
+
+impl<'a> RenderScene<'a> {
+    pub fn new(mesh: &'a Mesh, stage: &Stage, params: &RenderParams) -> Result<Self, RenderError> {
+        let embree = if mesh.triangles.is_empty() {
+            None
+        } else {
+            let device = Device::try_new(None).map_err(|e| RenderError::Embree(e.to_string()))?;
+            let scene = Scene::try_new(
+                device,
+                SceneOptions { build_quality: RTCBuildQuality::HIGH, flags: RTCSceneFlags::ROBUST },
+            )
+            .map_err(|e| RenderError::Embree(e.to_string()))?;
+            let vertices: Vec<(f32, f32, f32)> = mesh.positions.iter().map(|p| (p.x, p.y, p.z)).collect();
+            let indices: Vec<(u32, u32, u32)> = mesh.triangles.iter().map(|t| (t[0], t[1], t[2])).collect();
+            let geometry = TriangleMeshGeometry::try_new(&scene.device, &vertices, &indices)
+                .map_err(|e| RenderError::Embree(e.to_string()))?;
+            scene.attach_geometry(&geometry).map_err(|e| RenderError::Embree(e.to_string()))?;
+            Some(scene.commit().map_err(|e| RenderError::Embree(e.to_string()))?)
+        };
+        let extent = mesh.bounds().map_or(1.0, |(lo, hi)| (hi - lo).max_element().max(1e-3));
+        Ok(Self {
+            embree,
+            mesh,
+            stage: stage.clone(),
+            sky_zenith: Vec3::from(params.sky_zenith),
+            sky_horizon: Vec3::from(params.sky_horizon),
+            sky_ground: Vec3::from(params.sky_ground),
+            floor_light: Vec3::from(params.floor_light),
+            epsilon: 1e-5 * extent,
+        })
+    }
+
+    /// First hit along the ray from `o` in direction `d` (unit).
+    pub fn intersect(&self, o: Vec3, d: Vec3) -> Hit {
+        let t_floor = if d.z < 0.0 && o.z > self.stage.floor_z { (self.stage.floor_z - o.z) / d.z } else { f32::INFINITY };
+        if let Some(scene) = &self.embree {
+            let ray = RTCRay {
+                org_x: o.x,
+                org_y: o.y,
+                org_z: o.z,
+                dir_x: d.x,
+                dir_y: d.y,
+                dir_z: d.z,
+                tnear: 0.0,
+                tfar: t_floor,
+                ..Default::default()
+            };
+            if let Ok(Some(rh)) = scene.intersect_1(ray, None) {
+                let tri = self.mesh.triangles[rh.hit.primID as usize];
+                let [a, b, c] = tri.map(|i| self.mesh.positions[i as usize]);
+                let geometric = (b - a).cross(c - a).normalize_or_zero();
+                let (u, v) = (rh.hit.u, rh.hit.v);
+                let shading = if self.mesh.normals.len() == self.mesh.positions.len() {
+                    let [na, nb, nc] = tri.map(|i| self.mesh.normals[i as usize]);
+                    (na * (1.0 - u - v) + nb * u + nc * v).normalize_or(geometric)
+                } else {
+                    geometric
+                };
+                let t = rh.ray.tfar;
+                return Hit::Water { t, point: o + d * t, geometric, shading };
+            }
+        }
+        if t_floor.is_finite() {
+            Hit::Floor { point: o + d * t_floor }
+        } else {
+            Hit::Sky
+        }
+    }
+
+    /// Radiance of the sky in direction `d`: ground colour below the horizon, a blend from
+    /// horizon to zenith above it.
+    pub fn sky(&self, d: Vec3) -> Vec3 {
+        if d.z < 0.0 {
+            self.sky_ground
+        } else {
+            self.sky_horizon.lerp(self.sky_zenith, d.z.sqrt())
+        }
+    }
+
+    /// Radiance leaving the floor at `p`: checker albedo times the uniform light on it.
+    pub fn floor(&self, p: Vec3) -> Vec3 {
+        let s = self.stage.checker_size.max(1e-6);
+        let parity = ((p.x / s).floor() as i64 + (p.y / s).floor() as i64).rem_euclid(2) as usize;
+        Vec3::from(self.stage.checker_albedo[parity]) * self.floor_light
+    }
+}
