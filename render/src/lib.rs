@@ -98,6 +98,8 @@ pub struct LinearImage {
     pub width: u32,
     pub height: u32,
     pub pixels: Vec<Vec3>,
+    /// Rays traced for the image.
+    pub rays: u64,
 }
 
 /// Linear to sRGB-encoded 8 bit.
@@ -127,24 +129,29 @@ pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &Render
     let proj = Projection::new(camera, w, h);
     let spp = params.spp.max(1);
     let strata = (spp as f32).sqrt().ceil() as u32;
-    let pixels: Vec<Vec3> = (0..w * h)
+    let traced: Vec<(Vec3, u32)> = (0..w * h)
         .into_par_iter()
         .with_min_len(64)
         .map(|p| {
             let (x, y) = (p % w, p / w);
             let mut sum = Vec3::ZERO;
+            let mut rays = 0u32;
             for s in 0..spp {
                 let mut rng = sampling::PixelSampler::new(p as u64, s as u64, params.seed);
                 let (sx, sy) = (s % strata, s / strata % strata);
                 let jx = (sx as f32 + rng.next()) / strata as f32;
                 let jy = (sy as f32 + rng.next()) / strata as f32;
                 let d = proj.direction(x as f32 + jx, y as f32 + jy);
-                sum += integrator::radiance(&scene, params, proj.origin, d, &mut rng);
+                let (l, n) = integrator::radiance(&scene, params, proj.origin, d, &mut rng);
+                sum += l;
+                rays += n;
             }
-            sum / spp as f32
+            (sum / spp as f32, rays)
         })
         .collect();
-    Ok(LinearImage { width: w, height: h, pixels })
+    let rays = traced.iter().map(|t| t.1 as u64).sum();
+    let pixels = traced.into_iter().map(|t| t.0).collect();
+    Ok(LinearImage { width: w, height: h, pixels, rays })
 }
 
 /// Writes an 8-bit RGB PNG with `text` as tEXt chunks, via a temporary file and a rename.

@@ -9,21 +9,34 @@ use serde::{Deserialize, Serialize};
 
 use crate::{RenderError, RenderParams};
 
-/// The set around the water: a checker floor at the tank's bottom. Lengths in metres.
+/// The set around the water: a checker floor over the tank's bottom, a plain floor around
+/// it, and a checker backdrop behind the tank (at larger y). Lengths in metres.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Stage {
-    /// Height of the floor plane (m). Default 0.
-    pub floor_z: f32,
-    /// Side of a checker square (m). Default 0.01.
+    /// The tank's inside, (min, max) corners (m): set by the pipeline from the scene, not
+    /// read from the config. The floor lies at the bottom, the backdrop behind it.
+    #[serde(skip)]
+    pub tank: ([f32; 3], [f32; 3]),
+    /// Side of a checker square on the floor and the backdrop (m). Default 0.01.
     pub checker_size: f32,
     /// The two checker albedos (linear RGB, 0..1). Default light and dark grey.
     pub checker_albedo: [[f32; 3]; 2],
+    /// Albedo of the floor outside the tank (linear RGB). Default [0.35, 0.35, 0.35].
+    pub floor_albedo: [f32; 3],
+    /// Distance of the backdrop behind the tank's back wall (m); 0 for none. Default 0.05.
+    pub backdrop_distance: f32,
 }
 
 impl Default for Stage {
     fn default() -> Self {
-        Self { floor_z: 0.0, checker_size: 0.01, checker_albedo: [[0.8, 0.8, 0.8], [0.15, 0.15, 0.18]] }
+        Self {
+            tank: ([-0.05, -0.05, 0.0], [0.05, 0.05, 0.1]),
+            checker_size: 0.01,
+            checker_albedo: [[0.8, 0.8, 0.8], [0.15, 0.15, 0.18]],
+            floor_albedo: [0.35, 0.35, 0.35],
+            backdrop_distance: 0.05,
+        }
     }
 }
 
@@ -31,6 +44,7 @@ impl Default for Stage {
 pub enum Hit {
     Sky,
     Floor { point: Vec3 },
+    Backdrop { point: Vec3 },
     Water {
         t: f32,
         point: Vec3,
@@ -86,7 +100,21 @@ impl<'a> RenderScene<'a> {
 
     /// First hit along the ray from `o` in direction `d` (unit).
     pub fn intersect(&self, o: Vec3, d: Vec3) -> Hit {
-        let t_floor = if d.z < 0.0 && o.z > self.stage.floor_z { (self.stage.floor_z - o.z) / d.z } else { f32::INFINITY };
+        let (lo, hi) = (Vec3::from(self.stage.tank.0), Vec3::from(self.stage.tank.1));
+        let t_floor = if d.z < 0.0 && o.z > lo.z { (lo.z - o.z) / d.z } else { f32::INFINITY };
+        let back_y = hi.y + self.stage.backdrop_distance;
+        let t_back = if self.stage.backdrop_distance > 0.0 && d.y > 0.0 && o.y < back_y {
+            (back_y - o.y) / d.y
+        } else {
+            f32::INFINITY
+        };
+        let (t_set, set_hit) = if t_back < t_floor {
+            (t_back, Hit::Backdrop { point: o + d * t_back })
+        } else if t_floor.is_finite() {
+            (t_floor, Hit::Floor { point: o + d * t_floor })
+        } else {
+            (f32::INFINITY, Hit::Sky)
+        };
         if let Some(scene) = &self.embree {
             let ray = RTCRay {
                 org_x: o.x,
@@ -96,7 +124,7 @@ impl<'a> RenderScene<'a> {
                 dir_y: d.y,
                 dir_z: d.z,
                 tnear: 0.0,
-                tfar: t_floor,
+                tfar: t_set,
                 ..Default::default()
             };
             if let Ok(Some(rh)) = scene.intersect_1(ray, None) {
@@ -114,11 +142,7 @@ impl<'a> RenderScene<'a> {
                 return Hit::Water { t, point: o + d * t, geometric, shading };
             }
         }
-        if t_floor.is_finite() {
-            Hit::Floor { point: o + d * t_floor }
-        } else {
-            Hit::Sky
-        }
+        set_hit
     }
 
     /// Radiance of the sky in direction `d`: ground colour below the horizon, a blend from
@@ -131,10 +155,24 @@ impl<'a> RenderScene<'a> {
         }
     }
 
-    /// Radiance leaving the floor at `p`: checker albedo times the uniform light on it.
+    /// Radiance leaving the floor at `p`: the checker over the tank's bottom, plain
+    /// outside, times the uniform light on it.
     pub fn floor(&self, p: Vec3) -> Vec3 {
+        let (lo, hi) = (self.stage.tank.0, self.stage.tank.1);
+        if p.x < lo[0] || p.x > hi[0] || p.y < lo[1] || p.y > hi[1] {
+            return Vec3::from(self.stage.floor_albedo) * self.floor_light;
+        }
+        self.checker(p.x - lo[0], p.y - lo[1]) * self.floor_light
+    }
+
+    /// Radiance leaving the backdrop at `p`: a checker in x and z, lit like the floor.
+    pub fn backdrop(&self, p: Vec3) -> Vec3 {
+        self.checker(p.x - self.stage.tank.0[0], p.z - self.stage.tank.0[2]) * self.floor_light
+    }
+
+    fn checker(&self, u: f32, v: f32) -> Vec3 {
         let s = self.stage.checker_size.max(1e-6);
-        let parity = ((p.x / s).floor() as i64 + (p.y / s).floor() as i64).rem_euclid(2) as usize;
-        Vec3::from(self.stage.checker_albedo[parity]) * self.floor_light
+        let parity = ((u / s).floor() as i64 + (v / s).floor() as i64).rem_euclid(2) as usize;
+        Vec3::from(self.stage.checker_albedo[parity])
     }
 }

@@ -1,0 +1,158 @@
+//! `pipeline bench sim|mesh|render`: times one stage on a scene and prints a table, or one
+//! JSON object on stdout with `--json`, so that scripts can track the figures.
+
+use std::time::Instant;
+
+use anyhow::Result;
+use clap::{Args, ValueEnum};
+use glam::Vec3;
+use mesher::Mesh;
+use serde_json::json;
+use sim::Simulation;
+
+use crate::mesh_stage;
+use crate::stages::Ctx;
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// The stage to time.
+    pub stage: BenchStage,
+    /// Simulation steps to time (sim).
+    #[arg(long, default_value_t = 20)]
+    pub steps: u64,
+    /// Repetitions; the fastest is reported (mesh, render).
+    #[arg(long, default_value_t = 3)]
+    pub repeat: u32,
+    /// Print one JSON object on stdout instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug)]
+pub enum BenchStage {
+    Sim,
+    Mesh,
+    Render,
+}
+
+/// Peak resident memory of this process (MB), from /proc (Linux).
+fn peak_rss_mb() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+fn machine() -> String {
+    format!("{} threads", rayon::current_num_threads())
+}
+
+pub fn run(ctx: &Ctx, args: &BenchArgs) -> Result<()> {
+    let out = match args.stage {
+        BenchStage::Sim => bench_sim(ctx, args)?,
+        BenchStage::Mesh => bench_mesh(ctx, args)?,
+        BenchStage::Render => bench_render(ctx, args)?,
+    };
+    if args.json {
+        println!("{out}");
+    } else {
+        println!("bench {} on scene `{}` ({})", out["stage"].as_str().unwrap_or(""), ctx.name, machine());
+        if let Some(map) = out.as_object() {
+            for (k, v) in map {
+                println!("  {k:<22} {v}");
+            }
+        }
+    }
+    Ok(())
+}
+
+fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
+    let mut sim = Simulation::new(ctx.scene.spec())?;
+    let t0 = Instant::now();
+    for _ in 0..args.steps {
+        sim.step()?;
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let steps = args.steps.max(1) as f64;
+    let t = sim.timings;
+    Ok(json!({
+        "stage": "sim",
+        "scene": ctx.name,
+        "particles": sim.particles.len(),
+        "steps": args.steps,
+        "s_per_step": wall / steps,
+        "neighbours_s_per_step": t.neighbours / steps,
+        "explicit_s_per_step": t.explicit / steps,
+        "collision_s_per_step": t.collision / steps,
+        "ppe_assembly_s_per_step": t.ppe_assembly / steps,
+        "ppe_solve_s_per_step": t.ppe_solve / steps,
+        "correction_s_per_step": t.correction / steps,
+        "ppe_iterations_per_step": sim.total_iterations as f64 / steps,
+        "ppe_last_residual": sim.last_solve.residual,
+        "peak_rss_mb": peak_rss_mb(),
+        "threads": rayon::current_num_threads(),
+    }))
+}
+
+/// The water particles of frame 0: from the cache when it is current, else the scene's
+/// initial state.
+fn first_frame_points(ctx: &Ctx) -> Result<(Vec<Vec3>, f64)> {
+    if ctx.frames_available().map(|n| n > 0).unwrap_or(false) {
+        if let Ok(f) = sim::frame::read(&ctx.layout.frame(0)) {
+            let pts = f.position.iter().zip(&f.kind).filter(|(_, &k)| mesh_stage::is_surface_kind(k))
+                .map(|(p, _)| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32)).collect();
+            return Ok((pts, f.meta.l0));
+        }
+    }
+    let sim = Simulation::new(ctx.scene.spec())?;
+    let p = &sim.particles;
+    let pts = p.position.iter().zip(&p.kind).filter(|(_, k)| k.is_water()).map(|(r, _)| r.as_vec3()).collect();
+    Ok((pts, ctx.scene.numerics.l0))
+}
+
+fn best_of<T>(repeat: u32, mut f: impl FnMut() -> Result<T>) -> Result<(T, f64)> {
+    let mut best = f64::INFINITY;
+    let mut out = None;
+    for _ in 0..repeat.max(1) {
+        let t0 = Instant::now();
+        let v = f()?;
+        best = best.min(t0.elapsed().as_secs_f64());
+        out = Some(v);
+    }
+    Ok((out.ok_or_else(|| anyhow::anyhow!("no repetition ran"))?, best))
+}
+
+fn bench_mesh(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
+    let (pts, l0) = first_frame_points(ctx)?;
+    let (mesh, s) = best_of(args.repeat, || Ok(mesher::reconstruct(&pts, l0, &ctx.cfg.mesh)))?;
+    Ok(json!({
+        "stage": "mesh",
+        "scene": ctx.name,
+        "particles": pts.len(),
+        "triangles": mesh.triangles.len(),
+        "grid_spacing_l0": ctx.cfg.mesh.grid_spacing,
+        "s_per_frame": s,
+        "threads": rayon::current_num_threads(),
+    }))
+}
+
+fn bench_render(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
+    let (pts, l0) = first_frame_points(ctx)?;
+    let mesh: Mesh = mesher::reconstruct(&pts, l0, &ctx.cfg.mesh);
+    let (cam_name, camera) = ctx.scene.cameras.iter().next().ok_or_else(|| anyhow::anyhow!("the scene has no camera"))?;
+    let stage = ctx.scene.stage_for_render();
+    let p = &ctx.cfg.render;
+    let (img, s) = best_of(args.repeat, || Ok(render::render_frame(&mesh, camera, &stage, p)?))?;
+    Ok(json!({
+        "stage": "render",
+        "scene": ctx.name,
+        "camera": cam_name,
+        "triangles": mesh.triangles.len(),
+        "width": p.width,
+        "height": p.height,
+        "spp": p.spp,
+        "s_per_frame": s,
+        "mrays_per_s": img.rays as f64 / s / 1e6,
+        "threads": rayon::current_num_threads(),
+    }))
+}

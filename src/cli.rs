@@ -1,0 +1,105 @@
+//! The command line: `pipeline all | sim | mesh | render | bench`.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::{Args, Parser, Subcommand};
+
+use crate::config::Config;
+use crate::progress::Reporter;
+use crate::stages::{Ctx, FrameRange};
+use crate::{bench, mesh_stage, render_stage, sim_stage};
+
+/// Bursting-bubble film: MPS particle simulation -> marching-cubes surface -> Embree
+/// ray-traced PNG sequence. Each stage reads only what the previous one cached under
+/// OUT/<scene>/.
+#[derive(Parser, Debug)]
+#[command(name = "pipeline", version, about)]
+pub struct Cli {
+    #[command(flatten)]
+    pub common: Common,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct Common {
+    /// The config file.
+    #[arg(long, global = true, default_value = "pipeline.toml")]
+    pub config: PathBuf,
+    /// The scene to run (default: the config's `default_scene`).
+    #[arg(long, global = true)]
+    pub scene: Option<String>,
+    /// The output folder; a scene's outputs go to OUT/<scene>/.
+    #[arg(long, global = true, default_value = "out")]
+    pub out: PathBuf,
+    /// No progress bars.
+    #[arg(short, long, global = true)]
+    pub quiet: bool,
+    /// More log lines.
+    #[arg(short, long, global = true)]
+    pub verbose: bool,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Every stage in turn, skipping those whose outputs are up to date.
+    All,
+    /// Simulate and write particle frames (OUT/<scene>/frames/frame_NNNNNN.h5).
+    Sim {
+        /// Stop at this simulated time (s) instead of the scene's end; 0 writes only the
+        /// initial frame.
+        #[arg(long)]
+        until: Option<f64>,
+    },
+    /// Reconstruct the water surface of cached frames (OUT/<scene>/meshes/frame_NNNNNN.ply).
+    Mesh {
+        /// Frames to do: A..B (B excluded), A..=B, A.. or A. Default: all written frames.
+        #[arg(long)]
+        frames: Option<FrameRange>,
+    },
+    /// Ray-trace cached meshes for every camera (OUT/<scene>/png/<camera>/frame_NNNNNN.png).
+    Render {
+        /// Frames to do: A..B (B excluded), A..=B, A.. or A. Default: all written frames.
+        #[arg(long)]
+        frames: Option<FrameRange>,
+    },
+    /// Time one stage on a scene and print a table (or JSON).
+    Bench(bench::BenchArgs),
+}
+
+/// Parses the command line, runs it, prints any error with its whole cause chain, and
+/// returns the process exit code.
+pub fn run() -> i32 {
+    let cli = Cli::parse();
+    match execute(&cli) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            1
+        }
+    }
+}
+
+fn execute(cli: &Cli) -> Result<()> {
+    let c = &cli.common;
+    let cfg = Config::load(&c.config)?;
+    let rep = Reporter { quiet: c.quiet, verbose: c.verbose };
+    let ctx = Ctx::new(&cfg, c.scene.as_deref(), &c.out, rep)?;
+    match &cli.command {
+        Command::All => {
+            if sim_stage::up_to_date(&ctx)? {
+                rep.line(None, &format!("    sim: up to date ({}), skipped", ctx.layout.frames_dir().display()));
+            } else {
+                rep.line(None, &sim_stage::run(&ctx, None)?);
+            }
+            rep.line(None, &mesh_stage::run(&ctx, None, true)?);
+            rep.line(None, &render_stage::run(&ctx, None, true)?);
+        }
+        Command::Sim { until } => rep.line(None, &sim_stage::run(&ctx, *until)?),
+        Command::Mesh { frames } => rep.line(None, &mesh_stage::run(&ctx, frames.as_ref(), false)?),
+        Command::Render { frames } => rep.line(None, &render_stage::run(&ctx, frames.as_ref(), false)?),
+        Command::Bench(args) => bench::run(&ctx, args)?,
+    }
+    Ok(())
+}

@@ -1,0 +1,218 @@
+//! `pipeline.toml`: the scenes and every stage's parameters, read and checked once.
+//!
+//! Two steps (as ripgrep's low-level and high-level arguments): serde reads the raw file,
+//! rejecting unknown keys and wrong types with the line they are on; [`Config::validate`]
+//! then checks ranges and consistency, naming the key.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use mesher::MeshParams;
+use render::{Camera, RenderParams, Stage};
+use serde::{Deserialize, Serialize};
+use sim::{Geometry, Numerics, Physics, SceneSpec};
+
+/// The whole config file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// The scene run when `--scene` is not given.
+    pub default_scene: String,
+    /// Surface reconstruction (the mesh stage).
+    #[serde(default)]
+    pub mesh: MeshParams,
+    /// Image and material settings (the render stage).
+    #[serde(default)]
+    pub render: RenderParams,
+    pub scenes: BTreeMap<String, SceneConfig>,
+    /// Where the file was read from (for messages).
+    #[serde(skip)]
+    pub path: PathBuf,
+}
+
+/// One scene: what to simulate, for how long, and how to film it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneConfig {
+    /// Simulated time at which the run ends (s).
+    pub end_time: f64,
+    /// Output frames per simulated second (1/s), independent of the time step.
+    pub frame_rate: f64,
+    pub geometry: Geometry,
+    #[serde(default)]
+    pub physics: Physics,
+    pub numerics: Numerics,
+    /// The set around the water in the render stage.
+    #[serde(default)]
+    pub stage: Stage,
+    /// Named cameras; each renders its own PNG sequence.
+    pub cameras: BTreeMap<String, Camera>,
+}
+
+impl SceneConfig {
+    /// What the simulation needs.
+    pub fn spec(&self) -> SceneSpec {
+        SceneSpec { geometry: self.geometry.clone(), physics: self.physics.clone(), numerics: self.numerics.clone() }
+    }
+
+    /// Number of frames from t = 0 to `until` (s) inclusive.
+    pub fn frame_count(&self, until: f64) -> usize {
+        (until.min(self.end_time) * self.frame_rate + 1e-9).floor() as usize + 1
+    }
+
+    /// Simulated time of frame `k` (s).
+    pub fn frame_time(&self, k: usize) -> f64 {
+        k as f64 / self.frame_rate
+    }
+
+    /// The stage placed around the scene's tank.
+    pub fn stage_for_render(&self) -> Stage {
+        let mut s = self.stage.clone();
+        let (lo, hi) = self.geometry.tank();
+        s.tank = (lo.as_vec3().to_array(), hi.as_vec3().to_array());
+        s
+    }
+}
+
+impl Config {
+    /// Reads and checks `path`.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read the config file {} (pass another with --config FILE)", path.display()))?;
+        Self::parse(&text, path)
+    }
+
+    pub fn parse(text: &str, path: &Path) -> Result<Self> {
+        let mut cfg: Config = toml::from_str(text).map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim_end()))?;
+        cfg.path = path.to_path_buf();
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// The scene called `name`, or the default one.
+    pub fn scene(&self, name: Option<&str>) -> Result<(&str, &SceneConfig)> {
+        let name = name.unwrap_or(&self.default_scene);
+        match self.scenes.get_key_value(name) {
+            Some((k, s)) => Ok((k.as_str(), s)),
+            None => bail!(
+                "{}: no scene `{name}`; the scenes are: {}",
+                self.path.display(),
+                self.scenes.keys().cloned().collect::<Vec<_>>().join(", ")
+            ),
+        }
+    }
+
+    /// Range and consistency checks, each naming its key.
+    pub fn validate(&self) -> Result<()> {
+        let file = self.path.display();
+        let mut errors = Vec::new();
+        let mut need = |ok: bool, key: String, what: &str| {
+            if !ok {
+                errors.push(format!("{key}: {what}"));
+            }
+        };
+        need(self.scenes.contains_key(&self.default_scene), "default_scene".into(), "must name a scene of [scenes]");
+        let m = &self.mesh;
+        need(m.grid_spacing > 0.0, "mesh.grid_spacing".into(), "must be > 0 (units of l0)");
+        need(m.kernel_radius > m.grid_spacing, "mesh.kernel_radius".into(), "must exceed mesh.grid_spacing (units of l0)");
+        need(m.iso > 0.0 && m.iso < 1.0, "mesh.iso".into(), "must lie in (0, 1)");
+        let r = &self.render;
+        need(r.width >= 1 && r.height >= 1, "render.width/height".into(), "must be >= 1 px");
+        need(r.spp >= 1, "render.spp".into(), "must be >= 1");
+        need(r.max_depth >= 1, "render.max_depth".into(), "must be >= 1");
+        need(r.ior >= 1.0, "render.ior".into(), "must be >= 1");
+        need(r.absorption.iter().all(|&a| a >= 0.0), "render.absorption".into(), "must be >= 0 (1/m)");
+        need(r.exposure > 0.0, "render.exposure".into(), "must be > 0");
+        for (name, s) in &self.scenes {
+            let k = |key: &str| format!("scenes.{name}.{key}");
+            let n = &s.numerics;
+            need(s.end_time >= 0.0, k("end_time"), "must be >= 0 (s)");
+            need(s.frame_rate > 0.0, k("frame_rate"), "must be > 0 (1/s)");
+            need(n.l0 > 0.0, k("numerics.l0"), "must be > 0 (m)");
+            need(n.re_over_l0 > 1.0, k("numerics.re_over_l0"), "must be > 1 (re > l0)");
+            need(n.dt > 0.0, k("numerics.dt"), "must be > 0 (s)");
+            need(s.frame_rate * n.dt <= 1.0, k("frame_rate"), "must not exceed 1/numerics.dt: at most one frame per step");
+            need(n.beta > 0.0 && n.beta < 1.0, k("numerics.beta"), "must lie in (0, 1)");
+            need(n.collision_distance >= 0.0 && n.collision_distance < 1.0, k("numerics.collision_distance"), "must lie in [0, 1) (units of l0)");
+            need(n.wall_collision_distance >= 0.0 && n.wall_collision_distance < 1.0, k("numerics.wall_collision_distance"), "must lie in [0, 1) (units of l0)");
+            need((0.0..=1.0).contains(&n.restitution), k("numerics.restitution"), "must lie in [0, 1]");
+            need(n.max_speed > 0.0, k("numerics.max_speed"), "must be > 0 (m/s)");
+            need(n.ppe.gamma > 0.0 && n.ppe.gamma <= 1.0, k("numerics.ppe.gamma"), "must lie in (0, 1]");
+            need(n.ppe.tolerance > 0.0 && n.ppe.tolerance < 1.0, k("numerics.ppe.tolerance"), "must lie in (0, 1)");
+            need(n.ppe.max_iterations >= 1, k("numerics.ppe.max_iterations"), "must be >= 1");
+            need(n.ppe.compressibility >= 0.0, k("numerics.ppe.compressibility"), "must be >= 0 (1/Pa)");
+            need(s.physics.density > 0.0, k("physics.density"), "must be > 0 (kg/m^3)");
+            need(s.physics.viscosity >= 0.0, k("physics.viscosity"), "must be >= 0 (m^2/s)");
+            need(s.stage.checker_size > 0.0, k("stage.checker_size"), "must be > 0 (m)");
+            need(s.stage.backdrop_distance >= 0.0, k("stage.backdrop_distance"), "must be >= 0 (m)");
+            need(!s.cameras.is_empty(), k("cameras"), "needs at least one camera, e.g. [scenes.NAME.cameras.side]");
+            let Geometry::DamBreak(d) = &s.geometry;
+            for (key, v) in [
+                ("column_width", d.column_width),
+                ("column_height", d.column_height),
+                ("tank_length", d.tank_length),
+                ("tank_depth", d.tank_depth),
+                ("tank_height", d.tank_height),
+            ] {
+                need(v >= n.l0, k(&format!("geometry.{key}")), "must be at least numerics.l0 (m)");
+            }
+            need(d.column_width <= d.tank_length, k("geometry.column_width"), "must not exceed geometry.tank_length");
+            for (cam, c) in &s.cameras {
+                need(c.fov_deg > 0.0 && c.fov_deg < 180.0, k(&format!("cameras.{cam}.fov_deg")), "must lie in (0, 180) degrees");
+                need(c.position != c.target, k(&format!("cameras.{cam}.target")), "must differ from the position");
+            }
+        }
+        if !errors.is_empty() {
+            bail!("{file}: invalid config:\n  {}", errors.join("\n  "));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shipped() -> String {
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml")).unwrap()
+    }
+
+    #[test]
+    fn shipped_config_is_valid() {
+        let cfg = Config::parse(&shipped(), Path::new("pipeline.toml")).unwrap();
+        let (name, _) = cfg.scene(None).unwrap();
+        assert_eq!(name, cfg.default_scene);
+    }
+
+    #[test]
+    fn unknown_key_is_rejected_with_its_name_and_line() {
+        let text = shipped().replace("frame_rate = 50.0", "frame_rate = 50.0\nframe_rat = 3");
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("frame_rat") && e.contains("p.toml") && e.contains("line"), "{e}");
+    }
+
+    #[test]
+    fn out_of_range_values_name_their_key() {
+        let text = shipped().replace("beta = 0.97", "beta = 1.5").replace("dt = 1.0e-3", "dt = -1.0");
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("scenes.dam_break.numerics.beta"), "{e}");
+        assert!(e.contains("scenes.dam_break.numerics.dt"), "{e}");
+    }
+
+    #[test]
+    fn unknown_scene_lists_the_scenes() {
+        let cfg = Config::parse(&shipped(), Path::new("pipeline.toml")).unwrap();
+        let e = cfg.scene(Some("nope")).unwrap_err().to_string();
+        assert!(e.contains("nope") && e.contains("dam_break"), "{e}");
+    }
+
+    #[test]
+    fn frame_clock_is_independent_of_dt() {
+        let cfg = Config::parse(&shipped(), Path::new("pipeline.toml")).unwrap();
+        let s = &cfg.scenes["dam_break"];
+        assert_eq!(s.frame_count(0.0), 1);
+        assert_eq!(s.frame_count(s.end_time), (s.end_time * s.frame_rate).floor() as usize + 1);
+        assert!((s.frame_time(5) - 5.0 / s.frame_rate).abs() < 1e-15);
+    }
+}

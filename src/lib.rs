@@ -1,0 +1,18 @@
+//! # pipeline: the bursting-bubble film, from particles to PNG
+//!
+//! The thin orchestrating crate over the three stage crates: [`sim`] (MPS simulation to
+//! HDF5 frames), [`mesher`] (marching-cubes water surface to PLY) and [`render`] (Embree
+//! ray tracing to PNG). It owns the command line ([`cli`]), the config file ([`config`]),
+//! the cache of every stage's outputs and their hashes ([`cache`]), and progress
+//! ([`progress`]). The stage crates read and write only the files they are handed.
+
+pub mod bench;
+pub mod cache;
+pub mod cli;
+pub mod config;
+pub mod mesh_stage;
+pub mod progress;
+pub mod render_stage;
+pub mod sim_stage;
+pub mod stages;
+pub mod xdmf;

@@ -1,0 +1,86 @@
+//! The mesh stage: the water surface of each cached frame, to PLY.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use glam::Vec3;
+use mesher::{ply, Mesh};
+use sim::Kind;
+
+use crate::cache::lookup;
+use crate::stages::{summary, Ctx, FrameRange};
+
+/// Particle kinds that make up the water surface: interior, free-surface and film water.
+/// Air and wall particles are left out.
+pub fn is_surface_kind(code: u8) -> bool {
+    code == Kind::Water as u8 || code == Kind::Surface as u8 || code == Kind::Film as u8
+}
+
+/// Whether the mesh of frame `k` is written under the current config.
+pub fn up_to_date(ctx: &Ctx, k: usize) -> bool {
+    let path = ctx.layout.mesh(k);
+    path.exists()
+        && ply::read_comments(&path).ok().and_then(|c| lookup(&c, "input_hash").map(|h| h == ctx.hashes.mesh(k))).unwrap_or(false)
+}
+
+/// Reads frame `k` and reconstructs its water surface.
+pub fn mesh_frame(ctx: &Ctx, k: usize) -> Result<(Mesh, f64, usize)> {
+    let path = ctx.layout.frame(k);
+    let f = sim::frame::read(&path).with_context(|| format!("run `{}` to regenerate the frames", ctx.command("sim")))?;
+    if f.meta.config_hash != ctx.hashes.sim {
+        bail!("{} was simulated with other settings than the config's: run `{}`", path.display(), ctx.command("sim"));
+    }
+    let points: Vec<Vec3> = f
+        .position
+        .iter()
+        .zip(&f.kind)
+        .filter(|(_, &k)| is_surface_kind(k))
+        .map(|(p, _)| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32))
+        .collect();
+    let n = points.len();
+    Ok((mesher::reconstruct(&points, f.meta.l0, &ctx.cfg.mesh), f.meta.time, n))
+}
+
+/// Meshes the frames in `range` (all written frames by default). With `skip_current`,
+/// frames whose mesh is up to date are left alone.
+pub fn run(ctx: &Ctx, range: Option<&FrameRange>, skip_current: bool) -> Result<String> {
+    let frames = ctx.select(range, ctx.frames_available()?)?;
+    let dir = ctx.layout.meshes_dir();
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create the output folder {}", dir.display()))?;
+    let bar = ctx.rep.bar("mesh", frames.len() as u64, "frames");
+    let t0 = Instant::now();
+    let (mut done, mut skipped, mut triangles) = (0usize, 0usize, 0usize);
+    for k in frames {
+        if skip_current && up_to_date(ctx, k) {
+            skipped += 1;
+            bar.inc(1);
+            continue;
+        }
+        let (mesh, time, n) = mesh_frame(ctx, k)?;
+        write_mesh(ctx, &ctx.layout.mesh(k), &mesh, k, time)?;
+        triangles += mesh.triangles.len();
+        done += 1;
+        bar.set_message(format!("{} triangles from {n} particles", mesh.triangles.len()));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    let mean = if done > 0 { triangles / done } else { 0 };
+    Ok(summary("mesh", done, "frames", skipped, wall, &format!("; {mean} triangles per frame on average")))
+}
+
+fn write_mesh(ctx: &Ctx, path: &Path, mesh: &Mesh, k: usize, time: f64) -> Result<()> {
+    ply::write(
+        path,
+        mesh,
+        &[
+            ("input_hash", ctx.hashes.mesh(k)),
+            ("frame", k.to_string()),
+            ("time", format!("{time}")),
+            ("scene", ctx.name.to_string()),
+            ("units", "m".into()),
+        ],
+    )?;
+    Ok(())
+}

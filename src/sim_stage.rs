@@ -1,0 +1,116 @@
+//! The simulation stage: steps the scene and writes a frame at every output time.
+
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use sim::frame::{self, FrameMeta};
+use sim::Simulation;
+
+use crate::cache::{write_atomic, FrameRecord, SimManifest, VERSION};
+use crate::stages::{summary, Ctx};
+use crate::xdmf;
+
+/// Whether frames 0..=end are written under the current config.
+pub fn up_to_date(ctx: &Ctx) -> Result<bool> {
+    let Some(m) = SimManifest::read(&ctx.layout.sim_manifest())? else { return Ok(false) };
+    let want = ctx.scene.frame_count(ctx.scene.end_time);
+    Ok(m.sim_hash == ctx.hashes.sim && m.complete && m.frames.len() == want && (0..want).all(|k| ctx.layout.frame(k).exists()))
+}
+
+/// The datasets every frame of this solver holds.
+const DATASETS: [&str; 5] = ["position", "velocity", "pressure", "kind", "id"];
+
+/// Runs the simulation from t = 0 to `until` (s; default the scene's end time). On a
+/// blow-up the run stops with the diagnosis and every frame written before is kept.
+pub fn run(ctx: &Ctx, until: Option<f64>) -> Result<String> {
+    let scene = ctx.scene;
+    let until = until.unwrap_or(scene.end_time).min(scene.end_time);
+    let n_frames = scene.frame_count(until);
+    let dir = ctx.layout.frames_dir();
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create the output folder {}", dir.display()))?;
+    let t0 = Instant::now();
+    let mut sim = Simulation::new(scene.spec())?;
+    let counts = sim.particles.count_by_frame_code();
+    let ppe = &scene.numerics.ppe;
+    ctx.rep.line(
+        None,
+        &format!(
+            "    sim: scene `{}` ({}), {} particles: water {}, wall {} (with dummy layers); active: \
+             viscosity + gravity (explicit), collisions, water PPE ({:?} source, PCG to {:.0e}); \
+             l0 = {} m, dt = {} s, {} frames to t = {} s",
+            ctx.name,
+            scene.geometry.kind_name(),
+            sim.particles.len(),
+            counts[0] + counts[1],
+            counts[4],
+            ppe.source,
+            ppe.tolerance,
+            scene.numerics.l0,
+            scene.numerics.dt,
+            n_frames,
+            until
+        ),
+    );
+    let mut manifest = SimManifest { sim_hash: ctx.hashes.sim.clone(), version: VERSION.into(), frames: vec![], complete: false };
+    manifest.write(&ctx.layout.sim_manifest())?;
+    let bar = ctx.rep.bar("sim", n_frames as u64, "frames");
+    let complete_at = scene.frame_count(scene.end_time);
+    for k in 0..n_frames {
+        if let Err(e) = sim.advance_to(scene.frame_time(k)) {
+            bar.abandon();
+            return Err(e).with_context(|| {
+                format!("the simulation stopped; frames 0..{k} are kept in {} and are valid", dir.display())
+            });
+        }
+        let meta = FrameMeta {
+            time: sim.time,
+            step: sim.step,
+            l0: scene.numerics.l0,
+            scene: ctx.name.to_string(),
+            config_hash: ctx.hashes.sim.clone(),
+            version: VERSION.into(),
+        };
+        frame::write(&ctx.layout.frame(k), &sim.particles, &meta)?;
+        manifest.frames.push(FrameRecord {
+            time: sim.time,
+            step: sim.step,
+            particles: sim.particles.len(),
+            datasets: DATASETS.iter().map(|s| s.to_string()).collect(),
+        });
+        manifest.complete = manifest.frames.len() == complete_at;
+        manifest.write(&ctx.layout.sim_manifest())?;
+        write_atomic(&ctx.layout.xdmf(), xdmf::series(&manifest.frames).as_bytes())?;
+        let wall = t0.elapsed().as_secs_f64();
+        bar.set_message(format!(
+            "t = {:.4} s, {:.1} steps/s, PPE {} it",
+            sim.time,
+            sim.step as f64 / wall.max(1e-9),
+            sim.last_solve.iterations
+        ));
+        bar.inc(1);
+        ctx.rep.detail(
+            Some(&bar),
+            &format!(
+                "    sim: frame {k} t = {:.5} s step {} PPE {} it residual {:.1e}",
+                sim.time, sim.step, sim.last_solve.iterations, sim.last_solve.residual
+            ),
+        );
+    }
+    bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    let tm = sim.timings;
+    Ok(summary("sim", n_frames, "frames",
+        0,
+        wall,
+        &format!(
+            "; {} steps, {:.4} s/step (neighbours {:.0}%, PPE assembly {:.0}%, PPE solve {:.0}%, mean {:.1} PCG it), {} particles",
+            sim.step,
+            tm.total() / sim.step.max(1) as f64,
+            100.0 * tm.neighbours / tm.total().max(1e-12),
+            100.0 * tm.ppe_assembly / tm.total().max(1e-12),
+            100.0 * tm.ppe_solve / tm.total().max(1e-12),
+            sim.total_iterations as f64 / sim.step.max(1) as f64,
+            sim.particles.len()
+        ),
+    ))
+}

@@ -1,0 +1,47 @@
+//! The XDMF sidecar that makes ParaView open the HDF5 frames as one time series of points
+//! (<https://www.xdmf.org/index.php/XDMF_Model_and_Format>).
+
+use std::fmt::Write;
+
+use crate::cache::FrameRecord;
+
+/// XDMF 3 text for frames `frame_NNNNNN.h5` in the same folder.
+pub fn series(frames: &[FrameRecord]) -> String {
+    let mut s = String::from(
+        "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n <Domain>\n  \
+         <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n",
+    );
+    for (k, f) in frames.iter().enumerate() {
+        let n = f.particles;
+        let file = format!("frame_{k:06}.h5");
+        let item = |dims: &str, ty: &str, prec: u32, name: &str| {
+            format!("<DataItem Dimensions=\"{dims}\" NumberType=\"{ty}\" Precision=\"{prec}\" Format=\"HDF\">{file}:/{name}</DataItem>")
+        };
+        let _ = write!(
+            s,
+            "   <Grid Name=\"frame_{k:06}\" GridType=\"Uniform\">\n    <Time Value=\"{}\"/>\n    \
+             <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\" NodesPerElement=\"1\"/>\n    \
+             <Geometry GeometryType=\"XYZ\">{}</Geometry>\n",
+            f.time,
+            item(&format!("{n} 3"), "Float", 8, "position")
+        );
+        for name in &f.datasets {
+            let (dims, ty, prec, kind) = match name.as_str() {
+                "position" => continue,
+                "velocity" => (format!("{n} 3"), "Float", 8, "Vector"),
+                "pressure" => (n.to_string(), "Float", 8, "Scalar"),
+                "kind" => (n.to_string(), "UChar", 1, "Scalar"),
+                "id" => (n.to_string(), "UInt", 4, "Scalar"),
+                _ => continue,
+            };
+            let _ = writeln!(
+                s,
+                "    <Attribute Name=\"{name}\" AttributeType=\"{kind}\" Center=\"Node\">{}</Attribute>",
+                item(&dims, ty, prec, name)
+            );
+        }
+        s += "   </Grid>\n";
+    }
+    s += "  </Grid>\n </Domain>\n</Xdmf>\n";
+    s
+}

@@ -1,0 +1,233 @@
+//! End-to-end tests: the real `pipeline` binary on a tiny dam break in a temporary folder.
+//!
+//! They guard the foundation's promises: `all` writes frames, meshes and PNGs that show the
+//! column collapsing; a second `all` does no work; a render setting reruns only render;
+//! `render` alone re-renders from the cache; a missing mesh names `pipeline mesh`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::SystemTime;
+
+/// A dam break small enough to run in about a second: a 4 x 8 x 3 particle column.
+const TINY: &str = r#"
+default_scene = "tiny"
+[mesh]
+grid_spacing = 0.5
+kernel_radius = 2.0
+[render]
+width = 64
+height = 48
+spp = 2
+[scenes.tiny]
+end_time = 0.15
+frame_rate = 40.0
+[scenes.tiny.geometry]
+kind = "dam_break"
+column_width = 0.04
+column_height = 0.08
+tank_length = 0.16
+tank_depth = 0.03
+tank_height = 0.1
+[scenes.tiny.numerics]
+l0 = 0.01
+dt = 1.5e-3
+[scenes.tiny.stage]
+checker_size = 0.02
+[scenes.tiny.cameras.side]
+position = [0.08, -0.5, 0.05]
+target = [0.08, 0.015, 0.05]
+fov_deg = 30.0
+[scenes.tiny.cameras.oblique]
+position = [0.19, -0.11, 0.11]
+target = [0.06, 0.015, 0.02]
+"#;
+
+const FRAMES: usize = 7; // t = 0, 0.025, ..., 0.15 s
+const WATER: usize = 4 * 8 * 3;
+const WALL: usize = (16 + 8) * (3 + 8) * (10 + 4) - 16 * 3 * 10;
+
+struct Run {
+    dir: tempfile::TempDir,
+}
+
+impl Run {
+    fn new(config: &str) -> Self {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("pipeline.toml"), config).unwrap();
+        Self { dir }
+    }
+
+    fn out(&self) -> PathBuf {
+        self.dir.path().join("out").join("tiny")
+    }
+
+    fn pipeline(&self, args: &[&str]) -> Output {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_pipeline"));
+        cmd.current_dir(self.dir.path()).args(args).arg("-q");
+        cmd.output().unwrap()
+    }
+
+    fn ok(&self, args: &[&str]) -> String {
+        let o = self.pipeline(args);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(o.status.success(), "pipeline {args:?} failed:\n{err}");
+        err
+    }
+
+    /// Modification times of every file under the scene's folder, by path.
+    fn mtimes(&self, sub: &str) -> Vec<(PathBuf, SystemTime)> {
+        let mut v = Vec::new();
+        walk(&self.out().join(sub), &mut v);
+        v.sort();
+        v
+    }
+}
+
+fn walk(dir: &Path, v: &mut Vec<(PathBuf, SystemTime)>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            walk(&p, v);
+        } else {
+            v.push((p.clone(), std::fs::metadata(&p).unwrap().modified().unwrap()));
+        }
+    }
+}
+
+fn grey(path: &Path) -> Vec<f64> {
+    let img = image::open(path).unwrap().to_luma8();
+    img.pixels().map(|p| p.0[0] as f64).collect()
+}
+
+#[test]
+fn all_writes_frames_meshes_and_a_film_of_the_collapse() {
+    let run = Run::new(TINY);
+    run.ok(&["all"]);
+    let out = run.out();
+
+    // Frames: every output time, the expected kinds and counts, water kept in the tank.
+    for k in 0..FRAMES {
+        let f = sim::frame::read(&out.join(format!("frames/frame_{k:06}.h5"))).unwrap();
+        let water = f.kind.iter().filter(|&&c| c <= 2).count();
+        let wall = f.kind.iter().filter(|&&c| c == 4).count();
+        assert_eq!((water, wall), (WATER, WALL), "frame {k}");
+        assert!((f.meta.time - k as f64 / 40.0).abs() < 1.5e-3, "frame {k} at t = {}", f.meta.time);
+        for (p, &c) in f.position.iter().zip(&f.kind) {
+            if c <= 2 {
+                assert!(p[0] > -0.005 && p[0] < 0.165 && p[2] > -0.005 && p[1] > -0.005 && p[1] < 0.035, "water at {p:?}");
+            }
+        }
+    }
+    let first = sim::frame::read(&out.join("frames/frame_000000.h5")).unwrap();
+    let last = sim::frame::read(&out.join(format!("frames/frame_{:06}.h5", FRAMES - 1))).unwrap();
+    let front = |f: &sim::frame::Frame| f.position.iter().zip(&f.kind).filter(|(_, &c)| c <= 2).map(|(p, _)| p[0]).fold(0.0, f64::max);
+    assert!(front(&last) > front(&first) + 0.04, "the column did not collapse: front {} -> {}", front(&first), front(&last));
+    let xdmf = std::fs::read_to_string(out.join("frames/frames.xdmf")).unwrap();
+    assert!(xdmf.contains(&format!("frame_{:06}.h5:/position", FRAMES - 1)));
+
+    // Meshes: closed, and no farther from the tank than the kernel radius.
+    for k in 0..FRAMES {
+        let m = mesher::ply::read(&out.join(format!("meshes/frame_{k:06}.ply"))).unwrap().mesh;
+        assert!(m.triangles.len() > 50, "frame {k}: {} triangles", m.triangles.len());
+        assert_eq!(m.open_edges(), 0, "frame {k}: mesh not closed");
+        let (lo, hi) = m.bounds().unwrap();
+        assert!(lo.x > -0.025 && lo.z > -0.025 && hi.x < 0.185 && hi.y < 0.055, "frame {k}: bounds {lo} {hi}");
+        assert!(m.volume() > 0.0);
+    }
+
+    // PNGs: one per frame and camera, not uniform, and the film changes.
+    for cam in ["side", "oblique"] {
+        let px0 = grey(&out.join(format!("png/{cam}/frame_000000.png")));
+        let mean = px0.iter().sum::<f64>() / px0.len() as f64;
+        let var = px0.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / px0.len() as f64;
+        assert!(var.sqrt() > 10.0, "{cam}: frame 0 is nearly uniform");
+        let pxn = grey(&out.join(format!("png/{cam}/frame_{:06}.png", FRAMES - 1)));
+        let diff = px0.iter().zip(&pxn).map(|(a, b)| (a - b).abs()).sum::<f64>() / px0.len() as f64;
+        assert!(diff > 2.0, "{cam}: first and last frames look the same (mean diff {diff})");
+        for k in 0..FRAMES {
+            assert!(out.join(format!("png/{cam}/frame_{k:06}.png")).exists());
+        }
+    }
+}
+
+#[test]
+fn caching_skips_current_stages_and_names_the_missing_one() {
+    let run = Run::new(TINY);
+    run.ok(&["all"]);
+    let (frames, meshes, pngs) = (run.mtimes("frames"), run.mtimes("meshes"), run.mtimes("png"));
+
+    // A second `all` does no stage work.
+    let log = run.ok(&["all"]);
+    assert!(log.contains("up to date"), "{log}");
+    assert_eq!(run.mtimes("frames"), frames);
+    assert_eq!(run.mtimes("meshes"), meshes);
+    assert_eq!(run.mtimes("png"), pngs);
+
+    // A render setting reruns render alone.
+    let cfg = TINY.replace("spp = 2", "spp = 3");
+    std::fs::write(run.dir.path().join("pipeline.toml"), &cfg).unwrap();
+    run.ok(&["all"]);
+    assert_eq!(run.mtimes("frames"), frames);
+    assert_eq!(run.mtimes("meshes"), meshes);
+    let pngs2 = run.mtimes("png");
+    assert_eq!(pngs2.len(), pngs.len());
+    assert!(pngs2.iter().zip(&pngs).all(|(a, b)| a.1 != b.1), "every PNG is re-rendered");
+
+    // `render` alone re-renders from the cached meshes, simulating and meshing nothing.
+    run.ok(&["render"]);
+    assert_eq!(run.mtimes("frames"), frames);
+    assert_eq!(run.mtimes("meshes"), meshes);
+    assert!(run.mtimes("png").iter().zip(&pngs2).all(|(a, b)| a.1 != b.1));
+
+    // A missing mesh: `render` fails and names the command that makes it.
+    std::fs::remove_file(run.out().join("meshes/frame_000003.ply")).unwrap();
+    let o = run.pipeline(&["render"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("frame_000003.ply") && err.contains("pipeline mesh"), "{err}");
+
+    // A mesh setting makes the meshes stale for `render`, which says so.
+    run.ok(&["mesh", "--frames", "3"]);
+    std::fs::write(run.dir.path().join("pipeline.toml"), cfg.replace("kernel_radius = 2.0", "kernel_radius = 2.5")).unwrap();
+    let o = run.pipeline(&["render", "--frames", "0..2"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("pipeline mesh"));
+}
+
+#[test]
+fn until_zero_writes_just_the_initial_frame_and_mesh_needs_frames() {
+    let run = Run::new(TINY);
+    let o = run.pipeline(&["mesh"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("pipeline sim"));
+    run.ok(&["sim", "--until", "0"]);
+    let n = std::fs::read_dir(run.out().join("frames")).unwrap().filter(|e| {
+        e.as_ref().unwrap().path().extension().is_some_and(|x| x == "h5")
+    }).count();
+    assert_eq!(n, 1);
+    // Frames beyond those written are refused, naming the command.
+    let o = run.pipeline(&["mesh", "--frames", "0..3"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("pipeline sim"));
+    run.ok(&["mesh", "--frames", "0"]);
+    assert!(run.out().join("meshes/frame_000000.ply").exists());
+}
+
+#[test]
+fn bench_json_reports_the_stage_figures() {
+    let run = Run::new(TINY);
+    for (stage, keys) in [
+        ("sim", &["particles", "s_per_step", "ppe_solve_s_per_step"][..]),
+        ("mesh", &["particles", "triangles", "s_per_frame"][..]),
+        ("render", &["triangles", "width", "height", "spp", "s_per_frame", "mrays_per_s"][..]),
+    ] {
+        let o = run.pipeline(&["bench", stage, "--json", "--steps", "3", "--repeat", "1"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["stage"], stage);
+        assert_eq!(v["scene"], "tiny");
+        for k in keys {
+            assert!(v[k].as_f64().is_some_and(|x| x > 0.0), "{stage}: {k} = {}", v[k]);
+        }
+    }
+}
