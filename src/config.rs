@@ -11,6 +11,7 @@ use anyhow::{bail, Context, Result};
 use mesher::MeshParams;
 use render::{Camera, RenderParams, Stage};
 use serde::{Deserialize, Serialize};
+use sim::params::{Air, Film, SurfaceTension};
 use sim::{Geometry, Numerics, Physics, SceneSpec};
 
 /// The whole config file.
@@ -43,6 +44,15 @@ pub struct SceneConfig {
     #[serde(default)]
     pub physics: Physics,
     pub numerics: Numerics,
+    /// Surface tension on free-surface water; none without this table.
+    #[serde(default)]
+    pub surface_tension: Option<SurfaceTension>,
+    /// Compressible air in the bubble; no air solve without this table.
+    #[serde(default)]
+    pub air: Option<Air>,
+    /// Film springs and rules; no springs without this table.
+    #[serde(default)]
+    pub film: Option<Film>,
     /// The set around the water in the render stage.
     #[serde(default)]
     pub stage: Stage,
@@ -53,7 +63,14 @@ pub struct SceneConfig {
 impl SceneConfig {
     /// What the simulation needs.
     pub fn spec(&self) -> SceneSpec {
-        SceneSpec { geometry: self.geometry.clone(), physics: self.physics.clone(), numerics: self.numerics.clone() }
+        SceneSpec {
+            geometry: self.geometry.clone(),
+            physics: self.physics.clone(),
+            numerics: self.numerics.clone(),
+            surface_tension: self.surface_tension.clone(),
+            air: self.air.clone(),
+            film: self.film.clone(),
+        }
     }
 
     /// Number of frames from t = 0 to `until` (s) inclusive.
@@ -147,17 +164,43 @@ impl Config {
             need(s.stage.checker_size > 0.0, k("stage.checker_size"), "must be > 0 (m)");
             need(s.stage.backdrop_distance >= 0.0, k("stage.backdrop_distance"), "must be >= 0 (m)");
             need(!s.cameras.is_empty(), k("cameras"), "needs at least one camera, e.g. [scenes.NAME.cameras.side]");
-            let Geometry::DamBreak(d) = &s.geometry;
-            for (key, v) in [
-                ("column_width", d.column_width),
-                ("column_height", d.column_height),
-                ("tank_length", d.tank_length),
-                ("tank_depth", d.tank_depth),
-                ("tank_height", d.tank_height),
-            ] {
+            let lengths: Vec<(&str, f64)> = match &s.geometry {
+                Geometry::DamBreak(d) => {
+                    need(d.column_width <= d.tank_length, k("geometry.column_width"), "must not exceed geometry.tank_length");
+                    vec![
+                        ("column_width", d.column_width),
+                        ("column_height", d.column_height),
+                        ("tank_length", d.tank_length),
+                        ("tank_depth", d.tank_depth),
+                        ("tank_height", d.tank_height),
+                    ]
+                }
+                Geometry::Bubble(b) => {
+                    need(b.water_depth < b.tank_height, k("geometry.water_depth"), "must be below geometry.tank_height");
+                    need(2.0 * (b.radius + b.film_thickness) < b.tank_width, k("geometry.radius"), "the bubble and its film must fit in the tank");
+                    need(b.water_depth + b.radius + b.film_thickness < b.tank_height, k("geometry.radius"), "the dome must stay below the walls' top");
+                    need(s.air.is_some(), k("air"), "a bubble needs its air: add [scenes.NAME.air]");
+                    vec![("tank_width", b.tank_width), ("tank_height", b.tank_height), ("water_depth", b.water_depth), ("radius", b.radius), ("film_thickness", b.film_thickness)]
+                }
+            };
+            for (key, v) in lengths {
                 need(v >= n.l0, k(&format!("geometry.{key}")), "must be at least numerics.l0 (m)");
             }
-            need(d.column_width <= d.tank_length, k("geometry.column_width"), "must not exceed geometry.tank_length");
+            if let Some(st) = &s.surface_tension {
+                need(st.sigma >= 0.0, k("surface_tension.sigma"), "must be >= 0 (N/m)");
+                need(st.curvature_radius >= 1.0 && st.curvature_radius <= n.re_over_l0, k("surface_tension.curvature_radius"), "must lie in [1, numerics.re_over_l0] (units of l0)");
+            }
+            if let Some(a) = &s.air {
+                need(a.density > 0.0, k("air.density"), "must be > 0 (kg/m^3)");
+                need(a.speed_of_sound > 0.0, k("air.speed_of_sound"), "must be > 0 (m/s)");
+                need(a.viscosity >= 0.0, k("air.viscosity"), "must be >= 0 (m^2/s)");
+            }
+            if let Some(f) = &s.film {
+                need(f.break_strain > 0.0, k("film.break_strain"), "must be > 0");
+                need(f.bond_radius > 0.0 && f.bond_radius <= 1.0, k("film.bond_radius"), "must lie in (0, 1] (fraction of re)");
+                need(f.air_distance > 0.0 && f.air_distance <= n.re_over_l0, k("film.air_distance"), "must lie in (0, numerics.re_over_l0] (units of l0)");
+                need(matches!(s.geometry, Geometry::Bubble(_)), k("film"), "a film needs a bubble geometry (R of eq. 4)");
+            }
             for (cam, c) in &s.cameras {
                 need(c.fov_deg > 0.0 && c.fov_deg < 180.0, k(&format!("cameras.{cam}.fov_deg")), "must lie in (0, 180) degrees");
                 need(c.position != c.target, k(&format!("cameras.{cam}.target")), "must differ from the position");

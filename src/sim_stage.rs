@@ -35,20 +35,23 @@ pub fn run(ctx: &Ctx, until: Option<f64>) -> Result<String> {
     ctx.rep.line(
         None,
         &format!(
-            "    sim: scene `{}` ({}), {} particles: water {}, wall {} (with dummy layers); active: \
-             viscosity + gravity (explicit), collisions, water PPE ({:?} source, PCG to {:.0e}); \
-             l0 = {} m, dt = {} s, {} frames to t = {} s",
+            "    sim: scene `{}` ({}), {} particles: water {}, film {}, air {}, wall {} (with dummy layers), {} bonds; \
+             l0 = {} m, dt = {} s, {} frames to t = {} s\n    sim: active: {} ({:?} PPE source, PCG to {:.0e})",
             ctx.name,
             scene.geometry.kind_name(),
             sim.particles.len(),
             counts[0] + counts[1],
+            counts[2],
+            counts[3],
             counts[4],
-            ppe.source,
-            ppe.tolerance,
+            sim.bonds.count(),
             scene.numerics.l0,
             scene.numerics.dt,
             n_frames,
-            until
+            until,
+            sim.active_parts().join(", "),
+            ppe.source,
+            ppe.tolerance,
         ),
     );
     let mut manifest = SimManifest { sim_hash: ctx.hashes.sim.clone(), version: VERSION.into(), frames: vec![], complete: false };
@@ -58,6 +61,7 @@ pub fn run(ctx: &Ctx, until: Option<f64>) -> Result<String> {
     for k in 0..n_frames {
         if let Err(e) = sim.advance_to(scene.frame_time(k)) {
             bar.abandon();
+            write_events(ctx, &sim)?;
             return Err(e).with_context(|| {
                 format!("the simulation stopped; frames 0..{k} are kept in {} and are valid", dir.display())
             });
@@ -97,6 +101,9 @@ pub fn run(ctx: &Ctx, until: Option<f64>) -> Result<String> {
         );
     }
     bar.finish_and_clear();
+    if let Some(text) = write_events(ctx, &sim)? {
+        ctx.rep.line(None, &text);
+    }
     let wall = t0.elapsed().as_secs_f64();
     let tm = sim.timings;
     Ok(summary("sim", n_frames, "frames",
@@ -113,4 +120,35 @@ pub fn run(ctx: &Ctx, until: Option<f64>) -> Result<String> {
             sim.particles.len()
         ),
     ))
+}
+
+/// The video's event times (s), MODEL.md section 8.
+const VIDEO: [(&str, f64); 4] = [("hole_opened", 0.002), ("hole_at_water_line", 0.006), ("film_gone", 0.010), ("surface_rise", 0.041)];
+
+/// Writes `OUT/<scene>/events.json` for a scene with a bubble; returns a printable table.
+fn write_events(ctx: &Ctx, sim: &Simulation) -> Result<Option<String>> {
+    if ctx.scene.geometry.bubble().is_none() {
+        return Ok(None);
+    }
+    let e = &sim.events;
+    let ours = [e.hole_opened, e.hole_at_water_line, e.film_gone, e.highest_surface_time];
+    let json = serde_json::json!({
+        "scene": ctx.name,
+        "simulated_until_s": sim.time,
+        "events_s": e,
+        "counters": sim.counters,
+        "video_s": VIDEO.iter().map(|(k, v)| (k.to_string(), *v)).collect::<std::collections::BTreeMap<_, _>>(),
+    });
+    let path = ctx.layout.root.join("events.json");
+    write_atomic(&path, serde_json::to_string_pretty(&json)?.as_bytes())?;
+    let ms = |v: Option<f64>| v.map_or("-".to_string(), |t| format!("{:.1} ms", t * 1e3));
+    let mut text = format!("    sim: events ({}), simulation against video:", path.display());
+    text += &format!("\n         first bond broken     {:>9}", ms(e.first_bond_broken));
+    for ((name, video), t) in VIDEO.iter().zip(ours) {
+        text += &format!("\n         {name:<21} {:>9}   video {:.1} ms", ms(t), video * 1e3);
+    }
+    if let Some(h) = e.highest_surface {
+        text += &format!("\n         highest water surface {:.2} mm", h * 1e3);
+    }
+    Ok(Some(text))
 }

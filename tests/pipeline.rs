@@ -44,7 +44,7 @@ target = [0.06, 0.015, 0.02]
 
 const FRAMES: usize = 7; // t = 0, 0.025, ..., 0.15 s
 const WATER: usize = 4 * 8 * 3;
-const WALL: usize = (16 + 8) * (3 + 8) * (10 + 4) - 16 * 3 * 10;
+const WALL: usize = (16 + 6) * (3 + 6) * (10 + 3) - 16 * 3 * 10;
 
 struct Run {
     dir: tempfile::TempDir,

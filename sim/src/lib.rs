@@ -22,6 +22,9 @@
 //! Every parallel loop writes one output per particle and every reduction is summed in
 //! fixed chunks, so results are the same, bit for bit, at any thread count.
 
+pub mod air;
+pub mod events;
+pub mod film;
 pub mod frame;
 pub mod grid;
 pub mod kernel;
@@ -31,6 +34,7 @@ pub mod particles;
 pub mod ppe;
 pub mod scene;
 pub mod solver;
+pub mod surface_tension;
 
 pub use params::{Numerics, Physics, Ppe, PpeSource};
 pub use particles::{Kind, Particles};

@@ -23,22 +23,32 @@ pub struct Operators {
 }
 
 impl Operators {
-    /// Eq. (8): `n_i = sum_{j != i} w(|r_j - r_i|)`.
-    pub fn number_density(&self, nb: &Neighbours) -> Vec<f64> {
+    /// Eq. (8): `n_i = sum_{j != i} w(|r_j - r_i|)`, over the neighbours `j` for which
+    /// `counts(kind_i, kind_j)` holds.
+    pub fn number_density(&self, nb: &Neighbours, kind: &[Kind], counts: impl Fn(Kind, Kind) -> bool + Sync) -> Vec<f64> {
         (0..nb.start.len() - 1)
             .into_par_iter()
-            .map(|i| nb.of(i).1.iter().map(|&r| weight(r, self.re)).sum())
+            .map(|i| {
+                let (idx, dist) = nb.of(i);
+                idx.iter()
+                    .zip(dist)
+                    .filter(|(&j, _)| counts(kind[i], kind[j as usize]))
+                    .map(|(_, &r)| weight(r, self.re))
+                    .sum()
+            })
             .collect()
     }
 
     /// Laplacian `lap u_i = 2d/(lambda n0) sum_j (u_j - u_i) w_ij` of a vector field, at
-    /// the particles where `active(kind)` holds (zero elsewhere).
+    /// the particles where `active(kind)` holds (zero elsewhere), over the neighbours for
+    /// which `counts(kind_i, kind_j)` holds.
     pub fn laplacian(
         &self,
         nb: &Neighbours,
         kind: &[Kind],
         u: &[DVec3],
         active: impl Fn(Kind) -> bool + Sync,
+        counts: impl Fn(Kind, Kind) -> bool + Sync,
     ) -> Vec<DVec3> {
         let c = 2.0 * self.dim as f64 / (self.lambda * self.n0);
         (0..u.len())
@@ -50,7 +60,9 @@ impl Operators {
                 let (idx, dist) = nb.of(i);
                 let mut s = DVec3::ZERO;
                 for (&j, &r) in idx.iter().zip(dist) {
-                    s += (u[j as usize] - u[i]) * weight(r, self.re);
+                    if counts(kind[i], kind[j as usize]) {
+                        s += (u[j as usize] - u[i]) * weight(r, self.re);
+                    }
                 }
                 s * c
             })
@@ -58,7 +70,8 @@ impl Operators {
     }
 
     /// Divergence `div u_i = d/n0 sum_j (u_j - u_i).(r_j - r_i)/|r_ij|^2 w_ij` at every
-    /// particle. Dummy wall layers are left out of the sum.
+    /// particle. Dummy wall layers and air are left out of the sum (this is the water's
+    /// divergence).
     pub fn divergence(&self, nb: &Neighbours, kind: &[Kind], r: &[DVec3], u: &[DVec3]) -> Vec<f64> {
         let c = self.dim as f64 / self.n0;
         (0..u.len())
@@ -68,7 +81,7 @@ impl Operators {
                 let mut s = 0.0;
                 for (&j, &d) in idx.iter().zip(dist) {
                     let j = j as usize;
-                    if kind[j] == Kind::Dummy || d == 0.0 {
+                    if matches!(kind[j], Kind::Dummy | Kind::Air) || d == 0.0 {
                         continue;
                     }
                     s += (u[j] - u[i]).dot(r[j] - r[i]) / (d * d) * weight(d, self.re);
@@ -81,7 +94,8 @@ impl Operators {
     /// Pressure gradient `grad P_i = d/n0 sum_j (P_j - P^_i)(r_j - r_i)/|r_ij|^2 w_ij` with
     /// `P^_i` the least pressure among `i` and its neighbours (the usual subtraction that
     /// keeps the force between particles repulsive), at the particles where `active(kind)`
-    /// holds. Dummy wall layers carry no pressure and are left out.
+    /// holds. Dummy wall layers carry no pressure and are left out, and so is air: this is
+    /// the water's gradient (the air's is in [`crate::air`]).
     pub fn pressure_gradient(
         &self,
         nb: &Neighbours,
@@ -98,14 +112,12 @@ impl Operators {
                     return DVec3::ZERO;
                 }
                 let (idx, dist) = nb.of(i);
-                let p_min = idx
-                    .iter()
-                    .filter(|&&j| kind[j as usize] != Kind::Dummy)
-                    .fold(p[i], |m, &j| m.min(p[j as usize]));
+                let skip = |j: usize| matches!(kind[j], Kind::Dummy | Kind::Air);
+                let p_min = idx.iter().filter(|&&j| !skip(j as usize)).fold(p[i], |m, &j| m.min(p[j as usize]));
                 let mut g = DVec3::ZERO;
                 for (&j, &d) in idx.iter().zip(dist) {
                     let j = j as usize;
-                    if kind[j] == Kind::Dummy || d == 0.0 {
+                    if skip(j) || d == 0.0 {
                         continue;
                     }
                     g += (r[j] - r[i]) * ((p[j] - p_min) / (d * d) * weight(d, self.re));
@@ -151,7 +163,8 @@ mod tests {
         let pts = lattice(9, l0);
         let nb = Neighbours::build(&pts, 3.1 * l0, |_| true);
         let op = ops(l0);
-        let n = op.number_density(&nb);
+        let kind = vec![Kind::Water; pts.len()];
+        let n = op.number_density(&nb, &kind, |_, _| true);
         assert!((n[centre(&pts)] - op.n0).abs() < 1e-12);
     }
 
@@ -165,7 +178,7 @@ mod tests {
         let op = ops(l0);
         let kind = vec![Kind::Water; pts.len()];
         let u: Vec<DVec3> = pts.iter().map(|p| DVec3::new(p.length_squared(), 3.0 * p.x * p.x, 0.0)).collect();
-        let lap = op.laplacian(&nb, &kind, &u, |_| true);
+        let lap = op.laplacian(&nb, &kind, &u, |_| true, |_, _| true);
         let c = lap[centre(&pts)];
         assert!((c.x - 6.0).abs() < 1e-9, "lap |r|^2 = {}", c.x);
         // lap(3 x^2) = 6; the MPS model spreads it isotropically: 2d/(lambda n0) sum 3 x^2 w

@@ -95,7 +95,8 @@ pub struct Numerics {
     /// Coefficient of restitution of the collision model (dimensionless). Default 0.2.
     #[serde(default = "default_restitution")]
     pub restitution: f64,
-    /// A particle faster than this stops the run as a blow-up (m/s). Default 50.
+    /// A water particle faster than this stops the run as a blow-up (m/s). Default 50. (Air
+    /// is bounded by its speed of sound.)
     #[serde(default = "default_max_speed")]
     pub max_speed: f64,
     #[serde(default)]
@@ -126,4 +127,90 @@ impl Numerics {
     pub fn re(&self) -> f64 {
         self.re_over_l0 * self.l0
     }
+}
+
+/// Surface tension on free-surface water (eq. 2, fourth term). A scene without this table
+/// computes none.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceTension {
+    /// Surface tension coefficient `sigma` (N/m). Table 1: 0.0727.
+    pub sigma: f64,
+    /// Radius of the particle count that gives the curvature, in units of `l0`
+    /// (dimensionless). Default 3.1 (= re).
+    #[serde(default = "default_curvature_radius")]
+    pub curvature_radius: f64,
+}
+
+fn default_curvature_radius() -> f64 {
+    3.1
+}
+
+/// Weakly compressible air inside the bubble (eq. 10) and its pressure solve. A scene
+/// without this table has no air and runs no air solve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Air {
+    /// Air density `rho0` at `ambient_pressure` (kg/m^3). Table 1: 1.25.
+    pub density: f64,
+    /// Speed of sound `c` of eq. (10) (m/s). Table 1: 340.
+    pub speed_of_sound: f64,
+    /// Kinematic viscosity of the air (m^2/s). Table 1 prints one value, 0.0015, for both
+    /// fluids.
+    pub viscosity: f64,
+    /// Ambient pressure `P0` of eq. (10) (Pa). Default 101325 (1 atm). Frames hold gauge
+    /// pressure, `P - P0`.
+    #[serde(default = "default_p0")]
+    pub ambient_pressure: f64,
+    /// Air whose number density (every neighbour counted) is below this fraction of `n0`
+    /// is at a free surface, at the atmosphere's pressure (dimensionless). Default 0.9: the
+    /// film (about 2 l0) is thinner than `re`, so air against it misses up to about 5% of
+    /// `n0` and must not count as open; air at a hole misses far more.
+    #[serde(default = "default_air_beta")]
+    pub free_surface_beta: f64,
+    /// Air with fewer air neighbours within `re` than this fraction of a full lattice's is a
+    /// fragment too small to resolve and is deleted (dimensionless). Default 0.15.
+    #[serde(default = "default_fragment_fraction")]
+    pub fragment_fraction: f64,
+}
+
+fn default_fragment_fraction() -> f64 {
+    0.15
+}
+
+fn default_air_beta() -> f64 {
+    0.9
+}
+
+fn default_p0() -> f64 {
+    101_325.0
+}
+
+/// The film: springs between film particles (eq. 4-5), the internal pressure on it
+/// (eq. 6), and the film-to-water rules. A scene without this table has no springs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Film {
+    /// A bond breaks when stretched past `(1 + break_strain)` times its rest length
+    /// (dimensionless). Default 0.15. The paper gives no value; see [`crate::film`].
+    #[serde(default = "default_break_strain")]
+    pub break_strain: f64,
+    /// A new film particle bonds to film and water particles within this fraction of `re`
+    /// (dimensionless). Default 0.75 (the paper).
+    #[serde(default = "default_bond_radius")]
+    pub bond_radius: f64,
+    /// Rule 1 of film-to-water conversion: no air particle within this many `l0`
+    /// (dimensionless). Default 3 (the paper).
+    #[serde(default = "default_air_distance")]
+    pub air_distance: f64,
+}
+
+fn default_break_strain() -> f64 {
+    0.15
+}
+fn default_bond_radius() -> f64 {
+    0.75
+}
+fn default_air_distance() -> f64 {
+    3.0
 }

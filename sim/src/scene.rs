@@ -1,4 +1,10 @@
 //! Scene builders: the initial particles of each kind of scene.
+//!
+//! Particles sit at the centres of the cells of a cubic lattice of spacing `l0`. Tanks are
+//! walled by `ceil(re / l0 - 1)` layers of boundary particles (3 at re = 3.1 l0): the
+//! innermost layer takes part in the pressure solve, the others (dummy layers) only
+//! complete the number density of the particles near the wall. Air particles come last in
+//! the arrays, so deleting escaped air never moves another particle.
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -10,30 +16,76 @@ use crate::particles::{Kind, Particles};
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Geometry {
     DamBreak(DamBreak),
+    Bubble(Bubble),
 }
 
 impl Geometry {
     pub fn kind_name(&self) -> &'static str {
         match self {
             Geometry::DamBreak(_) => "dam_break",
+            Geometry::Bubble(_) => "bubble",
         }
     }
 
     /// The tank's inside as (min, max) corners (m).
     pub fn tank(&self) -> (DVec3, DVec3) {
         match self {
-            Geometry::DamBreak(d) => (
-                DVec3::ZERO,
-                DVec3::new(d.tank_length, d.tank_depth, d.tank_height),
-            ),
+            Geometry::DamBreak(d) => (DVec3::ZERO, DVec3::new(d.tank_length, d.tank_depth, d.tank_height)),
+            Geometry::Bubble(b) => (DVec3::ZERO, DVec3::new(b.tank_width, b.tank_width, b.tank_height)),
         }
     }
 
-    /// Places the particles on a cubic lattice of spacing `l0` (m), with walls thick
-    /// enough (`ceil(re / l0)` layers) to complete the number density within `re` (m).
-    pub fn build(&self, l0: f64, re: f64) -> Particles {
+    /// The bubble's centre and radius (m), for a scene that has one.
+    pub fn bubble(&self) -> Option<(DVec3, f64)> {
         match self {
-            Geometry::DamBreak(d) => d.build(l0, re),
+            Geometry::Bubble(b) => Some((b.centre(), b.radius)),
+            Geometry::DamBreak(_) => None,
+        }
+    }
+
+    /// Places the particles for spacing `l0` (m) and influence radius `re` (m).
+    pub fn build(&self, l0: f64, re: f64) -> Particles {
+        let lattice = Lattice { l0, layers: wall_layers(l0, re) };
+        match self {
+            Geometry::DamBreak(d) => d.build(&lattice),
+            Geometry::Bubble(b) => b.build(&lattice),
+        }
+    }
+}
+
+/// Wall layers that complete the number density within `re` of a particle half a spacing
+/// from the wall: the farthest layer centre lies `layers` spacings from it.
+pub fn wall_layers(l0: f64, re: f64) -> i64 {
+    ((re / l0 - 1.0).ceil() as i64).max(1)
+}
+
+struct Lattice {
+    l0: f64,
+    layers: i64,
+}
+
+impl Lattice {
+    fn count(&self, len: f64) -> i64 {
+        (len / self.l0).round().max(1.0) as i64
+    }
+
+    fn at(&self, i: i64, j: i64, k: i64) -> DVec3 {
+        DVec3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * self.l0
+    }
+
+    /// Walls and floor of an open-topped box of `n` cells inside.
+    fn walls(&self, p: &mut Particles, n: [i64; 3]) {
+        let out = |v: i64, n: i64| if v < 0 { -v } else if v >= n { v - n + 1 } else { 0 };
+        let l = self.layers;
+        for k in -l..n[2] {
+            for j in -l..n[1] + l {
+                for i in -l..n[0] + l {
+                    let depth = out(i, n[0]).max(out(j, n[1])).max(out(k, n[2]));
+                    if depth > 0 {
+                        p.push(self.at(i, j, k), if depth == 1 { Kind::Wall } else { Kind::Dummy });
+                    }
+                }
+            }
         }
     }
 }
@@ -57,36 +109,72 @@ pub struct DamBreak {
 }
 
 impl DamBreak {
-    fn build(&self, l0: f64, re: f64) -> Particles {
-        let count = |len: f64| (len / l0).round().max(1.0) as i64;
-        let (nx, ny, nz) = (count(self.tank_length), count(self.tank_depth), count(self.tank_height));
-        let (wx, wz) = (count(self.column_width), count(self.column_height));
-        let layers = (re / l0).ceil() as i64;
+    fn build(&self, g: &Lattice) -> Particles {
+        let n = [g.count(self.tank_length), g.count(self.tank_depth), g.count(self.tank_height)];
+        let (wx, wz) = (g.count(self.column_width), g.count(self.column_height));
         let mut p = Particles::default();
-        let at = |i: i64, j: i64, k: i64| {
-            DVec3::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0, (k as f64 + 0.5) * l0)
-        };
-        // Water first, so that water ids are 0..n_water.
-        for k in 0..wz.min(nz) {
-            for j in 0..ny {
-                for i in 0..wx.min(nx) {
-                    p.push(at(i, j, k), Kind::Water);
+        for k in 0..wz.min(n[2]) {
+            for j in 0..n[1] {
+                for i in 0..wx.min(n[0]) {
+                    p.push(g.at(i, j, k), Kind::Water);
                 }
             }
         }
-        for k in -layers..nz {
-            for j in -layers..ny + layers {
-                for i in -layers..nx + layers {
-                    // How many cells outside the inside the lattice site lies (0: inside).
-                    let out = |v: i64, n: i64| if v < 0 { -v } else if v >= n { v - n + 1 } else { 0 };
-                    let depth = out(i, nx).max(out(j, ny)).max(out(k, nz));
-                    if depth == 0 {
-                        continue;
+        g.walls(&mut p, n);
+        p
+    }
+}
+
+/// The paper's scene (Figs. 2-3; dimensions inferred in MODEL.md section 6): a square tank
+/// of water with a sphere of air centred on the still surface. The lower half of the sphere
+/// is a cavity in the water, the upper half a dome covered by a film of water.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bubble {
+    /// Inside width of the square tank (m), in x and y. Inferred: 0.05.
+    pub tank_width: f64,
+    /// Wall height (m); the tank is open at the top. Inferred: 0.076 (57,744 wall
+    /// particles at l0 = 1 mm against the paper's 57,952).
+    pub tank_height: f64,
+    /// Depth of the still water (m). Inferred: 0.03.
+    pub water_depth: f64,
+    /// Radius of the sphere of air `R` (m). Inferred: 0.01.
+    pub radius: f64,
+    /// Thickness of the film over the dome (m). Default: 1.8 l0 at l0 = 1 mm, 0.0018,
+    /// which gives 1,324 film particles against the paper's 1,360.
+    pub film_thickness: f64,
+}
+
+impl Bubble {
+    /// Centre of the sphere of air (m): mid-tank, on the still surface.
+    pub fn centre(&self) -> DVec3 {
+        DVec3::new(0.5 * self.tank_width, 0.5 * self.tank_width, self.water_depth)
+    }
+
+    fn build(&self, g: &Lattice) -> Particles {
+        let n = [g.count(self.tank_width), g.count(self.tank_width), g.count(self.tank_height)];
+        let c = self.centre();
+        let (r_air, r_film) = (self.radius, self.radius + self.film_thickness);
+        let mut p = Particles::default();
+        let mut air = Vec::new();
+        for k in 0..n[2] {
+            for j in 0..n[1] {
+                for i in 0..n[0] {
+                    let x = g.at(i, j, k);
+                    let r = x.distance(c);
+                    if r < r_air {
+                        air.push(x);
+                    } else if x.z < self.water_depth {
+                        p.push(x, Kind::Water);
+                    } else if r < r_film {
+                        p.push(x, Kind::Film);
                     }
-                    let kind = if depth == 1 { Kind::Wall } else { Kind::Dummy };
-                    p.push(at(i, j, k), kind);
                 }
             }
+        }
+        g.walls(&mut p, n);
+        for x in air {
+            p.push(x, Kind::Air);
         }
         p
     }
@@ -98,25 +186,35 @@ mod tests {
 
     #[test]
     fn dam_break_counts() {
-        let g = DamBreak {
-            column_width: 0.1,
-            column_height: 0.2,
-            tank_length: 0.4,
-            tank_depth: 0.05,
-            tank_height: 0.25,
-        };
+        let g = DamBreak { column_width: 0.1, column_height: 0.2, tank_length: 0.4, tank_depth: 0.05, tank_height: 0.25 };
         let l0 = 0.01;
-        let p = g.build(l0, 3.1 * l0);
+        let p = Geometry::DamBreak(g).build(l0, 3.1 * l0);
         let c = p.count_by_frame_code();
         assert_eq!(c[0], 10 * 5 * 20);
-        // Boundary: the box grown by 4 layers on each side and below, less the inside.
-        assert_eq!(c[4], (40 + 8) * (5 + 8) * (25 + 4) - 40 * 5 * 25);
-        // No two particles share a site.
-        let mut keys: Vec<_> = p.position.iter()
+        // Boundary: the box grown by 3 layers on each side and below, less the inside.
+        assert_eq!(c[4], (40 + 6) * (5 + 6) * (25 + 3) - 40 * 5 * 25);
+        let mut keys: Vec<_> = p
+            .position
+            .iter()
             .map(|v| ((v.x / l0).floor() as i64, (v.y / l0).floor() as i64, (v.z / l0).floor() as i64))
             .collect();
         keys.sort();
         keys.dedup();
-        assert_eq!(keys.len(), p.len());
+        assert_eq!(keys.len(), p.len(), "two particles share a site");
+    }
+
+    /// The paper's scene at l0 = 1 mm: counts within 5% of the paper's (water 72,820, air
+    /// 4,224, film 1,360, wall 57,952), air last in the arrays.
+    #[test]
+    fn bubble_counts_match_the_paper() {
+        let b = Bubble { tank_width: 0.05, tank_height: 0.076, water_depth: 0.03, radius: 0.01, film_thickness: 0.0018 };
+        let p = Geometry::Bubble(b).build(1e-3, 3.1e-3);
+        let c = p.count_by_frame_code();
+        for (got, paper, what) in [(c[0], 72_820, "water"), (c[3], 4_224, "air"), (c[2], 1_360, "film"), (c[4], 57_952, "wall")] {
+            let err = (got as f64 / paper as f64 - 1.0).abs();
+            assert!(err < 0.05, "{what}: {got} against the paper's {paper}");
+        }
+        let first_air = p.kind.iter().position(|k| *k == Kind::Air).unwrap();
+        assert!(p.kind[first_air..].iter().all(|k| *k == Kind::Air));
     }
 }

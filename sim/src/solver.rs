@@ -1,4 +1,6 @@
-//! The time step: semi-implicit MPS (Koshizuka & Oka 1996) for single-phase water.
+//! The time step: semi-implicit MPS (Koshizuka & Oka 1996) for water, with the paper's
+//! additions where the scene has them: surface tension, film springs and the internal
+//! pressure on the film, and the two-stage pressure solve with compressible air (Fig. 4).
 
 use std::time::Instant;
 
@@ -6,16 +8,21 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::air::{self, AirSolve};
+use crate::events::Events;
+use crate::film::{self, Bonds, FilmRules};
 use crate::grid::Neighbours;
 use crate::kernel::{lattice_constants, weight};
 use crate::operators::Operators;
-use crate::params::{Numerics, Physics, PpeSource};
+use crate::params::{Air, Film, Numerics, Physics, PpeSource, SurfaceTension};
 use crate::particles::{Kind, Particles};
 use crate::ppe::{self, Csr, SolveStats};
 use crate::scene::Geometry;
+use crate::surface_tension::{self, Curvature};
 use crate::SimError;
 
-/// Everything that defines a simulation: the scene's geometry and its parameters.
+/// Everything that defines a simulation: the scene's geometry and its parameters. The
+/// optional parts switch their physics on; a scene leaves out what it does not need.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneSpec {
@@ -23,6 +30,15 @@ pub struct SceneSpec {
     #[serde(default)]
     pub physics: Physics,
     pub numerics: Numerics,
+    /// Surface tension on free-surface water (eq. 2, fourth term).
+    #[serde(default)]
+    pub surface_tension: Option<SurfaceTension>,
+    /// Compressible air and its pressure solve (eq. 10, stage 2 of the pressure step).
+    #[serde(default)]
+    pub air: Option<Air>,
+    /// Film springs, internal pressure and the film rules (eq. 4-6).
+    #[serde(default)]
+    pub film: Option<Film>,
 }
 
 /// Wall-clock seconds spent in each stage of the step, summed over steps.
@@ -30,16 +46,27 @@ pub struct SceneSpec {
 pub struct Timings {
     pub neighbours: f64,
     pub explicit: f64,
+    pub film: f64,
     pub collision: f64,
     pub ppe_assembly: f64,
     pub ppe_solve: f64,
     pub correction: f64,
+    pub air: f64,
 }
 
 impl Timings {
     pub fn total(&self) -> f64 {
-        self.neighbours + self.explicit + self.collision + self.ppe_assembly + self.ppe_solve + self.correction
+        self.neighbours + self.explicit + self.film + self.collision + self.ppe_assembly + self.ppe_solve + self.correction + self.air
     }
+}
+
+/// Counters of the film and the air over the run.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct Counters {
+    pub bonds_broken: u64,
+    pub became_film: u64,
+    pub film_to_water: u64,
+    pub air_deleted: u64,
 }
 
 /// A running simulation.
@@ -51,11 +78,16 @@ pub struct Simulation {
     pub time: f64,
     /// Steps taken.
     pub step: u64,
-    /// The last pressure solve.
+    /// The last water and air pressure solves.
     pub last_solve: SolveStats,
-    /// PPE iterations summed over all steps.
+    pub last_air_solve: SolveStats,
+    /// PPE iterations summed over all steps (water and air).
     pub total_iterations: u64,
     pub timings: Timings,
+    pub bonds: Bonds,
+    pub counters: Counters,
+    pub events: Events,
+    curvature: Option<Curvature>,
     /// Particles may not leave this box (m): the tank grown by its walls, and upwards.
     domain: (DVec3, DVec3),
 }
@@ -67,8 +99,13 @@ fn lap(slot: &mut f64, t0: Instant) -> Instant {
     now
 }
 
+/// Neighbours a water particle interacts with: everything but air.
+fn water_sees(_: Kind, j: Kind) -> bool {
+    j != Kind::Air
+}
+
 impl Simulation {
-    /// Builds the scene's initial particles and the operator constants.
+    /// Builds the scene's initial particles, the operator constants and the initial bonds.
     pub fn new(spec: SceneSpec) -> Result<Self, SimError> {
         let nu = &spec.numerics;
         let re = nu.re();
@@ -76,21 +113,69 @@ impl Simulation {
         if particles.is_empty() {
             return Err(SimError::Invalid("the scene has no particles".into()));
         }
+        if spec.film.is_some() && spec.geometry.bubble().is_none() {
+            return Err(SimError::Invalid("a film needs a bubble radius R (eq. 4): use a bubble geometry".into()));
+        }
         let (n0, lambda) = lattice_constants(nu.l0, re, 3);
         let (lo, hi) = spec.geometry.tank();
         let margin = DVec3::splat(re + 2.0 * nu.l0);
         let up = DVec3::new(0.0, 0.0, 4.0 * (hi.z - lo.z));
-        Ok(Self {
+        let curvature = spec.surface_tension.as_ref().map(|s| Curvature::new(s.curvature_radius, nu.l0));
+        let n = particles.len();
+        let film0 = particles.kind.iter().filter(|k| **k == Kind::Film).count();
+        let mut sim = Self {
             particles,
             ops: Operators { dim: 3, re, n0, lambda },
             time: 0.0,
             step: 0,
             last_solve: SolveStats::default(),
+            last_air_solve: SolveStats::default(),
             total_iterations: 0,
             timings: Timings::default(),
+            bonds: Bonds::new(n),
+            counters: Counters::default(),
+            events: Events::new(film0),
+            curvature,
             domain: (lo - margin, hi + margin + up),
             spec,
-        })
+        };
+        sim.bond_initial_film();
+        Ok(sim)
+    }
+
+    /// The scene's film particles become film at t = 0: each bonds to its neighbours.
+    fn bond_initial_film(&mut self) {
+        let Some(f) = &self.spec.film else { return };
+        let nb = self.neighbours();
+        let d = f.bond_radius * self.ops.re;
+        let p = &self.particles;
+        for i in 0..p.len() {
+            if p.kind[i] == Kind::Film {
+                let (idx, dist) = nb.of(i);
+                for (&j, &r) in idx.iter().zip(dist) {
+                    if r < d && p.kind[j as usize].is_water() && (j as usize > i || p.kind[j as usize] != Kind::Film) {
+                        self.bonds.of[i].push((j, r));
+                        self.bonds.of[j as usize].push((i as u32, r));
+                    }
+                }
+            }
+        }
+    }
+
+    /// Which parts of the model this scene runs, for the log.
+    pub fn active_parts(&self) -> Vec<&'static str> {
+        let s = &self.spec;
+        let mut v = vec!["viscosity + gravity (explicit)", "collisions", "water PPE"];
+        if s.surface_tension.is_some() {
+            v.push("surface tension (eq. 2)");
+        }
+        if s.film.is_some() {
+            v.push("film springs (eq. 4-5), internal pressure (eq. 6), film rules");
+        }
+        if s.air.is_some() {
+            v.push("compressible air PPE (eq. 10), two-stage pressure solve");
+        }
+        v
     }
 
     /// Steps until the simulated time reaches `t` (s) to within half a step.
@@ -101,89 +186,151 @@ impl Simulation {
         Ok(())
     }
 
-    /// One time step of the semi-implicit MPS algorithm.
+    /// One time step (the paper's Fig. 4).
     pub fn step(&mut self) -> Result<(), SimError> {
         let dt = self.spec.numerics.dt;
-        let nu = self.spec.physics.viscosity;
+        let l0 = self.spec.numerics.l0;
         let rho = self.spec.physics.density;
         let g = DVec3::from_array(self.spec.physics.gravity);
         let ops = self.ops;
+        let beta_n0 = self.spec.numerics.beta * ops.n0;
         let mut t0 = Instant::now();
 
         // 1. Neighbours at r^n.
         let nb = self.neighbours();
         t0 = lap(&mut self.timings.neighbours, t0);
 
-        // 2. Explicit terms of eq. (2): viscosity nu lap u and gravity alpha; provisional
-        //    velocity u* and position r* = r + dt u*.
-        let p = &mut self.particles;
-        let lap_u = ops.laplacian(&nb, &p.kind, &p.velocity, Kind::is_water);
-        p.velocity.par_iter_mut().zip(&p.position).zip(&p.kind).zip(&lap_u).for_each(
-            |(((u, _), k), l)| {
-                if k.is_water() {
-                    *u += (*l * nu + g) * dt;
+        // 2. Film classification and conversion, then the bonds past their limit break.
+        let mut a_film = vec![DVec3::ZERO; self.particles.len()];
+        if let Some(f) = self.spec.film.clone() {
+            let n_water = ops.number_density(&nb, &self.particles.kind, water_sees);
+            let rules = FilmRules { air_distance: f.air_distance * l0, bond_distance: f.bond_radius * ops.re, beta_n0 };
+            let (became, reverted) = film::classify(&mut self.particles, &mut self.bonds, &nb, &n_water, &rules);
+            self.counters.became_film += became as u64;
+            self.counters.film_to_water += reverted as u64;
+            let broken = self.bonds.break_stretched(&self.particles.position, f.break_strain);
+            self.counters.bonds_broken += broken as u64;
+            if broken > 0 {
+                self.events.bond_broken(self.time);
+            }
+            // Springs (eq. 4) and the internal pressure (eq. 6).
+            let (_, radius) = self.spec.geometry.bubble().unwrap_or((DVec3::ZERO, 0.0));
+            let sigma = self.spec.surface_tension.as_ref().map_or(0.0727, |s| s.sigma);
+            let mass = rho * l0 * l0 * l0;
+            a_film = film::spring_accelerations(&self.particles.position, &self.bonds, 2.0 * radius * sigma / ops.n0, mass);
+            if let Some(a) = &self.spec.air {
+                let n_mean = self.mean_air_density_ratio(&nb);
+                let p_in = film::internal_pressure(&self.particles, a.density * n_mean);
+                let push = film::internal_pressure_accelerations(&self.particles, &nb, p_in, rho, l0);
+                a_film.par_iter_mut().zip(&push).for_each(|(a, b)| *a += *b);
+            }
+        }
+        t0 = lap(&mut self.timings.film, t0);
+
+        // 3. Explicit terms of eq. (2): viscosity nu lap u, gravity alpha and surface tension
+        //    on free-surface water; provisional velocity u* and position r* = r + dt u*.
+        let p = &self.particles;
+        let nu_w = self.spec.physics.viscosity;
+        let mut acc = ops.laplacian(&nb, &p.kind, &p.velocity, Kind::is_water, water_sees);
+        acc.par_iter_mut().for_each(|a| *a *= nu_w);
+        if let Some(air) = &self.spec.air {
+            // The air's viscosity sees the water as moving walls.
+            let lap_air = ops.laplacian(&nb, &p.kind, &p.velocity, |k| k == Kind::Air, |_, _| true);
+            acc.par_iter_mut().zip(&lap_air).zip(&p.kind).for_each(|((a, l), k)| {
+                if *k == Kind::Air {
+                    *a = *l * air.viscosity;
                 }
-            },
-        );
-        move_water(p, dt);
-        self.check("viscosity and gravity (eq. 2, explicit part)")?;
+            });
+        }
+        if let (Some(st), Some(curv)) = (&self.spec.surface_tension, &self.curvature) {
+            let a_st = surface_tension::accelerations(p, &nb, curv, ops.re, st.sigma, rho, l0);
+            acc.par_iter_mut().zip(&a_st).for_each(|(a, b)| *a += *b);
+        }
+        let p = &mut self.particles;
+        p.velocity.par_iter_mut().zip(&p.kind).zip(&acc).zip(&a_film).for_each(|(((u, k), a), af)| {
+            if k.is_water() || *k == Kind::Air {
+                *u += (*a + *af + g) * dt;
+            }
+        });
+        move_fluid(p, dt);
+        self.check("viscosity, gravity, surface tension and film forces (explicit part of eq. 2)")?;
         t0 = lap(&mut self.timings.explicit, t0);
 
-        // 3. Neighbours at r*, and the collision model for pairs closer than a fraction of l0.
+        // 4. Neighbours at r*, and the collision model for pairs closer than a fraction of l0.
         let nb = self.neighbours();
         t0 = lap(&mut self.timings.neighbours, t0);
         self.collide(&nb);
         self.check("collision model")?;
         t0 = lap(&mut self.timings.collision, t0);
 
-        // 4. Number density n* (eq. 8) and free-surface detection n* < beta n0 (eq. 3).
-        let n_star = ops.number_density(&nb);
-        let beta_n0 = self.spec.numerics.beta * ops.n0;
+        // 5. Stage 1 of the pressure step: the water. Number density n* without air (eq. 8),
+        //    free surface n* < beta n0 (eq. 3); interface water and film take their air
+        //    neighbours' pressure as Dirichlet value.
+        let n_star = ops.number_density(&nb, &self.particles.kind, water_sees);
         let p = &mut self.particles;
         p.kind.par_iter_mut().zip(&n_star).for_each(|(k, &n)| {
             if matches!(*k, Kind::Water | Kind::Surface) {
                 *k = if n < beta_n0 { Kind::Surface } else { Kind::Water };
             }
         });
-        // Particles with an unknown pressure: interior water and walls not on a surface.
         let unknown: Vec<bool> = p
             .kind
             .par_iter()
             .zip(&n_star)
             .map(|(k, &n)| matches!(k, Kind::Water) || (*k == Kind::Wall && n >= beta_n0))
             .collect();
-
-        // 5. Pressure Poisson equation (eq. 9), solved implicitly.
-        let (matrix, rhs, row_of) = self.assemble_ppe(&nb, &n_star, &unknown);
+        let dirichlet = self.dirichlet_pressures(&nb, &unknown);
+        let (matrix, rhs, row_of) = self.assemble_ppe(&nb, &n_star, &unknown, &dirichlet);
         t0 = lap(&mut self.timings.ppe_assembly, t0);
         let p = &mut self.particles;
         let mut x: Vec<f64> = row_of.iter().map(|&i| p.pressure[i as usize]).collect();
         let ppe_cfg = &self.spec.numerics.ppe;
         self.last_solve = ppe::pcg(&matrix, &rhs, &mut x, ppe_cfg.tolerance, ppe_cfg.max_iterations);
         self.total_iterations += self.last_solve.iterations as u64;
-        p.pressure.iter_mut().for_each(|v| *v = 0.0);
+        p.pressure.par_iter_mut().zip(&p.kind).zip(&dirichlet).for_each(|((v, k), d)| {
+            if *k != Kind::Air {
+                *v = *d;
+            }
+        });
         for (&i, &v) in row_of.iter().zip(&x) {
             // Negative pressures are clamped: MPS water cannot carry tension.
             p.pressure[i as usize] = v.max(0.0);
         }
         t0 = lap(&mut self.timings.ppe_solve, t0);
 
-        // 6. Pressure gradient (eq. 2, first term): u' = -dt/rho grad P; u = u* + u',
-        //    r = r* + dt u'.
+        // Pressure gradient (eq. 2, first term): u' = -dt/rho grad P; u = u* + u', r = r* + dt u'.
         let grad = ops.pressure_gradient(&nb, &p.kind, &p.position, &p.pressure, Kind::is_water);
-        p.velocity.par_iter_mut().zip(&mut p.position).zip(&p.kind).zip(&grad).for_each(
-            |(((u, r), k), gp)| {
-                if k.is_water() {
-                    let du = *gp * (-dt / rho);
-                    *u += du;
-                    *r += du * dt;
-                }
-            },
-        );
+        p.velocity.par_iter_mut().zip(&mut p.position).zip(&p.kind).zip(&grad).for_each(|(((u, r), k), gp)| {
+            if k.is_water() {
+                let du = *gp * (-dt / rho);
+                *u += du;
+                *r += du * dt;
+            }
+        });
+        t0 = lap(&mut self.timings.correction, t0);
+
+        // 6. Stage 2: the air, with the water frozen as walls (eq. 10); escaped air leaves.
+        if let Some(a) = &self.spec.air {
+            let num = &self.spec.numerics;
+            let s = AirSolve {
+                density: a.density,
+                speed_of_sound: a.speed_of_sound,
+                dt,
+                beta: a.free_surface_beta,
+                tolerance: num.ppe.tolerance,
+                max_iterations: num.ppe.max_iterations,
+            };
+            self.last_air_solve = air::solve(&mut self.particles, &nb, &ops, &s);
+            self.total_iterations += self.last_air_solve.iterations as u64;
+            self.delete_escaped_air(&nb, a.fragment_fraction);
+        }
         self.time += dt;
         self.step += 1;
         self.check("pressure gradient (eq. 2, first term)")?;
-        lap(&mut self.timings.correction, t0);
+        if let Some(bubble) = self.spec.geometry.bubble() {
+            self.events.observe(&self.particles, bubble, l0, self.time);
+        }
+        lap(&mut self.timings.air, t0);
         Ok(())
     }
 
@@ -193,9 +340,29 @@ impl Simulation {
         Neighbours::build(&self.particles.position, self.ops.re, |i| kind[i] != Kind::Dummy)
     }
 
-    /// Assembles the PPE (see [`crate::ppe`]) over the particles marked `unknown`.
+    /// `n / n0` averaged over the air particles (the air's density over `rho0`).
+    fn mean_air_density_ratio(&self, nb: &Neighbours) -> f64 {
+        let p = &self.particles;
+        let (s, n) = (0..p.len())
+            .filter(|&i| p.kind[i] == Kind::Air)
+            .map(|i| nb.of(i).1.iter().map(|&d| weight(d, self.ops.re)).sum::<f64>())
+            .fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+        if n == 0 { 1.0 } else { s / n as f64 / self.ops.n0 }
+    }
+
+    /// The Dirichlet pressures of stage 1 (see [`air::interface_pressures`]); all zero
+    /// without air.
+    fn dirichlet_pressures(&self, nb: &Neighbours, unknown: &[bool]) -> Vec<f64> {
+        if self.spec.air.is_none() {
+            return vec![0.0; self.particles.len()];
+        }
+        air::interface_pressures(&self.particles, nb, unknown, self.ops.re, 1.5 * self.spec.numerics.l0)
+    }
+
+    /// Assembles the water PPE (see [`crate::ppe`]) over the particles marked `unknown`;
+    /// known neighbours with a non-zero `dirichlet` pressure move to the right-hand side.
     /// Returns the matrix, the right-hand side and the particle of each row.
-    fn assemble_ppe(&self, nb: &Neighbours, n_star: &[f64], unknown: &[bool]) -> (Csr, Vec<f64>, Vec<u32>) {
+    fn assemble_ppe(&self, nb: &Neighbours, n_star: &[f64], unknown: &[bool], dirichlet: &[f64]) -> (Csr, Vec<f64>, Vec<u32>) {
         let p = &self.particles;
         let ops = self.ops;
         let num = &self.spec.numerics;
@@ -219,29 +386,33 @@ impl Simulation {
                 let (idx, dist) = nb.of(i);
                 let (mut cols, mut vals) = (Vec::with_capacity(idx.len() + 1), Vec::with_capacity(idx.len() + 1));
                 let mut diag = diag_extra;
+                let mut known = 0.0;
                 for (&j, &d) in idx.iter().zip(dist) {
-                    if p.kind[j as usize] == Kind::Dummy {
+                    let j = j as usize;
+                    if matches!(p.kind[j], Kind::Dummy | Kind::Air) {
                         continue;
                     }
                     let w = c * weight(d, ops.re);
                     diag += w;
-                    let rj = row_index[j as usize];
+                    let rj = row_index[j];
                     if rj != u32::MAX {
                         cols.push(rj);
                         vals.push(-w);
+                    } else {
+                        known += w * dirichlet[j];
                     }
                 }
                 cols.push(row_index[i]);
                 vals.push(diag);
                 let density = rho / (dt * dt) * (n_star[i] - ops.n0) / ops.n0;
-                let b = match (&div, num.ppe.source) {
-                    (Some(div), PpeSource::Mixed) => {
+                let b = match &div {
+                    Some(div) => {
                         let g = num.ppe.gamma;
                         -(1.0 - g) * rho / dt * div[i] + g * density
                     }
-                    _ => density,
+                    None => density,
                 };
-                (cols, vals, b)
+                (cols, vals, b + known)
             })
             .collect();
         let mut m = Csr { row_start: Vec::with_capacity(rows.len() + 1), ..Default::default() };
@@ -259,8 +430,10 @@ impl Simulation {
     /// Collision model: water particles closer than `collision_distance * l0` that approach
     /// each other exchange the approaching part of their relative velocity with restitution
     /// `e` (equal masses); a water particle closer than `wall_collision_distance * l0` to a
-    /// wall particle bounces off it alone. All
-    /// impulses use the velocities from before the model, so the order of pairs is moot.
+    /// wall particle bounces off it alone. Air collides with air alike, and bounces off
+    /// water and walls alone, at the wall distance (its mass is negligible, and to the air
+    /// the water is a wall). All impulses use the velocities from
+    /// before the model, so the order of pairs is moot.
     fn collide(&mut self, nb: &Neighbours) {
         let num = &self.spec.numerics;
         let (dist, wall_dist) = (num.collision_distance * num.l0, num.wall_collision_distance * num.l0);
@@ -269,21 +442,28 @@ impl Simulation {
         let dv: Vec<DVec3> = (0..p.len())
             .into_par_iter()
             .map(|i| {
-                if !p.kind[i].is_water() {
+                let ki = p.kind[i];
+                if !(ki.is_water() || ki == Kind::Air) {
                     return DVec3::ZERO;
                 }
                 let (idx, d) = nb.of(i);
                 let mut dv = DVec3::ZERO;
                 for (&j, &r) in idx.iter().zip(d) {
                     let j = j as usize;
-                    let water = p.kind[j].is_water();
-                    if r >= if water { dist } else { wall_dist } || r == 0.0 {
+                    let kj = p.kind[j];
+                    let (limit, share) = match (ki == Kind::Air, kj) {
+                        (false, Kind::Air) => continue,
+                        (_, Kind::Wall | Kind::Dummy) => (wall_dist, 1.0),
+                        (false, _) => (dist, 0.5),
+                        (true, Kind::Air) => (dist, 0.5),
+                        (true, _) => (wall_dist, 1.0),
+                    };
+                    if r >= limit || r == 0.0 {
                         continue;
                     }
                     let n = (p.position[j] - p.position[i]) / r;
                     let approach = (p.velocity[i] - p.velocity[j]).dot(n);
                     if approach > 0.0 {
-                        let share = if water { 0.5 } else { 1.0 };
                         dv -= n * ((1.0 + e) * share * approach);
                     }
                 }
@@ -297,16 +477,60 @@ impl Simulation {
         });
     }
 
-    /// Stops the run with a diagnosis if any water particle has a non-finite or excessive
+    /// Air is deleted when it has left the bubble's region, the sphere of radius `2 R` about
+    /// its initial centre (the model holds no atmosphere for it, MODEL.md section 2), or when
+    /// it is a fragment: fewer air neighbours within `re` than `fragment_fraction` of a full
+    /// lattice's, a pocket too small for the air's PPE to resolve (its number density comes
+    /// from the water around it). Air never enters the water's PPE, so deleting it takes
+    /// nothing from the water. Air sits at the end of the arrays, so no other particle moves.
+    fn delete_escaped_air(&mut self, nb: &Neighbours, fragment_fraction: f64) {
+        let Some((c, radius)) = self.spec.geometry.bubble() else { return };
+        let full = crate::surface_tension::lattice_fractions(self.spec.numerics.re_over_l0).0 - 1.0;
+        let min_air = fragment_fraction * full;
+        let p = &mut self.particles;
+        let Some(first) = p.kind.iter().position(|k| *k == Kind::Air) else { return };
+        let keep: Vec<bool> = (first..p.len())
+            .map(|i| {
+                let air_nbrs = nb.of(i).0.iter().filter(|&&j| p.kind[j as usize] == Kind::Air).count() as f64;
+                p.position[i].distance(c) <= 2.0 * radius && air_nbrs >= min_air
+            })
+            .collect();
+        if keep.iter().all(|&k| k) {
+            return;
+        }
+        let mut w = first;
+        for (r, &k) in keep.iter().enumerate() {
+            let i = first + r;
+            if k {
+                p.position.swap(w, i);
+                p.velocity.swap(w, i);
+                p.pressure.swap(w, i);
+                p.kind.swap(w, i);
+                p.id.swap(w, i);
+                w += 1;
+            }
+        }
+        self.counters.air_deleted += (p.len() - w) as u64;
+        p.position.truncate(w);
+        p.velocity.truncate(w);
+        p.pressure.truncate(w);
+        p.kind.truncate(w);
+        p.id.truncate(w);
+        self.bonds.of.truncate(w);
+    }
+
+    /// Stops the run with a diagnosis if any moving particle has a non-finite or excessive
     /// velocity or has left the domain; `term` names the stage just applied.
     fn check(&self, term: &'static str) -> Result<(), SimError> {
         let p = &self.particles;
-        let max_speed = self.spec.numerics.max_speed;
+        let water_max = self.spec.numerics.max_speed;
+        let air_max = self.spec.air.as_ref().map_or(f64::INFINITY, |a| a.speed_of_sound);
+        let max_speed = |k: Kind| if k == Kind::Air { air_max } else { water_max };
         let (lo, hi) = self.domain;
         let bad = (0..p.len()).into_par_iter().find_first(|&i| {
-            let (r, u) = (p.position[i], p.velocity[i]);
-            p.kind[i].is_water()
-                && (!r.is_finite() || !u.is_finite() || u.length() > max_speed || r.cmplt(lo).any() || r.cmpgt(hi).any())
+            let (r, u, k) = (p.position[i], p.velocity[i], p.kind[i]);
+            (k.is_water() || k == Kind::Air)
+                && (!r.is_finite() || !u.is_finite() || u.length() > max_speed(k) || r.cmplt(lo).any() || r.cmpgt(hi).any())
         });
         match bad {
             None => Ok(()),
@@ -314,8 +538,10 @@ impl Simulation {
                 let (r, u) = (p.position[i], p.velocity[i]);
                 let what = if !u.is_finite() || !r.is_finite() {
                     format!("non-finite state (position {r}, velocity {u})")
-                } else if u.length() > max_speed {
-                    format!("speed {:.3} m/s above numerics.max_speed = {max_speed} m/s", u.length())
+                } else if p.kind[i] == Kind::Air && u.length() > air_max {
+                    format!("speed {:.3} m/s above the speed of sound air.speed_of_sound = {air_max} m/s", u.length())
+                } else if u.length() > water_max {
+                    format!("speed {:.3} m/s above numerics.max_speed = {water_max} m/s", u.length())
                 } else {
                     format!("left the domain at {r} m (allowed {lo} .. {hi} m)")
                 };
@@ -332,10 +558,10 @@ impl Simulation {
     }
 }
 
-/// `r += dt u` for water particles.
-fn move_water(p: &mut Particles, dt: f64) {
+/// `r += dt u` for water and air.
+fn move_fluid(p: &mut Particles, dt: f64) {
     p.position.par_iter_mut().zip(&p.velocity).zip(&p.kind).for_each(|((r, u), k)| {
-        if k.is_water() {
+        if k.is_water() || *k == Kind::Air {
             *r += *u * dt;
         }
     });

@@ -1,0 +1,248 @@
+//! Stage 2 of the paper's two-stage pressure solve: the weakly compressible air inside the
+//! bubble, with the water frozen as walls.
+//!
+//! Eq. (10) sets the number density the air is driven to from its (gauge) pressure,
+//! `n = n0 + n0 / (rho0 c^2) P`. Put as the target of the PPE, it gives a Helmholtz equation:
+//!
+//! ```text
+//!   c_lap sum_j w_ij (P_i - P_j)  +  P_i / (c^2 dt^2)  =  rho0 / dt^2 (n*_i - n0) / n0
+//! ```
+//!
+//! over the air particles, `n*` counting every neighbour (water and walls complete the air's
+//! number density at the interface). Water, film and wall neighbours are walls with zero
+//! pressure gradient: in the Laplacian they mirror `P_i` and drop out, in the gradient they
+//! carry `P_i` (so they push the air away when it is compressed). Air whose number density
+//! is below `beta n0` is at a free surface, where the atmosphere's gauge pressure is 0.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::grid::Neighbours;
+use crate::kernel::weight;
+use crate::operators::Operators;
+use crate::particles::{Kind, Particles};
+use crate::ppe::{self, Csr, SolveStats};
+
+/// The air's parameters for one solve.
+pub struct AirSolve {
+    /// Density `rho0` (kg/m^3).
+    pub density: f64,
+    /// Speed of sound (m/s).
+    pub speed_of_sound: f64,
+    pub dt: f64,
+    pub beta: f64,
+    pub tolerance: f64,
+    pub max_iterations: usize,
+}
+
+/// Distance and weight between `i` and `j` at the current positions (the water has moved
+/// since the neighbour lists were built).
+#[inline]
+fn link(r: &[DVec3], i: usize, j: usize, re: f64) -> (DVec3, f64, f64) {
+    let d = r[j] - r[i];
+    let len = d.length();
+    (d, len, weight(len, re))
+}
+
+/// Solves the air's pressure and applies its gradient to the air's velocity and position.
+/// Returns the solve's statistics; without air it does nothing.
+pub fn solve(p: &mut Particles, nb: &Neighbours, ops: &Operators, s: &AirSolve) -> SolveStats {
+    let n = p.len();
+    let (kind, r) = (&p.kind, &p.position);
+    let air: Vec<u32> = (0..n as u32).filter(|&i| kind[i as usize] == Kind::Air).collect();
+    if air.is_empty() {
+        return SolveStats::default();
+    }
+    // Number density counting every neighbour, at the current positions.
+    let n_star: Vec<f64> = air
+        .par_iter()
+        .map(|&i| nb.of(i as usize).0.iter().map(|&j| link(r, i as usize, j as usize, ops.re).2).sum())
+        .collect();
+    let beta_n0 = s.beta * ops.n0;
+    let mut row_index = vec![u32::MAX; n];
+    let mut rows = Vec::new();
+    for (a, &i) in air.iter().enumerate() {
+        if n_star[a] >= beta_n0 {
+            row_index[i as usize] = rows.len() as u32;
+            rows.push(a);
+        }
+    }
+    let c_lap = 2.0 * ops.dim as f64 / (ops.lambda * ops.n0);
+    let helmholtz = 1.0 / (s.speed_of_sound * s.speed_of_sound * s.dt * s.dt);
+    let built: Vec<(Vec<u32>, Vec<f64>, f64)> = rows
+        .par_iter()
+        .map(|&a| {
+            let i = air[a] as usize;
+            let (mut cols, mut vals) = (Vec::new(), Vec::new());
+            let mut diag = helmholtz;
+            for &j in nb.of(i).0 {
+                let j = j as usize;
+                if kind[j] != Kind::Air {
+                    continue;
+                }
+                let w = c_lap * link(r, i, j, ops.re).2;
+                diag += w;
+                if row_index[j] != u32::MAX {
+                    cols.push(row_index[j]);
+                    vals.push(-w);
+                }
+            }
+            cols.push(row_index[i]);
+            vals.push(diag);
+            (cols, vals, s.density / (s.dt * s.dt) * (n_star[a] - ops.n0) / ops.n0)
+        })
+        .collect();
+    let mut m = Csr { row_start: vec![0], ..Default::default() };
+    let mut b = Vec::with_capacity(rows.len());
+    for (cols, vals, rhs) in built {
+        m.col.extend_from_slice(&cols);
+        m.val.extend_from_slice(&vals);
+        m.row_start.push(m.col.len() as u32);
+        b.push(rhs);
+    }
+    let mut x: Vec<f64> = rows.iter().map(|&a| p.pressure[air[a] as usize]).collect();
+    let stats = ppe::pcg(&m, &b, &mut x, s.tolerance, s.max_iterations);
+    for &i in &air {
+        p.pressure[i as usize] = 0.0;
+    }
+    for (&a, &v) in rows.iter().zip(&x) {
+        p.pressure[air[a] as usize] = v;
+    }
+    // The gradient, with non-air neighbours mirroring P_i (zero normal gradient).
+    let (kind, r, pr) = (&p.kind, &p.position, &p.pressure);
+    let c_grad = ops.dim as f64 / ops.n0;
+    let du: Vec<DVec3> = air
+        .par_iter()
+        .map(|&i| {
+            let i = i as usize;
+            let idx = nb.of(i).0;
+            let p_min = idx.iter().filter(|&&j| kind[j as usize] == Kind::Air).fold(pr[i], |m, &j| m.min(pr[j as usize]));
+            let mut g = DVec3::ZERO;
+            for &j in idx {
+                let j = j as usize;
+                if kind[j] == Kind::Dummy {
+                    continue;
+                }
+                let (d, len, w) = link(r, i, j, ops.re);
+                if len == 0.0 || w == 0.0 {
+                    continue;
+                }
+                let pj = if kind[j] == Kind::Air { pr[j] } else { pr[i] };
+                g += d * ((pj - p_min) / (len * len) * w);
+            }
+            g * (-c_grad * s.dt / s.density)
+        })
+        .collect();
+    for (&i, d) in air.iter().zip(&du) {
+        let i = i as usize;
+        p.velocity[i] += *d;
+        p.position[i] += *d * s.dt;
+    }
+    stats
+}
+
+/// Stage 1's boundary condition at the air (Pa): free-surface water and film particles at
+/// the interface (an air particle closer than `touch`, m: the layer facing the air) take
+/// the `w`-weighted mean pressure of the air within `re`, clamped at 0 since water cannot
+/// carry tension; every other particle without an unknown is at the atmosphere's gauge
+/// pressure, 0. So the film's outer layer is at 0 and its inner layer at the air's
+/// pressure, and the compressed air pushes the film outwards.
+pub fn interface_pressures(p: &Particles, nb: &Neighbours, unknown: &[bool], re: f64, touch: f64) -> Vec<f64> {
+    (0..p.len())
+        .into_par_iter()
+        .map(|i| {
+            if unknown[i] || !matches!(p.kind[i], Kind::Surface | Kind::Film) {
+                return 0.0;
+            }
+            let (idx, dist) = nb.of(i);
+            let is_air = |j: u32| p.kind[j as usize] == Kind::Air;
+            if !idx.iter().zip(dist).any(|(&j, &d)| is_air(j) && d < touch) {
+                return 0.0;
+            }
+            let (mut s, mut ws) = (0.0, 0.0);
+            for (&j, &d) in idx.iter().zip(dist) {
+                if is_air(j) {
+                    let w = weight(d, re);
+                    s += w * p.pressure[j as usize];
+                    ws += w;
+                }
+            }
+            if ws > 0.0 { (s / ws).max(0.0) } else { 0.0 }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::lattice_constants;
+
+    /// A free-surface water particle next to air takes the air's weighted mean pressure; one
+    /// a layer farther (nothing within 1.5 l0) and an interior one take none.
+    #[test]
+    fn interface_water_gets_the_air_pressure() {
+        let l0 = 1e-3;
+        let re = 3.1 * l0;
+        let mut p = Particles::default();
+        p.push(DVec3::ZERO, Kind::Surface);
+        p.push(DVec3::new(0.0, 0.0, -l0), Kind::Surface);
+        p.push(DVec3::new(0.0, 0.0, -2.0 * l0), Kind::Water);
+        p.push(DVec3::new(0.0, 0.0, l0), Kind::Air);
+        p.push(DVec3::new(0.0, 0.0, 2.0 * l0), Kind::Air);
+        p.pressure[3] = 100.0;
+        p.pressure[4] = 300.0;
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let unknown = vec![false, false, true, false, false];
+        let d = interface_pressures(&p, &nb, &unknown, re, 1.5 * l0);
+        let (w1, w2) = (weight(l0, re), weight(2.0 * l0, re));
+        assert!((d[0] - (100.0 * w1 + 300.0 * w2) / (w1 + w2)).abs() < 1e-9, "{}", d[0]);
+        assert_eq!(d[1], 0.0, "the second layer is not at the interface");
+        assert_eq!(d[2], 0.0, "interior water has an unknown");
+        p.pressure[3] = -50.0;
+        p.pressure[4] = -50.0;
+        assert_eq!(interface_pressures(&p, &nb, &unknown, re, 1.5 * l0)[0], 0.0, "no tension");
+    }
+
+    /// A closed box of air compressed uniformly, walls and all: every air particle has the
+    /// same number density n, and the solve must give the pressure of eq. (10),
+    /// P = rho c^2 (n - n0)/n0, everywhere (the uniform field solves the Helmholtz equation
+    /// with its zero-gradient walls).
+    #[test]
+    fn compressed_air_reaches_eq_10_pressure() {
+        let l0 = 1e-3;
+        let re = 3.1 * l0;
+        let (n0, lambda) = lattice_constants(l0, re, 3);
+        let ops = Operators { dim: 3, re, n0, lambda };
+        // Air squeezed by 0.1% in every direction inside 3 layers of walls.
+        let squeeze = 0.999;
+        let mut p = Particles::default();
+        let (m, layers) = (8i64, 3i64);
+        let c = (m as f64 - 1.0) / 2.0;
+        for k in -layers..m + layers {
+            for j in -layers..m + layers {
+                for i in -layers..m + layers {
+                    let inside = (0..m).contains(&i) && (0..m).contains(&j) && (0..m).contains(&k);
+                    let x = DVec3::new(i as f64 - c, j as f64 - c, k as f64 - c) * l0;
+                    p.push(x * squeeze, if inside { Kind::Air } else { Kind::Wall });
+                }
+            }
+        }
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let s = AirSolve { density: 1.25, speed_of_sound: 340.0, dt: 1e-4, beta: 0.97, tolerance: 1e-12, max_iterations: 2000 };
+        let stats = solve(&mut p, &nb, &ops, &s);
+        assert!(stats.converged, "{stats:?}");
+        // The centre particle: its number density and the pressure eq. (10) gives for it.
+        let centre = (0..p.len()).filter(|&i| p.kind[i] == Kind::Air)
+            .min_by(|&a, &b| p.position[a].length().total_cmp(&p.position[b].length())).unwrap();
+        // Positions moved by the correction; recompute n at the positions the solve saw.
+        let r0: Vec<DVec3> = p.position.iter().zip(&p.velocity).map(|(x, u)| *x - *u * s.dt).collect();
+        let n_c: f64 = nb.of(centre).0.iter().map(|&j| weight(r0[centre].distance(r0[j as usize]), re)).sum();
+        let p_eq10 = s.density * s.speed_of_sound.powi(2) * (n_c - n0) / n0;
+        let got = p.pressure[centre];
+        assert!(p_eq10 > 100.0, "the box is compressed: {p_eq10} Pa");
+        assert!((got / p_eq10 - 1.0).abs() < 1e-3, "P = {got} Pa, eq. (10) gives {p_eq10} Pa");
+        // And the uniform pressure leaves the air at rest.
+        let umax = (0..p.len()).filter(|&i| p.kind[i] == Kind::Air).map(|i| p.velocity[i].length()).fold(0.0, f64::max);
+        assert!(umax < 1e-6, "max air speed {umax} m/s");
+    }
+}

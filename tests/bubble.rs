@@ -1,0 +1,60 @@
+//! The paper's model on `bubble_coarse` (l0 = 2 mm, the shipped config), run by the real
+//! binary: the film opens and goes, nothing blows up, the water is all accounted for, and
+//! the interior water keeps its number density.
+
+use std::process::Command;
+
+use glam::DVec3;
+use sim::grid::Neighbours;
+use sim::kernel::{lattice_constants, weight};
+
+#[test]
+fn bubble_coarse_ruptures_and_keeps_its_water() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_pipeline"))
+        .current_dir(dir.path())
+        .args(["sim", "--scene", "bubble_coarse", "-q", "--config", config])
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "the simulation failed:\n{log}");
+
+    let root = dir.path().join("out/bubble_coarse");
+    let events: serde_json::Value = serde_json::from_slice(&std::fs::read(root.join("events.json")).unwrap()).unwrap();
+    let e = &events["events_s"];
+    for key in ["first_bond_broken", "hole_opened", "film_gone"] {
+        assert!(e[key].as_f64().is_some(), "event `{key}` did not happen: {e}");
+    }
+    assert!(e["hole_opened"].as_f64() < e["film_gone"].as_f64());
+
+    let frames: Vec<_> = (0..=300).step_by(50).map(|k| sim::frame::read(&root.join(format!("frames/frame_{k:06}.h5"))).unwrap()).collect();
+    let water = |f: &sim::frame::Frame| f.kind.iter().filter(|&&k| k <= 2).count();
+    let first = &frames[0];
+    assert!(first.kind.contains(&2) && first.kind.contains(&3), "the scene starts with film and air");
+    for f in &frames {
+        assert_eq!(water(f), water(first), "water particles at t = {} s", f.meta.time);
+        assert!(f.position.iter().flatten().all(|v| v.is_finite()));
+        assert!(f.pressure.as_ref().unwrap().iter().all(|v| v.is_finite()));
+    }
+    let last = frames.last().unwrap();
+    let film = last.kind.iter().filter(|&&k| k == 2).count();
+    let film0 = first.kind.iter().filter(|&&k| k == 2).count();
+    assert!((film as f64) < 0.01 * film0 as f64, "film left: {film} of {film0}");
+
+    // Interior water keeps n0: the mean number density (air not counted) of the water
+    // particles classified interior is within 1% of the lattice's n0.
+    let l0 = last.meta.l0;
+    let re = 3.1 * l0;
+    let (n0, _) = lattice_constants(l0, re, 3);
+    let pos: Vec<DVec3> = last.position.iter().map(|p| DVec3::from_array(*p)).collect();
+    let nb = Neighbours::build(&pos, re, |i| last.kind[i] == 0);
+    let (mut sum, mut count) = (0.0, 0usize);
+    for i in (0..pos.len()).filter(|&i| last.kind[i] == 0) {
+        let (idx, dist) = nb.of(i);
+        sum += idx.iter().zip(dist).filter(|(&j, _)| last.kind[j as usize] != 3).map(|(_, &d)| weight(d, re)).sum::<f64>();
+        count += 1;
+    }
+    let mean = sum / count as f64;
+    assert!((mean / n0 - 1.0).abs() < 0.01, "interior n = {mean}, n0 = {n0}");
+}
