@@ -21,7 +21,7 @@ use crate::grid::Neighbours;
 use crate::kernel::weight;
 use crate::operators::Operators;
 use crate::particles::{Kind, Particles};
-use crate::ppe::{self, Csr, SolveStats};
+use crate::ppe::{self, SolveStats};
 
 /// The air's parameters for one solve.
 pub struct AirSolve {
@@ -48,7 +48,7 @@ fn link(r: &[DVec3], i: usize, j: usize, re: f64) -> (DVec3, f64, f64) {
 /// Returns the solve's statistics; without air it does nothing.
 pub fn solve(p: &mut Particles, nb: &Neighbours, ops: &Operators, s: &AirSolve) -> SolveStats {
     let n = p.len();
-    let (kind, r) = (&p.kind, &p.position);
+    let (kind, r_pos) = (&p.kind, &p.position);
     let air: Vec<u32> = (0..n as u32).filter(|&i| kind[i as usize] == Kind::Air).collect();
     if air.is_empty() {
         return SolveStats::default();
@@ -56,7 +56,7 @@ pub fn solve(p: &mut Particles, nb: &Neighbours, ops: &Operators, s: &AirSolve) 
     // Number density counting every neighbour, at the current positions.
     let n_star: Vec<f64> = air
         .par_iter()
-        .map(|&i| nb.of(i as usize).0.iter().map(|&j| link(r, i as usize, j as usize, ops.re).2).sum())
+        .map(|&i| nb.of(i as usize).0.iter().map(|&j| link(r_pos, i as usize, j as usize, ops.re).2).sum())
         .collect();
     let beta_n0 = s.beta * ops.n0;
     let mut row_index = vec![u32::MAX; n];
@@ -69,37 +69,26 @@ pub fn solve(p: &mut Particles, nb: &Neighbours, ops: &Operators, s: &AirSolve) 
     }
     let c_lap = 2.0 * ops.dim as f64 / (ops.lambda * ops.n0);
     let helmholtz = 1.0 / (s.speed_of_sound * s.speed_of_sound * s.dt * s.dt);
-    let built: Vec<(Vec<u32>, Vec<f64>, f64)> = rows
-        .par_iter()
-        .map(|&a| {
-            let i = air[a] as usize;
-            let (mut cols, mut vals) = (Vec::new(), Vec::new());
-            let mut diag = helmholtz;
-            for &j in nb.of(i).0 {
-                let j = j as usize;
-                if kind[j] != Kind::Air {
-                    continue;
-                }
-                let w = c_lap * link(r, i, j, ops.re).2;
-                diag += w;
-                if row_index[j] != u32::MAX {
-                    cols.push(row_index[j]);
-                    vals.push(-w);
-                }
+    let (m, b) = ppe::assemble(rows.len(), |r, cols, vals| {
+        let a = rows[r];
+        let i = air[a] as usize;
+        let mut diag = helmholtz;
+        for &j in nb.of(i).0 {
+            let j = j as usize;
+            if kind[j] != Kind::Air {
+                continue;
             }
-            cols.push(row_index[i]);
-            vals.push(diag);
-            (cols, vals, s.density / (s.dt * s.dt) * (n_star[a] - ops.n0) / ops.n0)
-        })
-        .collect();
-    let mut m = Csr { row_start: vec![0], ..Default::default() };
-    let mut b = Vec::with_capacity(rows.len());
-    for (cols, vals, rhs) in built {
-        m.col.extend_from_slice(&cols);
-        m.val.extend_from_slice(&vals);
-        m.row_start.push(m.col.len() as u32);
-        b.push(rhs);
-    }
+            let w = c_lap * link(r_pos, i, j, ops.re).2;
+            diag += w;
+            if row_index[j] != u32::MAX {
+                cols.push(row_index[j]);
+                vals.push(-w as f32);
+            }
+        }
+        cols.push(r as u32);
+        vals.push(diag as f32);
+        s.density / (s.dt * s.dt) * (n_star[a] - ops.n0) / ops.n0
+    });
     let mut x: Vec<f64> = rows.iter().map(|&a| p.pressure[air[a] as usize]).collect();
     let stats = ppe::pcg(&m, &b, &mut x, s.tolerance, s.max_iterations);
     for &i in &air {
@@ -241,8 +230,9 @@ mod tests {
         let got = p.pressure[centre];
         assert!(p_eq10 > 100.0, "the box is compressed: {p_eq10} Pa");
         assert!((got / p_eq10 - 1.0).abs() < 1e-3, "P = {got} Pa, eq. (10) gives {p_eq10} Pa");
-        // And the uniform pressure leaves the air at rest.
+        // And the uniform pressure leaves the air at rest (to the single precision of the
+        // matrix values).
         let umax = (0..p.len()).filter(|&i| p.kind[i] == Kind::Air).map(|i| p.velocity[i].length()).fold(0.0, f64::max);
-        assert!(umax < 1e-6, "max air speed {umax} m/s");
+        assert!(umax < 1e-5, "max air speed {umax} m/s");
     }
 }

@@ -1,8 +1,10 @@
 //! Neighbour search on a uniform cell grid of cell size `re`, and neighbour lists in
 //! compressed-row form.
 //!
-//! Particles are bucketed by a counting sort over cells (no hashing, no atomics); each
-//! particle's list is then gathered from the 27 (3D) cells around it. Lists are built in
+//! Particles are bucketed by a counting sort over cells of size `re / 2` (no hashing, no
+//! atomics); each particle's list is then gathered from the rows of cells within `re` of
+//! it: 5 x 5 rows of 5 cells, less the corner rows that lie wholly beyond `re`. Against
+//! cells of size `re` (27 cells) this checks about 40% fewer candidates. Lists are built in
 //! fixed-size chunks in parallel and concatenated in particle order, so the result is the
 //! same at any thread count.
 
@@ -39,7 +41,7 @@ impl Neighbours {
         if n == 0 {
             return Self { start: vec![0], ..Default::default() };
         }
-        let grid = CellGrid::new(positions, re);
+        let grid = CellGrid::new(positions, 0.5 * re);
         let re2 = re * re;
         let parts: Vec<(Vec<u32>, Vec<u32>, Vec<f64>)> = (0..n)
             .collect::<Vec<_>>()
@@ -55,7 +57,7 @@ impl Neighbours {
                         continue;
                     }
                     let pi = positions[i];
-                    grid.for_each_candidate(pi, |j| {
+                    grid.for_each_candidate(pi, re, |j| {
                         if j != i {
                             let d2 = positions[j].distance_squared(pi);
                             if d2 < re2 {
@@ -129,17 +131,31 @@ impl CellGrid {
         Self { origin, cell, dims, cell_start, sorted }
     }
 
-    /// Calls `f(j)` for every particle in the 3 x 3 x 3 cells around `p`, in a fixed order.
+    /// Calls `f(j)` for every particle in the cells that may hold a particle within
+    /// `reach` (m) of `p`, in a fixed order. Rows of cells along x whose nearest point is
+    /// farther than `reach` are skipped.
     #[inline]
-    pub fn for_each_candidate(&self, p: DVec3, mut f: impl FnMut(usize)) {
-        let c = ((p - self.origin) / self.cell).floor();
+    pub fn for_each_candidate(&self, p: DVec3, reach: f64, mut f: impl FnMut(usize)) {
+        let q = (p - self.origin) / self.cell;
+        let c = q.floor();
         let (cx, cy, cz) = (c.x as isize, c.y as isize, c.z as isize);
         let [nx, ny, nz] = self.dims.map(|d| d as isize);
-        for z in (cz - 1).max(0)..=(cz + 1).min(nz - 1) {
-            for y in (cy - 1).max(0)..=(cy + 1).min(ny - 1) {
+        let k = (reach / self.cell).ceil() as isize;
+        let reach2 = (reach / self.cell) * (reach / self.cell);
+        // Squared distance (in cells) from coordinate `v` to cell `i` along one axis.
+        let gap = |v: f64, i: isize| {
+            let d = if v < i as f64 { i as f64 - v } else if v > (i + 1) as f64 { v - (i + 1) as f64 } else { 0.0 };
+            d * d
+        };
+        for z in (cz - k).max(0)..=(cz + k).min(nz - 1) {
+            let gz = gap(q.z, z);
+            for y in (cy - k).max(0)..=(cy + k).min(ny - 1) {
+                if gz + gap(q.y, y) > reach2 {
+                    continue;
+                }
                 let row = (nx * (y + ny * z)) as usize;
-                let x0 = (cx - 1).max(0) as usize;
-                let x1 = (cx + 1).min(nx - 1) as usize;
+                let x0 = (cx - k).max(0) as usize;
+                let x1 = (cx + k).min(nx - 1) as usize;
                 let a = self.cell_start[row + x0] as usize;
                 let b = self.cell_start[row + x1 + 1] as usize;
                 for &j in &self.sorted[a..b] {

@@ -19,12 +19,14 @@ use rayon::prelude::*;
 /// Rows per chunk of every reduction: fixed so that results do not depend on thread count.
 const CHUNK: usize = 4096;
 
-/// A square sparse matrix in compressed-row form.
+/// A square sparse matrix in compressed-row form. Values are stored in single precision
+/// (the weights they come from are not known better than that) and every product and sum
+/// is taken in double precision; this halves the memory traffic of the solve.
 #[derive(Debug, Default, Clone)]
 pub struct Csr {
     pub row_start: Vec<u32>,
     pub col: Vec<u32>,
-    pub val: Vec<f64>,
+    pub val: Vec<f32>,
 }
 
 impl Csr {
@@ -36,7 +38,7 @@ impl Csr {
     pub fn mul(&self, x: &[f64], y: &mut [f64]) {
         y.par_iter_mut().enumerate().for_each(|(r, yr)| {
             let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
-            *yr = self.col[a..b].iter().zip(&self.val[a..b]).map(|(&c, &v)| v * x[c as usize]).sum();
+            *yr = self.col[a..b].iter().zip(&self.val[a..b]).map(|(&c, &v)| v as f64 * x[c as usize]).sum();
         });
     }
 
@@ -45,10 +47,43 @@ impl Csr {
             .into_par_iter()
             .map(|r| {
                 let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
-                (a..b).find(|&k| self.col[k] as usize == r).map_or(0.0, |k| self.val[k])
+                (a..b).find(|&k| self.col[k] as usize == r).map_or(0.0, |k| self.val[k] as f64)
             })
             .collect()
     }
+}
+
+/// Assembles `rows` rows in parallel chunks: `row(r, cols, vals)` appends row `r`'s
+/// entries and returns its right-hand side. Returns the matrix and the right-hand side.
+pub fn assemble(rows: usize, row: impl Fn(usize, &mut Vec<u32>, &mut Vec<f32>) -> f64 + Sync) -> (Csr, Vec<f64>) {
+    let starts: Vec<usize> = (0..rows).step_by(CHUNK).collect();
+    let parts: Vec<(Vec<u32>, Vec<u32>, Vec<f32>, Vec<f64>)> = starts
+        .par_iter()
+        .map(|&a| {
+            let b = (a + CHUNK).min(rows);
+            let (mut len, mut cols, mut vals, mut rhs) = (Vec::with_capacity(b - a), Vec::new(), Vec::new(), Vec::with_capacity(b - a));
+            for r in a..b {
+                let before = cols.len();
+                rhs.push(row(r, &mut cols, &mut vals));
+                len.push((cols.len() - before) as u32);
+            }
+            (len, cols, vals, rhs)
+        })
+        .collect();
+    let nnz = parts.iter().map(|p| p.1.len()).sum();
+    let mut m = Csr { row_start: Vec::with_capacity(rows + 1), col: Vec::with_capacity(nnz), val: Vec::with_capacity(nnz) };
+    let mut b = Vec::with_capacity(rows);
+    m.row_start.push(0);
+    for (len, cols, vals, rhs) in parts {
+        for l in len {
+            let last = *m.row_start.last().unwrap_or(&0);
+            m.row_start.push(last + l);
+        }
+        m.col.extend_from_slice(&cols);
+        m.val.extend_from_slice(&vals);
+        b.extend_from_slice(&rhs);
+    }
+    (m, b)
 }
 
 /// How a solve went.
@@ -112,16 +147,15 @@ mod tests {
     #[test]
     fn pcg_solves_poisson_1d() {
         let n: usize = 200;
-        let mut m = Csr { row_start: vec![0], ..Default::default() };
-        for r in 0..n as usize {
+        let (m, _) = assemble(n, |r, cols, vals| {
             for c in [r.wrapping_sub(1), r, r + 1] {
                 if c < n {
-                    m.col.push(c as u32);
-                    m.val.push(if c == r { 2.0 } else { -1.0 });
+                    cols.push(c as u32);
+                    vals.push(if c == r { 2.0 } else { -1.0 });
                 }
             }
-            m.row_start.push(m.col.len() as u32);
-        }
+            0.0
+        });
         let exact: Vec<f64> = (0..n).map(|i| (i as f64 * 0.1).sin()).collect();
         let mut b = vec![0.0; n];
         m.mul(&exact, &mut b);

@@ -379,51 +379,38 @@ impl Simulation {
         };
         let c = 2.0 * ops.dim as f64 / (ops.lambda * ops.n0);
         let diag_extra = rho * num.ppe.compressibility / (dt * dt);
-        let rows: Vec<(Vec<u32>, Vec<f64>, f64)> = row_of
-            .par_iter()
-            .map(|&i| {
-                let i = i as usize;
-                let (idx, dist) = nb.of(i);
-                let (mut cols, mut vals) = (Vec::with_capacity(idx.len() + 1), Vec::with_capacity(idx.len() + 1));
-                let mut diag = diag_extra;
-                let mut known = 0.0;
-                for (&j, &d) in idx.iter().zip(dist) {
-                    let j = j as usize;
-                    if matches!(p.kind[j], Kind::Dummy | Kind::Air) {
-                        continue;
-                    }
-                    let w = c * weight(d, ops.re);
-                    diag += w;
-                    let rj = row_index[j];
-                    if rj != u32::MAX {
-                        cols.push(rj);
-                        vals.push(-w);
-                    } else {
-                        known += w * dirichlet[j];
-                    }
+        let (m, rhs) = ppe::assemble(row_of.len(), |r, cols, vals| {
+            let i = row_of[r] as usize;
+            let (idx, dist) = nb.of(i);
+            let mut diag = diag_extra;
+            let mut known = 0.0;
+            for (&j, &d) in idx.iter().zip(dist) {
+                let j = j as usize;
+                if matches!(p.kind[j], Kind::Dummy | Kind::Air) {
+                    continue;
                 }
-                cols.push(row_index[i]);
-                vals.push(diag);
-                let density = rho / (dt * dt) * (n_star[i] - ops.n0) / ops.n0;
-                let b = match &div {
-                    Some(div) => {
-                        let g = num.ppe.gamma;
-                        -(1.0 - g) * rho / dt * div[i] + g * density
-                    }
-                    None => density,
-                };
-                (cols, vals, b + known)
-            })
-            .collect();
-        let mut m = Csr { row_start: Vec::with_capacity(rows.len() + 1), ..Default::default() };
-        m.row_start.push(0);
-        let mut rhs = Vec::with_capacity(rows.len());
-        for (cols, vals, b) in rows {
-            m.col.extend_from_slice(&cols);
-            m.val.extend_from_slice(&vals);
-            m.row_start.push(m.col.len() as u32);
-            rhs.push(b);
-        }
+                let w = c * weight(d, ops.re);
+                diag += w;
+                let rj = row_index[j];
+                if rj != u32::MAX {
+                    cols.push(rj);
+                    vals.push(-w as f32);
+                } else {
+                    known += w * dirichlet[j];
+                }
+            }
+            cols.push(r as u32);
+            vals.push(diag as f32);
+            let density = rho / (dt * dt) * (n_star[i] - ops.n0) / ops.n0;
+            let b = match &div {
+                Some(div) => {
+                    let g = num.ppe.gamma;
+                    -(1.0 - g) * rho / dt * div[i] + g * density
+                }
+                None => density,
+            };
+            b + known
+        });
         (m, rhs, row_of)
     }
 
