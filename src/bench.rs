@@ -94,20 +94,25 @@ fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     }))
 }
 
-/// The water particles of frame 0: from the cache when it is current, else the scene's
-/// initial state.
-fn first_frame_points(ctx: &Ctx) -> Result<(Vec<Vec3>, f64)> {
+/// The mesher's particles and weights of frame 0: from the cache when it is current,
+/// else the scene's initial state.
+fn first_frame_points(ctx: &Ctx) -> Result<(Vec<Vec3>, Vec<f32>, f64)> {
+    let mp = &ctx.cfg.mesh;
     if ctx.frames_available().map(|n| n > 0).unwrap_or(false) {
         if let Ok(f) = sim::frame::read(&ctx.layout.frame(0)) {
-            let pts = f.position.iter().zip(&f.kind).filter(|(_, &k)| mesh_stage::is_surface_kind(k))
-                .map(|(p, _)| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32)).collect();
-            return Ok((pts, f.meta.l0));
+            let (pts, w) = mesh_stage::surface_particles(&f, mp);
+            return Ok((pts, w, f.meta.l0));
         }
     }
     let sim = Simulation::new(ctx.scene.spec())?;
     let p = &sim.particles;
-    let pts = p.position.iter().zip(&p.kind).filter(|(_, k)| k.is_water()).map(|(r, _)| r.as_vec3()).collect();
-    Ok((pts, ctx.scene.numerics.l0))
+    let (pts, w) = p
+        .position
+        .iter()
+        .zip(&p.kind)
+        .filter_map(|(r, k)| mesh_stage::surface_weight(k.frame_code(), mp).map(|w| (r.as_vec3(), w)))
+        .unzip();
+    Ok((pts, w, ctx.scene.numerics.l0))
 }
 
 fn best_of<T>(repeat: u32, mut f: impl FnMut() -> Result<T>) -> Result<(T, f64)> {
@@ -123,8 +128,8 @@ fn best_of<T>(repeat: u32, mut f: impl FnMut() -> Result<T>) -> Result<(T, f64)>
 }
 
 fn bench_mesh(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
-    let (pts, l0) = first_frame_points(ctx)?;
-    let (mesh, s) = best_of(args.repeat, || Ok(mesher::reconstruct(&pts, l0, &ctx.cfg.mesh)))?;
+    let (pts, w, l0) = first_frame_points(ctx)?;
+    let (mesh, s) = best_of(args.repeat, || Ok(mesher::reconstruct(&pts, &w, l0, &ctx.cfg.mesh)))?;
     Ok(json!({
         "stage": "mesh",
         "scene": ctx.name,
@@ -137,8 +142,8 @@ fn bench_mesh(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
 }
 
 fn bench_render(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
-    let (pts, l0) = first_frame_points(ctx)?;
-    let mesh: Mesh = mesher::reconstruct(&pts, l0, &ctx.cfg.mesh);
+    let (pts, w, l0) = first_frame_points(ctx)?;
+    let mesh: Mesh = mesher::reconstruct(&pts, &w, l0, &ctx.cfg.mesh);
     let (cam_name, camera) = ctx.scene.cameras.iter().next().ok_or_else(|| anyhow::anyhow!("the scene has no camera"))?;
     let stage = ctx.scene.stage_for_render();
     let p = &ctx.cfg.render;

@@ -5,16 +5,32 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
-use mesher::{ply, Mesh};
+use mesher::{ply, Mesh, MeshParams};
 use sim::Kind;
 
 use crate::cache::lookup;
 use crate::stages::{summary, Ctx, FrameRange};
 
-/// Particle kinds that make up the water surface: interior, free-surface and film water.
-/// Air and wall particles are left out.
-pub fn is_surface_kind(code: u8) -> bool {
-    code == Kind::Water as u8 || code == Kind::Surface as u8 || code == Kind::Film as u8
+/// The mesher's weight of a particle of frame code `code`, or `None` to leave it out:
+/// interior, free-surface and film water; air and walls only when the config asks for them
+/// (for debugging).
+pub fn surface_weight(code: u8, p: &MeshParams) -> Option<f32> {
+    match code {
+        c if c == Kind::Water as u8 || c == Kind::Surface as u8 => Some(1.0),
+        c if c == Kind::Film as u8 => Some(p.film_weight as f32),
+        c if c == Kind::Air as u8 && p.include_air => Some(1.0),
+        c if c == Kind::Wall as u8 && p.include_wall => Some(1.0),
+        _ => None,
+    }
+}
+
+/// The positions (m, single precision) and weights of the particles the mesher uses.
+pub fn surface_particles(f: &sim::frame::Frame, p: &MeshParams) -> (Vec<Vec3>, Vec<f32>) {
+    f.position
+        .iter()
+        .zip(&f.kind)
+        .filter_map(|(x, &k)| surface_weight(k, p).map(|w| (Vec3::new(x[0] as f32, x[1] as f32, x[2] as f32), w)))
+        .unzip()
 }
 
 /// Whether the mesh of frame `k` is written under the current config.
@@ -31,15 +47,9 @@ pub fn mesh_frame(ctx: &Ctx, k: usize) -> Result<(Mesh, f64, usize)> {
     if f.meta.config_hash != ctx.hashes.sim {
         bail!("{} was simulated with other settings than the config's: run `{}`", path.display(), ctx.command("sim"));
     }
-    let points: Vec<Vec3> = f
-        .position
-        .iter()
-        .zip(&f.kind)
-        .filter(|(_, &k)| is_surface_kind(k))
-        .map(|(p, _)| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32))
-        .collect();
+    let (points, weights) = surface_particles(&f, &ctx.cfg.mesh);
     let n = points.len();
-    Ok((mesher::reconstruct(&points, f.meta.l0, &ctx.cfg.mesh), f.meta.time, n))
+    Ok((mesher::reconstruct(&points, &weights, f.meta.l0, &ctx.cfg.mesh), f.meta.time, n))
 }
 
 /// Meshes the frames in `range` (all written frames by default). With `skip_current`,

@@ -1,0 +1,123 @@
+//! Quality of the reconstructed surface on particle sets with known shapes.
+
+use glam::{DVec3, Vec3};
+use mesher::{reconstruct, Mesh, MeshParams};
+
+const L0: f64 = 1e-3;
+
+/// Lattice sites (cell centres of spacing l0) where `inside` holds, in units of l0.
+fn lattice(m: i64, inside: impl Fn(DVec3) -> bool) -> Vec<Vec3> {
+    let mut v = Vec::new();
+    for k in -m..=m {
+        for j in -m..=m {
+            for i in -m..=m {
+                let x = DVec3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5);
+                if inside(x) {
+                    v.push((x * L0).as_vec3());
+                }
+            }
+        }
+    }
+    v
+}
+
+fn mesh(points: &[Vec3], weights: &[f32], params: &MeshParams) -> Mesh {
+    reconstruct(points, weights, L0, params)
+}
+
+fn ones(n: usize) -> Vec<f32> {
+    vec![1.0; n]
+}
+
+/// A ball of radius R = 10 l0 at grid spacing l0/2: closed, and its volume and area within
+/// 2% of the ball's (4/3 pi R^3, 4 pi R^2).
+#[test]
+fn ball_volume_and_area_within_2_percent() {
+    let r = 10.0;
+    let pts = lattice(12, |x| x.length() <= r);
+    let m = mesh(&pts, &ones(pts.len()), &MeshParams::default());
+    assert_eq!(m.open_edges(), 0);
+    let (rm, pi) = (r * L0, std::f64::consts::PI);
+    let (v, a) = (m.volume(), m.area());
+    let (v_ball, a_ball) = (4.0 / 3.0 * pi * rm.powi(3), 4.0 * pi * rm * rm);
+    assert!((v / v_ball - 1.0).abs() < 0.02, "volume {v:.4e} against {v_ball:.4e}");
+    assert!((a / a_ball - 1.0).abs() < 0.02, "area {a:.4e} against {a_ball:.4e}");
+}
+
+/// A flat layer of water 6 l0 deep: the top is flat and its normals within 2 degrees of
+/// vertical away from the layer's sides.
+#[test]
+fn flat_layer_has_a_flat_top() {
+    let pts = lattice(14, |x| x.x.abs() < 14.0 && x.y.abs() < 14.0 && x.z > 0.0 && x.z < 6.0);
+    let m = mesh(&pts, &ones(pts.len()), &MeshParams::default());
+    let top: Vec<(Vec3, Vec3)> = m
+        .positions
+        .iter()
+        .zip(&m.normals)
+        .filter(|(p, _)| p.z > 5.0e-3 && p.x.abs() < 8e-3 && p.y.abs() < 8e-3)
+        .map(|(p, n)| (*p, *n))
+        .collect();
+    assert!(top.len() > 100);
+    let z: Vec<f32> = top.iter().map(|(p, _)| p.z).collect();
+    let (zmin, zmax) = z.iter().fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+    assert!(zmax - zmin < 0.05e-3, "top spans {} l0", (zmax - zmin) / 1e-3);
+    for (_, n) in &top {
+        let deg = n.z.clamp(-1.0, 1.0).acos().to_degrees();
+        assert!(deg < 2.0, "normal {n} is {deg} degrees off vertical");
+    }
+}
+
+/// A dome film one or two particles thick over a water surface (the air inside left out):
+/// the mesh is closed, every ray from the dome's centre up through it crosses the dome, and
+/// the dome's thickness in the mesh is within 1.5 l0 of the film's.
+#[test]
+fn thin_dome_stays_closed_and_thin() {
+    let params = MeshParams::default();
+    let r = 8.0;
+    for layers in [1.0, 2.0] {
+        let water: Vec<Vec3> = lattice(16, |x| x.x.abs() < 14.0 && x.y.abs() < 14.0 && x.z < 0.0 && x.z > -6.0 && x.length() >= r);
+        let film: Vec<Vec3> = lattice(16, |x| x.z > 0.0 && x.length() >= r && x.length() < r + layers);
+        let weights: Vec<f32> = water.iter().map(|_| 1.0).chain(film.iter().map(|_| params.film_weight as f32)).collect();
+        let pts: Vec<Vec3> = water.iter().chain(&film).copied().collect();
+        let m = mesh(&pts, &weights, &params);
+        assert_eq!(m.open_edges(), 0, "{layers} layer(s): open edges");
+        let (thin, thick) = m.dome_sealed(Vec3::new(0.0, 0.0, 0.5e-3), 75.0).unwrap_or_else(|| panic!("{layers} layer(s): a ray got through the dome"));
+        let worst = ((thin as f64 - layers * L0).abs()).max((thick as f64 - layers * L0).abs());
+        assert!(worst < 1.5 * L0, "{layers} layer(s): thickness off by {} l0", worst / L0);
+    }
+}
+
+/// Every vertex lies within the kernel radius of a particle that was meshed.
+#[test]
+fn no_vertex_beyond_the_kernel_radius() {
+    let params = MeshParams::default();
+    let pts = lattice(10, |x| x.length() < 6.0 || (x.z > 5.0 && x.z < 7.0 && x.x.abs() < 9.0));
+    let m = mesh(&pts, &ones(pts.len()), &params);
+    let h = (params.kernel_radius * L0) as f32;
+    for v in &m.positions {
+        let d = pts.iter().map(|p| p.distance(*v)).fold(f32::MAX, f32::min);
+        assert!(d <= h, "vertex {v} is {} l0 from the nearest particle", d / 1e-3);
+    }
+}
+
+#[test]
+fn same_mesh_at_any_thread_count() {
+    let pts = lattice(8, |x| x.length() < 6.0 || (x.z > 4.0 && x.x > 0.0));
+    let w = ones(pts.len());
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+    let a = one.install(|| mesh(&pts, &w, &MeshParams::default()));
+    let b = three.install(|| mesh(&pts, &w, &MeshParams::default()));
+    assert_eq!(a, b);
+    assert_eq!(a.open_edges(), 0);
+}
+
+/// Taubin smoothing keeps a ball's volume (it is the point of the mu step) within 1%.
+#[test]
+fn taubin_smoothing_keeps_volume() {
+    let pts = lattice(8, |x| x.length() <= 6.0);
+    let plain = mesh(&pts, &ones(pts.len()), &MeshParams::default());
+    let smooth = mesh(&pts, &ones(pts.len()), &MeshParams { smoothing_iterations: 5, ..Default::default() });
+    assert_eq!(smooth.triangles, plain.triangles);
+    assert!((smooth.volume() / plain.volume() - 1.0).abs() < 0.01);
+}
