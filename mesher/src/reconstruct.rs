@@ -332,7 +332,11 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
     let triangles: Vec<[u32; 3]> = tri_chunks.into_iter().flatten().collect();
     let mut positions: Vec<Vec3> = blocks.into_iter().flat_map(|b| b.vertices).collect();
     if params.smoothing_iterations > 0 {
+        // Smoothed geometry gets the normals of its own faces, or the smoothing would not
+        // show in the shading.
         taubin(&mut positions, &triangles, params.smoothing_iterations);
+        let normals = face_normals(&positions, &triangles);
+        return Mesh { positions, normals, triangles };
     }
 
     // 4. Normals: minus the field's gradient at each vertex.
@@ -352,6 +356,19 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
         })
         .collect();
     Mesh { positions, normals, triangles }
+}
+
+/// Area-weighted vertex normals of a mesh wound outwards.
+fn face_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
+    let mut n = vec![Vec3::ZERO; positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        let f = (b - a).cross(c - a);
+        for &i in t {
+            n[i as usize] += f;
+        }
+    }
+    n.into_iter().map(|v| v.normalize_or_zero()).collect()
 }
 
 /// Taubin's lambda|mu smoothing with uniform (umbrella) weights over the mesh's edges.
