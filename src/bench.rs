@@ -26,6 +26,10 @@ pub struct BenchArgs {
     /// Print one JSON object on stdout instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// With --json, also time render at 4, 16 and 64 samples per pixel (the table always
+    /// does).
+    #[arg(long)]
+    pub all_spp: bool,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug)]
@@ -147,7 +151,17 @@ fn bench_render(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     let (cam_name, camera) = ctx.scene.cameras.iter().next().ok_or_else(|| anyhow::anyhow!("the scene has no camera"))?;
     let stage = ctx.scene.stage_for_render();
     let p = &ctx.cfg.render;
-    let (img, s) = best_of(args.repeat, || Ok(render::render_frame(&mesh, camera, &stage, p)?))?;
+    let env = p.environment()?;
+    let (img, s) = best_of(args.repeat, || Ok(render::render_frame(&mesh, camera, &stage, p, &env)?))?;
+    // The same mesh at 4, 16 and 64 samples per pixel, once each.
+    let mut by_spp = serde_json::Map::new();
+    if !args.json || args.all_spp {
+        for spp in [4u32, 16, 64] {
+            let q = render::RenderParams { spp, ..p.clone() };
+            let (im, t) = best_of(1, || Ok(render::render_frame(&mesh, camera, &stage, &q, &env)?))?;
+            by_spp.insert(format!("spp_{spp}"), json!({"s_per_frame": t, "mrays_per_s": im.rays as f64 / t / 1e6}));
+        }
+    }
     Ok(json!({
         "stage": "render",
         "scene": ctx.name,
@@ -158,6 +172,7 @@ fn bench_render(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
         "spp": p.spp,
         "s_per_frame": s,
         "mrays_per_s": img.rays as f64 / s / 1e6,
+        "by_spp": by_spp,
         "threads": rayon::current_num_threads(),
     }))
 }

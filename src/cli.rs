@@ -8,7 +8,7 @@ use clap::{Args, Parser, Subcommand};
 use crate::config::Config;
 use crate::progress::Reporter;
 use crate::stages::{Ctx, FrameRange};
-use crate::{bench, mesh_stage, render_stage, sim_stage};
+use crate::{bench, compare, mesh_stage, render_stage, sim_stage};
 
 /// Bursting-bubble film: MPS particle simulation -> marching-cubes surface -> Embree
 /// ray-traced PNG sequence. Each stage reads only what the previous one cached under
@@ -58,12 +58,17 @@ pub enum Command {
         #[arg(long)]
         frames: Option<FrameRange>,
     },
-    /// Ray-trace cached meshes for every camera (OUT/<scene>/png/<camera>/frame_NNNNNN.png).
+    /// Ray-trace cached meshes for every camera (OUT/<scene>/png/<camera>/frame_NNNNNN.png),
+    /// or, with --mesh, any PLY file to one PNG.
     Render {
         /// Frames to do: A..B (B excluded), A..=B, A.. or A. Default: all written frames.
         #[arg(long)]
         frames: Option<FrameRange>,
+        #[command(flatten)]
+        single: render_stage::SingleMesh,
     },
+    /// A contact sheet of the rendered frames at given times, next to high-speed video.
+    Compare(compare::CompareArgs),
     /// Time one stage on a scene and print a table (or JSON).
     Bench(bench::BenchArgs),
 }
@@ -98,7 +103,11 @@ fn execute(cli: &Cli) -> Result<()> {
         }
         Command::Sim { until } => rep.line(None, &sim_stage::run(&ctx, *until)?),
         Command::Mesh { frames } => rep.line(None, &mesh_stage::run(&ctx, frames.as_ref(), false)?),
-        Command::Render { frames } => rep.line(None, &render_stage::run(&ctx, frames.as_ref(), false)?),
+        Command::Render { frames, single } => match &single.mesh {
+            Some(_) => rep.line(None, &render_stage::render_single(&ctx, single)?),
+            None => rep.line(None, &render_stage::run(&ctx, frames.as_ref(), false)?),
+        },
+        Command::Compare(args) => rep.line(None, &compare::run(&ctx, args)?),
         Command::Bench(args) => bench::run(&ctx, args)?,
     }
     Ok(())

@@ -9,7 +9,9 @@
 pub mod bench;
 pub mod cache;
 pub mod cli;
+pub mod compare;
 pub mod config;
+pub mod label;
 pub mod mesh_stage;
 pub mod progress;
 pub mod render_stage;

@@ -2,7 +2,11 @@
 
 use std::time::Instant;
 
+use std::path::PathBuf;
+
 use anyhow::{bail, Context, Result};
+use clap::{Args, ValueEnum};
+use glam::Vec3;
 use mesher::ply;
 
 use crate::cache::lookup;
@@ -24,6 +28,7 @@ pub fn run(ctx: &Ctx, range: Option<&FrameRange>, skip_current: bool) -> Result<
     }
     let stage = ctx.scene.stage_for_render();
     let params = &ctx.cfg.render;
+    let env = params.environment()?;
     let bar = ctx.rep.bar("render", (frames.len() * ctx.scene.cameras.len()) as u64, "images");
     let t0 = Instant::now();
     let (mut done, mut skipped, mut rays) = (0usize, 0usize, 0u64);
@@ -42,7 +47,7 @@ pub fn run(ctx: &Ctx, range: Option<&FrameRange>, skip_current: bool) -> Result<
         let time = lookup(&file.comments, "time").unwrap_or("").to_string();
         for cam in todo {
             let camera = &ctx.scene.cameras[cam];
-            let img = render::render_frame(&file.mesh, camera, &stage, params)
+            let img = render::render_frame(&file.mesh, camera, &stage, params, &env)
                 .with_context(|| format!("rendering frame {k} with camera `{cam}`; reproduce with `{} --frames {k}`", ctx.command("render")))?;
             rays += img.rays;
             render::write_png(
@@ -68,4 +73,65 @@ pub fn run(ctx: &Ctx, range: Option<&FrameRange>, skip_current: bool) -> Result<
         wall,
         &format!("; {}x{} at {} spp, {mrays:.2} Mrays/s", params.width, params.height, params.spp),
     ))
+}
+
+/// Length unit of a PLY from another tool.
+#[derive(ValueEnum, Clone, Copy, Debug)]
+pub enum Units {
+    M,
+    Mm,
+}
+
+/// The up axis of a PLY from another tool (ours is z up).
+#[derive(ValueEnum, Clone, Copy, Debug)]
+pub enum Up {
+    Z,
+    Y,
+}
+
+/// `pipeline render --mesh FILE.ply --camera NAME --png OUT.png`: any mesh, the scene's look.
+#[derive(Args, Debug, Default)]
+pub struct SingleMesh {
+    /// A PLY mesh to render on its own, outside the scene's cache.
+    #[arg(long)]
+    pub mesh: Option<PathBuf>,
+    /// The scene camera to use (default: the scene's first).
+    #[arg(long, requires = "mesh")]
+    pub camera: Option<String>,
+    /// Where to write the image (default: the mesh's name with .png).
+    #[arg(long, requires = "mesh")]
+    pub png: Option<PathBuf>,
+    /// Length unit of the mesh's coordinates.
+    #[arg(long, value_enum, default_value = "m", requires = "mesh")]
+    pub units: Option<Units>,
+    /// The mesh's up axis; y-up meshes are turned to z up.
+    #[arg(long, value_enum, default_value = "z", requires = "mesh")]
+    pub up: Option<Up>,
+}
+
+/// Renders one PLY file with the scene's camera, stage and render settings.
+pub fn render_single(ctx: &Ctx, s: &SingleMesh) -> Result<String> {
+    let Some(path) = &s.mesh else { bail!("--mesh FILE.ply is required") };
+    let mut mesh = ply::read(path)?.mesh;
+    let scale = match s.units.unwrap_or(Units::M) {
+        Units::M => 1.0,
+        Units::Mm => 1e-3,
+    };
+    let turn = |v: Vec3| match s.up.unwrap_or(Up::Z) {
+        Up::Z => v,
+        Up::Y => Vec3::new(v.x, -v.z, v.y),
+    };
+    mesh.positions.iter_mut().for_each(|p| *p = turn(*p) * scale);
+    mesh.normals.iter_mut().for_each(|n| *n = turn(*n));
+    let cams = &ctx.scene.cameras;
+    let (name, camera) = match &s.camera {
+        Some(c) => (c.clone(), cams.get(c).ok_or_else(|| anyhow::anyhow!("scene `{}` has no camera `{c}`; its cameras: {}", ctx.name, cams.keys().cloned().collect::<Vec<_>>().join(", ")))?),
+        None => cams.iter().next().map(|(k, v)| (k.clone(), v)).ok_or_else(|| anyhow::anyhow!("scene `{}` has no camera", ctx.name))?,
+    };
+    let params = &ctx.cfg.render;
+    let t0 = Instant::now();
+    let img = render::render_frame(&mesh, camera, &ctx.scene.stage_for_render(), params, &params.environment()?)?;
+    let out = s.png.clone().unwrap_or_else(|| path.with_extension("png"));
+    render::write_png(&out, &img.to_rgb8(params.exposure), &[("source", path.display().to_string()), ("camera", name.clone())])?;
+    Ok(format!(" render: {} with camera `{name}` to {} in {:.2} s ({} triangles)", path.display(), out.display(), t0.elapsed().as_secs_f64(), mesh.triangles.len()))
 }

@@ -33,6 +33,7 @@ l0 = 0.01
 dt = 1.5e-3
 [scenes.tiny.stage]
 checker_size = 0.02
+backdrop = "checker"
 [scenes.tiny.cameras.side]
 position = [0.08, -0.5, 0.05]
 target = [0.08, 0.015, 0.05]
@@ -230,4 +231,55 @@ fn bench_json_reports_the_stage_figures() {
             assert!(v[k].as_f64().is_some_and(|x| x > 0.0), "{stage}: {k} = {}", v[k]);
         }
     }
+}
+
+#[test]
+fn compare_writes_a_contact_sheet_and_a_side_by_side_film() {
+    let run = Run::new(TINY);
+    run.ok(&["all"]);
+    run.ok(&["compare", "--camera", "oblique", "--times-ms", "0,25,50,75"]);
+    let sheet = image::open(run.out().join("compare/contact_oblique.png")).unwrap();
+    // Four 64 x 48 tiles with 24-pixel label bars, three to a row.
+    assert_eq!((sheet.width(), sheet.height()), (3 * 64, 2 * (48 + 24)));
+    // A stand-in "video": the side camera's frames, at the simulation's frame rate.
+    let video = run.dir.path().join("video");
+    std::fs::create_dir(&video).unwrap();
+    for k in 0..FRAMES {
+        std::fs::copy(run.out().join(format!("png/side/frame_{k:06}.png")), video.join(format!("v{k:03}.png"))).unwrap();
+    }
+    let v = video.to_str().unwrap();
+    run.ok(&["compare", "--video", v, "--video-fps", "40", "--video-offset", "0"]);
+    let pairs = std::fs::read_dir(run.out().join("compare/side")).unwrap().count();
+    assert_eq!(pairs, FRAMES);
+    let pair = image::open(run.out().join("compare/side/frame_000003.png")).unwrap().to_rgb8();
+    assert_eq!(pair.width(), 2 * 64);
+    // Left and right halves show the same frame here: video and simulation match.
+    let (l, r) = (image::imageops::crop_imm(&pair, 0, 24, 64, 48).to_image(), image::imageops::crop_imm(&pair, 64, 24, 64, 48).to_image());
+    assert_eq!(l, r);
+    let have_ffmpeg = Command::new("ffmpeg").arg("-version").output().is_ok();
+    let o = run.pipeline(&["compare", "--video", v, "--video-fps", "40", "--mp4"]);
+    if have_ffmpeg {
+        assert!(o.status.success());
+    } else {
+        assert!(!o.status.success());
+        assert!(String::from_utf8_lossy(&o.stderr).contains("ffmpeg"));
+    }
+}
+
+#[test]
+fn any_ply_renders_on_its_own() {
+    let run = Run::new(TINY);
+    let ply = run.dir.path().join("ball.ply");
+    // A ball meshed by our mesher in millimetres, y up, as another tool might write it.
+    let pts: Vec<glam::Vec3> = (0..400).map(|k| glam::Vec3::new((k % 8) as f32, (k / 64) as f32, (k / 8 % 8) as f32) * 10.0 + glam::Vec3::new(40.0, 30.0, -20.0)).collect();
+    let mesh = mesher::reconstruct(&pts, &vec![1.0; pts.len()], 10.0, &mesher::MeshParams::default());
+    mesher::ply::write(&ply, &mesh, &[]).unwrap();
+    let png = run.dir.path().join("ball.png");
+    let (p, pngs) = (ply.to_str().unwrap(), png.to_str().unwrap());
+    run.ok(&["render", "--mesh", p, "--camera", "oblique", "--png", pngs, "--units", "mm", "--up", "y"]);
+    let px = grey(&png);
+    let mean = px.iter().sum::<f64>() / px.len() as f64;
+    assert!(px.iter().map(|v| (v - mean).abs()).sum::<f64>() / (px.len() as f64) > 3.0, "the image is nearly uniform");
+    let o = run.pipeline(&["render", "--mesh", p, "--camera", "nope"]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("no camera `nope`"));
 }

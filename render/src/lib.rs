@@ -16,6 +16,7 @@
 //! encoded as sRGB.
 
 pub mod camera;
+pub mod environment;
 pub mod integrator;
 pub mod sampling;
 pub mod scattering;
@@ -28,7 +29,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 pub use camera::{Camera, Projection};
-pub use scene::{RenderScene, Stage};
+pub use environment::{Environment, EnvironmentKind};
+pub use scene::{Backdrop, RenderScene, Stage};
 
 use mesher::Mesh;
 
@@ -59,7 +61,14 @@ pub struct RenderParams {
     /// Beer-Lambert absorption coefficient of water per RGB channel (1/m). Default
     /// [0.45, 0.07, 0.02] (pure water, Pope & Fry 1997, at about 650, 550, 450 nm).
     pub absorption: [f32; 3],
-    /// Sky radiance straight up (linear RGB). Default [1.0, 1.0, 1.0].
+    /// The environment when no map is named: `studio` or `uniform`. Default `studio`.
+    pub environment: EnvironmentKind,
+    /// An equirectangular Radiance `.hdr` map to light the scene with instead (z up).
+    pub environment_map: Option<PathBuf>,
+    /// Scale of the map's radiance (dimensionless). Default 1.
+    pub environment_scale: f32,
+    /// Sky radiance straight up, and everywhere for `uniform` (linear RGB). Default
+    /// [1.0, 1.0, 1.0].
     pub sky_zenith: [f32; 3],
     /// Sky radiance at the horizon (linear RGB). Default [0.55, 0.6, 0.68].
     pub sky_horizon: [f32; 3],
@@ -83,6 +92,9 @@ impl Default for RenderParams {
             max_depth: 8,
             ior: 1.333,
             absorption: [0.45, 0.07, 0.02],
+            environment: EnvironmentKind::Studio,
+            environment_map: None,
+            environment_scale: 1.0,
             sky_zenith: [1.0, 1.0, 1.0],
             sky_horizon: [0.55, 0.6, 0.68],
             sky_ground: [0.2, 0.2, 0.2],
@@ -121,18 +133,45 @@ impl LinearImage {
     }
 }
 
-/// Renders `mesh` seen by `camera`. Rows are traced in parallel; each pixel's samples depend
-/// only on its coordinates, the sample index and the seed.
-pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &RenderParams) -> Result<LinearImage, RenderError> {
-    let scene = RenderScene::new(mesh, stage, params)?;
+impl RenderParams {
+    /// The environment these settings describe (loading the map, if one is named).
+    pub fn environment(&self) -> Result<Environment, RenderError> {
+        if let Some(path) = &self.environment_map {
+            return Environment::load_hdr(path, self.environment_scale);
+        }
+        Ok(match self.environment {
+            EnvironmentKind::Uniform => Environment::Uniform(Vec3::from(self.sky_zenith)),
+            EnvironmentKind::Studio => Environment::Studio {
+                zenith: Vec3::from(self.sky_zenith),
+                horizon: Vec3::from(self.sky_horizon),
+                ground: Vec3::from(self.sky_ground),
+            },
+        })
+    }
+}
+
+/// Renders `mesh` seen by `camera`, lit by `environment` (see
+/// [`RenderParams::environment`]). Tiles of 16 x 16 pixels are traced in parallel; each
+/// pixel's samples depend only on its coordinates, the sample index and the seed.
+pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &RenderParams, environment: &Environment) -> Result<LinearImage, RenderError> {
+    let scene = RenderScene::new(mesh, stage, params, environment)?;
     let (w, h) = (params.width, params.height);
     let proj = Projection::new(camera, w, h);
     let spp = params.spp.max(1);
     let strata = (spp as f32).sqrt().ceil() as u32;
-    let traced: Vec<(Vec3, u32)> = (0..w * h)
-        .into_par_iter()
-        .with_min_len(64)
-        .map(|p| {
+    const TILE: u32 = 16;
+    let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
+    // Pixels in tile order: tile by tile, rows within a tile.
+    let order: Vec<u32> = (0..tx * ty)
+        .flat_map(|t| {
+            let (x0, y0) = ((t % tx) * TILE, (t / tx) * TILE);
+            (y0..(y0 + TILE).min(h)).flat_map(move |y| (x0..(x0 + TILE).min(w)).map(move |x| x + w * y))
+        })
+        .collect();
+    let tiled: Vec<(Vec3, u32)> = order
+        .par_iter()
+        .with_min_len((TILE * TILE) as usize)
+        .map(|&p| {
             let (x, y) = (p % w, p / w);
             let mut sum = Vec3::ZERO;
             let mut rays = 0u32;
@@ -149,8 +188,11 @@ pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &Render
             (sum / spp as f32, rays)
         })
         .collect();
-    let rays = traced.iter().map(|t| t.1 as u64).sum();
-    let pixels = traced.into_iter().map(|t| t.0).collect();
+    let rays = tiled.iter().map(|t| t.1 as u64).sum();
+    let mut pixels = vec![Vec3::ZERO; (w * h) as usize];
+    for (&p, t) in order.iter().zip(&tiled) {
+        pixels[p as usize] = t.0;
+    }
     Ok(LinearImage { width: w, height: h, pixels, rays })
 }
 
@@ -221,15 +263,16 @@ mod tests {
         let (mesh, cam, stage, params) = setup();
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
         let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-        let a = one.install(|| render_frame(&mesh, &cam, &stage, &params)).unwrap();
-        let b = two.install(|| render_frame(&mesh, &cam, &stage, &params)).unwrap();
+        let env = params.environment().unwrap();
+        let a = one.install(|| render_frame(&mesh, &cam, &stage, &params, &env)).unwrap();
+        let b = two.install(|| render_frame(&mesh, &cam, &stage, &params, &env)).unwrap();
         assert_eq!(a.pixels, b.pixels);
     }
 
     #[test]
     fn png_text_round_trip() {
         let (mesh, cam, stage, params) = setup();
-        let img = render_frame(&mesh, &cam, &stage, &params).unwrap().to_rgb8(1.0);
+        let img = render_frame(&mesh, &cam, &stage, &params, &params.environment().unwrap()).unwrap().to_rgb8(1.0);
         let dir = std::env::temp_dir().join(format!("render_test_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("f.png");

@@ -7,10 +7,24 @@ use glam::Vec3;
 use mesher::Mesh;
 use serde::{Deserialize, Serialize};
 
+use crate::environment::Environment;
 use crate::{RenderError, RenderParams};
 
+/// What stands behind the tank.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Backdrop {
+    /// A bright diffuse backlight panel, as on a high-speed video set, with faint grid
+    /// lines every `checker_size` so that refraction shows.
+    Backlight,
+    /// A checker wall lit like the floor.
+    Checker,
+    /// Nothing: the environment.
+    None,
+}
+
 /// The set around the water: a checker floor over the tank's bottom, a plain floor around
-/// it, and a checker backdrop behind the tank (at larger y). Lengths in metres.
+/// it, and a backdrop behind the tank (at larger y). Lengths in metres.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Stage {
@@ -24,8 +38,15 @@ pub struct Stage {
     pub checker_albedo: [[f32; 3]; 2],
     /// Albedo of the floor outside the tank (linear RGB). Default [0.35, 0.35, 0.35].
     pub floor_albedo: [f32; 3],
-    /// Distance of the backdrop behind the tank's back wall (m); 0 for none. Default 0.05.
+    /// Distance of the backdrop behind the tank's back wall (m). Default 0.05.
     pub backdrop_distance: f32,
+    /// The backdrop. Default `backlight`.
+    pub backdrop: Backdrop,
+    /// Radiance of the backlight panel (linear RGB). Default [1.0, 1.0, 1.0].
+    pub backlight_radiance: [f32; 3],
+    /// Width of the backlight's grid lines as a fraction of `checker_size` (0..1; 0 for
+    /// none). Default 0.08.
+    pub grid_line_width: f32,
 }
 
 impl Default for Stage {
@@ -36,6 +57,9 @@ impl Default for Stage {
             checker_albedo: [[0.8, 0.8, 0.8], [0.15, 0.15, 0.18]],
             floor_albedo: [0.35, 0.35, 0.35],
             backdrop_distance: 0.05,
+            backdrop: Backdrop::Backlight,
+            backlight_radiance: [1.0, 1.0, 1.0],
+            grid_line_width: 0.08,
         }
     }
 }
@@ -59,16 +83,14 @@ pub struct RenderScene<'a> {
     embree: Option<CommittedScene>,
     mesh: &'a Mesh,
     stage: Stage,
-    sky_zenith: Vec3,
-    sky_horizon: Vec3,
-    sky_ground: Vec3,
+    environment: &'a Environment,
     floor_light: Vec3,
     /// Offset (m) of a new ray's origin from the surface it leaves.
     pub epsilon: f32,
 }
 
 impl<'a> RenderScene<'a> {
-    pub fn new(mesh: &'a Mesh, stage: &Stage, params: &RenderParams) -> Result<Self, RenderError> {
+    pub fn new(mesh: &'a Mesh, stage: &Stage, params: &RenderParams, environment: &'a Environment) -> Result<Self, RenderError> {
         let embree = if mesh.triangles.is_empty() {
             None
         } else {
@@ -90,9 +112,7 @@ impl<'a> RenderScene<'a> {
             embree,
             mesh,
             stage: stage.clone(),
-            sky_zenith: Vec3::from(params.sky_zenith),
-            sky_horizon: Vec3::from(params.sky_horizon),
-            sky_ground: Vec3::from(params.sky_ground),
+            environment,
             floor_light: Vec3::from(params.floor_light),
             epsilon: 1e-5 * extent,
         })
@@ -103,7 +123,7 @@ impl<'a> RenderScene<'a> {
         let (lo, hi) = (Vec3::from(self.stage.tank.0), Vec3::from(self.stage.tank.1));
         let t_floor = if d.z < 0.0 && o.z > lo.z { (lo.z - o.z) / d.z } else { f32::INFINITY };
         let back_y = hi.y + self.stage.backdrop_distance;
-        let t_back = if self.stage.backdrop_distance > 0.0 && d.y > 0.0 && o.y < back_y {
+        let t_back = if self.stage.backdrop != Backdrop::None && d.y > 0.0 && o.y < back_y {
             (back_y - o.y) / d.y
         } else {
             f32::INFINITY
@@ -145,14 +165,9 @@ impl<'a> RenderScene<'a> {
         set_hit
     }
 
-    /// Radiance of the sky in direction `d`: ground colour below the horizon, a blend from
-    /// horizon to zenith above it.
+    /// Radiance of the environment in direction `d`.
     pub fn sky(&self, d: Vec3) -> Vec3 {
-        if d.z < 0.0 {
-            self.sky_ground
-        } else {
-            self.sky_horizon.lerp(self.sky_zenith, d.z.sqrt())
-        }
+        self.environment.radiance(d)
     }
 
     /// Radiance leaving the floor at `p`: the checker over the tank's bottom, plain
@@ -165,9 +180,23 @@ impl<'a> RenderScene<'a> {
         self.checker(p.x - lo[0], p.y - lo[1]) * self.floor_light
     }
 
-    /// Radiance leaving the backdrop at `p`: a checker in x and z, lit like the floor.
+    /// Radiance leaving the backdrop at `p`: the backlight with its grid, or a checker in x
+    /// and z lit like the floor.
     pub fn backdrop(&self, p: Vec3) -> Vec3 {
-        self.checker(p.x - self.stage.tank.0[0], p.z - self.stage.tank.0[2]) * self.floor_light
+        let (u, v) = (p.x - self.stage.tank.0[0], p.z - self.stage.tank.0[2]);
+        match self.stage.backdrop {
+            Backdrop::Checker => self.checker(u, v) * self.floor_light,
+            _ => {
+                let s = self.stage.checker_size.max(1e-6);
+                let half = 0.5 * self.stage.grid_line_width;
+                let on_line = |t: f32| {
+                    let f = (t / s).rem_euclid(1.0);
+                    f < half || f > 1.0 - half
+                };
+                let l = Vec3::from(self.stage.backlight_radiance);
+                if on_line(u) || on_line(v) { l * 0.55 } else { l }
+            }
+        }
     }
 
     fn checker(&self, u: f32, v: f32) -> Vec3 {
