@@ -74,6 +74,9 @@ impl Layout {
     pub fn frame(&self, k: usize) -> PathBuf {
         self.frames_dir().join(format!("frame_{k:06}.h5"))
     }
+    pub fn checkpoint(&self) -> PathBuf {
+        self.frames_dir().join("checkpoint.h5")
+    }
     pub fn sim_manifest(&self) -> PathBuf {
         self.frames_dir().join("sim.json")
     }

@@ -6,6 +6,7 @@ use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 
 use crate::config::Config;
+use crate::lock::Lock;
 use crate::progress::Reporter;
 use crate::stages::{Ctx, FrameRange};
 use crate::{bench, compare, mesh_stage, render_stage, sim_stage};
@@ -51,6 +52,9 @@ pub enum Command {
         /// initial frame.
         #[arg(long)]
         until: Option<f64>,
+        /// Continue an interrupted run from its last complete frame.
+        #[arg(long)]
+        resume: bool,
     },
     /// Reconstruct the water surface of cached frames (OUT/<scene>/meshes/frame_NNNNNN.ply).
     Mesh {
@@ -91,17 +95,27 @@ fn execute(cli: &Cli) -> Result<()> {
     let cfg = Config::load(&c.config)?;
     let rep = Reporter { quiet: c.quiet, verbose: c.verbose };
     let ctx = Ctx::new(&cfg, c.scene.as_deref(), &c.out, rep)?;
+    let _lock = match &cli.command {
+        Command::Bench(_) => None,
+        _ => {
+            let (lock, stale) = Lock::acquire(&ctx.layout.root)?;
+            if let Some(pid) = stale {
+                rep.line(None, &format!("note: took over the stale lock of process {pid}, which is gone"));
+            }
+            Some(lock)
+        }
+    };
     match &cli.command {
         Command::All => {
             if sim_stage::up_to_date(&ctx)? {
                 rep.line(None, &format!("    sim: up to date ({}), skipped", ctx.layout.frames_dir().display()));
             } else {
-                rep.line(None, &sim_stage::run(&ctx, None)?);
+                rep.line(None, &sim_stage::run(&ctx, None, false)?);
             }
             rep.line(None, &mesh_stage::run(&ctx, None, true)?);
             rep.line(None, &render_stage::run(&ctx, None, true)?);
         }
-        Command::Sim { until } => rep.line(None, &sim_stage::run(&ctx, *until)?),
+        Command::Sim { until, resume } => rep.line(None, &sim_stage::run(&ctx, *until, *resume)?),
         Command::Mesh { frames } => rep.line(None, &mesh_stage::run(&ctx, frames.as_ref(), false)?),
         Command::Render { frames, single } => match &single.mesh {
             Some(_) => rep.line(None, &render_stage::render_single(&ctx, single)?),

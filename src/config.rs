@@ -92,6 +92,23 @@ impl SceneConfig {
     }
 }
 
+/// For serde's "unknown field `x`, expected one of `a`, `b`" (or "unknown variant"), the
+/// nearest allowed name, as "did you mean `a`?".
+fn suggestion(msg: &str) -> String {
+    let Some(rest) = msg.split("unknown field `").nth(1).or_else(|| msg.split("unknown variant `").nth(1)) else {
+        return String::new();
+    };
+    let Some((bad, tail)) = rest.split_once('`') else { return String::new() };
+    let allowed: Vec<&str> = tail.split('`').skip(1).step_by(2).collect();
+    allowed
+        .iter()
+        .map(|a| (strsim::damerau_levenshtein(bad, a), *a))
+        .min()
+        .filter(|(d, a)| *d <= 3.max(a.len() / 3))
+        .map(|(_, a)| format!("\n  did you mean `{a}`?"))
+        .unwrap_or_default()
+}
+
 impl Config {
     /// Reads and checks `path`.
     pub fn load(path: &Path) -> Result<Self> {
@@ -101,7 +118,10 @@ impl Config {
     }
 
     pub fn parse(text: &str, path: &Path) -> Result<Self> {
-        let mut cfg: Config = toml::from_str(text).map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim_end()))?;
+        let mut cfg: Config = toml::from_str(text).map_err(|e| {
+            let msg = e.to_string();
+            anyhow::anyhow!("{}: {}{}", path.display(), msg.trim_end(), suggestion(&msg))
+        })?;
         cfg.path = path.to_path_buf();
         cfg.validate()?;
         Ok(cfg)
@@ -201,9 +221,17 @@ impl Config {
                 need(f.air_distance > 0.0 && f.air_distance <= n.re_over_l0, k("film.air_distance"), "must lie in (0, numerics.re_over_l0] (units of l0)");
                 need(matches!(s.geometry, Geometry::Bubble(_)), k("film"), "a film needs a bubble geometry (R of eq. 4)");
             }
+            let (lo, hi) = s.geometry.tank();
+            let size = (hi - lo).max_element();
+            let near = |p: [f32; 3], grow: f64| {
+                let p = glam::DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+                p.cmpge(lo - glam::DVec3::splat(grow * size)).all() && p.cmple(hi + glam::DVec3::splat(grow * size)).all()
+            };
             for (cam, c) in &s.cameras {
                 need(c.fov_deg > 0.0 && c.fov_deg < 180.0, k(&format!("cameras.{cam}.fov_deg")), "must lie in (0, 180) degrees");
                 need(c.position != c.target, k(&format!("cameras.{cam}.target")), "must differ from the position");
+                need(near(c.target, 0.25), k(&format!("cameras.{cam}.target")), "must lie in the scene: within a quarter of the tank's size of the tank (m)");
+                need(near(c.position, 10.0), k(&format!("cameras.{cam}.position")), "must lie within ten tank sizes of the tank (m)");
             }
         }
         if !errors.is_empty() {
@@ -233,6 +261,34 @@ mod tests {
         let text = shipped().replace("frame_rate = 50.0", "frame_rate = 50.0\nframe_rat = 3");
         let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
         assert!(e.contains("frame_rat") && e.contains("p.toml") && e.contains("line"), "{e}");
+    }
+
+    #[test]
+    fn misspelt_keys_and_values_get_the_nearest_suggested() {
+        let text = shipped().replacen("frame_rate = 50.0", "frame_rat = 50.0", 1);
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("did you mean `frame_rate`?"), "{e}");
+        let text = shipped().replacen("source = \"mixed\"", "source = \"mixd\"", 1);
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("did you mean `mixed`?") && e.contains("line"), "{e}");
+    }
+
+    #[test]
+    fn wrong_types_and_missing_keys_name_the_key_and_line() {
+        let text = shipped().replacen("dt = 1.0e-3", "dt = \"fast\"", 1);
+        let line = text[..text.find("dt = \"fast\"").unwrap()].lines().count() + 1;
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("dt") && e.contains(&format!("line {line}")) && e.contains("expected f64"), "{e}");
+        let text = shipped().replacen("l0 = 0.0146", "", 1);
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("missing field `l0`"), "{e}");
+    }
+
+    #[test]
+    fn a_camera_that_looks_away_from_the_scene_is_refused() {
+        let text = shipped().replacen("target = [0.292, 0.058, 0.15]", "target = [5.0, 0.058, 0.15]", 1);
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("scenes.dam_break.cameras.side.target"), "{e}");
     }
 
     #[test]

@@ -12,6 +12,7 @@ pub mod cli;
 pub mod compare;
 pub mod config;
 pub mod label;
+pub mod lock;
 pub mod mesh_stage;
 pub mod progress;
 pub mod render_stage;

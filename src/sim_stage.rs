@@ -2,7 +2,8 @@
 
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
+use sim::checkpoint;
 use sim::frame::{self, FrameMeta};
 use sim::Simulation;
 
@@ -20,16 +21,24 @@ pub fn up_to_date(ctx: &Ctx) -> Result<bool> {
 /// The datasets every frame of this solver holds.
 const DATASETS: [&str; 5] = ["position", "velocity", "pressure", "kind", "id"];
 
-/// Runs the simulation from t = 0 to `until` (s; default the scene's end time). On a
-/// blow-up the run stops with the diagnosis and every frame written before is kept.
-pub fn run(ctx: &Ctx, until: Option<f64>) -> Result<String> {
+/// Runs the simulation from t = 0 (or, with `resume`, from the last checkpoint) to `until`
+/// (s; default the scene's end time). On a blow-up the run stops with the diagnosis and
+/// every frame written before is kept. Each frame is listed in `sim.json` once written,
+/// and the state after it then goes to a checkpoint: a killed run leaves only complete,
+/// listed frames and resumes from the last checkpoint bit for bit.
+pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
     let scene = ctx.scene;
     let until = until.unwrap_or(scene.end_time).min(scene.end_time);
     let n_frames = scene.frame_count(until);
     let dir = ctx.layout.frames_dir();
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create the output folder {}", dir.display()))?;
     let t0 = Instant::now();
-    let mut sim = Simulation::new(scene.spec())?;
+    let (mut sim, mut manifest, first) = if resume {
+        resume_state(ctx)?
+    } else {
+        let m = SimManifest { sim_hash: ctx.hashes.sim.clone(), version: VERSION.into(), frames: vec![], complete: false };
+        (Simulation::new(scene.spec())?, m, 0)
+    };
     let counts = sim.particles.count_by_frame_code();
     let ppe = &scene.numerics.ppe;
     ctx.rep.line(
@@ -54,11 +63,11 @@ pub fn run(ctx: &Ctx, until: Option<f64>) -> Result<String> {
             ppe.tolerance,
         ),
     );
-    let mut manifest = SimManifest { sim_hash: ctx.hashes.sim.clone(), version: VERSION.into(), frames: vec![], complete: false };
     manifest.write(&ctx.layout.sim_manifest())?;
     let bar = ctx.rep.bar("sim", n_frames as u64, "frames");
+    bar.inc(first.min(n_frames) as u64);
     let complete_at = scene.frame_count(scene.end_time);
-    for k in 0..n_frames {
+    for k in first..n_frames {
         if let Err(e) = sim.advance_to(scene.frame_time(k)) {
             bar.abandon();
             write_events(ctx, &sim)?;
@@ -84,6 +93,7 @@ pub fn run(ctx: &Ctx, until: Option<f64>) -> Result<String> {
         manifest.complete = manifest.frames.len() == complete_at;
         manifest.write(&ctx.layout.sim_manifest())?;
         write_atomic(&ctx.layout.xdmf(), xdmf::series(&manifest.frames).as_bytes())?;
+        checkpoint::write(&ctx.layout.checkpoint(), &sim, k, &ctx.hashes.sim)?;
         let wall = t0.elapsed().as_secs_f64();
         bar.set_message(format!(
             "t = {:.4} s, {:.1} steps/s, PPE {} it",
@@ -120,6 +130,28 @@ pub fn run(ctx: &Ctx, until: Option<f64>) -> Result<String> {
             sim.particles.len()
         ),
     ))
+}
+
+/// The simulation, its manifest and the first frame to write, from the checkpoint of an
+/// interrupted run.
+fn resume_state(ctx: &Ctx) -> Result<(Simulation, SimManifest, usize)> {
+    let again = format!("run `{}` to start afresh", ctx.command("sim"));
+    let Some(mut m) = SimManifest::read(&ctx.layout.sim_manifest())? else {
+        bail!("nothing to resume in {}: {again}", ctx.layout.frames_dir().display());
+    };
+    if m.sim_hash != ctx.hashes.sim {
+        bail!("the frames in {} were simulated with other settings than the config's; they cannot be resumed: {again}", ctx.layout.frames_dir().display());
+    }
+    let state = checkpoint::read(&ctx.layout.checkpoint()).with_context(|| again.clone())?;
+    if state.config_hash != ctx.hashes.sim || state.frame >= m.frames.len() {
+        bail!("{} does not belong to the listed frames: {again}", ctx.layout.checkpoint().display());
+    }
+    let first = state.frame + 1;
+    m.frames.truncate(first);
+    m.complete = false;
+    let sim = Simulation::from_state(ctx.scene.spec(), state)?;
+    ctx.rep.line(None, &format!("    sim: resuming after frame {} (t = {:.5} s, step {})", first - 1, sim.time, sim.step));
+    Ok((sim, m, first))
 }
 
 /// The video's event times (s), MODEL.md section 8.

@@ -14,12 +14,12 @@
 use std::collections::VecDeque;
 
 use glam::DVec3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::particles::{Kind, Particles};
 
 /// Event times (s) and the figures that go with them; `None` when it did not happen.
-#[derive(Debug, Clone, Default, Serialize, PartialEq)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 pub struct Events {
     /// Film particles at t = 0.
     pub initial_film_particles: usize,

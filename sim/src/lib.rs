@@ -23,6 +23,7 @@
 //! fixed chunks, so results are the same, bit for bit, at any thread count.
 
 pub mod air;
+pub mod checkpoint;
 pub mod events;
 pub mod film;
 pub mod frame;

@@ -26,6 +26,19 @@ impl Kind {
     /// Names of the frame codes 0..=4, in code order (the `kind_names` attribute).
     pub const FRAME_NAMES: [&'static str; 5] = ["water", "free_surface", "film", "air", "wall"];
 
+    /// The kind of internal code `c` (`Kind as u8`), as saved in checkpoints.
+    pub fn from_code(c: u8) -> Option<Kind> {
+        Some(match c {
+            0 => Kind::Water,
+            1 => Kind::Surface,
+            2 => Kind::Film,
+            3 => Kind::Air,
+            4 => Kind::Wall,
+            5 => Kind::Dummy,
+            _ => return None,
+        })
+    }
+
     /// The code written to frames (dummy wall layers are written as wall).
     pub fn frame_code(self) -> u8 {
         match self {

@@ -61,7 +61,7 @@ impl Timings {
 }
 
 /// Counters of the film and the air over the run.
-#[derive(Debug, Clone, Copy, Default, Serialize)]
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq)]
 pub struct Counters {
     pub bonds_broken: u64,
     pub became_film: u64,
@@ -140,6 +140,22 @@ impl Simulation {
             spec,
         };
         sim.bond_initial_film();
+        Ok(sim)
+    }
+
+    /// A simulation continued from saved state (see [`crate::checkpoint`]).
+    pub fn from_state(spec: SceneSpec, state: crate::checkpoint::State) -> Result<Self, SimError> {
+        let mut sim = Self::new(spec)?;
+        if state.particles.len() != state.bonds.of.len() {
+            return Err(SimError::Invalid("the checkpoint's bonds do not match its particles".into()));
+        }
+        sim.particles = state.particles;
+        sim.bonds = state.bonds;
+        sim.time = state.time;
+        sim.step = state.step;
+        sim.events = state.events;
+        sim.counters = state.counters;
+        sim.total_iterations = state.total_iterations;
         Ok(sim)
     }
 
