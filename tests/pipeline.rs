@@ -203,7 +203,8 @@ fn until_zero_writes_just_the_initial_frame_and_mesh_needs_frames() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("pipeline sim"));
     run.ok(&["sim", "--until", "0"]);
     let n = std::fs::read_dir(run.out().join("frames")).unwrap().filter(|e| {
-        e.as_ref().unwrap().path().extension().is_some_and(|x| x == "h5")
+        let p = e.as_ref().unwrap().path();
+        p.extension().is_some_and(|x| x == "h5") && p.file_name().unwrap().to_string_lossy().starts_with("frame_")
     }).count();
     assert_eq!(n, 1);
     // Frames beyond those written are refused, naming the command.

@@ -84,15 +84,13 @@ pub fn write(path: &Path, sim: &Simulation, frame: usize, config_hash: &str) -> 
         attrs().map_err(&e)?;
         f.close().map_err(&e)?;
     }
-    std::fs::rename(&tmp, path).map_err(|x| FrameError::Write { path: path.to_path_buf(), source: Box::new(x) })
+    crate::frame::seal_and_rename(&tmp, path)
 }
 
 /// Reads a checkpoint back.
 pub fn read(path: &Path) -> Result<State, FrameError> {
     let err = |what: String| FrameError::Read { path: PathBuf::from(path), what };
-    if !path.exists() {
-        return Err(err("no such file".into()));
-    }
+    crate::frame::verify(path)?;
     let f = hdf5::File::open(path).map_err(|x| err(format!("not a readable HDF5 file ({x})")))?;
     let format: u32 = f.attr("checkpoint_format").and_then(|a| a.read_scalar()).map_err(|_| err("not a checkpoint of this program".into()))?;
     if format != FORMAT {

@@ -13,6 +13,10 @@
 //! Attributes: `time` (s), `step`, `l0` (m), `scene`, `config_hash`, `version`,
 //! `kind_names`. A dataset that a scene does not produce is left out. A frame is written
 //! under a temporary name and renamed into place, so a killed run never leaves half a frame.
+//!
+//! Each file is then sealed by a sidecar `<name>.crc32` holding the CRC-32 of its bytes.
+//! Readers check the seal before the HDF5 library opens the file: a truncated, corrupted or
+//! foreign file is refused with an error, since libhdf5 itself may crash on one.
 
 use std::path::{Path, PathBuf};
 
@@ -29,6 +33,53 @@ pub enum FrameError {
     Write { path: PathBuf, source: Box<dyn std::error::Error + Send + Sync> },
     #[error("cannot read frame {path}: {what}")]
     Read { path: PathBuf, what: String },
+}
+
+fn seal_path(path: &Path) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(".crc32");
+    PathBuf::from(s)
+}
+
+fn crc_of(path: &Path) -> std::io::Result<u32> {
+    let bytes = std::fs::read(path)?;
+    let mut h = crc32fast::Hasher::new();
+    h.update(&bytes);
+    Ok(h.finalize())
+}
+
+/// Seals the finished temporary file `tmp` as `path`: writes the seal of its bytes, then
+/// renames it into place, so that a file under its final name always has its seal.
+pub fn seal_and_rename(tmp: &Path, path: &Path) -> Result<(), FrameError> {
+    let wrap = |e: std::io::Error| FrameError::Write { path: path.to_path_buf(), source: Box::new(e) };
+    let crc = crc_of(tmp).map_err(wrap)?;
+    let (seal, seal_tmp) = (seal_path(path), path.with_extension("crc32.tmp"));
+    std::fs::write(&seal_tmp, format!("{crc:08x}\n")).map_err(wrap)?;
+    std::fs::rename(&seal_tmp, &seal).map_err(wrap)?;
+    std::fs::rename(tmp, path).map_err(wrap)
+}
+
+/// Seals a finished file in place.
+pub fn seal(path: &Path) -> Result<(), FrameError> {
+    let wrap = |e: std::io::Error| FrameError::Write { path: path.to_path_buf(), source: Box::new(e) };
+    let crc = crc_of(path).map_err(wrap)?;
+    std::fs::write(seal_path(path), format!("{crc:08x}\n")).map_err(wrap)
+}
+
+/// Checks `path` against its seal.
+pub fn verify(path: &Path) -> Result<(), FrameError> {
+    let err = |what: String| FrameError::Read { path: path.to_path_buf(), what };
+    if !path.exists() {
+        return Err(err("no such file".into()));
+    }
+    let seal = seal_path(path);
+    let want = std::fs::read_to_string(&seal)
+        .map_err(|_| err(format!("no seal {}: not a complete file written by this program", seal.display())))?;
+    let got = crc_of(path).map_err(|e| err(e.to_string()))?;
+    if u32::from_str_radix(want.trim(), 16).ok() != Some(got) {
+        return Err(err("its contents do not match its seal: the file is truncated or corrupted".into()));
+    }
+    Ok(())
 }
 
 /// Frame metadata.
@@ -95,7 +146,7 @@ pub fn write(path: &Path, particles: &Particles, meta: &FrameMeta) -> Result<(),
         attrs().map_err(wrap)?;
         f.close().map_err(wrap)?;
     }
-    std::fs::rename(&tmp, path).map_err(|e| FrameError::Write { path: path.to_path_buf(), source: Box::new(e) })
+    seal_and_rename(&tmp, path)
 }
 
 /// Reads the metadata of a frame only.
@@ -105,9 +156,7 @@ pub fn read_meta(path: &Path) -> Result<FrameMeta, FrameError> {
 }
 
 fn open(path: &Path) -> Result<hdf5::File, FrameError> {
-    if !path.exists() {
-        return Err(FrameError::Read { path: path.to_path_buf(), what: "no such file".into() });
-    }
+    verify(path)?;
     hdf5::File::open(path).map_err(|e| FrameError::Read {
         path: path.to_path_buf(),
         what: format!("not a readable HDF5 file ({e})"),
@@ -221,6 +270,6 @@ mod tests {
         assert!(e.contains("frame_000000.h5") && e.contains("no such file"), "{e}");
         std::fs::write(&path, b"not hdf5 at all").unwrap();
         let e = read(&path).unwrap_err().to_string();
-        assert!(e.contains("frame_000000.h5") && e.contains("HDF5"), "{e}");
+        assert!(e.contains("frame_000000.h5") && e.contains("seal"), "{e}");
     }
 }
