@@ -284,3 +284,4 @@ fn any_ply_renders_on_its_own() {
     let o = run.pipeline(&["render", "--mesh", p, "--camera", "nope"]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("no camera `nope`"));
 }
+

@@ -198,7 +198,11 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
     let inv_h2 = 1.0 / (h * h);
     let (lo, hi) = points.iter().fold((points[0], points[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
     let buckets = Buckets::new(points, weights, lo, hi, h);
-    let origin = lo - Vec3::splat(h + 2.0 * dx);
+    // The grid is anchored to world multiples of a block, not to the particles' bounds, so
+    // that from frame to frame the same points of space are grid nodes and still water
+    // keeps its vertices where they were (no flicker from a shifting grid).
+    let block = B as f32 * dx;
+    let origin = ((lo - Vec3::splat(h + 2.0 * dx)) / block).floor() * block;
     let nodes = ((hi + Vec3::splat(h + 2.0 * dx) - origin) / dx).ceil();
     let nb = [nodes.x as i64 / B + 1, nodes.y as i64 / B + 1, nodes.z as i64 / B + 1];
     let grid = Grid { origin, dx, nb };

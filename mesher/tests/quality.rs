@@ -121,3 +121,57 @@ fn taubin_smoothing_keeps_volume() {
     assert_eq!(smooth.triangles, plain.triangles);
     assert!((smooth.volume() / plain.volume() - 1.0).abs() < 0.01);
 }
+
+/// Distance from `p` to the triangle `a b c`.
+fn point_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> f32 {
+    let n = (b - a).cross(c - a);
+    let len = n.length();
+    if len > 0.0 {
+        let n = n / len;
+        let q = p - n * (p - a).dot(n);
+        let inside = [(a, b), (b, c), (c, a)].iter().all(|(u, v)| (*v - *u).cross(q - *u).dot(n) >= 0.0);
+        if inside {
+            return (p - q).length();
+        }
+    }
+    let seg = |u: Vec3, v: Vec3| {
+        let t = ((p - u).dot(v - u) / (v - u).length_squared().max(1e-30)).clamp(0.0, 1.0);
+        (p - (u + (v - u) * t)).length()
+    };
+    seg(a, b).min(seg(b, c)).min(seg(c, a))
+}
+
+/// Temporal coherence: still water whose particles wander by up to 0.01 l0 from frame to
+/// frame (a hydrostatic tank's jitter) keeps its free surface within 0.05 l0 of where it
+/// was: the mesher adds no flicker of its own. Measured as each vertex's distance to the
+/// previous frame's surface (vertices may slide along it, which does not show).
+#[test]
+fn still_surface_barely_changes_between_frames() {
+    let base = lattice(12, |x| x.x.abs() < 12.0 && x.y.abs() < 12.0 && x.z > 0.0 && x.z < 8.0);
+    let mut seed = 7u64;
+    let mut rnd = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) as f32
+    };
+    let frame = |pts: &[Vec3]| mesh(pts, &ones(pts.len()), &MeshParams::default());
+    let top = |p: &Vec3| p.z > 7.0e-3 && p.x.abs() < 8e-3 && p.y.abs() < 8e-3;
+    let mut prev = frame(&base);
+    let mut worst = 0.0f32;
+    for _ in 0..4 {
+        let moved: Vec<Vec3> = base.iter().map(|p| *p + Vec3::new(rnd(), rnd(), rnd()) * (0.02e-3)).collect();
+        let now = frame(&moved);
+        let tris: Vec<[Vec3; 3]> = prev
+            .triangles
+            .iter()
+            .map(|t| t.map(|i| prev.positions[i as usize]))
+            .filter(|t| t.iter().any(|p| p.z > 6.5e-3))
+            .collect();
+        let vs: Vec<&Vec3> = now.positions.iter().filter(|p| top(p)).collect();
+        assert!(vs.len() > 100);
+        for v in vs {
+            worst = worst.max(tris.iter().map(|t| point_triangle(*v, t[0], t[1], t[2])).fold(f32::MAX, f32::min));
+        }
+        prev = now;
+    }
+    assert!(worst < 0.05e-3, "the surface moves by {} l0 between frames", worst / 1e-3);
+}
