@@ -67,6 +67,8 @@ pub fn write(path: &Path, sim: &Simulation, frame: usize, config_hash: &str) -> 
         f.new_dataset::<u32>().shape(start.len()).create("bond_start").and_then(|d| d.write_raw(&start[..])).map_err(&e)?;
         f.new_dataset::<u32>().shape(partner.len()).create("bond_partner").and_then(|d| d.write_raw(&partner[..])).map_err(&e)?;
         f.new_dataset::<f64>().shape(rest.len()).create("bond_rest").and_then(|d| d.write_raw(&rest[..])).map_err(&e)?;
+        let retired: Vec<u8> = sim.bonds.retired.iter().map(|&r| r as u8).collect();
+        f.new_dataset::<u8>().shape(n).create("film_retired").and_then(|d| d.write_raw(&retired[..])).map_err(&e)?;
         let text = |name: &str, v: &str| -> hdf5::Result<()> {
             let s: VarLenUnicode = v.parse().map_err(|x| hdf5::Error::from(format!("{x}")))?;
             f.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&s)
@@ -126,6 +128,11 @@ pub fn read(path: &Path) -> Result<State, FrameError> {
         return Err(err("inconsistent bond lists".into()));
     }
     let mut bonds = Bonds::new(n);
+    let retired: Vec<u8> = f.dataset("film_retired").and_then(|d| d.read_raw()).map_err(|x| err(format!("dataset `film_retired`: {x}")))?;
+    if retired.len() != n {
+        return Err(err("dataset `film_retired` has the wrong length".into()));
+    }
+    bonds.retired = retired.iter().map(|&r| r != 0).collect();
     for i in 0..n {
         let (a, b) = (start[i] as usize, start[i + 1] as usize);
         if a > b || b > partner.len() || partner[a..b].iter().any(|&j| j as usize >= n) {

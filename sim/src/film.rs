@@ -6,6 +6,9 @@
 //! height of the free-surface particles (film included) is film: it lies between the
 //! atmosphere and the bubble's air. A film particle returns to water by the paper's two
 //! rules: no air particle within `air_distance` (rule 1), or below that mean height (rule 2).
+//! The return is final: a particle that was film does not become film again. Otherwise
+//! particles at the edge of the rules flip back and forth, and each return to film bonds
+//! them anew at their current distances, healing every tear the film makes.
 //!
 //! **Springs.** When a particle becomes film it bonds to every film or water particle within
 //! `bond_radius * re`, at the distance they then have as rest length `L`. Eq. (4) as printed,
@@ -35,15 +38,23 @@ use rayon::prelude::*;
 use crate::grid::Neighbours;
 use crate::particles::{Kind, Particles};
 
-/// Bonds of each particle: `(partner, rest length in m)`, stored at both ends.
+/// Bonds of each particle: `(partner, rest length in m)`, stored at both ends; and which
+/// particles have been film and returned to water (they do not become film again).
 #[derive(Debug, Clone, Default)]
 pub struct Bonds {
     pub of: Vec<Vec<(u32, f64)>>,
+    pub retired: Vec<bool>,
 }
 
 impl Bonds {
     pub fn new(n: usize) -> Self {
-        Self { of: vec![Vec::new(); n] }
+        Self { of: vec![Vec::new(); n], retired: vec![false; n] }
+    }
+
+    /// Keeps the first `n` particles' entries (after air at the end was deleted).
+    pub fn truncate(&mut self, n: usize) {
+        self.of.truncate(n);
+        self.retired.truncate(n);
     }
 
     pub fn count(&self) -> usize {
@@ -107,6 +118,7 @@ pub fn mean_surface_height(p: &Particles) -> Option<f64> {
 pub fn classify(p: &mut Particles, bonds: &mut Bonds, nb: &Neighbours, n_water: &[f64], rules: &FilmRules) -> (usize, usize) {
     let Some(h_mean) = mean_surface_height(p) else { return (0, 0) };
     let (kind, pos) = (&p.kind, &p.position);
+    let bonds_ref = &*bonds;
     let new_kind: Vec<Kind> = (0..p.len())
         .into_par_iter()
         .map(|i| {
@@ -127,7 +139,7 @@ pub fn classify(p: &mut Particles, bonds: &mut Bonds, nb: &Neighbours, n_water: 
                         Kind::Water
                     }
                 }
-                (_, true) if free => Kind::Film,
+                (_, true) if free && !bonds_ref.retired[i] => Kind::Film,
                 _ => k,
             }
         })
@@ -137,6 +149,7 @@ pub fn classify(p: &mut Particles, bonds: &mut Bonds, nb: &Neighbours, n_water: 
         let (old, new) = (p.kind[i], new_kind[i]);
         if old == Kind::Film && new != Kind::Film {
             bonds.unlink_all(i);
+            bonds.retired[i] = true;
             p.kind[i] = new;
             reverted += 1;
         } else if old != Kind::Film && new == Kind::Film {

@@ -146,7 +146,7 @@ impl Simulation {
     /// A simulation continued from saved state (see [`crate::checkpoint`]).
     pub fn from_state(spec: SceneSpec, state: crate::checkpoint::State) -> Result<Self, SimError> {
         let mut sim = Self::new(spec)?;
-        if state.particles.len() != state.bonds.of.len() {
+        if state.particles.len() != state.bonds.of.len() || state.particles.len() != state.bonds.retired.len() {
             return Err(SimError::Invalid("the checkpoint's bonds do not match its particles".into()));
         }
         sim.particles = state.particles;
@@ -519,7 +519,7 @@ impl Simulation {
         p.pressure.truncate(w);
         p.kind.truncate(w);
         p.id.truncate(w);
-        self.bonds.of.truncate(w);
+        self.bonds.truncate(w);
     }
 
     /// Stops the run with a diagnosis if any moving particle has a non-finite or excessive
