@@ -9,7 +9,7 @@ use crate::config::Config;
 use crate::lock::Lock;
 use crate::progress::Reporter;
 use crate::stages::{Ctx, FrameRange};
-use crate::{bench, compare, mesh_stage, render_stage, sim_stage};
+use crate::{bench, compare, mesh_stage, render_stage, sim_stage, validate};
 
 /// Bursting-bubble film: MPS particle simulation -> marching-cubes surface -> Embree
 /// ray-traced PNG sequence. Each stage reads only what the previous one cached under
@@ -75,6 +75,12 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Time one stage on a scene and print a table (or JSON).
     Bench(bench::BenchArgs),
+    /// Error against run time on cases with known answers (OUT/validation/).
+    Validate {
+        /// CI size: one setting per case, in a minute or so.
+        #[arg(long)]
+        quick: bool,
+    },
 }
 
 /// Parses the command line, runs it, prints any error with its whole cause chain, and
@@ -92,11 +98,16 @@ pub fn run() -> i32 {
 
 fn execute(cli: &Cli) -> Result<()> {
     let c = &cli.common;
-    let cfg = Config::load(&c.config)?;
     let rep = Reporter { quiet: c.quiet, verbose: c.verbose };
+    if let Command::Validate { quick } = &cli.command {
+        // The cases are defined in code, not by the config: they test the method.
+        println!("{}", validate::run(&c.out, *quick, rep)?);
+        return Ok(());
+    }
+    let cfg = Config::load(&c.config)?;
     let ctx = Ctx::new(&cfg, c.scene.as_deref(), &c.out, rep)?;
     let _lock = match &cli.command {
-        Command::Bench(_) => None,
+        Command::Bench(_) | Command::Validate { .. } => None,
         _ => {
             let (lock, stale) = Lock::acquire(&ctx.layout.root)?;
             if let Some(pid) = stale {
@@ -123,6 +134,7 @@ fn execute(cli: &Cli) -> Result<()> {
         },
         Command::Compare(args) => rep.line(None, &compare::run(&ctx, args)?),
         Command::Bench(args) => bench::run(&ctx, args)?,
+        Command::Validate { .. } => {}
     }
     Ok(())
 }

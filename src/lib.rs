@@ -18,4 +18,5 @@ pub mod progress;
 pub mod render_stage;
 pub mod sim_stage;
 pub mod stages;
+pub mod validate;
 pub mod xdmf;

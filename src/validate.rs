@@ -1,0 +1,200 @@
+//! `pipeline validate`: error against run time on cases with known answers.
+//!
+//! Each case runs the solver at several settings (resolution, here), measures its error
+//! against a formula or published data (../shared/reference) and its wall time, and the
+//! runs go to `OUT/validation/validation.csv` and `report.md`. Cases so far:
+//!
+//! 1. `lattice`: `n0` and `lambda` of the weight function at re = 3.1 l0 in 3D against the
+//!    reference's 11.659 and 2.935 l0^2.
+//! 2. `hydrostatic`: a closed tank of still water; the time-averaged pressure of the
+//!    interior particles against `rho g (H - z)` (L2 relative error; max error and the
+//!    largest spurious speed in the report).
+//! 3. `dam_break`: the Koshizuka & Oka (1996) column (a = 0.146 m); the surge front against
+//!    their experiment (dam_break_front.csv, T <= 3.1, before the front meets the far wall),
+//!    RMS relative error of Z, without and with the usual time shift (the shift of the
+//!    simulated curve, in [0, 0.5] of T, that minimises the error: it stands for the gate's
+//!    release time in the experiment).
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use sim::{DamBreak, Geometry, Kind, Numerics, Physics, Ppe, SceneSpec, Simulation};
+
+use crate::cache::write_atomic;
+use crate::progress::Reporter;
+
+/// One run of one case.
+#[derive(Debug, Clone)]
+pub struct Record {
+    pub case: &'static str,
+    pub setting: String,
+    /// What `error` measures.
+    pub metric: &'static str,
+    /// Relative error (dimensionless).
+    pub error: f64,
+    pub wall_s: f64,
+    /// Further figures for the report.
+    pub detail: String,
+}
+
+const G: f64 = 9.81;
+
+fn numerics(l0: f64, dt: f64) -> Numerics {
+    Numerics {
+        l0,
+        re_over_l0: 3.1,
+        dt,
+        beta: 0.97,
+        collision_distance: 0.5,
+        wall_collision_distance: 0.8,
+        restitution: 0.2,
+        max_speed: 50.0,
+        ppe: Ppe::default(),
+    }
+}
+
+fn spec(geometry: Geometry, l0: f64, dt: f64) -> SceneSpec {
+    SceneSpec { geometry, physics: Physics::default(), numerics: numerics(l0, dt), surface_tension: None, air: None, film: None }
+}
+
+/// Case 1: the lattice constants.
+pub fn lattice() -> Vec<Record> {
+    let t0 = Instant::now();
+    let (n0, lambda) = sim::kernel::lattice_constants(1.0, 3.1, 3);
+    let wall = t0.elapsed().as_secs_f64();
+    vec![
+        Record { case: "lattice", setting: "n0, re = 3.1 l0, 3D".into(), metric: "relative error of n0 against 11.659", error: (n0 / 11.659 - 1.0).abs(), wall_s: wall, detail: format!("n0 = {n0:.6}") },
+        Record { case: "lattice", setting: "lambda, re = 3.1 l0, 3D".into(), metric: "relative error of lambda against 2.935 l0^2", error: (lambda / 2.935 - 1.0).abs(), wall_s: wall, detail: format!("lambda = {lambda:.6} l0^2") },
+    ]
+}
+
+/// Case 2: a still tank `depth` deep and wide, at spacing `l0`, for `duration` s. Two
+/// records: against `rho g (H - z)`, and against `rho g (H - l0/2 - z)`, the profile of a
+/// free surface at `P = 0` on the outermost particles, half a spacing below the water's top
+/// (../shared/reference/README.md).
+pub fn hydrostatic(l0: f64, depth: f64, duration: f64) -> Result<Vec<Record>> {
+    let dt = (0.2 * l0 / (2.0 * G * depth).sqrt()).min(1e-3);
+    let g = Geometry::DamBreak(DamBreak { column_width: depth, column_height: depth, tank_length: depth, tank_depth: depth, tank_height: depth + 2.0 * l0 });
+    let t0 = Instant::now();
+    let mut s = Simulation::new(spec(g, l0, dt))?;
+    let n = s.particles.len();
+    let (mut sum, mut count, mut umax) = (vec![0.0; n], 0usize, 0.0f64);
+    let steps = (duration / dt).ceil() as usize;
+    for k in 0..steps {
+        s.step()?;
+        if k >= steps / 2 {
+            for (a, p) in sum.iter_mut().zip(&s.particles.pressure) {
+                *a += p;
+            }
+            count += 1;
+            let p = &s.particles;
+            umax = umax.max(p.velocity.iter().zip(&p.kind).filter(|(_, k)| k.is_water()).map(|(u, _)| u.length()).fold(0.0, f64::max));
+        }
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let rho = s.spec.physics.density;
+    let p = &s.particles;
+    let pmax = rho * G * depth;
+    let record = |top: f64, case: &'static str, metric: &'static str| {
+        let (mut e2, mut r2, mut emax) = (0.0, 0.0, 0.0f64);
+        for i in (0..n).filter(|&i| p.kind[i] == Kind::Water) {
+            let want = rho * G * (top - p.position[i].z);
+            let got = sum[i] / count as f64;
+            e2 += (got - want).powi(2);
+            r2 += want * want;
+            emax = emax.max((got - want).abs());
+        }
+        Record {
+            case,
+            setting: format!("l0 = {:.1} mm", l0 * 1e3),
+            metric,
+            error: (e2 / r2).sqrt(),
+            wall_s: wall,
+            detail: format!("max error {:.1} Pa ({:.1}% of rho g H), largest spurious speed {:.3} m/s, {} particles, dt = {:.2e} s", emax, 100.0 * emax / pmax, umax, n, dt),
+        }
+    };
+    Ok(vec![
+        record(depth, "hydrostatic", "L2 relative error of the mean pressure against rho g (H - z)"),
+        record(depth - 0.5 * l0, "hydrostatic_half_shift", "the same against rho g (H - l0/2 - z)"),
+    ])
+}
+
+/// The Koshizuka & Oka experiment's points (T, Z) with T <= 3.1, from the reference CSV
+/// (compiled in, so the command runs from any folder).
+fn ko_experiment() -> Vec<(f64, f64)> {
+    include_str!("../tests/data/dam_break_front.csv")
+        .lines()
+        .filter(|l| l.starts_with("koshizuka_oka_experiment"))
+        .filter_map(|l| {
+            let mut f = l.split(',').skip(1).map(|v| v.trim().parse::<f64>());
+            Some((f.next()?.ok()?, f.next()?.ok()?))
+        })
+        .collect()
+}
+
+/// Case 3: the dam break at `n_across` particles across the column.
+pub fn dam_break(n_across: usize) -> Result<Vec<Record>> {
+    let a = 0.146;
+    let l0 = a / n_across as f64;
+    let dt = 1e-3 * l0 / 0.0146;
+    let g = Geometry::DamBreak(DamBreak { column_width: a, column_height: 2.0 * a, tank_length: 4.0 * a, tank_depth: 4.0 * l0, tank_height: 2.5 * a });
+    let t_scale = (2.0 * G / a).sqrt();
+    let t_end = 3.2 / t_scale;
+    let t0 = Instant::now();
+    let mut s = Simulation::new(spec(g, l0, dt))?;
+    let mut curve = vec![(0.0, 1.0)];
+    while s.time < t_end {
+        s.step()?;
+        let front = s.particles.position.iter().zip(&s.particles.kind).filter(|(_, k)| k.is_water()).map(|(p, _)| p.x).fold(0.0, f64::max);
+        curve.push((s.time * t_scale, (front + 0.5 * l0) / a));
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let z_at = |t: f64| {
+        let k = curve.partition_point(|c| c.0 < t).clamp(1, curve.len() - 1);
+        let ((t0, z0), (t1, z1)) = (curve[k - 1], curve[k]);
+        z0 + (z1 - z0) * ((t - t0) / (t1 - t0)).clamp(0.0, 1.0)
+    };
+    let data = ko_experiment();
+    let rms = |shift: f64| (data.iter().map(|&(t, z)| ((z_at((t - shift).max(0.0)) - z) / z).powi(2)).sum::<f64>() / data.len() as f64).sqrt();
+    let (best_shift, best) = (0..=50).map(|k| k as f64 * 0.01).map(|s| (s, rms(s))).fold((0.0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
+    let n = s.particles.len();
+    let setting = format!("a/l0 = {n_across} ({:.1} mm)", l0 * 1e3);
+    Ok(vec![
+        Record { case: "dam_break", setting: setting.clone(), metric: "RMS relative error of the front against Koshizuka & Oka, no time shift", error: rms(0.0), wall_s: wall, detail: format!("{n} particles, dt = {dt:.2e} s") },
+        Record { case: "dam_break_shifted", setting, metric: "RMS relative error of the front against Koshizuka & Oka, best time shift", error: best, wall_s: wall, detail: format!("shift {best_shift:.2} in T = t sqrt(2g/a)") },
+    ])
+}
+
+/// Runs every case and writes the CSV and the report under `out/validation/`.
+pub fn run(out: &Path, quick: bool, rep: Reporter) -> Result<String> {
+    let dir = out.join("validation");
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut records = lattice();
+    let hydro: &[f64] = if quick { &[0.004] } else { &[0.004, 0.003, 0.002] };
+    for &l0 in hydro {
+        rep.detail(None, &format!("validate: hydrostatic at l0 = {l0} m"));
+        records.extend(hydrostatic(l0, 0.04, if quick { 0.3 } else { 0.5 })?);
+    }
+    let dams: &[usize] = if quick { &[6] } else { &[6, 8, 10] };
+    for &n in dams {
+        rep.detail(None, &format!("validate: dam break at a/l0 = {n}"));
+        records.extend(dam_break(n)?);
+    }
+    let mut csv = String::from("case,setting,metric,error,wall_s\n");
+    for r in &records {
+        let _ = writeln!(csv, "{},\"{}\",\"{}\",{:.6e},{:.4}", r.case, r.setting, r.metric, r.error, r.wall_s);
+    }
+    write_atomic(&dir.join("validation.csv"), csv.as_bytes())?;
+    let mut md = format!(
+        "# Validation: error against run time\n\n{} run, {} threads. Errors are relative (1 = 100%).\n\n| case | setting | error | wall (s) | metric | detail |\n|---|---|---|---|---|---|\n",
+        if quick { "Quick (`--quick`)" } else { "Full" },
+        rayon::current_num_threads()
+    );
+    for r in &records {
+        let _ = writeln!(md, "| {} | {} | {:.3e} | {:.2} | {} | {} |", r.case, r.setting, r.error, r.wall_s, r.metric, r.detail);
+    }
+    write_atomic(&dir.join("report.md"), md.as_bytes())?;
+    Ok(format!("validate: {} runs, {} and {}\n{md}", records.len(), dir.join("validation.csv").display(), dir.join("report.md").display()))
+}
