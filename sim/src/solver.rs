@@ -63,6 +63,9 @@ impl Timings {
 /// Counters of the film and the air over the run.
 #[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq)]
 pub struct Counters {
+    /// Times a particle crossed a wall's plane and was put back (see `contain`).
+    #[serde(default)]
+    pub wall_penetrations: u64,
     pub bonds_broken: u64,
     pub became_film: u64,
     pub film_to_water: u64,
@@ -276,6 +279,7 @@ impl Simulation {
         let nb = self.neighbours();
         t0 = lap(&mut self.timings.neighbours, t0);
         self.collide(&nb);
+        self.contain();
         self.check("collision model")?;
         t0 = lap(&mut self.timings.collision, t0);
 
@@ -340,6 +344,7 @@ impl Simulation {
             self.total_iterations += self.last_air_solve.iterations as u64;
             self.delete_escaped_air(&nb, a.fragment_fraction);
         }
+        self.contain();
         self.time += dt;
         self.step += 1;
         self.check("pressure gradient (eq. 2, first term)")?;
@@ -478,6 +483,43 @@ impl Simulation {
             *u += *d;
             *r += *d * dt;
         });
+    }
+
+    /// Wall penetration guard: a water or air particle that has crossed the plane of a tank
+    /// wall (the tank's inside is a box; the top is open) is mirrored back inside and its
+    /// velocity across the wall reversed with the restitution coefficient. At the tank's
+    /// vertical edges and floor corners the wall particles leave room for a particle to slip
+    /// between the pressure and the collision model; without this guard a still tank loses
+    /// particles into its corners. Each correction is counted.
+    fn contain(&mut self) {
+        let (lo, hi) = self.spec.geometry.tank();
+        let e = self.spec.numerics.restitution;
+        let p = &mut self.particles;
+        let fixed: u64 = p
+            .position
+            .par_iter_mut()
+            .zip(p.velocity.par_iter_mut())
+            .zip(&p.kind)
+            .map(|((r, u), k)| {
+                if !(k.is_water() || *k == Kind::Air) {
+                    return 0;
+                }
+                let mut n = 0;
+                for ax in 0..3 {
+                    if r[ax] < lo[ax] {
+                        r[ax] = 2.0 * lo[ax] - r[ax];
+                        u[ax] = u[ax].abs() * e;
+                        n = 1;
+                    } else if ax < 2 && r[ax] > hi[ax] {
+                        r[ax] = 2.0 * hi[ax] - r[ax];
+                        u[ax] = -u[ax].abs() * e;
+                        n = 1;
+                    }
+                }
+                n
+            })
+            .sum();
+        self.counters.wall_penetrations += fixed;
     }
 
     /// Air is deleted when it has left the bubble's region, the sphere of radius `2 R` about
