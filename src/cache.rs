@@ -74,8 +74,10 @@ impl Layout {
     pub fn frame(&self, k: usize) -> PathBuf {
         self.frames_dir().join(format!("frame_{k:06}.h5"))
     }
-    pub fn checkpoint(&self) -> PathBuf {
-        self.frames_dir().join("checkpoint.h5")
+    /// The checkpoint after frame `k`: two slots, used in turn, so that a run killed while
+    /// writing one still has the other.
+    pub fn checkpoint(&self, k: usize) -> PathBuf {
+        self.frames_dir().join(format!("checkpoint_{}.h5", k % 2))
     }
     pub fn sim_manifest(&self) -> PathBuf {
         self.frames_dir().join("sim.json")

@@ -25,7 +25,7 @@ const DATASETS: [&str; 5] = ["position", "velocity", "pressure", "kind", "id"];
 /// (s; default the scene's end time). On a blow-up the run stops with the diagnosis and
 /// every frame written before is kept. Each frame is listed in `sim.json` once written,
 /// and the state after it then goes to a checkpoint: a killed run leaves only complete,
-/// listed frames and resumes from the last checkpoint bit for bit.
+/// listed frames and resumes from the newest intact checkpoint bit for bit.
 pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
     let scene = ctx.scene;
     let until = until.unwrap_or(scene.end_time).min(scene.end_time);
@@ -93,7 +93,7 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
         manifest.complete = manifest.frames.len() == complete_at;
         manifest.write(&ctx.layout.sim_manifest())?;
         write_atomic(&ctx.layout.xdmf(), xdmf::series(&manifest.frames).as_bytes())?;
-        checkpoint::write(&ctx.layout.checkpoint(), &sim, k, &ctx.hashes.sim)?;
+        checkpoint::write(&ctx.layout.checkpoint(k), &sim, k, &ctx.hashes.sim)?;
         let wall = t0.elapsed().as_secs_f64();
         bar.set_message(format!(
             "t = {:.4} s, {:.1} steps/s, PPE {} it",
@@ -142,10 +142,24 @@ fn resume_state(ctx: &Ctx) -> Result<(Simulation, SimManifest, usize)> {
     if m.sim_hash != ctx.hashes.sim {
         bail!("the frames in {} were simulated with other settings than the config's; they cannot be resumed: {again}", ctx.layout.frames_dir().display());
     }
-    let state = checkpoint::read(&ctx.layout.checkpoint()).with_context(|| again.clone())?;
-    if state.config_hash != ctx.hashes.sim || state.frame >= m.frames.len() {
-        bail!("{} does not belong to the listed frames: {again}", ctx.layout.checkpoint().display());
+    // The newer of the two slots that is intact and belongs to the listed frames.
+    let mut best: Option<checkpoint::State> = None;
+    let mut why = Vec::new();
+    for slot in 0..2 {
+        let path = ctx.layout.checkpoint(slot);
+        match checkpoint::read(&path) {
+            Ok(s) if s.config_hash == ctx.hashes.sim && s.frame < m.frames.len() => {
+                if best.as_ref().is_none_or(|b| s.frame > b.frame) {
+                    best = Some(s);
+                }
+            }
+            Ok(_) => why.push(format!("{} does not belong to the listed frames", path.display())),
+            Err(e) => why.push(e.to_string()),
+        }
     }
+    let Some(state) = best else {
+        bail!("no usable checkpoint ({}): {again}", why.join("; "));
+    };
     let first = state.frame + 1;
     m.frames.truncate(first);
     m.complete = false;

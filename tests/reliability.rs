@@ -99,7 +99,7 @@ fn killed_simulation_resumes_bit_for_bit() {
     assert!(kept < n, "the run was not cut short ({kept} frames)");
     // Every frame on disk under its final name is complete and sealed.
     for f in files(&cut.path().join("out/b/frames"), "h5") {
-        if !f.ends_with("checkpoint.h5") {
+        if !f.file_name().unwrap().to_string_lossy().starts_with("checkpoint") {
             sim::frame::read(&f).unwrap_or_else(|e| panic!("{e}"));
         }
     }
