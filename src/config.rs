@@ -195,6 +195,7 @@ impl Config {
                         ("tank_height", d.tank_height),
                     ]
                 }
+                Geometry::Drop(d) => vec![("radius", d.radius)],
                 Geometry::Bubble(b) => {
                     need(b.water_depth < b.tank_height, k("geometry.water_depth"), "must be below geometry.tank_height");
                     need(2.0 * (b.radius + b.film_thickness) < b.tank_width, k("geometry.radius"), "the bubble and its film must fit in the tank");

@@ -14,6 +14,8 @@
 //!    RMS relative error of Z, without and with the usual time shift (the shift of the
 //!    simulated curve, in [0, 0.5] of T, that minimises the error: it stands for the gate's
 //!    release time in the experiment).
+//! 4. `static_drop`: a drop of R = 5 mm without gravity; the inner mean pressure against the
+//!    Laplace pressure 2 sigma / R = 29.1 Pa, and the largest spurious speed.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -167,6 +169,45 @@ pub fn dam_break(n_across: usize) -> Result<Vec<Record>> {
     ])
 }
 
+/// Case 4: a static drop of radius `radius` (m) at spacing `l0`, no gravity, surface
+/// tension 0.0727 N/m, for `duration` s. The mean pressure of the inner half against the
+/// Laplace pressure `2 sigma / R`, and the largest spurious speed.
+pub fn static_drop(l0: f64, radius: f64, duration: f64) -> Result<Record> {
+    let sigma = 0.0727;
+    let dt = 1e-4f64.min(0.2 * (1000.0 * l0.powi(3) / (2.0 * std::f64::consts::PI * sigma)).sqrt());
+    let mut spec = spec(Geometry::Drop(sim::Drop { radius }), l0, dt);
+    spec.physics.gravity = [0.0; 3];
+    spec.surface_tension = Some(sim::params::SurfaceTension { sigma, curvature_radius: 3.1 });
+    let t0 = Instant::now();
+    let mut s = Simulation::new(spec)?;
+    let steps = (duration / dt).ceil() as usize;
+    let (mut p_sum, mut p_n, mut umax) = (0.0, 0usize, 0.0f64);
+    for k in 0..steps {
+        s.step()?;
+        if k >= steps / 2 {
+            let p = &s.particles;
+            for i in 0..p.len() {
+                if p.kind[i] == Kind::Water && p.position[i].length() < 0.5 * radius {
+                    p_sum += p.pressure[i];
+                    p_n += 1;
+                }
+            }
+            umax = umax.max(p.velocity.iter().map(|u| u.length()).fold(0.0, f64::max));
+        }
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let laplace = 2.0 * sigma / radius;
+    let mean = p_sum / p_n.max(1) as f64;
+    Ok(Record {
+        case: "static_drop",
+        setting: format!("R = {:.0} l0 (l0 = {:.2} mm)", radius / l0, l0 * 1e3),
+        metric: "relative error of the inner mean pressure against 2 sigma / R",
+        error: (mean / laplace - 1.0).abs(),
+        wall_s: wall,
+        detail: format!("mean {mean:.2} Pa against {laplace:.2} Pa, largest spurious speed {umax:.4} m/s, {} particles, dt = {dt:.1e} s", s.particles.len()),
+    })
+}
+
 /// Runs every case and writes the CSV and the report under `out/validation/`.
 pub fn run(out: &Path, quick: bool, rep: Reporter) -> Result<String> {
     let dir = out.join("validation");
@@ -181,6 +222,11 @@ pub fn run(out: &Path, quick: bool, rep: Reporter) -> Result<String> {
     for &n in dams {
         rep.detail(None, &format!("validate: dam break at a/l0 = {n}"));
         records.extend(dam_break(n)?);
+    }
+    let drops: &[f64] = if quick { &[1e-3] } else { &[1e-3, 0.5e-3, 0.33e-3] };
+    for &l0 in drops {
+        rep.detail(None, &format!("validate: static drop at l0 = {l0} m"));
+        records.push(static_drop(l0, 5e-3, if quick { 0.03 } else { 0.05 })?);
     }
     let mut csv = String::from("case,setting,metric,error,wall_s\n");
     for r in &records {

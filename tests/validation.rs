@@ -26,3 +26,4 @@ fn dam_break_front_within_15_percent() {
     let r = validate::dam_break(6).unwrap();
     assert!(r[0].error < 0.15, "{}", r[0].error);
 }
+

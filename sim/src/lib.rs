@@ -39,7 +39,7 @@ pub mod surface_tension;
 
 pub use params::{Numerics, Physics, Ppe, PpeSource};
 pub use particles::{Kind, Particles};
-pub use scene::{DamBreak, Geometry};
+pub use scene::{Bubble, DamBreak, Drop, Geometry};
 pub use solver::{SceneSpec, Simulation, Timings};
 
 /// Errors of the simulation stage.

@@ -17,6 +17,7 @@ use crate::particles::{Kind, Particles};
 pub enum Geometry {
     DamBreak(DamBreak),
     Bubble(Bubble),
+    Drop(Drop),
 }
 
 impl Geometry {
@@ -24,7 +25,13 @@ impl Geometry {
         match self {
             Geometry::DamBreak(_) => "dam_break",
             Geometry::Bubble(_) => "bubble",
+            Geometry::Drop(_) => "drop",
         }
+    }
+
+    /// Whether the scene has a tank of wall particles (a drop floats free).
+    pub fn has_walls(&self) -> bool {
+        !matches!(self, Geometry::Drop(_))
     }
 
     /// The tank's inside as (min, max) corners (m).
@@ -32,6 +39,7 @@ impl Geometry {
         match self {
             Geometry::DamBreak(d) => (DVec3::ZERO, DVec3::new(d.tank_length, d.tank_depth, d.tank_height)),
             Geometry::Bubble(b) => (DVec3::ZERO, DVec3::new(b.tank_width, b.tank_width, b.tank_height)),
+            Geometry::Drop(d) => (DVec3::splat(-2.0 * d.radius), DVec3::splat(2.0 * d.radius)),
         }
     }
 
@@ -39,7 +47,7 @@ impl Geometry {
     pub fn bubble(&self) -> Option<(DVec3, f64)> {
         match self {
             Geometry::Bubble(b) => Some((b.centre(), b.radius)),
-            Geometry::DamBreak(_) => None,
+            Geometry::DamBreak(_) | Geometry::Drop(_) => None,
         }
     }
 
@@ -49,8 +57,32 @@ impl Geometry {
         match self {
             Geometry::DamBreak(d) => d.build(&lattice),
             Geometry::Bubble(b) => b.build(&lattice),
+            Geometry::Drop(d) => {
+                let mut p = Particles::default();
+                let m = (d.radius / l0).ceil() as i64 + 1;
+                for k in -m..m {
+                    for j in -m..m {
+                        for i in -m..m {
+                            let x = lattice.at(i, j, k);
+                            if x.length() <= d.radius {
+                                p.push(x, Kind::Water);
+                            }
+                        }
+                    }
+                }
+                p
+            }
         }
     }
+}
+
+/// A drop of water floating free about the origin (no walls): the static drop of the
+/// Laplace-pressure test, with gravity set to zero in its physics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Drop {
+    /// Radius of the drop (m).
+    pub radius: f64,
 }
 
 /// Wall layers that complete the number density within `re` of a particle half a spacing

@@ -492,6 +492,9 @@ impl Simulation {
     /// between the pressure and the collision model; without this guard a still tank loses
     /// particles into its corners. Each correction is counted.
     fn contain(&mut self) {
+        if !self.spec.geometry.has_walls() {
+            return;
+        }
         let (lo, hi) = self.spec.geometry.tank();
         let e = self.spec.numerics.restitution;
         let p = &mut self.particles;
