@@ -30,6 +30,9 @@ pub struct Config {
     /// Where the file was read from (for messages).
     #[serde(skip)]
     pub path: PathBuf,
+    /// Its text (for the line numbers of messages).
+    #[serde(skip)]
+    text: String,
 }
 
 /// One scene: what to simulate, for how long, and how to film it.
@@ -123,8 +126,39 @@ impl Config {
             anyhow::anyhow!("{}: {}{}", path.display(), msg.trim_end(), suggestion(&msg))
         })?;
         cfg.path = path.to_path_buf();
+        cfg.text = text.to_string();
         cfg.validate()?;
         Ok(cfg)
+    }
+
+    /// The line (1-based) of dotted `key` in the config's text: the key's last part within
+    /// its table (the others, or the nearest table above that exists). `None` for a key
+    /// left at its default.
+    fn line_of(&self, key: &str) -> Option<usize> {
+        let parts: Vec<&str> = key.split('.').collect();
+        let (name, table) = parts.split_last()?;
+        // Tables from the most to the least specific: a.b.c, a.b, a.
+        for cut in (0..=table.len()).rev() {
+            let header = format!("[{}]", table[..cut].join("."));
+            let start = if cut == 0 {
+                Some(0)
+            } else {
+                self.text.lines().position(|l| l.trim_start().starts_with(&header))
+            };
+            let Some(start) = start else { continue };
+            let rest: Vec<&str> = parts[cut..].to_vec();
+            let want = rest.join(".");
+            for (i, l) in self.text.lines().enumerate().skip(start + (cut > 0) as usize) {
+                let t = l.trim_start();
+                if t.starts_with('[') && cut > 0 {
+                    break;
+                }
+                if t.starts_with(&format!("{want} ")) || t.starts_with(&format!("{want}=")) || t.starts_with(&format!("{name} ")) && rest.len() == 1 {
+                    return Some(i + 1);
+                }
+            }
+        }
+        None
     }
 
     /// The scene called `name`, or the default one.
@@ -146,7 +180,8 @@ impl Config {
         let mut errors = Vec::new();
         let mut need = |ok: bool, key: String, what: &str| {
             if !ok {
-                errors.push(format!("{key}: {what}"));
+                let at = self.line_of(&key).map_or(" (default value)".to_string(), |l| format!(" (line {l})"));
+                errors.push(format!("{key}{at}: {what}"));
             }
         };
         need(self.scenes.contains_key(&self.default_scene), "default_scene".into(), "must name a scene of [scenes]");
@@ -294,10 +329,11 @@ mod tests {
 
     #[test]
     fn out_of_range_values_name_their_key() {
-        let text = shipped().replace("beta = 0.97", "beta = 1.5").replace("dt = 1.0e-3", "dt = -1.0");
+        let text = shipped().replacen("beta = 0.97", "beta = 1.5", 1).replacen("dt = 1.0e-3", "dt = -1.0", 1);
+        let line = |pat: &str| text[..text.find(pat).unwrap()].lines().count() + 1;
         let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
-        assert!(e.contains("scenes.dam_break.numerics.beta"), "{e}");
-        assert!(e.contains("scenes.dam_break.numerics.dt"), "{e}");
+        assert!(e.contains(&format!("scenes.dam_break.numerics.beta (line {}): must lie in (0, 1)", line("beta = 1.5"))), "{e}");
+        assert!(e.contains(&format!("scenes.dam_break.numerics.dt (line {})", line("dt = -1.0"))), "{e}");
     }
 
     #[test]
