@@ -107,7 +107,9 @@ fn execute(cli: &Cli) -> Result<()> {
     let cfg = Config::load(&c.config)?;
     let ctx = Ctx::new(&cfg, c.scene.as_deref(), &c.out, rep)?;
     let _lock = match &cli.command {
+        // These write nothing into the scene's folder.
         Command::Bench(_) | Command::Validate { .. } => None,
+        Command::Render { single, .. } if single.mesh.is_some() => None,
         _ => {
             let (lock, stale) = Lock::acquire(&ctx.layout.root)?;
             if let Some(pid) = stale {

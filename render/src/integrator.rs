@@ -3,7 +3,8 @@
 //!
 //! At a water hit the path continues by reflection with the Fresnel probability and by
 //! refraction otherwise (total internal reflection when Snell's law has no solution), so
-//! the estimator stays unbiased with one branch per bounce; segments that run inside the
+//! the estimator stays unbiased with one branch per bounce (at the first `split_depth`
+//! hits both branches are traced and weighted instead); segments that run inside the
 //! water are attenuated by Beer-Lambert absorption `exp(-sigma t)`. The floor, the backdrop
 //! and the sky end a path: floor and backdrop are diffuse checkers lit uniformly, the sky a
 //! vertical gradient.
@@ -16,59 +17,85 @@ use crate::scattering::{fresnel_dielectric, reflect, refract};
 use crate::scene::{Hit, RenderScene};
 use crate::RenderParams;
 
+/// Where a path goes on from a water hit: `(origin, direction)` of the reflected and the
+/// refracted ray (`None` under total internal reflection), the Fresnel reflectance, and the
+/// transmittance of the segment that ended there.
+struct Scatter {
+    reflected: (Vec3, Vec3),
+    refracted: Option<(Vec3, Vec3)>,
+    fresnel: f32,
+    attenuation: Vec3,
+}
+
+fn scatter(scene: &RenderScene, params: &RenderParams, dir: Vec3, t: f32, point: Vec3, geometric: Vec3, shading: Vec3) -> Scatter {
+    // The ray meets the surface from inside when it runs along the outward normal.
+    let inside = dir.dot(geometric) > 0.0;
+    let attenuation = if inside { (-Vec3::from(params.absorption) * t).exp() } else { Vec3::ONE };
+    let (ng, mut ns) = if inside { (-geometric, -shading) } else { (geometric, shading) };
+    if ns.dot(ng) <= 0.0 {
+        ns = ng;
+    }
+    let wo = -dir;
+    let eta = if inside { 1.0 / params.ior } else { params.ior };
+    let fresnel = fresnel_dielectric(wo.dot(ns).max(1e-6), eta);
+    // Keep each new direction on the geometric side it was meant for.
+    let on_side = |d: Vec3, side: Vec3| {
+        if d.dot(side) <= 0.0 {
+            (point + ng * scene.epsilon, reflect(wo, ng))
+        } else {
+            (point + side * scene.epsilon, d)
+        }
+    };
+    let reflected = on_side(reflect(wo, ns), ng);
+    let refracted = refract(wo, ns, eta).map(|wt| on_side(wt, -ng));
+    Scatter { reflected, refracted, fresnel: if refracted.is_some() { fresnel } else { 1.0 }, attenuation }
+}
+
 /// Radiance (linear RGB) arriving at `origin` from direction `dir`, and the number of rays
-/// traced for it.
-pub fn radiance(scene: &RenderScene, params: &RenderParams, mut origin: Vec3, mut dir: Vec3, rng: &mut PixelSampler) -> (Vec3, u32) {
-    let sigma = Vec3::from(params.absorption);
+/// traced for it. At the first `split_depth` water hits both the reflected and the
+/// refracted ray are followed, weighted by the Fresnel reflectance (the main source of
+/// noise in a water render is the choice between them); deeper, one is chosen at random
+/// with that probability.
+pub fn radiance(scene: &RenderScene, params: &RenderParams, origin: Vec3, dir: Vec3, rng: &mut PixelSampler) -> (Vec3, u32) {
+    trace(scene, params, origin, dir, rng, 0)
+}
+
+fn trace(scene: &RenderScene, params: &RenderParams, mut origin: Vec3, mut dir: Vec3, rng: &mut PixelSampler, start: u32) -> (Vec3, u32) {
     let mut throughput = Vec3::ONE;
-    let mut depth = 0u32;
+    let mut depth = start;
+    let mut rays = 0u32;
     loop {
-        let rays = depth + 1;
+        rays += 1;
         match scene.intersect(origin, dir) {
             Hit::Sky => return (throughput * scene.sky(dir), rays),
             Hit::Floor { point } => return (throughput * scene.floor(point), rays),
             Hit::Backdrop { point } => return (throughput * scene.backdrop(point), rays),
             Hit::Water { t, point, geometric, shading } => {
-                // The ray meets the surface from inside when it runs along the outward normal.
-                let inside = dir.dot(geometric) > 0.0;
-                if inside {
-                    throughput *= (-sigma * t).exp();
-                }
-                let (ng, mut ns) = if inside { (-geometric, -shading) } else { (geometric, shading) };
-                if ns.dot(ng) <= 0.0 {
-                    ns = ng;
-                }
-                let wo = -dir;
-                let eta = if inside { 1.0 / params.ior } else { params.ior };
-                let f = fresnel_dielectric(wo.dot(ns).max(1e-6), eta);
-                let (next, side) = if rng.next() < f {
-                    (reflect(wo, ns), ng)
-                } else {
-                    match refract(wo, ns, eta) {
-                        Some(wt) => (wt, -ng),
-                        None => (reflect(wo, ns), ng),
+                let s = scatter(scene, params, dir, t, point, geometric, shading);
+                throughput *= s.attenuation;
+                if depth < params.split_depth {
+                    if let Some((o_t, d_t)) = s.refracted {
+                        let (lr, nr) = trace(scene, params, s.reflected.0, s.reflected.1, rng, depth + 1);
+                        let (lt, nt) = trace(scene, params, o_t, d_t, rng, depth + 1);
+                        return (throughput * (lr * s.fresnel + lt * (1.0 - s.fresnel)), rays + nr + nt);
                     }
-                };
-                // Keep the new direction on the geometric side it was meant for.
-                if next.dot(side) <= 0.0 {
-                    dir = reflect(wo, ng);
-                    origin = point + ng * scene.epsilon;
-                } else {
-                    dir = next;
-                    origin = point + side * scene.epsilon;
                 }
+                (origin, dir) = match s.refracted {
+                    Some(r) if rng.next() >= s.fresnel => r,
+                    _ => s.reflected,
+                };
             }
         }
         depth += 1;
         if depth >= params.max_depth {
             let q = throughput.max_element().min(0.95);
             if rng.next() >= q {
-                return (Vec3::ZERO, depth);
+                return (Vec3::ZERO, rays);
             }
             throughput /= q;
         }
         if depth >= 4 * params.max_depth + 64 {
-            return (Vec3::ZERO, depth);
+            return (Vec3::ZERO, rays);
         }
     }
 }

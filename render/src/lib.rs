@@ -56,6 +56,9 @@ pub struct RenderParams {
     pub spp: u32,
     /// Bounces before Russian roulette may end a path. Default 8.
     pub max_depth: u32,
+    /// Water hits at which both the reflected and the refracted ray are traced (weighted by
+    /// Fresnel) instead of one chosen at random: less noise for more rays. Default 2.
+    pub split_depth: u32,
     /// Index of refraction of water (dimensionless). Default 1.333.
     pub ior: f32,
     /// Beer-Lambert absorption coefficient of water per RGB channel (1/m). Default
@@ -90,6 +93,7 @@ impl Default for RenderParams {
             height: 384,
             spp: 16,
             max_depth: 8,
+            split_depth: 2,
             ior: 1.333,
             absorption: [0.45, 0.07, 0.02],
             environment: EnvironmentKind::Studio,
