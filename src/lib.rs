@@ -13,6 +13,7 @@ pub mod compare;
 pub mod config;
 pub mod label;
 pub mod lock;
+pub mod plot;
 pub mod mesh_stage;
 pub mod progress;
 pub mod render_stage;

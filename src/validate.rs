@@ -241,6 +241,24 @@ pub fn run(out: &Path, quick: bool, rep: Reporter) -> Result<String> {
     for r in &records {
         let _ = writeln!(md, "| {} | {} | {:.3e} | {:.2} | {} | {} |", r.case, r.setting, r.error, r.wall_s, r.metric, r.detail);
     }
+    // Error against wall time, one line per case (the lattice case takes no time).
+    let mut cases: Vec<&str> = records.iter().filter(|r| r.wall_s > 0.0).map(|r| r.case).collect();
+    cases.dedup();
+    let series: Vec<crate::plot::Series> = cases
+        .iter()
+        .enumerate()
+        .map(|(k, c)| crate::plot::Series {
+            name: c.to_string(),
+            points: records.iter().filter(|r| r.case == *c).map(|r| (r.wall_s, r.error)).collect(),
+            color: crate::plot::PALETTE[k % crate::plot::PALETTE.len()],
+        })
+        .collect();
+    let png = dir.join("error_vs_time.png");
+    render::write_png(&png, &crate::plot::loglog(&series, 640, 420), &[("x", "wall time (s)".into()), ("y", "relative error".into())])?;
+    let _ = writeln!(md, "\n![error against wall time](error_vs_time.png)\n\nLog-log: x wall time (s), y relative error. Lines:");
+    for (k, s) in series.iter().enumerate() {
+        let _ = writeln!(md, "{}. {}", k + 1, s.name);
+    }
     write_atomic(&dir.join("report.md"), md.as_bytes())?;
     Ok(format!("validate: {} runs, {} and {}\n{md}", records.len(), dir.join("validation.csv").display(), dir.join("report.md").display()))
 }
