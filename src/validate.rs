@@ -242,8 +242,12 @@ pub fn run(out: &Path, quick: bool, rep: Reporter) -> Result<String> {
         let _ = writeln!(md, "| {} | {} | {:.3e} | {:.2} | {} | {} |", r.case, r.setting, r.error, r.wall_s, r.metric, r.detail);
     }
     // Error against wall time, one line per case (the lattice case takes no time).
-    let mut cases: Vec<&str> = records.iter().filter(|r| r.wall_s > 0.0).map(|r| r.case).collect();
-    cases.dedup();
+    let mut cases: Vec<&str> = Vec::new();
+    for r in records.iter().filter(|r| r.wall_s > 0.0) {
+        if !cases.contains(&r.case) {
+            cases.push(r.case);
+        }
+    }
     let series: Vec<crate::plot::Series> = cases
         .iter()
         .enumerate()
