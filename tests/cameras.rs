@@ -6,23 +6,6 @@ use glam::Vec3;
 use mesher::Mesh;
 use pipeline::config::Config;
 
-/// A closed box of water from `lo` to `hi` (m), wound outwards.
-fn water_box(lo: Vec3, hi: Vec3) -> Mesh {
-    let c: Vec<Vec3> = (0..8).map(|k| Vec3::new(if k & 1 == 0 { lo.x } else { hi.x }, if k & 2 == 0 { lo.y } else { hi.y }, if k & 4 == 0 { lo.z } else { hi.z })).collect();
-    let mut m = Mesh::default();
-    for f in [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]] {
-        let base = m.positions.len() as u32;
-        let n = (c[f[1]] - c[f[0]]).cross(c[f[2]] - c[f[0]]).normalize();
-        for &k in &f {
-            m.positions.push(c[k]);
-            m.normals.push(n);
-        }
-        m.triangles.push([base, base + 1, base + 2]);
-        m.triangles.push([base, base + 2, base + 3]);
-    }
-    m
-}
-
 #[test]
 fn side_view_water_line_is_at_the_predicted_row() {
     let cfg = Config::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml"))).unwrap();
@@ -33,7 +16,7 @@ fn side_view_water_line_is_at_the_predicted_row() {
     let params = render::RenderParams { spp: 4, ..cfg.render.clone() };
     let stage = scene.stage_for_render();
     let env = params.environment().unwrap();
-    let with = render::render_frame(&water_box(Vec3::ZERO, Vec3::new(w, w, d)), cam, &stage, &params, &env).unwrap();
+    let with = render::render_frame(&Mesh::cuboid(Vec3::ZERO, Vec3::new(w, w, d)), cam, &stage, &params, &env).unwrap();
     let without = render::render_frame(&Mesh::default(), cam, &stage, &params, &env).unwrap();
     let (iw, ih) = (params.width, params.height);
     let x = iw / 2;

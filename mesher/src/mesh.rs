@@ -15,6 +15,47 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// A UV sphere of radius `r` (m) about `c` with `nu` x `nv` quads and exact normals,
+    /// wound outwards (for tests and examples).
+    pub fn uv_sphere(c: Vec3, r: f32, nu: u32, nv: u32) -> Self {
+        let mut m = Mesh::default();
+        for j in 0..=nv {
+            for i in 0..nu {
+                let (th, ph) = (std::f32::consts::PI * j as f32 / nv as f32, std::f32::consts::TAU * i as f32 / nu as f32);
+                let n = Vec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos());
+                m.positions.push(c + n * r);
+                m.normals.push(n);
+            }
+        }
+        for j in 0..nv {
+            for i in 0..nu {
+                let (a, b) = (j * nu + i, j * nu + (i + 1) % nu);
+                m.triangles.push([a, a + nu, b]);
+                m.triangles.push([b, a + nu, b + nu]);
+            }
+        }
+        m
+    }
+
+    /// The closed box from `lo` to `hi` (m), flat-shaded, wound outwards.
+    pub fn cuboid(lo: Vec3, hi: Vec3) -> Self {
+        let c: Vec<Vec3> = (0..8)
+            .map(|k| Vec3::new(if k & 1 == 0 { lo.x } else { hi.x }, if k & 2 == 0 { lo.y } else { hi.y }, if k & 4 == 0 { lo.z } else { hi.z }))
+            .collect();
+        let mut m = Mesh::default();
+        for f in [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]] {
+            let base = m.positions.len() as u32;
+            let n = (c[f[1]] - c[f[0]]).cross(c[f[2]] - c[f[0]]).normalize();
+            for &k in &f {
+                m.positions.push(c[k]);
+                m.normals.push(n);
+            }
+            m.triangles.push([base, base + 1, base + 2]);
+            m.triangles.push([base, base + 2, base + 3]);
+        }
+        m
+    }
+
     /// Total area (m^2).
     pub fn area(&self) -> f64 {
         self.triangles

@@ -232,31 +232,8 @@ pub fn read_png_text(path: &Path) -> Result<Vec<(String, String)>, RenderError> 
 mod tests {
     use super::*;
 
-    /// An octahedron-ish closed ball of radius `r` at `c` (m).
-    fn ball(c: Vec3, r: f32) -> Mesh {
-        let mut m = Mesh::default();
-        let (nu, nv) = (32u32, 16u32);
-        for j in 0..=nv {
-            for i in 0..nu {
-                let (th, ph) = (std::f32::consts::PI * j as f32 / nv as f32, std::f32::consts::TAU * i as f32 / nu as f32);
-                let n = Vec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos());
-                m.positions.push(c + n * r);
-                m.normals.push(n);
-            }
-        }
-        for j in 0..nv {
-            for i in 0..nu {
-                let (a, b) = (j * nu + i, j * nu + (i + 1) % nu);
-                let (c2, d) = (a + nu, b + nu);
-                m.triangles.push([a, c2, b]);
-                m.triangles.push([b, c2, d]);
-            }
-        }
-        m
-    }
-
     fn setup() -> (Mesh, Camera, Stage, RenderParams) {
-        let mesh = ball(Vec3::new(0.0, 0.0, 0.02), 0.015);
+        let mesh = Mesh::uv_sphere(Vec3::new(0.0, 0.0, 0.02), 0.015, 32, 16);
         let cam = Camera { position: [0.0, -0.15, 0.08], target: [0.0, 0.0, 0.015], fov_deg: 30.0 };
         let params = RenderParams { width: 64, height: 48, spp: 4, ..Default::default() };
         (mesh, cam, Stage::default(), params)

@@ -6,28 +6,6 @@ use mesher::Mesh;
 use render::scattering::refract;
 use render::{render_frame, Backdrop, Camera, Environment, EnvironmentKind, RenderParams, Stage};
 
-/// A UV sphere of radius `r` at `c` with exact normals, wound outwards.
-fn sphere(c: Vec3, r: f32, nu: u32, nv: u32) -> Mesh {
-    let mut m = Mesh::default();
-    for j in 0..=nv {
-        for i in 0..nu {
-            let (th, ph) = (std::f32::consts::PI * j as f32 / nv as f32, std::f32::consts::TAU * i as f32 / nu as f32);
-            let n = Vec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos());
-            m.positions.push(c + n * r);
-            m.normals.push(n);
-        }
-    }
-    for j in 0..nv {
-        for i in 0..nu {
-            let (a, b) = (j * nu + i, j * nu + (i + 1) % nu);
-            let (c2, d) = (a + nu, b + nu);
-            m.triangles.push([a, c2, b]);
-            m.triangles.push([b, c2, d]);
-        }
-    }
-    m
-}
-
 /// Where a ray from `o` along `d` through a ball (centre `c`, radius `r`, index `eta`)
 /// leaves it, refracted twice; `None` if it misses.
 fn through_ball(o: Vec3, d: Vec3, c: Vec3, r: f32, eta: f32) -> Option<(Vec3, Vec3)> {
@@ -55,7 +33,7 @@ fn through_ball(o: Vec3, d: Vec3, c: Vec3, r: f32, eta: f32) -> Option<(Vec3, Ve
 #[test]
 fn glass_sphere_inverts_the_checkerboard() {
     let (c, r, eta) = (Vec3::new(0.0, 0.0, 0.05), 0.01f32, 1.5f32);
-    let mesh = sphere(c, r, 256, 128);
+    let mesh = Mesh::uv_sphere(c, r, 256, 128);
     let stage = Stage {
         tank: ([-0.05, -0.02, -1.0], [0.05, 0.02, 0.1]),
         checker_size: 0.004,
@@ -108,19 +86,7 @@ fn glass_sphere_inverts_the_checkerboard() {
 #[test]
 fn lossless_slab_conserves_energy() {
     let (lo, hi) = (Vec3::new(-0.02, -0.005, 0.02), Vec3::new(0.02, 0.005, 0.06));
-    let corners: Vec<Vec3> = (0..8).map(|k| Vec3::new(if k & 1 == 0 { lo.x } else { hi.x }, if k & 2 == 0 { lo.y } else { hi.y }, if k & 4 == 0 { lo.z } else { hi.z })).collect();
-    let faces = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-    let mut mesh = Mesh::default();
-    for f in faces {
-        let base = mesh.positions.len() as u32;
-        let n = (corners[f[1]] - corners[f[0]]).cross(corners[f[2]] - corners[f[0]]).normalize();
-        for &k in &f {
-            mesh.positions.push(corners[k]);
-            mesh.normals.push(n);
-        }
-        mesh.triangles.push([base, base + 1, base + 2]);
-        mesh.triangles.push([base, base + 2, base + 3]);
-    }
+    let mesh = Mesh::cuboid(lo, hi);
     assert!(mesh.volume() > 0.0, "the slab is wound outwards");
     let stage = Stage {
         tank: ([-1.0, -1.0, -10.0], [1.0, 1.0, 1.0]),
