@@ -76,7 +76,7 @@ pub fn run(ctx: &Ctx, range: Option<&FrameRange>, skip_current: bool) -> Result<
     }
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
-    let mean = if done > 0 { triangles / done } else { 0 };
+    let mean = triangles.checked_div(done).unwrap_or(0);
     Ok(summary("mesh", done, "frames", skipped, wall, &format!("; {mean} triangles per frame on average")))
 }
 

@@ -81,7 +81,7 @@ fn trace(scene: &RenderScene, params: &RenderParams, mut origin: Vec3, mut dir: 
                     }
                 }
                 (origin, dir) = match s.refracted {
-                    Some(r) if rng.next() >= s.fresnel => r,
+                    Some(r) if rng.uniform() >= s.fresnel => r,
                     _ => s.reflected,
                 };
             }
@@ -89,7 +89,7 @@ fn trace(scene: &RenderScene, params: &RenderParams, mut origin: Vec3, mut dir: 
         depth += 1;
         if depth >= params.max_depth {
             let q = throughput.max_element().min(0.95);
-            if rng.next() >= q {
+            if rng.uniform() >= q {
                 return (Vec3::ZERO, rays);
             }
             throughput /= q;

@@ -182,8 +182,8 @@ pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &Render
             for s in 0..spp {
                 let mut rng = sampling::PixelSampler::new(p as u64, s as u64, params.seed);
                 let (sx, sy) = (s % strata, s / strata % strata);
-                let jx = (sx as f32 + rng.next()) / strata as f32;
-                let jy = (sy as f32 + rng.next()) / strata as f32;
+                let jx = (sx as f32 + rng.uniform()) / strata as f32;
+                let jy = (sy as f32 + rng.uniform()) / strata as f32;
                 let d = proj.direction(x as f32 + jx, y as f32 + jy);
                 let (l, n) = integrator::radiance(&scene, params, proj.origin, d, &mut rng);
                 sum += l;

@@ -23,7 +23,7 @@ impl PixelSampler {
 
     /// The next uniform number in [0, 1).
     #[inline]
-    pub fn next(&mut self) -> f32 {
+    pub fn uniform(&mut self) -> f32 {
         self.dim += 1;
         let v = mix(self.state ^ self.dim.wrapping_mul(0xd6e8_feb8_6659_fd93));
         (v >> 40) as f32 / (1u64 << 24) as f32
@@ -40,7 +40,7 @@ mod tests {
         let n = 100_000;
         let mut sum = 0.0f64;
         for _ in 0..n {
-            let v = s.next();
+            let v = s.uniform();
             assert!((0.0..1.0).contains(&v));
             sum += v as f64;
         }
@@ -49,9 +49,9 @@ mod tests {
 
     #[test]
     fn same_inputs_same_numbers() {
-        let a: Vec<f32> = { let mut s = PixelSampler::new(1, 2, 3); (0..5).map(|_| s.next()).collect() };
-        let b: Vec<f32> = { let mut s = PixelSampler::new(1, 2, 3); (0..5).map(|_| s.next()).collect() };
-        let c: Vec<f32> = { let mut s = PixelSampler::new(1, 3, 3); (0..5).map(|_| s.next()).collect() };
+        let a: Vec<f32> = { let mut s = PixelSampler::new(1, 2, 3); (0..5).map(|_| s.uniform()).collect() };
+        let b: Vec<f32> = { let mut s = PixelSampler::new(1, 2, 3); (0..5).map(|_| s.uniform()).collect() };
+        let c: Vec<f32> = { let mut s = PixelSampler::new(1, 3, 3); (0..5).map(|_| s.uniform()).collect() };
         assert_eq!(a, b);
         assert_ne!(a, c);
     }

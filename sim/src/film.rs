@@ -145,8 +145,8 @@ pub fn classify(p: &mut Particles, bonds: &mut Bonds, nb: &Neighbours, n_water: 
         })
         .collect();
     let (mut became, mut reverted) = (0, 0);
-    for i in 0..p.len() {
-        let (old, new) = (p.kind[i], new_kind[i]);
+    for (i, &new) in new_kind.iter().enumerate() {
+        let old = p.kind[i];
         if old == Kind::Film && new != Kind::Film {
             bonds.unlink_all(i);
             bonds.retired[i] = true;

@@ -57,7 +57,9 @@ impl Csr {
 /// entries and returns its right-hand side. Returns the matrix and the right-hand side.
 pub fn assemble(rows: usize, row: impl Fn(usize, &mut Vec<u32>, &mut Vec<f32>) -> f64 + Sync) -> (Csr, Vec<f64>) {
     let starts: Vec<usize> = (0..rows).step_by(CHUNK).collect();
-    let parts: Vec<(Vec<u32>, Vec<u32>, Vec<f32>, Vec<f64>)> = starts
+    // Per chunk: row lengths, columns, values, right-hand sides.
+    type Chunk = (Vec<u32>, Vec<u32>, Vec<f32>, Vec<f64>);
+    let parts: Vec<Chunk> = starts
         .par_iter()
         .map(|&a| {
             let b = (a + CHUNK).min(rows);
