@@ -110,9 +110,16 @@ fn water_sees(_: Kind, j: Kind) -> bool {
 impl Simulation {
     /// Builds the scene's initial particles, the operator constants and the initial bonds.
     pub fn new(spec: SceneSpec) -> Result<Self, SimError> {
+        let particles = spec.geometry.build(spec.numerics.l0, spec.numerics.re());
+        let mut sim = Self::with_particles(spec, particles)?;
+        sim.bond_initial_film();
+        Ok(sim)
+    }
+
+    /// The solver's constants for `spec` around the given particles, with no bonds yet.
+    fn with_particles(spec: SceneSpec, particles: Particles) -> Result<Self, SimError> {
         let nu = &spec.numerics;
         let re = nu.re();
-        let particles = spec.geometry.build(nu.l0, re);
         if particles.is_empty() {
             return Err(SimError::Invalid("the scene has no particles".into()));
         }
@@ -126,7 +133,7 @@ impl Simulation {
         let curvature = spec.surface_tension.as_ref().map(|s| Curvature::new(s.curvature_radius, nu.l0));
         let n = particles.len();
         let film0 = particles.kind.iter().filter(|k| **k == Kind::Film).count();
-        let mut sim = Self {
+        Ok(Self {
             particles,
             ops: Operators { dim: 3, re, n0, lambda },
             time: 0.0,
@@ -141,18 +148,16 @@ impl Simulation {
             curvature,
             domain: (lo - margin, hi + margin + up),
             spec,
-        };
-        sim.bond_initial_film();
-        Ok(sim)
+        })
     }
 
-    /// A simulation continued from saved state (see [`crate::checkpoint`]).
+    /// A simulation continued from saved state (see [`crate::checkpoint`]); the scene is not
+    /// built again.
     pub fn from_state(spec: SceneSpec, state: crate::checkpoint::State) -> Result<Self, SimError> {
-        let mut sim = Self::new(spec)?;
         if state.particles.len() != state.bonds.of.len() || state.particles.len() != state.bonds.retired.len() {
             return Err(SimError::Invalid("the checkpoint's bonds do not match its particles".into()));
         }
-        sim.particles = state.particles;
+        let mut sim = Self::with_particles(spec, state.particles)?;
         sim.bonds = state.bonds;
         sim.time = state.time;
         sim.step = state.step;
