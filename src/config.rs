@@ -231,6 +231,12 @@ impl Config {
                     ]
                 }
                 Geometry::Drop(d) => vec![("radius", d.radius)],
+                Geometry::FlatFilm(f) => {
+                    need(f.layers >= 1, k("geometry.layers"), "must be >= 1");
+                    need(2.0 * f.hole_radius < f.width, k("geometry.hole_radius"), "the hole must fit in the film (2 hole_radius < width)");
+                    need(s.film.is_some(), k("film"), "a flat film needs its film table: add [scenes.NAME.film]");
+                    vec![("width", f.width), ("spring_radius", f.spring_radius)]
+                }
                 Geometry::Bubble(b) => {
                     need(b.water_depth < b.tank_height, k("geometry.water_depth"), "must be below geometry.tank_height");
                     need(2.0 * (b.radius + b.film_thickness) < b.tank_width, k("geometry.radius"), "the bubble and its film must fit in the tank");
@@ -255,7 +261,13 @@ impl Config {
                 need(f.break_strain > 0.0, k("film.break_strain"), "must be > 0");
                 need(f.bond_radius > 0.0 && f.bond_radius <= 1.0, k("film.bond_radius"), "must lie in (0, 1] (fraction of re)");
                 need(f.air_distance > 0.0 && f.air_distance <= n.re_over_l0, k("film.air_distance"), "must lie in (0, numerics.re_over_l0] (units of l0)");
-                need(matches!(s.geometry, Geometry::Bubble(_)), k("film"), "a film needs a bubble geometry (R of eq. 4)");
+                need(matches!(s.geometry, Geometry::Bubble(_) | Geometry::FlatFilm(_)), k("film"), "a film needs a bubble or flat_film geometry (R of eq. 4)");
+                if let Some(v) = f.viscosity {
+                    need(v >= 0.0, k("film.viscosity"), "must be >= 0 (m^2/s)");
+                }
+                if let Some(h) = f.thickness {
+                    need(h > 0.0 && h < n.l0, k("film.thickness"), "must lie in (0, numerics.l0) (m): the real film is thinner than a particle");
+                }
             }
             let (lo, hi) = s.geometry.tank();
             let size = (hi - lo).max_element();

@@ -32,6 +32,35 @@
 //! the air particles, applied uniformly to the film's inside: a film particle with air
 //! within `re` is pushed away from those air particles by `P_in l0^2 / m = P_in / (rho l0)`.
 
+//!
+//! **The effective thin film** (`film.thickness = h_film`). The paper's film is one or two
+//! particles thick, 1-2 mm of water, where a real bubble's film is 1-10 um: its inertia is
+//! a hundred times too large and its hole opens at Taylor-Culick's speed for millimetres,
+//! ~0.3 m/s. The thin-film model keeps the particles at the simulation's resolution but
+//! gives them the film's inertia and tension:
+//! - each film particle stands for the area `a_p = l0^2 / layers` of a film `h_film`
+//!   thick: mass `rho h_film a_p` (a pressure load `dP` on the film accelerates it by
+//!   `dP / (rho h_film)`);
+//! - every bond pulls with one constant force, calibrated by the virial theorem
+//!   ([`thin_film_bond_force`]) so that the film's tension is `2 sigma`, whatever its
+//!   stretch (the tension of a liquid film is its two surfaces', not an elastic one); the
+//!   pull acts in the film's tangent plane, so that bonds across the film's layers do not
+//!   squeeze them; a rim that sweeps up film of mass `rho h` per area under tension
+//!   `2 sigma` moves at `sqrt(2 sigma / (rho h))`, Taylor-Culick's speed;
+//! - the rim gathers the film it sweeps: film pairs collide perfectly inelastically, and
+//!   closer (a quarter of the collision distance) than water, so that the rim stays narrow;
+//! - the film is a membrane between the air and the atmosphere: the water's pressure
+//!   gradient (scaled for water's mass) does not act on it; the air's mean gauge pressure
+//!   and eq. (6)'s `P_in` push it outwards; against water its particles bounce alone;
+//! - a film particle that returns to water by the paper's rules keeps its momentum: its
+//!   velocity scales by `m_film / m_water`. It was counted in the number density as a
+//!   particle of volume `l0^3` all along, so the water's volume is conserved.
+//!
+//! The stretch rule still tears the film (`break_strain`). Measured on a flat film with a
+//! hole (`sim::retraction`): the rim's speed is 0.98 of Taylor-Culick's at h_film = 5, 10
+//! and 20 um and at dt from 1.25e-5 to 1e-4 s, with the film's viscosity water's; the
+//! paper's springs on the same film (no stretch: no pull) do not retract at all.
+
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -55,6 +84,29 @@ impl Bonds {
     pub fn truncate(&mut self, n: usize) {
         self.of.truncate(n);
         self.retired.truncate(n);
+    }
+
+    /// The thin film's rim rule: a particle with another film particle closer than
+    /// `distance` (m) has been gathered into a rim, and a bond between two gathered
+    /// particles is removed. The film's tension belongs to its surface; film swept into a
+    /// rim is film no more, and bonds that kept pulling inside the rim would give it a hoop
+    /// tension that grows with every particle gathered, slowing the rim and at last
+    /// closing the hole. Bonds from the rim to the film ahead stay and pull it on. Returns
+    /// how many bonds were removed.
+    pub fn release_gathered(&mut self, r: &[DVec3], kind: &[Kind], nb: &Neighbours, distance: f64) -> usize {
+        let gathered: Vec<bool> = (0..r.len())
+            .into_par_iter()
+            .map(|i| kind[i] == Kind::Film && nb.of(i).0.iter().zip(nb.of(i).1).any(|(&j, &d)| d < distance && kind[j as usize] == Kind::Film))
+            .collect();
+        let mut removed = 0;
+        for i in 0..self.of.len() {
+            if gathered[i] {
+                let before = self.of[i].len();
+                self.of[i].retain(|&(j, _)| !gathered[j as usize]);
+                removed += before - self.of[i].len();
+            }
+        }
+        removed / 2
     }
 
     pub fn count(&self) -> usize {
@@ -166,22 +218,164 @@ pub fn classify(p: &mut Particles, bonds: &mut Bonds, nb: &Neighbours, n_water: 
     (became, reverted)
 }
 
-/// Spring accelerations (m/s^2) of eq. (4) read as described in the module doc:
-/// `a_i = -(2 R sigma / n0) / m * sum_j strain_ij (r_i - r_j)/|r_ij|`.
-pub fn spring_accelerations(r: &[DVec3], bonds: &Bonds, force_at_unit_strain: f64, mass: f64) -> Vec<DVec3> {
-    let c = force_at_unit_strain / mass;
+/// How the film's bonds pull: the paper's springs, or the effective thin film's tension.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Springs {
+    /// Eq. (4) as read in the module doc: a bond at strain `s` pulls with
+    /// `s * force_at_unit_strain` (N), `force_at_unit_strain = 2 R sigma / n0`.
+    Paper { force_at_unit_strain: f64 },
+    /// The thin film: every bond pulls with the same `force` (N), from
+    /// [`thin_film_bond_force`], whatever its stretch.
+    Tension { force: f64 },
+}
+
+/// The film's mechanics: its bonds and the inertia of its particles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilmModel {
+    pub springs: Springs,
+    /// Mass of a film particle (kg): `rho l0^3` in the paper's model, `rho h_film l0^2 /
+    /// layers` in the thin film's.
+    pub film_mass: f64,
+    /// Mass of a water particle (kg), `rho l0^3`.
+    pub water_mass: f64,
+    /// Mass per unit area of the film (kg/m^2), which a pressure load on the film
+    /// accelerates: `rho l0` in the paper's model (eq. 6 on a particle's face), `rho h_film`
+    /// in the thin film's.
+    pub areal_density: f64,
+    /// Whether this is the thin film (film particles then skip the water's pressure
+    /// gradient and take the air's pressure as a load on a membrane).
+    pub thin: bool,
+}
+
+impl FilmModel {
+    /// The model of `film` in a scene of water density `rho` (kg/m^3), spacing `l0` (m),
+    /// surface tension `sigma` (N/m), film radius `radius` (m, R of eq. 4), lattice
+    /// constant `n0`, `layers` film layers and bond distance `bond_distance` (m).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(film: &crate::params::Film, rho: f64, l0: f64, sigma: f64, radius: f64, n0: f64, layers: u32, bond_distance: f64) -> Self {
+        let water_mass = rho * l0.powi(3);
+        match film.thickness {
+            None => Self {
+                springs: Springs::Paper { force_at_unit_strain: 2.0 * radius * sigma / n0 },
+                film_mass: water_mass,
+                water_mass,
+                areal_density: rho * l0,
+                thin: false,
+            },
+            Some(h) => Self {
+                springs: Springs::Tension { force: thin_film_bond_force(sigma, l0, bond_distance, layers) },
+                film_mass: rho * h * l0 * l0 / layers as f64,
+                water_mass,
+                areal_density: rho * h,
+                thin: true,
+            },
+        }
+    }
+
+    /// Mass (kg) of a particle of kind `k`.
+    pub fn mass(&self, k: Kind) -> f64 {
+        if k == Kind::Film { self.film_mass } else { self.water_mass }
+    }
+}
+
+/// The constant bond force (N) that gives a flat film of `layers` cubic-lattice layers at
+/// spacing `l0` (m), bonded within `bond_distance` (m), the tension `2 sigma` (N/m) of a
+/// liquid film's two surfaces.
+///
+/// By the virial theorem the in-plane stress of a bonded network is
+/// `S = (1/A) sum_bonds f_b |r_b| e_b (x) e_b`, so its tension (half the in-plane trace) is
+/// `T = (1/(2A)) sum_bonds f_b |r_b| (1 - (e_b . n)^2)`. Each bond has two ends, and each
+/// particle stands for the area `a_p = l0^2 / layers`, so with one force `f` for all bonds,
+/// `T = f S / (4 a_p)`, `S` the mean over the film's particles of
+/// `sum_j |r_ij| (1 - (e_ij . n)^2)` over their bonds. Setting `T = 2 sigma` gives
+/// `f = 8 sigma a_p / S`. `S` is summed here over the lattice: a particle in layer `k`
+/// bonds to the sites within `bond_distance` that lie in the film's layers.
+///
+/// A rim of a film under tension `T` and mass `rho h` per area that sweeps up the film as
+/// it goes moves at `V = sqrt(T / (rho h))` (Taylor 1959, Proc. R. Soc. A 253:313; Culick
+/// 1960, J. Appl. Phys. 31:1128): with `T = 2 sigma`, Taylor-Culick's speed.
+pub fn thin_film_bond_force(sigma: f64, l0: f64, bond_distance: f64, layers: u32) -> f64 {
+    let layers = layers.max(1) as i64;
+    let m = (bond_distance / l0).ceil() as i64;
+    let mut sum = 0.0;
+    for k in 0..layers {
+        for c in -m..=m {
+            if !(0..layers).contains(&(k + c)) {
+                continue;
+            }
+            for b in -m..=m {
+                for a in -m..=m {
+                    let r2 = (a * a + b * b + c * c) as f64;
+                    let r = r2.sqrt() * l0;
+                    if r2 > 0.0 && r < bond_distance {
+                        sum += r * (a * a + b * b) as f64 / r2;
+                    }
+                }
+            }
+        }
+    }
+    let s = sum / layers as f64;
+    let area = l0 * l0 / layers as f64;
+    8.0 * sigma * area / s
+}
+
+/// Unit normal of the film at a particle from the offsets `d` (m) to its bonded partners:
+/// the direction of least spread, the eigenvector of the smallest eigenvalue of the offsets'
+/// second-moment matrix (found by power iteration on `tr(C) I - C`). `None` with fewer
+/// than three partners.
+pub fn film_normal(d: impl Iterator<Item = DVec3>) -> Option<DVec3> {
+    let (mut c, mut n) = (glam::DMat3::ZERO, 0);
+    for v in d {
+        c += glam::DMat3::from_cols(v * v.x, v * v.y, v * v.z);
+        n += 1;
+    }
+    if n < 3 {
+        return None;
+    }
+    let tr = c.x_axis.x + c.y_axis.y + c.z_axis.z;
+    let m = glam::DMat3::from_diagonal(DVec3::splat(tr)) - c;
+    // Start from the column of m with the largest norm: never orthogonal to the answer.
+    let mut v = [m.x_axis, m.y_axis, m.z_axis].into_iter().max_by(|a, b| a.length_squared().total_cmp(&b.length_squared()))?;
+    for _ in 0..30 {
+        v = (m * v).normalize_or_zero();
+        if v == DVec3::ZERO {
+            return None;
+        }
+    }
+    Some(v)
+}
+
+/// Spring accelerations (m/s^2) of eq. (4): `a_i = -(1/m_i) sum_j f_ij (r_i - r_j)/|r_ij|`,
+/// `f_ij` the bond force of `model.springs` (strain times `2 R sigma / n0` in the paper's
+/// model, see the module doc) and `m_i` the particle's mass.
+///
+/// In the thin film the pull acts in the film's tangent plane (normal from [`film_normal`]):
+/// the tension is the surface's, and a bond between the film's layers must not squeeze them
+/// together.
+pub fn spring_accelerations(r: &[DVec3], kind: &[Kind], bonds: &Bonds, model: &FilmModel) -> Vec<DVec3> {
     (0..r.len())
         .into_par_iter()
         .map(|i| {
-            let mut a = DVec3::ZERO;
+            let normal = match model.springs {
+                Springs::Tension { .. } if kind[i] == Kind::Film => film_normal(bonds.of[i].iter().map(|&(j, _)| r[j as usize] - r[i])),
+                _ => None,
+            };
+            let mut f = DVec3::ZERO;
             for &(j, rest) in &bonds.of[i] {
                 let d = r[i] - r[j as usize];
                 let s = d.length();
                 if s > 0.0 {
-                    a -= d / s * ((s - rest) / rest * c);
+                    let magnitude = match model.springs {
+                        Springs::Paper { force_at_unit_strain } => (s - rest) / rest * force_at_unit_strain,
+                        Springs::Tension { force } => force,
+                    };
+                    f -= d / s * magnitude;
                 }
             }
-            a
+            if let Some(n) = normal {
+                f -= n * f.dot(n);
+            }
+            f / model.mass(kind[i])
         })
         .collect()
 }
@@ -201,31 +395,102 @@ pub fn internal_pressure(p: &Particles, air_density: f64) -> f64 {
     0.5 * air_density * u.length_squared()
 }
 
-/// Accelerations (m/s^2) of film particles pushed by `p_in` (Pa) away from the air within
-/// their neighbour lists: `P_in / (rho l0)` along the unit vector from the mean position of
-/// those air particles.
-pub fn internal_pressure_accelerations(p: &Particles, nb: &Neighbours, p_in: f64, rho: f64, l0: f64) -> Vec<DVec3> {
-    let a = p_in / (rho * l0);
+/// Unit vectors from the mean position of the air within each film particle's neighbour
+/// list to the particle (the outward normal of the film's inside); `None` for a particle
+/// that is not film or sees no air.
+pub fn air_normals(p: &Particles, nb: &Neighbours) -> Vec<Option<DVec3>> {
     (0..p.len())
         .into_par_iter()
         .map(|i| {
-            if p.kind[i] != Kind::Film || a == 0.0 {
-                return DVec3::ZERO;
+            if p.kind[i] != Kind::Film {
+                return None;
             }
             let (s, n) = nb.of(i).0.iter().filter(|&&j| p.kind[j as usize] == Kind::Air).fold((DVec3::ZERO, 0usize), |(s, n), &j| {
                 (s + p.position[j as usize], n + 1)
             });
             if n == 0 {
-                return DVec3::ZERO;
+                return None;
             }
-            (p.position[i] - s / n as f64).normalize_or_zero() * a
+            let v = (p.position[i] - s / n as f64).normalize_or_zero();
+            (v != DVec3::ZERO).then_some(v)
         })
         .collect()
+}
+
+/// Accelerations (m/s^2) of film particles pushed by the pressure `load` (Pa) along their
+/// air normals ([`air_normals`]): `load / areal_density` (kg/m^2). In the paper's model the
+/// load is eq. (6)'s `P_in` on a particle's face, `areal_density = rho l0`.
+pub fn pressure_load_accelerations(normals: &[Option<DVec3>], load: f64, areal_density: f64) -> Vec<DVec3> {
+    let a = load / areal_density;
+    normals.par_iter().map(|n| n.map_or(DVec3::ZERO, |n| n * a)).collect()
+}
+
+/// The thin film's air pressure (Pa): the uniform pressure that holds the film's mean pull
+/// normal to itself, `rho h_film` times the mean over the film particles with air of
+/// `-a_i . n_i` (`a_i` the bonds' acceleration, `n_i` the air normal), at least 0. The air's
+/// acoustic time `R / c` (0.03 ms for the paper's bubble) is shorter than a step, so the
+/// bubble's air is at one pressure that keeps its volume: this pressure is that constraint's
+/// multiplier (for a sphere it is Laplace's `4 sigma / R`). The weakly compressible air
+/// solve cannot give it: its pressure at dt = 1e-4 s swings by kilopascals from step to
+/// step (an unresolved acoustic mode), a hundred times the Laplace pressure and enough to
+/// blow a 10 um film away in one step.
+pub fn quasi_static_air_pressure(a_bonds: &[DVec3], normals: &[Option<DVec3>], areal_density: f64) -> f64 {
+    let (s, n) = a_bonds.iter().zip(normals).filter_map(|(a, n)| n.map(|n| -a.dot(n))).fold((0.0, 0usize), |(s, k), v| (s + v, k + 1));
+    if n == 0 { 0.0 } else { (s / n as f64).max(0.0) * areal_density }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One layer, nearest-neighbour bonds only: a line crosses one bond per spacing, so
+    /// the tension is `f / l0`, which must be `2 sigma`.
+    #[test]
+    fn thin_film_force_nearest_neighbours() {
+        let (sigma, l0) = (0.0727, 1e-3);
+        let f = thin_film_bond_force(sigma, l0, 1.1 * l0, 1);
+        assert!((f / l0 - 2.0 * sigma).abs() < 1e-12, "{}", f / l0);
+    }
+
+    /// Two layers bonded within 0.75 re: the force across the plane x = 0 summed over the
+    /// bonds that cross it, per unit length of the line, is the film's tension 2 sigma.
+    #[test]
+    fn thin_film_tension_across_a_line() {
+        let (sigma, l0) = (0.0727, 1e-3);
+        let d = 0.75 * 3.1 * l0;
+        let f = thin_film_bond_force(sigma, l0, d, 2);
+        let (n, m) = (40i64, 3i64);
+        let mut fx = 0.0;
+        // Particles at x = (i + 1/2) l0; a bond from i < 0 to j >= 0 crosses x = 0.
+        for (i, k) in (-m..0).flat_map(|i| (0..2).map(move |k| (i, k))) {
+            for (a, b, c) in (0..=m).flat_map(|a| (-m..=m).flat_map(move |b| (-1..=1).map(move |c| (a, b, c)))) {
+                let (j, kk) = (i + a, k + c);
+                if j < 0 || !(0..2).contains(&kk) {
+                    continue;
+                }
+                let v = DVec3::new(a as f64, b as f64, c as f64) * l0;
+                if v.length() < d {
+                    // The in-plane part of the pull.
+                    fx += f * v.x / v.length();
+                }
+            }
+        }
+        // The rows above sum over one row of the line (length l0): over n rows, n l0.
+        let t = fx * n as f64 / (n as f64 * l0);
+        assert!((t / (2.0 * sigma) - 1.0).abs() < 1e-9, "{t}");
+    }
+
+    #[test]
+    fn normal_of_a_two_layer_slab_is_z() {
+        let mut d = Vec::new();
+        for (a, b, c) in (-2..=2).flat_map(|a| (-2..=2).flat_map(move |b| (0..=1).map(move |c| (a, b, c)))) {
+            if (a, b, c) != (0, 0, 0) && a * a + b * b + c * c < 6 {
+                d.push(DVec3::new(a as f64, b as f64, c as f64));
+            }
+        }
+        let n = film_normal(d.into_iter()).unwrap();
+        assert!(n.z.abs() > 1.0 - 1e-9, "{n}");
+    }
 
     /// Two bonded particles at a known elongation get eq. (4)'s acceleration, equal and
     /// opposite.
@@ -237,7 +502,9 @@ mod tests {
         b.link(0, 1, rest);
         let (radius, sigma, n0) = (0.01, 0.0727, 11.659);
         let f1 = 2.0 * radius * sigma / n0;
-        let a = spring_accelerations(&r, &b, f1, rho * l0.powi(3));
+        let m = rho * l0.powi(3);
+        let model = FilmModel { springs: Springs::Paper { force_at_unit_strain: f1 }, film_mass: m, water_mass: m, areal_density: rho * l0, thin: false };
+        let a = spring_accelerations(&r, &[Kind::Film; 2], &b, &model);
         // Strain 0.2: force 0.2 f1 towards the partner, over m = 1e-6 kg.
         let want = 0.2 * f1 / 1e-6;
         assert!((a[0].x - want).abs() < 1e-9 * want, "{} vs {want}", a[0].x);

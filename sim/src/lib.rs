@@ -33,13 +33,14 @@ pub mod operators;
 pub mod params;
 pub mod particles;
 pub mod ppe;
+pub mod retraction;
 pub mod scene;
 pub mod solver;
 pub mod surface_tension;
 
 pub use params::{Numerics, Physics, Ppe, PpeSource};
 pub use particles::{Kind, Particles};
-pub use scene::{Bubble, DamBreak, Drop, Geometry};
+pub use scene::{Bubble, DamBreak, Drop, FlatFilm, Geometry};
 pub use solver::{SceneSpec, Simulation, Timings};
 
 /// Errors of the simulation stage.

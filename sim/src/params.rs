@@ -203,6 +203,20 @@ pub struct Film {
     /// (dimensionless). Default 3 (the paper).
     #[serde(default = "default_air_distance")]
     pub air_distance: f64,
+    /// The effective thin-film model (see [`crate::film`]): the thickness `h_film` (m) of
+    /// the real film that the film particles stand for. Their inertia becomes that of a
+    /// film `h_film` thick, and their bonds pull with the film's tension `2 sigma`, so that
+    /// a hole's rim retracts at Taylor-Culick's `sqrt(2 sigma / (rho h_film))`. Left out
+    /// (the default): the paper's model, film particles of water's mass and the springs of
+    /// eq. (4) as printed. Real films on water: about 1e-6 to 1e-5 m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thickness: Option<f64>,
+    /// Kinematic viscosity of the film particles (m^2/s). Default: the water's,
+    /// `physics.viscosity`. A real film is water (1.0e-6); at the paper's 0.0015 the
+    /// explicit viscosity spreads the rim's momentum into the film ahead and a flat film's
+    /// hole opens at 0.8 of Taylor-Culick's speed instead of 0.98.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscosity: Option<f64>,
 }
 
 fn default_break_strain() -> f64 {

@@ -18,6 +18,7 @@ pub enum Geometry {
     DamBreak(DamBreak),
     Bubble(Bubble),
     Drop(Drop),
+    FlatFilm(FlatFilm),
 }
 
 impl Geometry {
@@ -26,12 +27,13 @@ impl Geometry {
             Geometry::DamBreak(_) => "dam_break",
             Geometry::Bubble(_) => "bubble",
             Geometry::Drop(_) => "drop",
+            Geometry::FlatFilm(_) => "flat_film",
         }
     }
 
     /// Whether the scene has a tank of wall particles (a drop floats free).
     pub fn has_walls(&self) -> bool {
-        !matches!(self, Geometry::Drop(_))
+        !matches!(self, Geometry::Drop(_) | Geometry::FlatFilm(_))
     }
 
     /// The tank's inside as (min, max) corners (m).
@@ -40,6 +42,7 @@ impl Geometry {
             Geometry::DamBreak(d) => (DVec3::ZERO, DVec3::new(d.tank_length, d.tank_depth, d.tank_height)),
             Geometry::Bubble(b) => (DVec3::ZERO, DVec3::new(b.tank_width, b.tank_width, b.tank_height)),
             Geometry::Drop(d) => (DVec3::splat(-2.0 * d.radius), DVec3::splat(2.0 * d.radius)),
+            Geometry::FlatFilm(f) => (DVec3::splat(-f.width), DVec3::splat(f.width)),
         }
     }
 
@@ -47,6 +50,27 @@ impl Geometry {
     pub fn bubble(&self) -> Option<(DVec3, f64)> {
         match self {
             Geometry::Bubble(b) => Some((b.centre(), b.radius)),
+            Geometry::DamBreak(_) | Geometry::Drop(_) | Geometry::FlatFilm(_) => None,
+        }
+    }
+
+    /// The radius `R` (m) of the film's spring coefficient `2 R sigma / n0` (eq. 4): the
+    /// bubble's, or the one a flat film names; `None` for a scene without a film.
+    pub fn film_radius(&self) -> Option<f64> {
+        match self {
+            Geometry::Bubble(b) => Some(b.radius),
+            Geometry::FlatFilm(f) => Some(f.spring_radius),
+            Geometry::DamBreak(_) | Geometry::Drop(_) => None,
+        }
+    }
+
+    /// How many lattice layers (dimensionless, at least 1) the film is built with at
+    /// spacing `l0` (m): the bubble's film thickness over `l0`, rounded; a flat film's
+    /// layers. Each film particle then stands for `l0^2 / layers` of film area.
+    pub fn film_layers(&self, l0: f64) -> Option<u32> {
+        match self {
+            Geometry::Bubble(b) => Some(((b.film_thickness / l0).round() as u32).max(1)),
+            Geometry::FlatFilm(f) => Some(f.layers.max(1)),
             Geometry::DamBreak(_) | Geometry::Drop(_) => None,
         }
     }
@@ -57,6 +81,7 @@ impl Geometry {
         match self {
             Geometry::DamBreak(d) => d.build(&lattice),
             Geometry::Bubble(b) => b.build(&lattice),
+            Geometry::FlatFilm(f) => f.build(&lattice),
             Geometry::Drop(d) => {
                 let mut p = Particles::default();
                 let m = (d.radius / l0).ceil() as i64 + 1;
@@ -83,6 +108,52 @@ impl Geometry {
 pub struct Drop {
     /// Radius of the drop (m).
     pub radius: f64,
+}
+
+/// A flat film in the plane z = 0 with a round hole at the origin: the film-retraction case
+/// (Taylor 1959; Culick 1960), no air, no walls, gravity set to zero in its physics. The
+/// film is `layers` lattice layers thick and `width` wide in x and y; its outer edge is
+/// free and retracts too, far from the hole's rim.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlatFilm {
+    /// Side of the square film (m).
+    pub width: f64,
+    /// Lattice layers across the film's thickness (dimensionless). Default 2 (the paper's
+    /// film is about two particles thick).
+    #[serde(default = "default_film_layers")]
+    pub layers: u32,
+    /// Radius of the hole at t = 0 (m).
+    pub hole_radius: f64,
+    /// `R` of eq. (4)'s spring coefficient `2 R sigma / n0` (m), used by the paper's film
+    /// model (the thin-film model does not need it). Default 0.01, the paper's bubble.
+    #[serde(default = "default_spring_radius")]
+    pub spring_radius: f64,
+}
+
+fn default_film_layers() -> u32 {
+    2
+}
+fn default_spring_radius() -> f64 {
+    0.01
+}
+
+impl FlatFilm {
+    fn build(&self, g: &Lattice) -> Particles {
+        let mut p = Particles::default();
+        let half = (g.count(self.width) / 2).max(1);
+        for k in 0..self.layers.max(1) as i64 {
+            for j in -half..half {
+                for i in -half..half {
+                    let x = g.at(i, j, k) - DVec3::new(0.0, 0.0, 0.5 * g.l0);
+                    if x.truncate().length() >= self.hole_radius {
+                        p.push(x, Kind::Film);
+                    }
+                }
+            }
+        }
+        p
+    }
 }
 
 /// Wall layers that complete the number density within `re` of a particle half a spacing

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::air::{self, AirSolve};
 use crate::events::Events;
-use crate::film::{self, Bonds, FilmRules};
+use crate::film::{self, Bonds, FilmModel, FilmRules};
 use crate::grid::Neighbours;
 use crate::kernel::{lattice_constants, weight};
 use crate::operators::Operators;
@@ -91,6 +91,8 @@ pub struct Simulation {
     pub counters: Counters,
     pub events: Events,
     curvature: Option<Curvature>,
+    /// The film's bonds and inertia, for a scene with a film.
+    pub film_model: Option<FilmModel>,
     /// Particles may not leave this box (m): the tank grown by its walls, and upwards.
     domain: (DVec3, DVec3),
 }
@@ -123,10 +125,16 @@ impl Simulation {
         if particles.is_empty() {
             return Err(SimError::Invalid("the scene has no particles".into()));
         }
-        if spec.film.is_some() && spec.geometry.bubble().is_none() {
-            return Err(SimError::Invalid("a film needs a bubble radius R (eq. 4): use a bubble geometry".into()));
+        if spec.film.is_some() && spec.geometry.film_radius().is_none() {
+            return Err(SimError::Invalid("a film needs a bubble radius R (eq. 4): use a bubble or flat_film geometry".into()));
         }
         let (n0, lambda) = lattice_constants(nu.l0, re, 3);
+        let film_model = spec.film.as_ref().map(|f| {
+            let sigma = spec.surface_tension.as_ref().map_or(0.0727, |s| s.sigma);
+            let radius = spec.geometry.film_radius().unwrap_or(0.0);
+            let layers = spec.geometry.film_layers(nu.l0).unwrap_or(1);
+            FilmModel::new(f, spec.physics.density, nu.l0, sigma, radius, n0, layers, f.bond_radius * re)
+        });
         let (lo, hi) = spec.geometry.tank();
         let margin = DVec3::splat(re + 2.0 * nu.l0);
         let up = DVec3::new(0.0, 0.0, 4.0 * (hi.z - lo.z));
@@ -146,6 +154,7 @@ impl Simulation {
             counters: Counters::default(),
             events: Events::new(film0),
             curvature,
+            film_model,
             domain: (lo - margin, hi + margin + up),
             spec,
         })
@@ -226,26 +235,45 @@ impl Simulation {
 
         // 2. Film classification and conversion, then the bonds past their limit break.
         let mut a_film = vec![DVec3::ZERO; self.particles.len()];
-        if let Some(f) = self.spec.film.clone() {
-            let n_water = ops.number_density(&nb, &self.particles.kind, water_sees);
-            let rules = FilmRules { air_distance: f.air_distance * l0, bond_distance: f.bond_radius * ops.re, beta_n0 };
-            let (became, reverted) = film::classify(&mut self.particles, &mut self.bonds, &nb, &n_water, &rules);
-            self.counters.became_film += became as u64;
-            self.counters.film_to_water += reverted as u64;
+        if let (Some(f), Some(model)) = (self.spec.film.clone(), self.film_model) {
+            // Without air nothing tells film from water (both rules ask for air): the film
+            // stays film.
+            if self.spec.air.is_some() {
+                let n_water = ops.number_density(&nb, &self.particles.kind, water_sees);
+                let rules = FilmRules { air_distance: f.air_distance * l0, bond_distance: f.bond_radius * ops.re, beta_n0 };
+                let was_film: Vec<bool> = self.particles.kind.iter().map(|k| *k == Kind::Film).collect();
+                let (became, reverted) = film::classify(&mut self.particles, &mut self.bonds, &nb, &n_water, &rules);
+                self.counters.became_film += became as u64;
+                self.counters.film_to_water += reverted as u64;
+                if model.thin && reverted > 0 {
+                    // A thin-film particle that returns to water keeps its momentum: its
+                    // velocity scales by the film's mass over the water's.
+                    let ratio = model.film_mass / model.water_mass;
+                    let p = &mut self.particles;
+                    p.velocity.par_iter_mut().zip(&p.kind).zip(&was_film).for_each(|((u, k), &was)| {
+                        if was && *k != Kind::Film {
+                            *u *= ratio;
+                        }
+                    });
+                }
+            }
             let broken = self.bonds.break_stretched(&self.particles.position, f.break_strain);
             self.counters.bonds_broken += broken as u64;
             if broken > 0 {
                 self.events.bond_broken(self.time);
             }
-            // Springs (eq. 4) and the internal pressure (eq. 6).
-            let (_, radius) = self.spec.geometry.bubble().unwrap_or((DVec3::ZERO, 0.0));
-            let sigma = self.spec.surface_tension.as_ref().map_or(0.0727, |s| s.sigma);
-            let mass = rho * l0 * l0 * l0;
-            a_film = film::spring_accelerations(&self.particles.position, &self.bonds, 2.0 * radius * sigma / ops.n0, mass);
+            // Springs (eq. 4), and the pressure on the film: eq. (6)'s internal pressure,
+            // plus in the thin-film model the air's mean pressure, which the water's
+            // pressure gradient no longer brings to the film.
+            a_film = film::spring_accelerations(&self.particles.position, &self.particles.kind, &self.bonds, &model);
             if let Some(a) = &self.spec.air {
                 let n_mean = self.mean_air_density_ratio(&nb);
-                let p_in = film::internal_pressure(&self.particles, a.density * n_mean);
-                let push = film::internal_pressure_accelerations(&self.particles, &nb, p_in, rho, l0);
+                let normals = film::air_normals(&self.particles, &nb);
+                let mut load = film::internal_pressure(&self.particles, a.density * n_mean);
+                if model.thin {
+                    load += film::quasi_static_air_pressure(&a_film, &normals, model.areal_density) * self.venting_factor(a);
+                }
+                let push = film::pressure_load_accelerations(&normals, load, model.areal_density);
                 a_film.par_iter_mut().zip(&push).for_each(|(a, b)| *a += *b);
             }
         }
@@ -255,8 +283,9 @@ impl Simulation {
         //    on free-surface water; provisional velocity u* and position r* = r + dt u*.
         let p = &self.particles;
         let nu_w = self.spec.physics.viscosity;
+        let nu_film = self.spec.film.as_ref().and_then(|f| f.viscosity).unwrap_or(nu_w);
         let mut acc = ops.laplacian(&nb, &p.kind, &p.velocity, Kind::is_water, water_sees);
-        acc.par_iter_mut().for_each(|a| *a *= nu_w);
+        acc.par_iter_mut().zip(&p.kind).for_each(|(a, k)| *a *= if *k == Kind::Film { nu_film } else { nu_w });
         if let Some(air) = &self.spec.air {
             // The air's viscosity sees the water as moving walls.
             let lap_air = ops.laplacian(&nb, &p.kind, &p.velocity, |k| k == Kind::Air, |_, _| true);
@@ -324,9 +353,13 @@ impl Simulation {
         t0 = lap(&mut self.timings.ppe_solve, t0);
 
         // Pressure gradient (eq. 2, first term): u' = -dt/rho grad P; u = u* + u', r = r* + dt u'.
-        let grad = ops.pressure_gradient(&nb, &p.kind, &p.position, &p.pressure, Kind::is_water);
+        // A thin film is a membrane: the water's pressure gradient, scaled for water's mass,
+        // does not act on it (its load is the air's pressure, above).
+        let thin = self.film_model.is_some_and(|m| m.thin);
+        let moved = |k: Kind| k.is_water() && !(thin && k == Kind::Film);
+        let grad = ops.pressure_gradient(&nb, &p.kind, &p.position, &p.pressure, moved);
         p.velocity.par_iter_mut().zip(&mut p.position).zip(&p.kind).zip(&grad).for_each(|(((u, r), k), gp)| {
-            if k.is_water() {
+            if moved(*k) {
                 let du = *gp * (-dt / rho);
                 *u += du;
                 *r += du * dt;
@@ -366,6 +399,18 @@ impl Simulation {
         Neighbours::build(&self.particles.position, self.ops.re, |i| kind[i] != Kind::Dummy)
     }
 
+    /// The fraction of the thin film's quasi-static air pressure that is left once a hole
+    /// has opened at `t_h`: the air vents through the hole, `exp(-(t - t_h) / tau)`, with
+    /// the venting time `tau = R / sqrt(2 P_L / rho_g)`, `P_L = 4 sigma / R` the Laplace
+    /// pressure driving air out at Bernoulli's speed (1.5 ms for the paper's bubble). 1
+    /// before any hole.
+    fn venting_factor(&self, air: &Air) -> f64 {
+        let (Some(t_h), Some((_, radius))) = (self.events.hole_opened, self.spec.geometry.bubble()) else { return 1.0 };
+        let sigma = self.spec.surface_tension.as_ref().map_or(0.0727, |s| s.sigma);
+        let tau = radius / (2.0 * 4.0 * sigma / radius / air.density).sqrt();
+        (-(self.time - t_h).max(0.0) / tau).exp()
+    }
+
     /// `n / n0` averaged over the air particles (the air's density over `rho0`).
     fn mean_air_density_ratio(&self, nb: &Neighbours) -> f64 {
         let p = &self.particles;
@@ -382,7 +427,17 @@ impl Simulation {
         if self.spec.air.is_none() {
             return vec![0.0; self.particles.len()];
         }
-        air::interface_pressures(&self.particles, nb, unknown, self.ops.re, 1.5 * self.spec.numerics.l0)
+        let mut d = air::interface_pressures(&self.particles, nb, unknown, self.ops.re, 1.5 * self.spec.numerics.l0);
+        if self.film_model.is_some_and(|m| m.thin) {
+            // A thin film is a membrane carrying the air's pressure itself (see step 2):
+            // to the water beside it, it is a free surface at the atmosphere's pressure.
+            d.par_iter_mut().zip(&self.particles.kind).for_each(|(v, k)| {
+                if *k == Kind::Film {
+                    *v = 0.0;
+                }
+            });
+        }
+        d
     }
 
     /// Assembles the water PPE (see [`crate::ppe`]) over the particles marked `unknown`;
@@ -451,6 +506,7 @@ impl Simulation {
         let num = &self.spec.numerics;
         let (dist, wall_dist) = (num.collision_distance * num.l0, num.wall_collision_distance * num.l0);
         let (e, dt) = (num.restitution, num.dt);
+        let thin = self.film_model.is_some_and(|m| m.thin);
         let p = &self.particles;
         let dv: Vec<DVec3> = (0..p.len())
             .into_par_iter()
@@ -464,8 +520,16 @@ impl Simulation {
                 for (&j, &r) in idx.iter().zip(d) {
                     let j = j as usize;
                     let kj = p.kind[j];
+                    // A thin film's particles are light: against water they bounce alone,
+                    // and the water does not feel them.
+                    let film_vs_water = thin && (ki == Kind::Film) != (kj == Kind::Film) && kj.is_water() && ki.is_water();
+                    if film_vs_water && ki != Kind::Film {
+                        continue;
+                    }
                     let (limit, share) = match (ki == Kind::Air, kj) {
                         (false, Kind::Air) => continue,
+                        (false, _) if film_vs_water => (dist, 1.0),
+                        (false, Kind::Film) if thin && ki == Kind::Film => (FILM_GATHER * dist, 0.5),
                         (_, Kind::Wall | Kind::Dummy) => (wall_dist, 1.0),
                         (false, _) => (dist, 0.5),
                         (true, Kind::Air) => (dist, 0.5),
@@ -477,6 +541,9 @@ impl Simulation {
                     let n = (p.position[j] - p.position[i]) / r;
                     let approach = (p.velocity[i] - p.velocity[j]).dot(n);
                     if approach > 0.0 {
+                        // A thin film's rim gathers the film it sweeps up: film pairs meet
+                        // perfectly inelastically (Taylor-Culick's rim).
+                        let e = if thin && ki == Kind::Film && kj == Kind::Film { 0.0 } else { e };
                         dv -= n * ((1.0 + e) * share * approach);
                     }
                 }
@@ -610,6 +677,11 @@ impl Simulation {
         }
     }
 }
+
+/// In the thin film, film pairs collide at this fraction of the collision distance: the rim
+/// that gathers the film packs it closer than water, so that the rim stays narrow (a real
+/// rim is a thread of liquid far thinner than a particle).
+const FILM_GATHER: f64 = 0.25;
 
 /// `r += dt u` for water and air.
 fn move_fluid(p: &mut Particles, dt: f64) {

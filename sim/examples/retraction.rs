@@ -1,0 +1,19 @@
+//! Flat-film retraction against Taylor-Culick: `cargo run --release -p sim --example
+//! retraction -- [h_film in m | paper] [nu] [dt] [layers]`.
+use sim::retraction;
+
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    let h = a.get(1).and_then(|s| s.parse::<f64>().ok());
+    let nu = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(1e-6);
+    let dt = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(2.5e-5);
+    let layers = a.get(4).and_then(|s| s.parse().ok()).unwrap_or(2);
+    let l0 = 1e-3;
+    let spec = retraction::spec(l0, 0.06, layers, 0.005, h, nu, dt, 0.0727);
+    let t0 = std::time::Instant::now();
+    let r = retraction::run(spec, a.get(6).and_then(|s| s.parse().ok()).unwrap_or(0.0), 0.009, 0.020, a.get(5).and_then(|s| s.parse().ok()).unwrap_or(20_000)).unwrap();
+    for (t, x) in r.times.iter().zip(&r.radii).step_by((r.times.len() / 20).max(1)) {
+        println!("t {:.5} s  r {:.3} mm", t, x * 1e3);
+    }
+    println!("h {:.2e} m: rim {:.3} m/s, Taylor-Culick {:.3} m/s, ratio {:.3}, {} steps, {:.1} s", r.thickness, r.speed, r.taylor_culick, r.speed / r.taylor_culick, r.steps, t0.elapsed().as_secs_f64());
+}

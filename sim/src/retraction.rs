@@ -1,0 +1,183 @@
+//! The film-retraction case: a flat film with a round hole, whose rim's speed is held
+//! against Taylor-Culick's `V = sqrt(2 sigma / (rho h))` (Taylor 1959, Proc. R. Soc. A
+//! 253:313; Culick 1960, J. Appl. Phys. 31:1128; ../shared/reference/README.md). It is the
+//! direct test of the film's bonds (eq. 4) and of the thin-film model's calibration.
+//!
+//! The film is held at its outer edge by a frame (the particles within 3 l0 of it are
+//! kept still), so that only the hole's rim moves.
+//!
+//! The hole's radius at a time is the median, over angular sectors about the hole's
+//! centre, of the smallest distance from the axis of any film particle in the sector: the
+//! inner edge of the rim, robust to a stray particle in one sector. The rim speed is the
+//! least-squares slope of that radius against time, taken once the rim has travelled a few
+//! spacings (the start-up, while the rim gathers its first mass, is left out).
+
+use glam::{DVec2, DVec3};
+
+use crate::params::{Film, Numerics, Physics};
+use crate::scene::{FlatFilm, Geometry};
+use crate::solver::{SceneSpec, Simulation};
+use crate::{Kind, SimError};
+
+/// Taylor-Culick rim speed (m/s) of a film of thickness `h` (m), surface tension `sigma`
+/// (N/m) and density `rho` (kg/m^3): `sqrt(2 sigma / (rho h))`.
+pub fn taylor_culick(sigma: f64, rho: f64, h: f64) -> f64 {
+    (2.0 * sigma / (rho * h)).sqrt()
+}
+
+/// Radius (m) of the hole about `centre` (x, y in m) in a film of `layers` layers at
+/// spacing `l0` (m): in each of `sectors` angular sectors, the inner edge of the first
+/// radial bin (one spacing wide) that holds at least half the undisturbed film's particles,
+/// `layers r dtheta l0 / l0^2`; the median over the sectors. Particles strewn in the hole
+/// are too sparse to count as film. `None` if a sector has no such bin.
+pub fn hole_radius(position: &[DVec3], kind: &[Kind], centre: DVec2, sectors: usize, l0: f64, layers: u32) -> Option<f64> {
+    let bins = 4096;
+    let mut count = vec![0u32; sectors * bins];
+    for (r, k) in position.iter().zip(kind) {
+        if *k != Kind::Film {
+            continue;
+        }
+        let d = r.truncate() - centre;
+        let a = d.y.atan2(d.x) + std::f64::consts::PI;
+        let s = ((a / std::f64::consts::TAU * sectors as f64) as usize).min(sectors - 1);
+        let b = (d.length() / l0) as usize;
+        if b < bins {
+            count[s * bins + b] += 1;
+        }
+    }
+    let dtheta = std::f64::consts::TAU / sectors as f64;
+    let mut edge = Vec::with_capacity(sectors);
+    for s in 0..sectors {
+        let first = (0..bins).find(|&b| {
+            let mid = (b as f64 + 0.5) * l0;
+            count[s * bins + b] as f64 >= 0.5 * layers as f64 * mid * dtheta / l0
+        })?;
+        edge.push(first as f64 * l0);
+    }
+    edge.sort_by(f64::total_cmp);
+    Some(0.5 * (edge[(sectors - 1) / 2] + edge[sectors / 2]))
+}
+
+/// Least-squares slope of `y` against `x`.
+pub fn slope(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+    sxy / sxx
+}
+
+/// One retraction run: the case, and what it measured.
+#[derive(Debug, Clone)]
+pub struct Retraction {
+    /// Times (s) and hole radii (m) after every step.
+    pub times: Vec<f64>,
+    pub radii: Vec<f64>,
+    /// Rim speed (m/s) fitted between `fit_from` and `fit_to` (m) of radius.
+    pub speed: f64,
+    pub fit_from: f64,
+    pub fit_to: f64,
+    /// Thickness (m) whose Taylor-Culick speed the rim is held against: the thin film's
+    /// `h_film`, or for the paper's model the film's particle thickness `layers l0`.
+    pub thickness: f64,
+    /// Taylor-Culick's speed (m/s) for that thickness.
+    pub taylor_culick: f64,
+    pub steps: u64,
+}
+
+/// The case: a film `width` wide (m) of `layers` layers at spacing `l0` (m) with a hole of
+/// radius `hole` (m), the thin-film model at `h_film` (m) or, with `None`, the paper's
+/// springs; viscosity `nu` (m^2/s), time step `dt` (s).
+#[allow(clippy::too_many_arguments)]
+pub fn spec(l0: f64, width: f64, layers: u32, hole: f64, h_film: Option<f64>, nu: f64, dt: f64, sigma: f64) -> SceneSpec {
+    SceneSpec {
+        geometry: Geometry::FlatFilm(FlatFilm { width, layers, hole_radius: hole, spring_radius: 0.01 }),
+        physics: Physics { density: 1000.0, viscosity: nu, gravity: [0.0; 3] },
+        numerics: Numerics {
+            l0,
+            re_over_l0: 3.1,
+            dt,
+            beta: 0.97,
+            collision_distance: 0.5,
+            wall_collision_distance: 0.8,
+            restitution: 0.2,
+            max_speed: 200.0,
+            ppe: Default::default(),
+        },
+        surface_tension: Some(crate::params::SurfaceTension { sigma, curvature_radius: 3.1 }),
+        air: None,
+        film: Some(Film { break_strain: 0.15, bond_radius: 0.75, air_distance: 3.0, thickness: h_film, viscosity: None }),
+    }
+}
+
+/// Runs `spec` (a flat film) until the hole's radius reaches `fit_to` (m) or `max_steps`,
+/// and fits the rim speed from `fit_from` (m) on. `prestrain` (dimensionless) stretches the
+/// film in its plane after its bonds are made: the paper's springs (eq. 4) pull only when
+/// stretched, so its film without prestrain does not retract at all.
+pub fn run(spec: SceneSpec, prestrain: f64, fit_from: f64, fit_to: f64, max_steps: u64) -> Result<Retraction, SimError> {
+    let Geometry::FlatFilm(f) = &spec.geometry else {
+        return Err(SimError::Invalid("the retraction case needs a flat_film geometry".into()));
+    };
+    let l0 = spec.numerics.l0;
+    let rho = spec.physics.density;
+    let sigma = spec.surface_tension.as_ref().map_or(0.0727, |s| s.sigma);
+    let thickness = spec.film.as_ref().and_then(|f| f.thickness).unwrap_or(f.layers as f64 * l0);
+    let mut s = Simulation::new(spec.clone())?;
+    for r in &mut s.particles.position {
+        r.x *= 1.0 + prestrain;
+        r.y *= 1.0 + prestrain;
+    }
+    // The frame: film within 3 l0 of the outer edge is held still, as a film on a wire
+    // frame, so that only the hole's rim retracts.
+    let edge = 0.5 * f.width - 3.0 * l0;
+    let frame: Vec<(usize, DVec3)> =
+        s.particles.position.iter().enumerate().filter(|(_, r)| r.x.abs().max(r.y.abs()) > edge).map(|(i, r)| (i, *r)).collect();
+    let (mut times, mut radii) = (Vec::new(), Vec::new());
+    while s.step < max_steps {
+        s.step()?;
+        for &(i, r) in &frame {
+            s.particles.position[i] = r;
+            s.particles.velocity[i] = DVec3::ZERO;
+        }
+        let Some(r) = hole_radius(&s.particles.position, &s.particles.kind, DVec2::ZERO, 16, l0, f.layers) else { break };
+        times.push(s.time);
+        radii.push(r);
+        if r >= fit_to {
+            break;
+        }
+    }
+    let (t, r): (Vec<f64>, Vec<f64>) = times.iter().zip(&radii).filter(|(_, r)| **r >= fit_from && **r <= fit_to).map(|(t, r)| (*t, *r)).unzip();
+    let speed = if t.len() >= 3 { slope(&t, &r) } else { f64::NAN };
+    Ok(Retraction { times, radii, speed, fit_from, fit_to, thickness, taylor_culick: taylor_culick(sigma, rho, thickness), steps: s.step })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn taylor_culick_of_a_10_um_film() {
+        // sqrt(2 * 0.0727 / (1000 * 1e-5)) = 3.813 m/s.
+        assert!((taylor_culick(0.0727, 1000.0, 1e-5) - 3.8131).abs() < 1e-3);
+    }
+
+    /// A one-layer lattice film with a hole of radius 10 l0 and a few strays in the hole.
+    #[test]
+    fn hole_radius_of_a_lattice_film() {
+        let l0 = 1.0;
+        let mut pos = Vec::new();
+        for j in -30..30 {
+            for i in -30..30 {
+                let x = DVec3::new(i as f64 + 0.5, j as f64 + 0.5, 0.0);
+                if x.length() >= 10.0 {
+                    pos.push(x);
+                }
+            }
+        }
+        pos.push(DVec3::new(3.0, 1.0, 0.0));
+        pos.push(DVec3::new(-5.0, 2.0, 0.0));
+        let kind = vec![Kind::Film; pos.len()];
+        let r = hole_radius(&pos, &kind, DVec2::ZERO, 16, l0, 1).unwrap();
+        assert!((r - 10.0).abs() <= 1.0, "{r}");
+    }
+}
