@@ -19,6 +19,8 @@ fn main() {
         }
         if let Some(id) = a.get(4).and_then(|v| v.parse::<u32>().ok()) {
             if let Some(i) = p.id.iter().position(|&x| x == id) {
+                let close: Vec<_> = p.position.iter().enumerate().filter(|(j, r)| *j != i && r.distance(p.position[i]) < 3.1 * scene.numerics.l0).map(|(j, r)| (format!("{:?}", p.kind[j]), (r.distance(p.position[i]) / scene.numerics.l0 * 100.0).round() / 100.0, (p.pressure[j]).round())).collect();
+                println!("  neighbours {close:?}");
                 println!("  id {id}: {:?} at {:.4?} v {:.3?} p {:.1} Pa, {} bonds", p.kind[i], p.position[i], p.velocity[i], p.pressure[i], s.bonds.of[i].len());
             }
         }

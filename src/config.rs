@@ -213,6 +213,10 @@ impl Config {
             need(n.ppe.gamma > 0.0 && n.ppe.gamma <= 1.0, k("numerics.ppe.gamma"), "must lie in (0, 1]");
             need(n.ppe.tolerance > 0.0 && n.ppe.tolerance < 1.0, k("numerics.ppe.tolerance"), "must lie in (0, 1)");
             need(n.ppe.max_iterations >= 1, k("numerics.ppe.max_iterations"), "must be >= 1");
+            if let Some(a) = &n.adaptive {
+                need(a.courant > 0.0 && a.courant <= 1.0, k("numerics.adaptive.courant"), "must lie in (0, 1]");
+                need(a.dt_min > 0.0 && a.dt_min < n.dt, k("numerics.adaptive.dt_min"), "must lie in (0, numerics.dt) (s)");
+            }
             need(n.ppe.compressibility >= 0.0, k("numerics.ppe.compressibility"), "must be >= 0 (1/Pa)");
             need(s.physics.density > 0.0, k("physics.density"), "must be > 0 (kg/m^3)");
             need(s.physics.viscosity >= 0.0, k("physics.viscosity"), "must be >= 0 (m^2/s)");

@@ -68,7 +68,11 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
     bar.inc(first.min(n_frames) as u64);
     let complete_at = scene.frame_count(scene.end_time);
     for k in first..n_frames {
-        if let Err(e) = sim.advance_to(scene.frame_time(k)) {
+        let advanced = sim.advance_to(scene.frame_time(k));
+        for w in sim.take_warnings() {
+            ctx.rep.line(Some(&bar), &format!("    sim: warning: {w}"));
+        }
+        if let Err(e) = advanced {
             bar.abandon();
             write_events(ctx, &sim)?;
             return Err(e).with_context(|| {

@@ -16,6 +16,11 @@
 //!    release time in the experiment).
 //! 4. `static_drop`: a drop of R = 5 mm without gravity; the inner mean pressure against the
 //!    Laplace pressure 2 sigma / R = 29.1 Pa, and the largest spurious speed.
+//! 6. `film_retraction`: a flat two-layer film 60 mm wide with a 5 mm hole, held at its
+//!    edge ([`sim::retraction`]); the thin-film model's rim speed, fitted from 9 to 20 mm,
+//!    against Taylor-Culick's `sqrt(2 sigma / (rho h_film))` at several `h_film` and time
+//!    steps; and the paper's springs on the same film, 10% prestretched (unstretched they
+//!    do not pull), against Taylor-Culick for the film's particle thickness 2 l0.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -54,6 +59,10 @@ fn numerics(l0: f64, dt: f64) -> Numerics {
         restitution: 0.2,
         max_speed: 50.0,
         ppe: Ppe::default(),
+        adaptive: None,
+        viscosity_solve: Default::default(),
+            kernel: Default::default(),
+            pressure_solve: Default::default(),
     }
 }
 
@@ -208,6 +217,35 @@ pub fn static_drop(l0: f64, radius: f64, duration: f64) -> Result<Record> {
     })
 }
 
+/// Case 6: a flat film with a hole, the thin-film model at `h_film` (m) or the paper's
+/// springs (`None`, prestretched by 10%), at time step `dt` (s).
+pub fn film_retraction(h_film: Option<f64>, dt: f64) -> Result<Record> {
+    let spec = sim::retraction::spec(1e-3, 0.06, 2, 0.005, h_film, 1e-6, dt, 0.0727);
+    let prestrain = if h_film.is_some() { 0.0 } else { 0.1 };
+    let t0 = Instant::now();
+    let r = sim::retraction::run(spec, prestrain, 0.009, 0.020, if h_film.is_some() { 2000 } else { 600 })?;
+    let wall = t0.elapsed().as_secs_f64();
+    let reached = r.radii.last().copied().unwrap_or(0.0);
+    let speed = if r.speed.is_finite() { r.speed } else { 0.0 };
+    Ok(Record {
+        case: "film_retraction",
+        setting: match h_film {
+            Some(h) => format!("thin film h_film = {:.0} um, dt = {dt:.1e} s", h * 1e6),
+            None => format!("paper springs, 10% prestretch, dt = {dt:.1e} s"),
+        },
+        metric: "relative error of the rim speed against Taylor-Culick sqrt(2 sigma / (rho h))",
+        error: (speed / r.taylor_culick - 1.0).abs(),
+        wall_s: wall,
+        detail: format!(
+            "rim {speed:.3} m/s against {:.3} m/s (h = {:.1e} m); hole {:.1} mm after {} steps",
+            r.taylor_culick,
+            r.thickness,
+            reached * 1e3,
+            r.steps
+        ),
+    })
+}
+
 /// Runs every case and writes the CSV and the report under `out/validation/`.
 pub fn run(out: &Path, quick: bool, rep: Reporter) -> Result<String> {
     let dir = out.join("validation");
@@ -227,6 +265,12 @@ pub fn run(out: &Path, quick: bool, rep: Reporter) -> Result<String> {
     for &l0 in drops {
         rep.detail(None, &format!("validate: static drop at l0 = {l0} m"));
         records.push(static_drop(l0, 5e-3, if quick { 0.03 } else { 0.05 })?);
+    }
+    let films: &[(Option<f64>, f64)] =
+        if quick { &[(Some(1e-5), 1e-4), (Some(2e-5), 1e-4)] } else { &[(Some(1e-5), 1e-4), (Some(1e-5), 5e-5), (Some(1e-5), 2.5e-5), (Some(2e-5), 1e-4), (Some(5e-6), 2.5e-5), (None, 1e-4)] };
+    for &(h, dt) in films {
+        rep.detail(None, &format!("validate: film retraction at h_film = {h:?} m, dt = {dt} s"));
+        records.push(film_retraction(h, dt)?);
     }
     let mut csv = String::from("case,setting,metric,error,wall_s\n");
     for r in &records {

@@ -201,7 +201,7 @@ mod tests {
         let l0 = 1e-3;
         let re = 3.1 * l0;
         let (n0, lambda) = lattice_constants(l0, re, 3);
-        let ops = Operators { dim: 3, re, n0, lambda };
+        let ops = Operators { dim: 3, re, n0, lambda, kernel: crate::kernel::Kernel::Paper };
         // Air squeezed by 0.1% in every direction inside 3 layers of walls.
         let squeeze = 0.999;
         let mut p = Particles::default();

@@ -52,6 +52,8 @@
 //! - the film is a membrane between the air and the atmosphere: the water's pressure
 //!   gradient (scaled for water's mass) does not act on it; the air's mean gauge pressure
 //!   and eq. (6)'s `P_in` push it outwards; against water its particles bounce alone;
+//! - a film particle whose bonds have all broken is spray and returns to water (a third
+//!   rule, thin film only);
 //! - a film particle that returns to water by the paper's rules keeps its momentum: its
 //!   velocity scales by `m_film / m_water`. It was counted in the number density as a
 //!   particle of volume `l0^3` all along, so the water's volume is conserved.
@@ -152,6 +154,10 @@ pub struct FilmRules {
     pub air_distance: f64,
     pub bond_distance: f64,
     pub beta_n0: f64,
+    /// The thin film's third rule: a film particle whose bonds have all broken is a drop
+    /// of spray, no longer film, and returns to water (its momentum kept). Without it such
+    /// a particle, 1/200 of a water particle's mass, is blown away by the air's pressure.
+    pub bondless_to_water: bool,
 }
 
 /// Mean height (m) of the free-surface and film particles, or `None` if there are none.
@@ -183,7 +189,7 @@ pub fn classify(p: &mut Particles, bonds: &mut Bonds, nb: &Neighbours, n_water: 
             let film_ok = air_near && pos[i].z >= h_mean;
             let free = n_water[i] < rules.beta_n0;
             match (k, film_ok) {
-                (Kind::Film, true) => Kind::Film,
+                (Kind::Film, true) if !(rules.bondless_to_water && bonds_ref.of[i].is_empty()) => Kind::Film,
                 (Kind::Film, false) => {
                     if free {
                         Kind::Surface
@@ -433,7 +439,10 @@ pub fn pressure_load_accelerations(normals: &[Option<DVec3>], load: f64, areal_d
 /// multiplier (for a sphere it is Laplace's `4 sigma / R`). The weakly compressible air
 /// solve cannot give it: its pressure at dt = 1e-4 s swings by kilopascals from step to
 /// step (an unresolved acoustic mode), a hundred times the Laplace pressure and enough to
-/// blow a 10 um film away in one step.
+/// blow a 10 um film away in one step. The pressure holds whatever film is left, also
+/// once a hole has opened: in the video the film retreats over a dome that keeps its shape
+/// (its air vents through the hole slower than the rim runs), and the remaining film,
+/// without it, would fall onto the cavity in ~2 ms.
 pub fn quasi_static_air_pressure(a_bonds: &[DVec3], normals: &[Option<DVec3>], areal_density: f64) -> f64 {
     let (s, n) = a_bonds.iter().zip(normals).filter_map(|(a, n)| n.map(|n| -a.dot(n))).fold((0.0, 0usize), |(s, k), v| (s + v, k + 1));
     if n == 0 { 0.0 } else { (s / n as f64).max(0.0) * areal_density }
@@ -543,7 +552,7 @@ mod tests {
         let nb = Neighbours::build(&p.position, 3.1 * l0, |_| true);
         let n_water = vec![0.0; p.len()];
         let mut bonds = Bonds::new(p.len());
-        let rules = FilmRules { air_distance: 3.0 * l0, bond_distance: 0.75 * 3.1 * l0, beta_n0: 11.0 };
+        let rules = FilmRules { air_distance: 3.0 * l0, bond_distance: 0.75 * 3.1 * l0, beta_n0: 11.0, bondless_to_water: false };
         let (became, reverted) = classify(&mut p, &mut bonds, &nb, &n_water, &rules);
         assert_eq!(p.kind[0], Kind::Film);
         assert_eq!(p.kind[1], Kind::Surface, "rule 1: no air within 3 l0");

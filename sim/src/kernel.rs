@@ -23,12 +23,36 @@ pub fn weight(r: f64, re: f64) -> f64 {
     }
 }
 
-/// `n0` (eq. 8 at an interior particle) and `lambda` (m^2) of the Laplacian model, summed
-/// over a perfect cubic (3D) or square (2D) lattice of spacing `l0` (m) around a particle at
-/// the origin, the particle itself excluded.
-///
-/// `lambda = sum r^2 w(r) / sum w(r)` (Koshizuka & Oka 1996).
-pub fn lattice_constants(l0: f64, re: f64, dim: usize) -> (f64, f64) {
+/// Which weight function the water's operators use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Kernel {
+    /// Eq. (7), `(r/re - 1)^2`: finite at r = 0 (the paper's choice).
+    #[default]
+    Paper,
+    /// The classic MPS weight `re/r - 1` (Koshizuka & Oka 1996): infinite at r = 0.
+    Classic,
+}
+
+impl Kernel {
+    /// `w(r)` (dimensionless) for `r`, `re` in metres.
+    #[inline]
+    pub fn w(self, r: f64, re: f64) -> f64 {
+        match self {
+            Kernel::Paper => weight(r, re),
+            Kernel::Classic => weight_classic(r, re),
+        }
+    }
+}
+
+/// The classic MPS weight `re/r - 1` inside `re` (infinite at r = 0), zero outside.
+#[inline]
+pub fn weight_classic(r: f64, re: f64) -> f64 {
+    if r >= re { 0.0 } else { re / r - 1.0 }
+}
+
+/// [`lattice_constants`] for either weight function.
+pub fn lattice_constants_for(kernel: Kernel, l0: f64, re: f64, dim: usize) -> (f64, f64) {
     let reach = (re / l0).ceil() as i64 + 1;
     let (mut n0, mut r2w) = (0.0, 0.0);
     let zr = if dim == 3 { reach } else { 0 };
@@ -39,13 +63,22 @@ pub fn lattice_constants(l0: f64, re: f64, dim: usize) -> (f64, f64) {
                     continue;
                 }
                 let r2 = ((ix * ix + iy * iy + iz * iz) as f64) * l0 * l0;
-                let w = weight(r2.sqrt(), re);
+                let w = kernel.w(r2.sqrt(), re);
                 n0 += w;
                 r2w += r2 * w;
             }
         }
     }
     (n0, r2w / n0)
+}
+
+/// `n0` (eq. 8 at an interior particle) and `lambda` (m^2) of the Laplacian model, summed
+/// over a perfect cubic (3D) or square (2D) lattice of spacing `l0` (m) around a particle at
+/// the origin, the particle itself excluded.
+///
+/// `lambda = sum r^2 w(r) / sum w(r)` (Koshizuka & Oka 1996).
+pub fn lattice_constants(l0: f64, re: f64, dim: usize) -> (f64, f64) {
+    lattice_constants_for(Kernel::Paper, l0, re, dim)
 }
 
 #[cfg(test)]

@@ -29,6 +29,7 @@ pub mod film;
 pub mod frame;
 pub mod grid;
 pub mod kernel;
+pub mod limits;
 pub mod operators;
 pub mod params;
 pub mod particles;

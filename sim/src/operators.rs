@@ -6,7 +6,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::grid::Neighbours;
-use crate::kernel::weight;
+use crate::kernel::Kernel;
 use crate::particles::Kind;
 
 /// Constants of the operators for one resolution.
@@ -20,6 +20,8 @@ pub struct Operators {
     pub n0: f64,
     /// `lambda` of the Laplacian model (m^2).
     pub lambda: f64,
+    /// The weight function (eq. 7 unless a stability study asks for the classic one).
+    pub kernel: Kernel,
 }
 
 impl Operators {
@@ -33,7 +35,7 @@ impl Operators {
                 idx.iter()
                     .zip(dist)
                     .filter(|(&j, _)| counts(kind[i], kind[j as usize]))
-                    .map(|(_, &r)| weight(r, self.re))
+                    .map(|(_, &r)| self.kernel.w(r, self.re))
                     .sum()
             })
             .collect()
@@ -61,7 +63,7 @@ impl Operators {
                 let mut s = DVec3::ZERO;
                 for (&j, &r) in idx.iter().zip(dist) {
                     if counts(kind[i], kind[j as usize]) {
-                        s += (u[j as usize] - u[i]) * weight(r, self.re);
+                        s += (u[j as usize] - u[i]) * self.kernel.w(r, self.re);
                     }
                 }
                 s * c
@@ -84,7 +86,7 @@ impl Operators {
                     if matches!(kind[j], Kind::Dummy | Kind::Air) || d == 0.0 {
                         continue;
                     }
-                    s += (u[j] - u[i]).dot(r[j] - r[i]) / (d * d) * weight(d, self.re);
+                    s += (u[j] - u[i]).dot(r[j] - r[i]) / (d * d) * self.kernel.w(d, self.re);
                 }
                 s * c
             })
@@ -104,6 +106,20 @@ impl Operators {
         p: &[f64],
         active: impl Fn(Kind) -> bool + Sync,
     ) -> Vec<DVec3> {
+        self.pressure_gradient_over(nb, kind, r, p, active, |k| matches!(k, Kind::Dummy | Kind::Air))
+    }
+
+    /// [`Operators::pressure_gradient`] with the neighbours left out chosen by `skip`
+    /// (the single-stage solve of a stability study counts the air too).
+    pub fn pressure_gradient_over(
+        &self,
+        nb: &Neighbours,
+        kind: &[Kind],
+        r: &[DVec3],
+        p: &[f64],
+        active: impl Fn(Kind) -> bool + Sync,
+        skip: impl Fn(Kind) -> bool + Sync,
+    ) -> Vec<DVec3> {
         let c = self.dim as f64 / self.n0;
         (0..r.len())
             .into_par_iter()
@@ -112,7 +128,7 @@ impl Operators {
                     return DVec3::ZERO;
                 }
                 let (idx, dist) = nb.of(i);
-                let skip = |j: usize| matches!(kind[j], Kind::Dummy | Kind::Air);
+                let skip = |j: usize| skip(kind[j]);
                 let p_min = idx.iter().filter(|&&j| !skip(j as usize)).fold(p[i], |m, &j| m.min(p[j as usize]));
                 let mut g = DVec3::ZERO;
                 for (&j, &d) in idx.iter().zip(dist) {
@@ -120,7 +136,7 @@ impl Operators {
                     if skip(j) || d == 0.0 {
                         continue;
                     }
-                    g += (r[j] - r[i]) * ((p[j] - p_min) / (d * d) * weight(d, self.re));
+                    g += (r[j] - r[i]) * ((p[j] - p_min) / (d * d) * self.kernel.w(d, self.re));
                 }
                 g * c
             })
@@ -150,7 +166,7 @@ mod tests {
     fn ops(l0: f64) -> Operators {
         let re = 3.1 * l0;
         let (n0, lambda) = lattice_constants(l0, re, 3);
-        Operators { dim: 3, re, n0, lambda }
+        Operators { dim: 3, re, n0, lambda, kernel: Kernel::Paper }
     }
 
     fn centre(pts: &[DVec3]) -> usize {

@@ -101,6 +101,77 @@ pub struct Numerics {
     pub max_speed: f64,
     #[serde(default)]
     pub ppe: Ppe,
+    /// Adaptive time stepping; left out (the default), every step takes `dt`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptive: Option<Adaptive>,
+    /// The water's weight function: `paper` (eq. 7, the default) or `classic` (`re/r - 1`),
+    /// for stability studies.
+    #[serde(default, skip_serializing_if = "is_paper_kernel")]
+    pub kernel: crate::kernel::Kernel,
+    /// The pressure step: `two_stage` (the paper's, the default) or `single` (one PPE over
+    /// water and air, each with its own density), for stability studies.
+    #[serde(default, skip_serializing_if = "is_two_stage")]
+    pub pressure_solve: PressureSolve,
+    /// How the viscous term of eq. (2) is integrated. Default `explicit` (the paper).
+    #[serde(default, skip_serializing_if = "is_explicit")]
+    pub viscosity_solve: ViscositySolve,
+}
+
+/// Integration of the viscous term `nu lap u` of eq. (2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ViscositySolve {
+    /// `u* = u + dt nu lap u`: stable only for `dt <= lambda / (2 d nu)` (3.3e-4 s for the
+    /// paper's nu = 0.0015 m^2/s at l0 = 1 mm).
+    #[default]
+    Explicit,
+    /// Backward Euler, `(I - dt nu lap) u* = u + dt (other forces)`, one conjugate-gradient
+    /// solve per component over the water: stable at any dt.
+    Implicit,
+}
+
+fn is_paper_kernel(k: &crate::kernel::Kernel) -> bool {
+    *k == crate::kernel::Kernel::Paper
+}
+
+fn is_two_stage(p: &PressureSolve) -> bool {
+    *p == PressureSolve::TwoStage
+}
+
+/// The pressure step with air.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PressureSolve {
+    /// The paper's: the water's PPE with the air's pressure as Dirichlet values, then the
+    /// air's compressible PPE with the water frozen.
+    #[default]
+    TwoStage,
+    /// One PPE over water and air together, `lap P = rho_i / dt^2 (n* - n0) / n0` with each
+    /// particle's own density and `u' = -dt / rho_i grad P`: what the paper's split avoids.
+    Single,
+}
+
+fn is_explicit(v: &ViscositySolve) -> bool {
+    *v == ViscositySolve::Explicit
+}
+
+/// Adaptive time stepping: each step takes the smallest of `numerics.dt` and the CFL,
+/// viscous and capillary limits of [`crate::limits`], and never steps past the next output
+/// frame (frames stay on their own clock).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Adaptive {
+    /// Courant number `C` of the CFL limit `C l0 / u_max` (dimensionless). Default 0.2.
+    pub courant: f64,
+    /// The step never drops below this (s); a run that would need less stops as a blow-up.
+    /// Default 1e-7.
+    pub dt_min: f64,
+}
+
+impl Default for Adaptive {
+    fn default() -> Self {
+        Self { courant: 0.2, dt_min: 1e-7 }
+    }
 }
 
 fn default_re_over_l0() -> f64 {

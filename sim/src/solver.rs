@@ -12,9 +12,10 @@ use crate::air::{self, AirSolve};
 use crate::events::Events;
 use crate::film::{self, Bonds, FilmModel, FilmRules};
 use crate::grid::Neighbours;
-use crate::kernel::{lattice_constants, weight};
+use crate::kernel::{lattice_constants_for, weight};
 use crate::operators::Operators;
-use crate::params::{Air, Film, Numerics, Physics, PpeSource, SurfaceTension};
+use crate::limits::{self, Limits};
+use crate::params::{Air, Film, Numerics, Physics, PpeSource, PressureSolve, SurfaceTension, ViscositySolve};
 use crate::particles::{Kind, Particles};
 use crate::ppe::{self, Csr, SolveStats};
 use crate::scene::Geometry;
@@ -70,6 +71,10 @@ pub struct Counters {
     pub became_film: u64,
     pub film_to_water: u64,
     pub air_deleted: u64,
+    /// Thin-film particles gathered into a rim that returned to water on top of another
+    /// particle and were absorbed by it (see [`Simulation::absorb_gathered`]).
+    #[serde(default)]
+    pub film_absorbed: u64,
 }
 
 /// A running simulation.
@@ -93,6 +98,13 @@ pub struct Simulation {
     curvature: Option<Curvature>,
     /// The film's bonds and inertia, for a scene with a film.
     pub film_model: Option<FilmModel>,
+    /// The time step (s) of the step being taken: `numerics.dt`, or with adaptive time
+    /// stepping the one chosen for it.
+    pub dt: f64,
+    /// Warnings raised by the guards (a limit crossed, a stalled PPE), each the first time;
+    /// the caller takes them with [`Simulation::take_warnings`].
+    pub warnings: Vec<String>,
+    warned: [bool; 5],
     /// Particles may not leave this box (m): the tank grown by its walls, and upwards.
     domain: (DVec3, DVec3),
 }
@@ -128,7 +140,7 @@ impl Simulation {
         if spec.film.is_some() && spec.geometry.film_radius().is_none() {
             return Err(SimError::Invalid("a film needs a bubble radius R (eq. 4): use a bubble or flat_film geometry".into()));
         }
-        let (n0, lambda) = lattice_constants(nu.l0, re, 3);
+        let (n0, lambda) = lattice_constants_for(nu.kernel, nu.l0, re, 3);
         let film_model = spec.film.as_ref().map(|f| {
             let sigma = spec.surface_tension.as_ref().map_or(0.0727, |s| s.sigma);
             let radius = spec.geometry.film_radius().unwrap_or(0.0);
@@ -143,7 +155,7 @@ impl Simulation {
         let film0 = particles.kind.iter().filter(|k| **k == Kind::Film).count();
         Ok(Self {
             particles,
-            ops: Operators { dim: 3, re, n0, lambda },
+            ops: Operators { dim: 3, re, n0, lambda, kernel: nu.kernel },
             time: 0.0,
             step: 0,
             last_solve: SolveStats::default(),
@@ -155,6 +167,9 @@ impl Simulation {
             events: Events::new(film0),
             curvature,
             film_model,
+            dt: spec.numerics.dt,
+            warnings: Vec::new(),
+            warned: [false; 5],
             domain: (lo - margin, hi + margin + up),
             spec,
         })
@@ -202,8 +217,11 @@ impl Simulation {
         if s.surface_tension.is_some() {
             v.push("surface tension (eq. 2)");
         }
-        if s.film.is_some() {
-            v.push("film springs (eq. 4-5), internal pressure (eq. 6), film rules");
+        if let Some(f) = &s.film {
+            match f.thickness {
+                None => v.push("film springs (eq. 4-5), internal pressure (eq. 6), film rules"),
+                Some(_) => v.push("thin film (tension 2 sigma, film inertia; sim::film), internal pressure (eq. 6) + quasi-static air pressure, film rules"),
+            }
         }
         if s.air.is_some() {
             v.push("compressible air PPE (eq. 10), two-stage pressure solve");
@@ -211,17 +229,98 @@ impl Simulation {
         v
     }
 
-    /// Steps until the simulated time reaches `t` (s) to within half a step.
+    /// Steps until the simulated time reaches `t` (s): with a fixed step, to within half a
+    /// step; with adaptive time stepping, exactly (the last step is shortened to land on
+    /// `t`, so that frames keep their own clock).
     pub fn advance_to(&mut self, t: f64) -> Result<(), SimError> {
-        while self.time + 0.5 * self.spec.numerics.dt < t {
+        let Some(a) = self.spec.numerics.adaptive.clone() else {
+            while self.time + 0.5 * self.spec.numerics.dt < t {
+                self.step()?;
+            }
+            return Ok(());
+        };
+        while t - self.time > 1e-3 * a.dt_min {
+            let limit = self.limits().min().min(self.spec.numerics.dt);
+            if limit < a.dt_min {
+                return Err(SimError::BlowUp {
+                    step: self.step,
+                    time: self.time,
+                    id: self.particles.id.get(self.limits().fastest).copied().unwrap_or(0),
+                    kind: "water",
+                    term: "adaptive time step",
+                    what: format!("a time-step limit of {limit:.3e} s, below numerics.adaptive.dt_min = {:.1e} s", a.dt_min),
+                });
+            }
+            // Never a sliver of a step before the frame: split the rest evenly.
+            let rest = t - self.time;
+            let steps = (rest / limit).ceil().max(1.0);
+            self.dt = rest / steps;
             self.step()?;
         }
+        self.time = t;
         Ok(())
+    }
+
+    /// The time-step limits (s) at the current state (see [`crate::limits`]).
+    pub fn limits(&self) -> Limits {
+        let num = &self.spec.numerics;
+        let courant = num.adaptive.as_ref().map_or(0.2, |a| a.courant);
+        let (cfl, u_max, fastest) = limits::cfl(&self.particles.velocity, &self.particles.kind, num.l0, courant);
+        let viscous = match num.viscosity_solve {
+            ViscositySolve::Explicit => {
+                let nu = self.spec.physics.viscosity.max(self.spec.film.as_ref().and_then(|f| f.viscosity).unwrap_or(0.0));
+                limits::viscous(self.ops.lambda, self.ops.dim, nu)
+            }
+            ViscositySolve::Implicit => f64::INFINITY,
+        };
+        let sigma = self.spec.surface_tension.as_ref().map_or(0.0, |s| s.sigma);
+        let capillary = limits::capillary(self.spec.physics.density, num.l0, sigma);
+        Limits { cfl, viscous, capillary, u_max, fastest }
+    }
+
+    /// The guards' warnings since the last call.
+    pub fn take_warnings(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.warnings)
+    }
+
+    /// Warns, the first time each is crossed, of the limits the coming step breaks.
+    fn guard_limits(&mut self) {
+        let l = self.limits();
+        for (name, limit, why) in l.broken(self.dt) {
+            let slot = match name {
+                "CFL" => 0,
+                "explicit viscosity" => 1,
+                _ => 2,
+            };
+            if !self.warned[slot] {
+                self.warned[slot] = true;
+                self.warnings.push(format!(
+                    "step {} (t = {:.6} s): dt = {:.3e} s is above the {name} limit {limit:.3e} s ({why}); the run goes on, but may lose accuracy or blow up (numerics.adaptive keeps dt within the limits)",
+                    self.step, self.time, self.dt
+                ));
+            }
+        }
+    }
+
+    /// Warns, the first time, of a pressure solve that stopped short of its tolerance.
+    fn guard_solve(&mut self, which: &str, slot: usize, st: SolveStats) {
+        if !st.converged && st.residual > self.spec.numerics.ppe.tolerance && !self.warned[slot] {
+            self.warned[slot] = true;
+            let tol = self.spec.numerics.ppe.tolerance;
+            self.warnings.push(format!(
+                "step {} (t = {:.6} s): the {which} PPE stalled at residual {:.2e} after {} iterations (numerics.ppe.tolerance = {tol:.0e}, max_iterations = {}); later stalls are not reported",
+                self.step, self.time, st.residual, st.iterations, self.spec.numerics.ppe.max_iterations
+            ));
+        }
     }
 
     /// One time step (the paper's Fig. 4).
     pub fn step(&mut self) -> Result<(), SimError> {
-        let dt = self.spec.numerics.dt;
+        if self.spec.numerics.adaptive.is_none() {
+            self.dt = self.spec.numerics.dt;
+        }
+        self.guard_limits();
+        let dt = self.dt;
         let l0 = self.spec.numerics.l0;
         let rho = self.spec.physics.density;
         let g = DVec3::from_array(self.spec.physics.gravity);
@@ -230,7 +329,7 @@ impl Simulation {
         let mut t0 = Instant::now();
 
         // 1. Neighbours at r^n.
-        let nb = self.neighbours();
+        let mut nb = self.neighbours();
         t0 = lap(&mut self.timings.neighbours, t0);
 
         // 2. Film classification and conversion, then the bonds past their limit break.
@@ -240,7 +339,7 @@ impl Simulation {
             // stays film.
             if self.spec.air.is_some() {
                 let n_water = ops.number_density(&nb, &self.particles.kind, water_sees);
-                let rules = FilmRules { air_distance: f.air_distance * l0, bond_distance: f.bond_radius * ops.re, beta_n0 };
+                let rules = FilmRules { air_distance: f.air_distance * l0, bond_distance: f.bond_radius * ops.re, beta_n0, bondless_to_water: model.thin };
                 let was_film: Vec<bool> = self.particles.kind.iter().map(|k| *k == Kind::Film).collect();
                 let (became, reverted) = film::classify(&mut self.particles, &mut self.bonds, &nb, &n_water, &rules);
                 self.counters.became_film += became as u64;
@@ -255,6 +354,9 @@ impl Simulation {
                             *u *= ratio;
                         }
                     });
+                    if self.absorb_gathered(&nb, &was_film, model) > 0 {
+                        nb = self.neighbours();
+                    }
                 }
             }
             let broken = self.bonds.break_stretched(&self.particles.position, f.break_strain);
@@ -271,7 +373,7 @@ impl Simulation {
                 let normals = film::air_normals(&self.particles, &nb);
                 let mut load = film::internal_pressure(&self.particles, a.density * n_mean);
                 if model.thin {
-                    load += film::quasi_static_air_pressure(&a_film, &normals, model.areal_density) * self.venting_factor(a);
+                    load += film::quasi_static_air_pressure(&a_film, &normals, model.areal_density);
                 }
                 let push = film::pressure_load_accelerations(&normals, load, model.areal_density);
                 a_film.par_iter_mut().zip(&push).for_each(|(a, b)| *a += *b);
@@ -285,7 +387,8 @@ impl Simulation {
         let nu_w = self.spec.physics.viscosity;
         let nu_film = self.spec.film.as_ref().and_then(|f| f.viscosity).unwrap_or(nu_w);
         let mut acc = ops.laplacian(&nb, &p.kind, &p.velocity, Kind::is_water, water_sees);
-        acc.par_iter_mut().zip(&p.kind).for_each(|(a, k)| *a *= if *k == Kind::Film { nu_film } else { nu_w });
+        let implicit = self.spec.numerics.viscosity_solve == ViscositySolve::Implicit;
+        acc.par_iter_mut().zip(&p.kind).for_each(|(a, k)| *a *= if implicit { 0.0 } else if *k == Kind::Film { nu_film } else { nu_w });
         if let Some(air) = &self.spec.air {
             // The air's viscosity sees the water as moving walls.
             let lap_air = ops.laplacian(&nb, &p.kind, &p.velocity, |k| k == Kind::Air, |_, _| true);
@@ -305,7 +408,10 @@ impl Simulation {
                 *u += (*a + *af + g) * dt;
             }
         });
-        move_fluid(p, dt);
+        if implicit {
+            self.implicit_viscosity(&nb, nu_w);
+        }
+        move_fluid(&mut self.particles, dt);
         self.check("viscosity, gravity, surface tension and film forces (explicit part of eq. 2)")?;
         t0 = lap(&mut self.timings.explicit, t0);
 
@@ -317,70 +423,83 @@ impl Simulation {
         self.check("collision model")?;
         t0 = lap(&mut self.timings.collision, t0);
 
-        // 5. Stage 1 of the pressure step: the water. Number density n* without air (eq. 8),
-        //    free surface n* < beta n0 (eq. 3); interface water and film take their air
-        //    neighbours' pressure as Dirichlet value.
-        let n_star = ops.number_density(&nb, &self.particles.kind, water_sees);
-        let p = &mut self.particles;
-        p.kind.par_iter_mut().zip(&n_star).for_each(|(k, &n)| {
-            if matches!(*k, Kind::Water | Kind::Surface) {
-                *k = if n < beta_n0 { Kind::Surface } else { Kind::Water };
+        if self.spec.air.is_some() && self.spec.numerics.pressure_solve == PressureSolve::Single {
+            self.single_stage_pressure(&nb);
+            t0 = lap(&mut self.timings.ppe_solve, t0);
+            if let Some(a) = &self.spec.air {
+                let fragment_fraction = a.fragment_fraction;
+                self.delete_escaped_air(&nb, fragment_fraction);
             }
-        });
-        let unknown: Vec<bool> = p
-            .kind
-            .par_iter()
-            .zip(&n_star)
-            .map(|(k, &n)| matches!(k, Kind::Water) || (*k == Kind::Wall && n >= beta_n0))
-            .collect();
-        let dirichlet = self.dirichlet_pressures(&nb, &unknown);
-        let (matrix, rhs, row_of) = self.assemble_ppe(&nb, &n_star, &unknown, &dirichlet);
-        t0 = lap(&mut self.timings.ppe_assembly, t0);
-        let p = &mut self.particles;
-        let mut x: Vec<f64> = row_of.iter().map(|&i| p.pressure[i as usize]).collect();
-        let ppe_cfg = &self.spec.numerics.ppe;
-        self.last_solve = ppe::pcg(&matrix, &rhs, &mut x, ppe_cfg.tolerance, ppe_cfg.max_iterations);
-        self.total_iterations += self.last_solve.iterations as u64;
-        p.pressure.par_iter_mut().zip(&p.kind).zip(&dirichlet).for_each(|((v, k), d)| {
-            if *k != Kind::Air {
-                *v = *d;
+        } else {
+            // 5. Stage 1 of the pressure step: the water. Number density n* without air (eq. 8),
+            //    free surface n* < beta n0 (eq. 3); interface water and film take their air
+            //    neighbours' pressure as Dirichlet value.
+            let n_star = ops.number_density(&nb, &self.particles.kind, water_sees);
+            let p = &mut self.particles;
+            p.kind.par_iter_mut().zip(&n_star).for_each(|(k, &n)| {
+                if matches!(*k, Kind::Water | Kind::Surface) {
+                    *k = if n < beta_n0 { Kind::Surface } else { Kind::Water };
+                }
+            });
+            let unknown: Vec<bool> = p
+                .kind
+                .par_iter()
+                .zip(&n_star)
+                .map(|(k, &n)| matches!(k, Kind::Water) || (*k == Kind::Wall && n >= beta_n0))
+                .collect();
+            let dirichlet = self.dirichlet_pressures(&nb, &unknown);
+            let (matrix, rhs, row_of) = self.assemble_ppe(&nb, &n_star, &unknown, &dirichlet);
+            t0 = lap(&mut self.timings.ppe_assembly, t0);
+            let p = &mut self.particles;
+            let mut x: Vec<f64> = row_of.iter().map(|&i| p.pressure[i as usize]).collect();
+            let ppe_cfg = &self.spec.numerics.ppe;
+            self.last_solve = ppe::pcg(&matrix, &rhs, &mut x, ppe_cfg.tolerance, ppe_cfg.max_iterations);
+            self.total_iterations += self.last_solve.iterations as u64;
+            self.guard_solve("water", 3, self.last_solve);
+            let p = &mut self.particles;
+            p.pressure.par_iter_mut().zip(&p.kind).zip(&dirichlet).for_each(|((v, k), d)| {
+                if *k != Kind::Air {
+                    *v = *d;
+                }
+            });
+            for (&i, &v) in row_of.iter().zip(&x) {
+                // Negative pressures are clamped: MPS water cannot carry tension.
+                p.pressure[i as usize] = v.max(0.0);
             }
-        });
-        for (&i, &v) in row_of.iter().zip(&x) {
-            // Negative pressures are clamped: MPS water cannot carry tension.
-            p.pressure[i as usize] = v.max(0.0);
-        }
-        t0 = lap(&mut self.timings.ppe_solve, t0);
+            t0 = lap(&mut self.timings.ppe_solve, t0);
 
-        // Pressure gradient (eq. 2, first term): u' = -dt/rho grad P; u = u* + u', r = r* + dt u'.
-        // A thin film is a membrane: the water's pressure gradient, scaled for water's mass,
-        // does not act on it (its load is the air's pressure, above).
-        let thin = self.film_model.is_some_and(|m| m.thin);
-        let moved = |k: Kind| k.is_water() && !(thin && k == Kind::Film);
-        let grad = ops.pressure_gradient(&nb, &p.kind, &p.position, &p.pressure, moved);
-        p.velocity.par_iter_mut().zip(&mut p.position).zip(&p.kind).zip(&grad).for_each(|(((u, r), k), gp)| {
-            if moved(*k) {
-                let du = *gp * (-dt / rho);
-                *u += du;
-                *r += du * dt;
-            }
-        });
-        t0 = lap(&mut self.timings.correction, t0);
+            // Pressure gradient (eq. 2, first term): u' = -dt/rho grad P; u = u* + u', r = r* + dt u'.
+            // A thin film is a membrane: the water's pressure gradient, scaled for water's mass,
+            // does not act on it (its load is the air's pressure, above).
+            let thin = self.film_model.is_some_and(|m| m.thin);
+            let moved = |k: Kind| k.is_water() && !(thin && k == Kind::Film);
+            let grad = ops.pressure_gradient(&nb, &p.kind, &p.position, &p.pressure, moved);
+            p.velocity.par_iter_mut().zip(&mut p.position).zip(&p.kind).zip(&grad).for_each(|(((u, r), k), gp)| {
+                if moved(*k) {
+                    let du = *gp * (-dt / rho);
+                    *u += du;
+                    *r += du * dt;
+                }
+            });
+            t0 = lap(&mut self.timings.correction, t0);
 
-        // 6. Stage 2: the air, with the water frozen as walls (eq. 10); escaped air leaves.
-        if let Some(a) = &self.spec.air {
-            let num = &self.spec.numerics;
-            let s = AirSolve {
-                density: a.density,
-                speed_of_sound: a.speed_of_sound,
-                dt,
-                beta: a.free_surface_beta,
-                tolerance: num.ppe.tolerance,
-                max_iterations: num.ppe.max_iterations,
-            };
-            self.last_air_solve = air::solve(&mut self.particles, &nb, &ops, &s);
-            self.total_iterations += self.last_air_solve.iterations as u64;
-            self.delete_escaped_air(&nb, a.fragment_fraction);
+            // 6. Stage 2: the air, with the water frozen as walls (eq. 10); escaped air leaves.
+            if let Some(a) = &self.spec.air {
+                let num = &self.spec.numerics;
+                let s = AirSolve {
+                    density: a.density,
+                    speed_of_sound: a.speed_of_sound,
+                    dt,
+                    beta: a.free_surface_beta,
+                    tolerance: num.ppe.tolerance,
+                    max_iterations: num.ppe.max_iterations,
+                };
+                self.last_air_solve = air::solve(&mut self.particles, &nb, &ops, &s);
+                self.total_iterations += self.last_air_solve.iterations as u64;
+                let fragment_fraction = a.fragment_fraction;
+                self.guard_solve("air", 4, self.last_air_solve);
+                self.delete_escaped_air(&nb, fragment_fraction);
+            }
         }
         self.contain();
         self.time += dt;
@@ -393,22 +512,204 @@ impl Simulation {
         Ok(())
     }
 
+    /// The thin film's rim packs its particles closer than water's (see `FILM_GATHER`); a
+    /// rim particle that returns to water closer than `ABSORB_DISTANCE` to another particle
+    /// would give the water's PPE a knot of particles a fraction of `l0` apart and
+    /// blow it apart. Such a particle is absorbed instead: its momentum (at the film's mass,
+    /// already scaled to a water particle's velocity) passes to the nearest water particle
+    /// and it is removed. The film it stood for is 1e-5 m thick: its own volume is
+    /// `rho h_film a_p`, 1/200 of a particle's, and stays in the rim it joined. Counted in
+    /// `film_absorbed`. Returns how many were absorbed.
+    fn absorb_gathered(&mut self, nb: &Neighbours, was_film: &[bool], model: FilmModel) -> usize {
+        let limit = ABSORB_DISTANCE * self.spec.numerics.l0;
+        let p = &self.particles;
+        // The absorbed particle and the one that takes its momentum; a particle that takes
+        // momentum is not absorbed itself.
+        let mut remove = vec![false; p.len()];
+        let mut taker = vec![false; p.len()];
+        let mut gifts = Vec::new();
+        for i in 0..p.len() {
+            if !(was_film[i] && p.kind[i] != Kind::Film) || taker[i] {
+                continue;
+            }
+            let (idx, dist) = nb.of(i);
+            let nearest = idx.iter().zip(dist).filter(|(&j, &d)| d < limit && p.kind[j as usize].is_water() && !remove[j as usize]).min_by(|a, b| a.1.total_cmp(b.1));
+            if let Some((&j, _)) = nearest {
+                remove[i] = true;
+                taker[j as usize] = true;
+                gifts.push((j as usize, p.velocity[i]));
+            }
+        }
+        if gifts.is_empty() {
+            return 0;
+        }
+        for (j, u) in gifts {
+            // u is already m_film/m_water times the film velocity: the momentum over m_water.
+            let k = self.particles.kind[j];
+            self.particles.velocity[j] += u * (model.water_mass / model.mass(k));
+        }
+        let n = remove.iter().filter(|&&r| r).count();
+        self.remove_particles(&remove);
+        self.counters.film_absorbed += n as u64;
+        n
+    }
+
+    /// Removes the particles marked in `remove`, keeping the others in order, and renumbers
+    /// the bonds (those to a removed particle go with it).
+    fn remove_particles(&mut self, remove: &[bool]) {
+        let mut new_index = vec![u32::MAX; remove.len()];
+        let mut w = 0u32;
+        for (i, &r) in remove.iter().enumerate() {
+            if !r {
+                new_index[i] = w;
+                w += 1;
+            }
+        }
+        let p = &mut self.particles;
+        let keep = |i: &usize| !remove[*i];
+        macro_rules! compact {
+            ($v:expr) => {
+                *$v = std::mem::take($v).into_iter().enumerate().filter(|(i, _)| keep(i)).map(|(_, x)| x).collect();
+            };
+        }
+        compact!(&mut p.position);
+        compact!(&mut p.velocity);
+        compact!(&mut p.pressure);
+        compact!(&mut p.kind);
+        compact!(&mut p.id);
+        compact!(&mut self.bonds.retired);
+        let of = std::mem::take(&mut self.bonds.of);
+        self.bonds.of = of
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| keep(i))
+            .map(|(_, b)| b.into_iter().filter(|(j, _)| new_index[*j as usize] != u32::MAX).map(|(j, r)| (new_index[j as usize], r)).collect())
+            .collect();
+    }
+
+    /// Backward-Euler viscosity over the water (film included): `(I - dt nu lap) u* = u`,
+    /// the MPS Laplacian's matrix (symmetric, so the same conjugate-gradient solver as the
+    /// PPE serves), walls as known neighbours at rest, one solve per component.
+    fn implicit_viscosity(&mut self, nb: &Neighbours, nu: f64) {
+        let p = &self.particles;
+        let ops = self.ops;
+        let c = self.dt * nu * 2.0 * ops.dim as f64 / (ops.lambda * ops.n0);
+        let row_of: Vec<u32> = (0..p.len() as u32).filter(|&i| p.kind[i as usize].is_water()).collect();
+        let mut row_index = vec![u32::MAX; p.len()];
+        for (r, &i) in row_of.iter().enumerate() {
+            row_index[i as usize] = r as u32;
+        }
+        let (m, _) = ppe::assemble(row_of.len(), |r, cols, vals| {
+            let i = row_of[r] as usize;
+            let (idx, dist) = nb.of(i);
+            let mut diag = 1.0;
+            for (&j, &d) in idx.iter().zip(dist) {
+                if !water_sees(p.kind[i], p.kind[j as usize]) {
+                    continue;
+                }
+                let w = c * ops.kernel.w(d, ops.re);
+                diag += w;
+                let rj = row_index[j as usize];
+                if rj != u32::MAX {
+                    cols.push(rj);
+                    vals.push(-w as f32);
+                }
+            }
+            cols.push(r as u32);
+            vals.push(diag as f32);
+            0.0
+        });
+        let tol = self.spec.numerics.ppe.tolerance;
+        let max_it = self.spec.numerics.ppe.max_iterations;
+        let mut solved = vec![DVec3::ZERO; row_of.len()];
+        for ax in 0..3 {
+            let b: Vec<f64> = row_of.iter().map(|&i| p.velocity[i as usize][ax]).collect();
+            let mut x = b.clone();
+            let st = ppe::pcg(&m, &b, &mut x, tol, max_it);
+            self.total_iterations += st.iterations as u64;
+            for (v, xi) in solved.iter_mut().zip(&x) {
+                v[ax] = *xi;
+            }
+        }
+        let p = &mut self.particles;
+        for (&i, v) in row_of.iter().zip(&solved) {
+            p.velocity[i as usize] = *v;
+        }
+    }
+
+    /// The single-stage pressure step of a stability study (`numerics.pressure_solve =
+    /// "single"`): one PPE over water and air, each with its own density,
+    /// `lap P = rho_i / dt^2 (n*_i - n0) / n0` (eq. 9) with every neighbour but the dummy
+    /// layers counted, then `u' = -dt / rho_i grad P` for both fluids. This is what the
+    /// paper's split avoids: at a density ratio of 1:800 the same gradient accelerates the
+    /// air 800 times more than the water.
+    fn single_stage_pressure(&mut self, nb: &Neighbours) {
+        let ops = self.ops;
+        let dt = self.dt;
+        let rho_w = self.spec.physics.density;
+        let rho_a = self.spec.air.as_ref().map_or(rho_w, |a| a.density);
+        let beta_n0 = self.spec.numerics.beta * ops.n0;
+        let n_star = ops.number_density(nb, &self.particles.kind, |_, _| true);
+        let p = &mut self.particles;
+        p.kind.par_iter_mut().zip(&n_star).for_each(|(k, &n)| {
+            if matches!(*k, Kind::Water | Kind::Surface) {
+                *k = if n < beta_n0 { Kind::Surface } else { Kind::Water };
+            }
+        });
+        let rho = |k: Kind| if k == Kind::Air { rho_a } else { rho_w };
+        let unknown: Vec<bool> =
+            p.kind.iter().zip(&n_star).map(|(k, &n)| matches!(k, Kind::Water) || (matches!(k, Kind::Air | Kind::Wall) && n >= beta_n0)).collect();
+        let row_of: Vec<u32> = (0..p.len() as u32).filter(|&i| unknown[i as usize]).collect();
+        let mut row_index = vec![u32::MAX; p.len()];
+        for (r, &i) in row_of.iter().enumerate() {
+            row_index[i as usize] = r as u32;
+        }
+        let c = 2.0 * ops.dim as f64 / (ops.lambda * ops.n0);
+        let num = &self.spec.numerics;
+        let (m, rhs) = ppe::assemble(row_of.len(), |r, cols, vals| {
+            let i = row_of[r] as usize;
+            let (idx, dist) = nb.of(i);
+            let mut diag = rho(p.kind[i]) * num.ppe.compressibility / (dt * dt);
+            for (&j, &d) in idx.iter().zip(dist) {
+                if p.kind[j as usize] == Kind::Dummy {
+                    continue;
+                }
+                let w = c * ops.kernel.w(d, ops.re);
+                diag += w;
+                let rj = row_index[j as usize];
+                if rj != u32::MAX {
+                    cols.push(rj);
+                    vals.push(-w as f32);
+                }
+            }
+            cols.push(r as u32);
+            vals.push(diag as f32);
+            rho(p.kind[i]) / (dt * dt) * (n_star[i] - ops.n0) / ops.n0
+        });
+        let mut x: Vec<f64> = row_of.iter().map(|&i| p.pressure[i as usize]).collect();
+        self.last_solve = ppe::pcg(&m, &rhs, &mut x, num.ppe.tolerance, num.ppe.max_iterations);
+        self.total_iterations += self.last_solve.iterations as u64;
+        p.pressure.iter_mut().for_each(|v| *v = 0.0);
+        for (&i, &v) in row_of.iter().zip(&x) {
+            p.pressure[i as usize] = v.max(0.0);
+        }
+        let fluid = |k: Kind| k.is_water() || k == Kind::Air;
+        let grad = ops.pressure_gradient_over(nb, &p.kind, &p.position, &p.pressure, fluid, |k| k == Kind::Dummy);
+        p.velocity.par_iter_mut().zip(&mut p.position).zip(&p.kind).zip(&grad).for_each(|(((u, r), k), gp)| {
+            if fluid(*k) {
+                let du = *gp * (-dt / rho(*k));
+                *u += du;
+                *r += du * dt;
+            }
+        });
+        let st = self.last_solve;
+        self.guard_solve("single-stage", 3, st);
+    }
+
     /// Neighbour lists of every particle but the dummy wall layers, which need none.
     fn neighbours(&self) -> Neighbours {
         let kind = &self.particles.kind;
         Neighbours::build(&self.particles.position, self.ops.re, |i| kind[i] != Kind::Dummy)
-    }
-
-    /// The fraction of the thin film's quasi-static air pressure that is left once a hole
-    /// has opened at `t_h`: the air vents through the hole, `exp(-(t - t_h) / tau)`, with
-    /// the venting time `tau = R / sqrt(2 P_L / rho_g)`, `P_L = 4 sigma / R` the Laplace
-    /// pressure driving air out at Bernoulli's speed (1.5 ms for the paper's bubble). 1
-    /// before any hole.
-    fn venting_factor(&self, air: &Air) -> f64 {
-        let (Some(t_h), Some((_, radius))) = (self.events.hole_opened, self.spec.geometry.bubble()) else { return 1.0 };
-        let sigma = self.spec.surface_tension.as_ref().map_or(0.0727, |s| s.sigma);
-        let tau = radius / (2.0 * 4.0 * sigma / radius / air.density).sqrt();
-        (-(self.time - t_h).max(0.0) / tau).exp()
     }
 
     /// `n / n0` averaged over the air particles (the air's density over `rho0`).
@@ -448,7 +749,7 @@ impl Simulation {
         let ops = self.ops;
         let num = &self.spec.numerics;
         let rho = self.spec.physics.density;
-        let dt = num.dt;
+        let dt = self.dt;
         let row_of: Vec<u32> = (0..p.len() as u32).filter(|&i| unknown[i as usize]).collect();
         let mut row_index = vec![u32::MAX; p.len()];
         for (r, &i) in row_of.iter().enumerate() {
@@ -470,7 +771,7 @@ impl Simulation {
                 if matches!(p.kind[j], Kind::Dummy | Kind::Air) {
                     continue;
                 }
-                let w = c * weight(d, ops.re);
+                let w = c * ops.kernel.w(d, ops.re);
                 diag += w;
                 let rj = row_index[j];
                 if rj != u32::MAX {
@@ -505,7 +806,7 @@ impl Simulation {
     fn collide(&mut self, nb: &Neighbours) {
         let num = &self.spec.numerics;
         let (dist, wall_dist) = (num.collision_distance * num.l0, num.wall_collision_distance * num.l0);
-        let (e, dt) = (num.restitution, num.dt);
+        let (e, dt) = (num.restitution, self.dt);
         let thin = self.film_model.is_some_and(|m| m.thin);
         let p = &self.particles;
         let dv: Vec<DVec3> = (0..p.len())
@@ -682,6 +983,11 @@ impl Simulation {
 /// that gathers the film packs it closer than water, so that the rim stays narrow (a real
 /// rim is a thread of liquid far thinner than a particle).
 const FILM_GATHER: f64 = 0.25;
+
+/// A thin-film particle returning to water closer than this many `l0` to a water particle
+/// is absorbed by it (see `Simulation::absorb_gathered`): the water's lattice puts them
+/// `l0` apart, and a denser knot would blow the water's PPE apart.
+const ABSORB_DISTANCE: f64 = 0.8;
 
 /// `r += dt u` for water and air.
 fn move_fluid(p: &mut Particles, dt: f64) {
