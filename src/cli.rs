@@ -9,7 +9,7 @@ use crate::config::Config;
 use crate::lock::Lock;
 use crate::progress::Reporter;
 use crate::stages::{Ctx, FrameRange};
-use crate::{bench, compare, mesh_stage, render_stage, sim_stage, validate};
+use crate::{bench, compare, mesh_stage, render_stage, sim_stage, stability, validate};
 
 /// Bursting-bubble film: MPS particle simulation -> marching-cubes surface -> Embree
 /// ray-traced PNG sequence. Each stage reads only what the previous one cached under
@@ -81,6 +81,13 @@ pub enum Command {
         #[arg(long)]
         quick: bool,
     },
+    /// Stiff and extreme cases: where each method's stability limit lies
+    /// (OUT/stability/report.md, stability.csv and a plot per case).
+    Stability {
+        /// Two settings per case, in a minute or so.
+        #[arg(long)]
+        quick: bool,
+    },
 }
 
 /// Parses the command line, runs it, prints any error with its whole cause chain, and
@@ -99,6 +106,10 @@ pub fn run() -> i32 {
 fn execute(cli: &Cli) -> Result<()> {
     let c = &cli.common;
     let rep = Reporter { quiet: c.quiet, verbose: c.verbose };
+    if let Command::Stability { quick } = &cli.command {
+        println!("{}", stability::run_all(&c.out, *quick, rep)?);
+        return Ok(());
+    }
     if let Command::Validate { quick } = &cli.command {
         // The cases are defined in code, not by the config: they test the method.
         println!("{}", validate::run(&c.out, *quick, rep)?);
@@ -108,7 +119,7 @@ fn execute(cli: &Cli) -> Result<()> {
     let ctx = Ctx::new(&cfg, c.scene.as_deref(), &c.out, rep)?;
     let _lock = match &cli.command {
         // These write nothing into the scene's folder.
-        Command::Bench(_) | Command::Validate { .. } => None,
+        Command::Bench(_) | Command::Validate { .. } | Command::Stability { .. } => None,
         Command::Render { single, .. } if single.mesh.is_some() => None,
         _ => {
             let (lock, stale) = Lock::acquire(&ctx.layout.root)?;
@@ -136,7 +147,7 @@ fn execute(cli: &Cli) -> Result<()> {
         },
         Command::Compare(args) => rep.line(None, &compare::run(&ctx, args)?),
         Command::Bench(args) => bench::run(&ctx, args)?,
-        Command::Validate { .. } => {}
+        Command::Validate { .. } | Command::Stability { .. } => {}
     }
     Ok(())
 }

@@ -18,6 +18,7 @@ pub mod mesh_stage;
 pub mod progress;
 pub mod render_stage;
 pub mod sim_stage;
+pub mod stability;
 pub mod stages;
 pub mod validate;
 pub mod xdmf;

@@ -16,11 +16,15 @@
 //!    release time in the experiment).
 //! 4. `static_drop`: a drop of R = 5 mm without gravity; the inner mean pressure against the
 //!    Laplace pressure 2 sigma / R = 29.1 Pa, and the largest spurious speed.
+//! 5. `oscillating_drop`: a drop of R = 5 mm set oscillating in mode 2 (nu = 1e-5 m^2/s,
+//!    far from overdamped); the period against Rayleigh's, the decay against Lamb's.
 //! 6. `film_retraction`: a flat two-layer film 60 mm wide with a 5 mm hole, held at its
 //!    edge ([`sim::retraction`]); the thin-film model's rim speed, fitted from 9 to 20 mm,
 //!    against Taylor-Culick's `sqrt(2 sigma / (rho h_film))` at several `h_film` and time
 //!    steps; and the paper's springs on the same film, 10% prestretched (unstretched they
 //!    do not pull), against Taylor-Culick for the film's particle thickness 2 l0.
+//! 7. `bubble_events`: the hole, water-line and film-gone times of the bubble scenes
+//!    already simulated under OUT (events.json) against the video's 2, 6 and 10 ms.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -246,6 +250,111 @@ pub fn film_retraction(h_film: Option<f64>, dt: f64) -> Result<Record> {
     })
 }
 
+/// Case 5: a drop of radius `radius` (m) at spacing `l0` set oscillating in mode 2 by the
+/// potential flow `u = A (-x, -y, 2z)` (A = 0.05 sqrt(8 sigma / (rho R^3)), a 5% stretch
+/// rate), viscosity `nu` (m^2/s), no gravity. The half-period is the time of the first
+/// minimum of the drop's vertical extent over its horizontal one; against Rayleigh's
+/// `omega^2 = l (l - 1)(l + 2) sigma / (rho R^3)` at l = 2. The decay of the amplitude over
+/// that half-period against Lamb's `tau = R^2 / ((l - 1)(2l + 1) nu)` goes in the detail.
+pub fn oscillating_drop(l0: f64, radius: f64, nu: f64) -> Result<Record> {
+    let (sigma, rho) = (0.0727, 1000.0);
+    let omega = (8.0 * sigma / (rho * radius.powi(3))).sqrt();
+    let period = std::f64::consts::TAU / omega;
+    let tau = radius * radius / (5.0 * nu);
+    let dt = 1e-4f64.min(0.5 * sim::limits::capillary(0.5 * rho, l0, sigma));
+    let mut spec = spec(Geometry::Drop(sim::Drop { radius }), l0, dt);
+    spec.physics.gravity = [0.0; 3];
+    spec.physics.viscosity = nu;
+    spec.surface_tension = Some(sim::params::SurfaceTension { sigma, curvature_radius: 3.1 });
+    let t0 = Instant::now();
+    let mut s = Simulation::new(spec)?;
+    let a = 0.05 * omega;
+    for (u, r) in s.particles.velocity.iter_mut().zip(&s.particles.position) {
+        *u = glam::DVec3::new(-r.x, -r.y, 2.0 * r.z) * a;
+    }
+    let aspect = |s: &Simulation| {
+        let (mut zx, mut xy) = (0.0f64, 0.0f64);
+        for r in &s.particles.position {
+            zx = zx.max(r.z.abs());
+            xy = xy.max(r.x.abs().max(r.y.abs()));
+        }
+        zx / xy
+    };
+    // The drop stretches first (z grows): the first maximum of the aspect is a quarter
+    // period, the following minimum three quarters.
+    let mut trace = vec![(0.0, aspect(&s))];
+    let steps = (1.2 * period / dt).ceil() as usize;
+    let mut broke = None;
+    for _ in 0..steps {
+        if let Err(e) = s.step() {
+            broke = Some(e.to_string());
+            break;
+        }
+        trace.push((s.time, aspect(&s)));
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let (t_max, a_max) = trace.iter().cloned().fold((0.0, 0.0), |b, x| if x.1 > b.1 { x } else { b });
+    let (t_min, a_min) = trace.iter().filter(|(t, _)| *t > t_max).cloned().fold((t_max, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
+    let half = t_min - t_max;
+    let measured = 2.0 * half;
+    let error = if broke.is_some() || half <= 0.0 { 1.0 } else { (measured / period - 1.0).abs() };
+    Ok(Record {
+        case: "oscillating_drop",
+        setting: format!("R = {:.0} l0 (l0 = {:.2} mm), nu = {nu:.0e} m^2/s", radius / l0, l0 * 1e3),
+        metric: "relative error of the mode-2 period against Rayleigh's",
+        error,
+        wall_s: wall,
+        detail: format!(
+            "period {:.2} ms against {:.2} ms; aspect max {a_max:.3} at {:.1} ms, min {a_min:.3} at {:.1} ms (Lamb's decay time {:.2} s: amplitude x {:.3} per half period){}",
+            measured * 1e3,
+            period * 1e3,
+            t_max * 1e3,
+            t_min * 1e3,
+            tau,
+            (-0.5 * period / tau).exp(),
+            broke.map(|b| format!("; stopped: {b}")).unwrap_or_default()
+        ),
+    })
+}
+
+/// Case 7: the bubble's events (sim::events) against the video's (hole 2 ms, water line
+/// 6 ms, film gone 10 ms), read from the events.json of runs already made under `out`
+/// (`pipeline sim --scene S`): one record per scene found, the error the mean relative
+/// difference over the three events (an event that never came counts 1).
+pub fn bubble_events(out: &Path) -> Vec<Record> {
+    let mut v = Vec::new();
+    for scene in ["bubble_coarse", "bubble", "bubble_real_film_coarse", "bubble_real_film"] {
+        let path = out.join(scene).join("events.json");
+        let Ok(bytes) = std::fs::read(&path) else { continue };
+        let Ok(j) = serde_json::from_slice::<serde_json::Value>(&bytes) else { continue };
+        let e = &j["events_s"];
+        let pairs = [("hole_opened", 0.002), ("hole_at_water_line", 0.006), ("film_gone", 0.010)];
+        let mut err = 0.0;
+        let mut detail = Vec::new();
+        for (key, video) in pairs {
+            match e[key].as_f64() {
+                Some(t) => {
+                    err += ((t - video) / video).abs();
+                    detail.push(format!("{key} {:.1} ms (video {:.0})", t * 1e3, video * 1e3));
+                }
+                None => {
+                    err += 1.0;
+                    detail.push(format!("{key} never (video {:.0} ms)", video * 1e3));
+                }
+            }
+        }
+        v.push(Record {
+            case: "bubble_events",
+            setting: format!("{scene} (its events.json, simulated to {:.3} s)", j["simulated_until_s"].as_f64().unwrap_or(0.0)),
+            metric: "mean relative difference of the hole, water-line and film-gone times from the video's",
+            error: err / 3.0,
+            wall_s: 0.0,
+            detail: detail.join(", "),
+        });
+    }
+    v
+}
+
 /// Runs every case and writes the CSV and the report under `out/validation/`.
 pub fn run(out: &Path, quick: bool, rep: Reporter) -> Result<String> {
     let dir = out.join("validation");
@@ -266,6 +375,12 @@ pub fn run(out: &Path, quick: bool, rep: Reporter) -> Result<String> {
         rep.detail(None, &format!("validate: static drop at l0 = {l0} m"));
         records.push(static_drop(l0, 5e-3, if quick { 0.03 } else { 0.05 })?);
     }
+    let drops: &[(f64, f64)] = if quick { &[(1e-3, 5e-3)] } else { &[(1e-3, 5e-3), (0.5e-3, 5e-3)] };
+    for &(l0, r) in drops {
+        rep.detail(None, &format!("validate: oscillating drop at l0 = {l0} m"));
+        records.push(oscillating_drop(l0, r, 1e-5)?);
+    }
+    records.extend(bubble_events(out));
     let films: &[(Option<f64>, f64)] =
         if quick { &[(Some(1e-5), 1e-4), (Some(2e-5), 1e-4)] } else { &[(Some(1e-5), 1e-4), (Some(1e-5), 5e-5), (Some(1e-5), 2.5e-5), (Some(2e-5), 1e-4), (Some(5e-6), 2.5e-5), (None, 1e-4)] };
     for &(h, dt) in films {

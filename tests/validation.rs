@@ -27,3 +27,11 @@ fn dam_break_front_within_15_percent() {
     assert!(r[0].error < 0.15, "{}", r[0].error);
 }
 
+
+/// Case 5 at CI size (R = 5 l0): the mode-2 period within 35% of Rayleigh's (measured
+/// 25% when the case was added: the free-surface tension model is coarse at 5 l0).
+#[test]
+fn oscillating_drop_period() {
+    let r = validate::oscillating_drop(1e-3, 5e-3, 1e-5).unwrap();
+    assert!(r.error < 0.35, "{} {}", r.error, r.detail);
+}

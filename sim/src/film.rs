@@ -52,6 +52,8 @@
 //! - the film is a membrane between the air and the atmosphere: the water's pressure
 //!   gradient (scaled for water's mass) does not act on it; the air's mean gauge pressure
 //!   and eq. (6)'s `P_in` push it outwards; against water its particles bounce alone;
+//! - water does not become film (the paper's recruitment of free-surface water is off: a
+//!   water particle is `l0^3` of bulk water, not a membrane);
 //! - a film particle whose bonds have all broken is spray and returns to water (a third
 //!   rule, thin film only);
 //! - a film particle that returns to water by the paper's rules keeps its momentum: its
@@ -158,6 +160,10 @@ pub struct FilmRules {
     /// of spray, no longer film, and returns to water (its momentum kept). Without it such
     /// a particle, 1/200 of a water particle's mass, is blown away by the air's pressure.
     pub bondless_to_water: bool,
+    /// Whether free-surface water may become film (the paper's model). The thin film does
+    /// not recruit: a water particle stands for `l0^3` of bulk water, not for a 10 um
+    /// membrane, and the film's foot on the water is a meniscus, not new film.
+    pub recruit: bool,
 }
 
 /// Mean height (m) of the free-surface and film particles, or `None` if there are none.
@@ -197,7 +203,7 @@ pub fn classify(p: &mut Particles, bonds: &mut Bonds, nb: &Neighbours, n_water: 
                         Kind::Water
                     }
                 }
-                (_, true) if free && !bonds_ref.retired[i] => Kind::Film,
+                (_, true) if free && rules.recruit && !bonds_ref.retired[i] => Kind::Film,
                 _ => k,
             }
         })
@@ -552,7 +558,7 @@ mod tests {
         let nb = Neighbours::build(&p.position, 3.1 * l0, |_| true);
         let n_water = vec![0.0; p.len()];
         let mut bonds = Bonds::new(p.len());
-        let rules = FilmRules { air_distance: 3.0 * l0, bond_distance: 0.75 * 3.1 * l0, beta_n0: 11.0, bondless_to_water: false };
+        let rules = FilmRules { air_distance: 3.0 * l0, bond_distance: 0.75 * 3.1 * l0, beta_n0: 11.0, bondless_to_water: false, recruit: true };
         let (became, reverted) = classify(&mut p, &mut bonds, &nb, &n_water, &rules);
         assert_eq!(p.kind[0], Kind::Film);
         assert_eq!(p.kind[1], Kind::Surface, "rule 1: no air within 3 l0");

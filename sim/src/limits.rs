@@ -7,7 +7,9 @@
 //! - explicit viscosity: `dt <= lambda / (2 d nu)` (the MPS Laplacian's diffusion number;
 //!   3.3e-4 s for nu = 0.0015 m^2/s at l0 = 1 mm); no limit with the implicit solve;
 //! - capillary (Brackbill et al. 1992, J. Comput. Phys. 100:335):
-//!   `dt <= sqrt(rho l0^3 / (2 pi sigma))` (1.05e-3 s for water at l0 = 1 mm).
+//!   `dt <= sqrt(<rho> l0^3 / (2 pi sigma))`, `<rho>` the mean of the two sides' densities
+//!   (water and air, or water and the void of a free surface: `rho / 2`); 1.05e-3 s for
+//!   water at l0 = 1 mm.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -65,7 +67,8 @@ pub fn viscous(lambda: f64, dim: usize, nu: f64) -> f64 {
     if nu > 0.0 { lambda / (2.0 * dim as f64 * nu) } else { f64::INFINITY }
 }
 
-/// The capillary limit `sqrt(rho l0^3 / (2 pi sigma))` (s); infinite at sigma = 0.
+/// The capillary limit `sqrt(rho_mean l0^3 / (2 pi sigma))` (s), `rho_mean` the mean of
+/// the two sides' densities (kg/m^3); infinite at sigma = 0.
 pub fn capillary(rho: f64, l0: f64, sigma: f64) -> f64 {
     if sigma > 0.0 { (rho * l0.powi(3) / (2.0 * std::f64::consts::PI * sigma)).sqrt() } else { f64::INFINITY }
 }
@@ -79,7 +82,7 @@ mod tests {
     fn limits_of_the_paper_scene() {
         let lambda = 2.935e-6;
         assert!((viscous(lambda, 3, 1.5e-3) - 3.26e-4).abs() < 0.01e-4);
-        assert!((capillary(1000.0, 1e-3, 0.0727) - 1.046e-3).abs() < 0.01e-3);
+        assert!((capillary(0.5 * (1000.0 + 1.25), 1e-3, 0.0727) - 1.047e-3).abs() < 0.01e-3);
         let u = vec![DVec3::new(2.0, 0.0, 0.0), DVec3::new(0.0, 5.0, 0.0), DVec3::new(9.0, 0.0, 0.0)];
         let k = vec![Kind::Water, Kind::Film, Kind::Air];
         let (c, umax, i) = cfl(&u, &k, 1e-3, 0.2);

@@ -274,7 +274,8 @@ impl Simulation {
             ViscositySolve::Implicit => f64::INFINITY,
         };
         let sigma = self.spec.surface_tension.as_ref().map_or(0.0, |s| s.sigma);
-        let capillary = limits::capillary(self.spec.physics.density, num.l0, sigma);
+        let rho_other = self.spec.air.as_ref().map_or(0.0, |a| a.density);
+        let capillary = limits::capillary(0.5 * (self.spec.physics.density + rho_other), num.l0, sigma);
         Limits { cfl, viscous, capillary, u_max, fastest }
     }
 
@@ -339,7 +340,7 @@ impl Simulation {
             // stays film.
             if self.spec.air.is_some() {
                 let n_water = ops.number_density(&nb, &self.particles.kind, water_sees);
-                let rules = FilmRules { air_distance: f.air_distance * l0, bond_distance: f.bond_radius * ops.re, beta_n0, bondless_to_water: model.thin };
+                let rules = FilmRules { air_distance: f.air_distance * l0, bond_distance: f.bond_radius * ops.re, beta_n0, bondless_to_water: model.thin, recruit: !model.thin };
                 let was_film: Vec<bool> = self.particles.kind.iter().map(|k| *k == Kind::Film).collect();
                 let (became, reverted) = film::classify(&mut self.particles, &mut self.bonds, &nb, &n_water, &rules);
                 self.counters.became_film += became as u64;
@@ -518,7 +519,9 @@ impl Simulation {
     /// blow it apart. Such a particle is absorbed instead: its momentum (at the film's mass,
     /// already scaled to a water particle's velocity) passes to the nearest water particle
     /// and it is removed. The film it stood for is 1e-5 m thick: its own volume is
-    /// `rho h_film a_p`, 1/200 of a particle's, and stays in the rim it joined. Counted in
+    /// `h_film a_p`, 1/200 of a particle's, and stays in the rim it joined. The thin film
+    /// recruits no water, so only the scene's initial film, which sat above the still water
+    /// and was never part of it, is absorbed: the water particles are all kept. Counted in
     /// `film_absorbed`. Returns how many were absorbed.
     fn absorb_gathered(&mut self, nb: &Neighbours, was_film: &[bool], model: FilmModel) -> usize {
         let limit = ABSORB_DISTANCE * self.spec.numerics.l0;
