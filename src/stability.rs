@@ -410,14 +410,24 @@ pub fn run_all(out: &Path, quick: bool, rep: Reporter) -> Result<String> {
         }
         let _ = writeln!(md);
         for m in &methods {
-            let of: Vec<&&Run> = rs.iter().filter(|r| r.method == *m).collect();
-            let last_stable = of.iter().filter(|r| r.stable).map(|r| r.value).fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a: f64| a.max(v))));
-            let first_unstable = of.iter().filter(|r| !r.stable).map(|r| r.value).fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a: f64| a.min(v))));
-            let verdict = match (last_stable, first_unstable) {
-                (Some(s), None) => format!("stable at every setting tried (up to {s})"),
-                (None, Some(u)) => format!("unstable at every setting tried (from {u})"),
-                (Some(s), Some(u)) => format!("the limit lies between {s} (stable) and {u} (unstable)"),
-                (None, None) => "no runs".into(),
+            // In order of harshness: a larger value is harsher, except for a gap or a
+            // speed of sound, where a smaller one is.
+            let mut of: Vec<&&Run> = rs.iter().filter(|r| r.method == *m).collect();
+            let smaller_is_harsher = matches!(case, "near_contact" | "compressed_air");
+            of.sort_by(|a, b| if smaller_is_harsher { b.value.total_cmp(&a.value) } else { a.value.total_cmp(&b.value) });
+            let first_bad = of.iter().position(|r| !r.stable);
+            let verdict = match first_bad {
+                None => format!("stable at every setting tried ({} to {})", of[0].value, of[of.len() - 1].value),
+                Some(0) => format!("unstable from the mildest setting tried, {}", of[0].value),
+                Some(k) => {
+                    let again: Vec<String> = of[k + 1..].iter().filter(|r| r.stable).map(|r| r.value.to_string()).collect();
+                    format!(
+                        "the limit lies between {} (stable) and {} (unstable){}",
+                        of[k - 1].value,
+                        of[k].value,
+                        if again.is_empty() { String::new() } else { format!("; stable again at {} (not to be trusted: the runs are short)", again.join(", ")) }
+                    )
+                }
             };
             let _ = writeln!(md, "- **{m}**: {verdict}.");
         }

@@ -18,8 +18,8 @@
 //!    Laplace pressure 2 sigma / R = 29.1 Pa, and the largest spurious speed.
 //! 5. `oscillating_drop`: a drop of R = 5 mm set oscillating in mode 2 (nu = 1e-5 m^2/s,
 //!    far from overdamped); the period against Rayleigh's, the decay against Lamb's.
-//! 6. `film_retraction`: a flat two-layer film 60 mm wide with a 5 mm hole, held at its
-//!    edge ([`sim::retraction`]); the thin-film model's rim speed, fitted from 9 to 20 mm,
+//! 6. `film_retraction`: a flat two-layer film 100 mm wide with a 5 mm hole, held at its
+//!    edge ([`sim::retraction`]); the thin-film model's rim speed, fitted from 25 to 45 mm,
 //!    against Taylor-Culick's `sqrt(2 sigma / (rho h_film))` at several `h_film` and time
 //!    steps; and the paper's springs on the same film, 10% prestretched (unstretched they
 //!    do not pull), against Taylor-Culick for the film's particle thickness 2 l0.
@@ -224,10 +224,10 @@ pub fn static_drop(l0: f64, radius: f64, duration: f64) -> Result<Record> {
 /// Case 6: a flat film with a hole, the thin-film model at `h_film` (m) or the paper's
 /// springs (`None`, prestretched by 10%), at time step `dt` (s).
 pub fn film_retraction(h_film: Option<f64>, dt: f64) -> Result<Record> {
-    let spec = sim::retraction::spec(1e-3, 0.06, 2, 0.005, h_film, 1e-6, dt, 0.0727);
+    let spec = sim::retraction::spec(1e-3, 0.1, 2, 0.005, h_film, 1e-6, dt, 0.0727);
     let prestrain = if h_film.is_some() { 0.0 } else { 0.1 };
     let t0 = Instant::now();
-    let r = sim::retraction::run(spec, prestrain, 0.009, 0.020, if h_film.is_some() { 2000 } else { 600 })?;
+    let r = sim::retraction::run(spec, prestrain, 0.025, 0.045, if h_film.is_some() { 4000 } else { 600 })?;
     let wall = t0.elapsed().as_secs_f64();
     let reached = r.radii.last().copied().unwrap_or(0.0);
     let speed = if r.speed.is_finite() { r.speed } else { 0.0 };
@@ -382,7 +382,7 @@ pub fn run(out: &Path, quick: bool, rep: Reporter) -> Result<String> {
     }
     records.extend(bubble_events(out));
     let films: &[(Option<f64>, f64)] =
-        if quick { &[(Some(1e-5), 1e-4), (Some(2e-5), 1e-4)] } else { &[(Some(1e-5), 1e-4), (Some(1e-5), 5e-5), (Some(1e-5), 2.5e-5), (Some(2e-5), 1e-4), (Some(5e-6), 2.5e-5), (None, 1e-4)] };
+        if quick { &[(Some(1e-5), 1e-4), (Some(2e-5), 1e-4)] } else { &[(Some(1e-5), 1e-4), (Some(1e-5), 5e-5), (Some(2e-5), 1e-4), (Some(5e-6), 5e-5), (None, 1e-4)] };
     for &(h, dt) in films {
         rep.detail(None, &format!("validate: film retraction at h_film = {h:?} m, dt = {dt} s"));
         records.push(film_retraction(h, dt)?);

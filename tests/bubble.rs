@@ -58,3 +58,36 @@ fn bubble_coarse_ruptures_and_keeps_its_water() {
     let mean = sum / count as f64;
     assert!((mean / n0 - 1.0).abs() < 0.01, "interior n = {mean}, n0 = {n0}");
 }
+
+/// The thin film (issue 8) on `bubble_real_film_coarse`: the film particles are 1/200 of a
+/// water particle's mass and the pressure solve stays stable; the hole opens and the film
+/// goes far sooner than the paper's model on the same scene (32.8 and 52.1 ms); every water
+/// particle is kept, and every film particle is still film or was removed (absorbed into
+/// the water it landed on, or spray).
+#[test]
+fn bubble_real_film_coarse_opens_fast_and_keeps_its_water() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_pipeline"))
+        .current_dir(dir.path())
+        .args(["sim", "--scene", "bubble_real_film_coarse", "-q", "--config", config])
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "the simulation failed:\n{log}");
+    let root = dir.path().join("out/bubble_real_film_coarse");
+    let events: serde_json::Value = serde_json::from_slice(&std::fs::read(root.join("events.json")).unwrap()).unwrap();
+    let e = &events["events_s"];
+    let t = |k: &str| e[k].as_f64().unwrap_or_else(|| panic!("event `{k}` did not happen: {e}"));
+    assert!(t("hole_opened") < 0.005, "{e}");
+    assert!(t("hole_at_water_line") < 0.03, "{e}");
+    assert!(t("film_gone") < 0.03, "{e}");
+    let absorbed = (events["counters"]["film_absorbed"].as_u64().unwrap() + events["counters"]["film_spray"].as_u64().unwrap()) as usize;
+    let first = sim::frame::read(&root.join("frames/frame_000000.h5")).unwrap();
+    let last = sim::frame::read(&root.join("frames/frame_000300.h5")).unwrap();
+    let count = |f: &sim::frame::Frame, codes: &[u8]| f.kind.iter().filter(|k| codes.contains(k)).count();
+    assert_eq!(count(&last, &[2]) + absorbed, count(&first, &[2]), "film particles unaccounted for");
+    assert_eq!(count(&last, &[0, 1]), count(&first, &[0, 1]), "water particles were lost or made");
+    assert!(last.position.iter().flatten().all(|v| v.is_finite()));
+    assert!(last.pressure.as_ref().unwrap().iter().all(|v| v.is_finite()));
+}

@@ -9,9 +9,9 @@ fn main() {
     let dt = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(2.5e-5);
     let layers = a.get(4).and_then(|s| s.parse().ok()).unwrap_or(2);
     let l0 = 1e-3;
-    let spec = retraction::spec(l0, 0.06, layers, 0.005, h, nu, dt, 0.0727);
+    let spec = retraction::spec(l0, a.get(8).and_then(|s| s.parse().ok()).unwrap_or(0.06), layers, 0.005, h, nu, dt, 0.0727);
     let t0 = std::time::Instant::now();
-    let r = retraction::run(spec, a.get(6).and_then(|s| s.parse().ok()).unwrap_or(0.0), 0.009, 0.020, a.get(5).and_then(|s| s.parse().ok()).unwrap_or(20_000)).unwrap();
+    let r = retraction::run(spec, a.get(6).and_then(|s| s.parse().ok()).unwrap_or(0.0), a.get(9).and_then(|s| s.parse().ok()).unwrap_or(0.009), a.get(7).and_then(|s| s.parse().ok()).unwrap_or(0.020), a.get(5).and_then(|s| s.parse().ok()).unwrap_or(20_000)).unwrap();
     for (t, x) in r.times.iter().zip(&r.radii).step_by((r.times.len() / 20).max(1)) {
         println!("t {:.5} s  r {:.3} mm", t, x * 1e3);
     }

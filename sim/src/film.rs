@@ -44,21 +44,26 @@
 //! - every bond pulls with one constant force, calibrated by the virial theorem
 //!   ([`thin_film_bond_force`]) so that the film's tension is `2 sigma`, whatever its
 //!   stretch (the tension of a liquid film is its two surfaces', not an elastic one); the
-//!   pull acts in the film's tangent plane, so that bonds across the film's layers do not
-//!   squeeze them; a rim that sweeps up film of mass `rho h` per area under tension
+//!   pull acts in the film's tangent plane (the bubble's sphere, or a flat film's plane),
+//!   so that bonds across the film's layers do not squeeze them; a rim that sweeps up film of mass `rho h` per area under tension
 //!   `2 sigma` moves at `sqrt(2 sigma / (rho h))`, Taylor-Culick's speed;
 //! - the rim gathers the film it sweeps: film pairs collide perfectly inelastically, and
 //!   closer (a quarter of the collision distance) than water, so that the rim stays narrow;
 //! - the film is a membrane between the air and the atmosphere: the water's pressure
 //!   gradient (scaled for water's mass) does not act on it; the air's mean gauge pressure
 //!   and eq. (6)'s `P_in` push it outwards; against water its particles bounce alone;
+//! - the paper's two rules become one of contact: a film particle that touches (closer than
+//!   `l0`) a water or wall particle it is not bonded to has landed and merges. Rule 1 (no
+//!   air within 3 l0) would take the lattice's outer film layer at the first step, and
+//!   rule 2's mean height (film included) lies above the dome's foot;
 //! - water does not become film (the paper's recruitment of free-surface water is off: a
 //!   water particle is `l0^3` of bulk water, not a membrane);
-//! - a film particle whose bonds have all broken is spray and returns to water (a third
-//!   rule, thin film only);
-//! - a film particle that returns to water by the paper's rules keeps its momentum: its
-//!   velocity scales by `m_film / m_water`. It was counted in the number density as a
-//!   particle of volume `l0^3` all along, so the water's volume is conserved.
+//! - a film particle whose bonds have all broken, or a fragment whose bonds reach no
+//!   water, is spray and leaves the film (thin film only);
+//! - a film particle that leaves the film by the paper's rules is removed, its momentum at
+//!   the film's mass passed to the nearest water particle (or gone with it as spray): it
+//!   stood for 10 um of film, not for `l0^3` of water, and the scene's water particles,
+//!   which never were film, are all kept (`Simulation::absorb_gathered`).
 //!
 //! The stretch rule still tears the film (`break_strain`). Measured on a flat film with a
 //! hole (`sim::retraction`): the rim's speed is 0.98 of Taylor-Culick's at h_film = 5, 10
@@ -90,27 +95,45 @@ impl Bonds {
         self.retired.truncate(n);
     }
 
-    /// The thin film's rim rule: a particle with another film particle closer than
-    /// `distance` (m) has been gathered into a rim, and a bond between two gathered
-    /// particles is removed. The film's tension belongs to its surface; film swept into a
-    /// rim is film no more, and bonds that kept pulling inside the rim would give it a hoop
-    /// tension that grows with every particle gathered, slowing the rim and at last
-    /// closing the hole. Bonds from the rim to the film ahead stay and pull it on. Returns
-    /// how many bonds were removed.
-    pub fn release_gathered(&mut self, r: &[DVec3], kind: &[Kind], nb: &Neighbours, distance: f64) -> usize {
-        let gathered: Vec<bool> = (0..r.len())
-            .into_par_iter()
-            .map(|i| kind[i] == Kind::Film && nb.of(i).0.iter().zip(nb.of(i).1).any(|(&j, &d)| d < distance && kind[j as usize] == Kind::Film))
-            .collect();
-        let mut removed = 0;
-        for i in 0..self.of.len() {
-            if gathered[i] {
-                let before = self.of[i].len();
-                self.of[i].retain(|&(j, _)| !gathered[j as usize]);
-                removed += before - self.of[i].len();
+    /// The thin film's fragments: film particles whose bonds, followed from particle to
+    /// particle, reach no water particle have torn free of the bubble. A 10 um fragment is
+    /// spray far below the resolution: they leave the film (kind set to free-surface water,
+    /// bonds dropped, retired) for the caller to remove. Returns how many.
+    pub fn detach_fragments(&mut self, kind: &mut [Kind]) -> usize {
+        let n = self.of.len();
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        fn find(parent: &mut [u32], mut i: u32) -> u32 {
+            while parent[i as usize] != i {
+                parent[i as usize] = parent[parent[i as usize] as usize];
+                i = parent[i as usize];
+            }
+            i
+        }
+        for i in 0..n {
+            for &(j, _) in &self.of[i] {
+                let (a, b) = (find(&mut parent, i as u32), find(&mut parent, j));
+                if a != b {
+                    parent[a.max(b) as usize] = a.min(b);
+                }
             }
         }
-        removed / 2
+        let mut anchored = vec![false; n];
+        for i in 0..n {
+            if kind[i] != Kind::Film && !self.of[i].is_empty() {
+                let r = find(&mut parent, i as u32) as usize;
+                anchored[r] = true;
+            }
+        }
+        let mut count = 0;
+        for i in 0..n {
+            if kind[i] == Kind::Film && !anchored[find(&mut parent, i as u32) as usize] {
+                kind[i] = Kind::Surface;
+                self.unlink_all(i);
+                self.retired[i] = true;
+                count += 1;
+            }
+        }
+        count
     }
 
     pub fn count(&self) -> usize {
@@ -164,6 +187,16 @@ pub struct FilmRules {
     /// not recruit: a water particle stands for `l0^3` of bulk water, not for a 10 um
     /// membrane, and the film's foot on the water is a meniscus, not new film.
     pub recruit: bool,
+    /// Rule 1 (no air within `air_distance`: water). Off for the thin film: its particles
+    /// are markers of a membrane, and the lattice's outer film layer lies more than 3 l0
+    /// from the air from the first step on; the film leaves by rule 2 (its rim reaching
+    /// the water), as spray, or by its rim's absorption.
+    pub air_rule: bool,
+    /// With rule 1 off (the thin film), rule 2 becomes contact: a film particle closer than
+    /// this (m) to a water or wall particle it is not bonded to has come down onto the
+    /// water (or a wall) and merges. The film's foot is bonded to the water it stands on
+    /// from the start, so only film that lands counts.
+    pub contact: f64,
 }
 
 /// Mean height (m) of the free-surface and film particles, or `None` if there are none.
@@ -192,7 +225,16 @@ pub fn classify(p: &mut Particles, bonds: &mut Bonds, nb: &Neighbours, n_water: 
             }
             let (idx, dist) = nb.of(i);
             let air_near = idx.iter().zip(dist).any(|(&j, &d)| kind[j as usize] == Kind::Air && d < rules.air_distance);
-            let film_ok = air_near && pos[i].z >= h_mean;
+            let film_ok = if rules.air_rule {
+                air_near && pos[i].z >= h_mean
+            } else {
+                // The thin film: no contact with water or wall it is not bonded to.
+                !idx.iter().zip(dist).any(|(&j, &d)| {
+                    d < rules.contact
+                        && matches!(kind[j as usize], Kind::Water | Kind::Surface | Kind::Wall)
+                        && !bonds_ref.of[i].iter().any(|&(b, _)| b == j)
+                })
+            };
             let free = n_water[i] < rules.beta_n0;
             match (k, film_ok) {
                 (Kind::Film, true) if !(rules.bondless_to_water && bonds_ref.of[i].is_empty()) => Kind::Film,
@@ -241,10 +283,39 @@ pub enum Springs {
     Tension { force: f64 },
 }
 
+/// The film's normal, which the thin film's pull is kept perpendicular to: the scene's
+/// film surface (a plane, or the bubble's sphere), so that it is smooth and the same for
+/// both ends of a bond to within the bond's length over the radius.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FilmNormal {
+    /// A flat film: this unit normal everywhere.
+    Plane(DVec3),
+    /// A bubble's film: radial from this centre (m).
+    Radial(DVec3),
+    /// No tangent plane (the paper's springs pull along the bond).
+    None,
+}
+
+impl FilmNormal {
+    /// The unit normal at `r` (m), if any.
+    pub fn at(self, r: DVec3) -> Option<DVec3> {
+        match self {
+            FilmNormal::Plane(n) => Some(n),
+            FilmNormal::Radial(c) => {
+                let n = (r - c).normalize_or_zero();
+                (n != DVec3::ZERO).then_some(n)
+            }
+            FilmNormal::None => None,
+        }
+    }
+}
+
 /// The film's mechanics: its bonds and the inertia of its particles.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilmModel {
     pub springs: Springs,
+    /// The tangent plane of the thin film's pull.
+    pub normal: FilmNormal,
     /// Mass of a film particle (kg): `rho l0^3` in the paper's model, `rho h_film l0^2 /
     /// layers` in the thin film's.
     pub film_mass: f64,
@@ -262,13 +333,15 @@ pub struct FilmModel {
 impl FilmModel {
     /// The model of `film` in a scene of water density `rho` (kg/m^3), spacing `l0` (m),
     /// surface tension `sigma` (N/m), film radius `radius` (m, R of eq. 4), lattice
-    /// constant `n0`, `layers` film layers and bond distance `bond_distance` (m).
+    /// constant `n0`, `layers` film layers and bond distance `bond_distance` (m); the thin
+    /// film pulls in the tangent plane of `normal`.
     #[allow(clippy::too_many_arguments)]
-    pub fn new(film: &crate::params::Film, rho: f64, l0: f64, sigma: f64, radius: f64, n0: f64, layers: u32, bond_distance: f64) -> Self {
+    pub fn new(film: &crate::params::Film, rho: f64, l0: f64, sigma: f64, radius: f64, n0: f64, layers: u32, bond_distance: f64, normal: FilmNormal) -> Self {
         let water_mass = rho * l0.powi(3);
         match film.thickness {
             None => Self {
                 springs: Springs::Paper { force_at_unit_strain: 2.0 * radius * sigma / n0 },
+                normal: FilmNormal::None,
                 film_mass: water_mass,
                 water_mass,
                 areal_density: rho * l0,
@@ -276,6 +349,7 @@ impl FilmModel {
             },
             Some(h) => Self {
                 springs: Springs::Tension { force: thin_film_bond_force(sigma, l0, bond_distance, layers) },
+                normal,
                 film_mass: rho * h * l0 * l0 / layers as f64,
                 water_mass,
                 areal_density: rho * h,
@@ -361,31 +435,38 @@ pub fn film_normal(d: impl Iterator<Item = DVec3>) -> Option<DVec3> {
 /// `f_ij` the bond force of `model.springs` (strain times `2 R sigma / n0` in the paper's
 /// model, see the module doc) and `m_i` the particle's mass.
 ///
-/// In the thin film the pull acts in the film's tangent plane (normal from [`film_normal`]):
-/// the tension is the surface's, and a bond between the film's layers must not squeeze them
-/// together.
+/// In the thin film the pull acts in the film's tangent plane (the scene's [`FilmNormal`],
+/// averaged over the bond's two ends, so that the bond's forces stay equal and opposite):
+/// the tension is the surface's, and a bond between the film's layers must not squeeze
+/// them together.
 pub fn spring_accelerations(r: &[DVec3], kind: &[Kind], bonds: &Bonds, model: &FilmModel) -> Vec<DVec3> {
+    let normals: Vec<Option<DVec3>> = (0..r.len()).into_par_iter().map(|i| if kind[i] == Kind::Film { model.normal.at(r[i]) } else { None }).collect();
     (0..r.len())
         .into_par_iter()
         .map(|i| {
-            let normal = match model.springs {
-                Springs::Tension { .. } if kind[i] == Kind::Film => film_normal(bonds.of[i].iter().map(|&(j, _)| r[j as usize] - r[i])),
-                _ => None,
-            };
             let mut f = DVec3::ZERO;
             for &(j, rest) in &bonds.of[i] {
-                let d = r[i] - r[j as usize];
+                let j = j as usize;
+                let d = r[i] - r[j];
                 let s = d.length();
-                if s > 0.0 {
-                    let magnitude = match model.springs {
-                        Springs::Paper { force_at_unit_strain } => (s - rest) / rest * force_at_unit_strain,
-                        Springs::Tension { force } => force,
-                    };
-                    f -= d / s * magnitude;
+                if s == 0.0 {
+                    continue;
                 }
-            }
-            if let Some(n) = normal {
-                f -= n * f.dot(n);
+                let e = d / s;
+                let pull = match model.springs {
+                    Springs::Paper { force_at_unit_strain } => e * ((s - rest) / rest * force_at_unit_strain),
+                    Springs::Tension { force } => {
+                        // In the plane of the pair's mean normal (the same for both ends, so
+                        // that the bond's two forces stay equal and opposite).
+                        let n = match (normals[i], normals[j]) {
+                            (Some(a), Some(b)) => (a + if a.dot(b) < 0.0 { -b } else { b }).normalize_or_zero(),
+                            (Some(a), None) | (None, Some(a)) => a,
+                            (None, None) => DVec3::ZERO,
+                        };
+                        (e - n * e.dot(n)) * force
+                    }
+                };
+                f -= pull;
             }
             f / model.mass(kind[i])
         })
@@ -518,7 +599,7 @@ mod tests {
         let (radius, sigma, n0) = (0.01, 0.0727, 11.659);
         let f1 = 2.0 * radius * sigma / n0;
         let m = rho * l0.powi(3);
-        let model = FilmModel { springs: Springs::Paper { force_at_unit_strain: f1 }, film_mass: m, water_mass: m, areal_density: rho * l0, thin: false };
+        let model = FilmModel { springs: Springs::Paper { force_at_unit_strain: f1 }, normal: FilmNormal::None, film_mass: m, water_mass: m, areal_density: rho * l0, thin: false };
         let a = spring_accelerations(&r, &[Kind::Film; 2], &b, &model);
         // Strain 0.2: force 0.2 f1 towards the partner, over m = 1e-6 kg.
         let want = 0.2 * f1 / 1e-6;
@@ -558,7 +639,7 @@ mod tests {
         let nb = Neighbours::build(&p.position, 3.1 * l0, |_| true);
         let n_water = vec![0.0; p.len()];
         let mut bonds = Bonds::new(p.len());
-        let rules = FilmRules { air_distance: 3.0 * l0, bond_distance: 0.75 * 3.1 * l0, beta_n0: 11.0, bondless_to_water: false, recruit: true };
+        let rules = FilmRules { air_distance: 3.0 * l0, bond_distance: 0.75 * 3.1 * l0, beta_n0: 11.0, bondless_to_water: false, recruit: true, air_rule: true, contact: 0.0 };
         let (became, reverted) = classify(&mut p, &mut bonds, &nb, &n_water, &rules);
         assert_eq!(p.kind[0], Kind::Film);
         assert_eq!(p.kind[1], Kind::Surface, "rule 1: no air within 3 l0");

@@ -75,6 +75,10 @@ pub struct Counters {
     /// particle and were absorbed by it (see [`Simulation::absorb_gathered`]).
     #[serde(default)]
     pub film_absorbed: u64,
+    /// Thin-film particles that left the film with no water within `re`: unresolved spray,
+    /// removed with their momentum.
+    #[serde(default)]
+    pub film_spray: u64,
 }
 
 /// A running simulation.
@@ -145,7 +149,12 @@ impl Simulation {
             let sigma = spec.surface_tension.as_ref().map_or(0.0727, |s| s.sigma);
             let radius = spec.geometry.film_radius().unwrap_or(0.0);
             let layers = spec.geometry.film_layers(nu.l0).unwrap_or(1);
-            FilmModel::new(f, spec.physics.density, nu.l0, sigma, radius, n0, layers, f.bond_radius * re)
+            let normal = match (&spec.geometry, spec.geometry.bubble()) {
+                (_, Some((c, _))) => film::FilmNormal::Radial(c),
+                (Geometry::FlatFilm(_), None) => film::FilmNormal::Plane(DVec3::Z),
+                _ => film::FilmNormal::None,
+            };
+            FilmModel::new(f, spec.physics.density, nu.l0, sigma, radius, n0, layers, f.bond_radius * re, normal)
         });
         let (lo, hi) = spec.geometry.tank();
         let margin = DVec3::splat(re + 2.0 * nu.l0);
@@ -340,9 +349,19 @@ impl Simulation {
             // stays film.
             if self.spec.air.is_some() {
                 let n_water = ops.number_density(&nb, &self.particles.kind, water_sees);
-                let rules = FilmRules { air_distance: f.air_distance * l0, bond_distance: f.bond_radius * ops.re, beta_n0, bondless_to_water: model.thin, recruit: !model.thin };
+                // The free surface at r^n (eq. 3), so that rule 2's mean surface height
+                // counts it from the first step on (the scene is built as interior water).
+                self.particles.kind.par_iter_mut().zip(&n_water).for_each(|(k, &n)| {
+                    if matches!(*k, Kind::Water | Kind::Surface) {
+                        *k = if n < beta_n0 { Kind::Surface } else { Kind::Water };
+                    }
+                });
+                let rules = FilmRules { air_distance: f.air_distance * l0, bond_distance: f.bond_radius * ops.re, beta_n0, bondless_to_water: model.thin, recruit: !model.thin, air_rule: !model.thin, contact: l0 };
                 let was_film: Vec<bool> = self.particles.kind.iter().map(|k| *k == Kind::Film).collect();
-                let (became, reverted) = film::classify(&mut self.particles, &mut self.bonds, &nb, &n_water, &rules);
+                let (became, mut reverted) = film::classify(&mut self.particles, &mut self.bonds, &nb, &n_water, &rules);
+                if model.thin {
+                    reverted += self.bonds.detach_fragments(&mut self.particles.kind);
+                }
                 self.counters.became_film += became as u64;
                 self.counters.film_to_water += reverted as u64;
                 if model.thin && reverted > 0 {
@@ -513,47 +532,45 @@ impl Simulation {
         Ok(())
     }
 
-    /// The thin film's rim packs its particles closer than water's (see `FILM_GATHER`); a
-    /// rim particle that returns to water closer than `ABSORB_DISTANCE` to another particle
-    /// would give the water's PPE a knot of particles a fraction of `l0` apart and
-    /// blow it apart. Such a particle is absorbed instead: its momentum (at the film's mass,
-    /// already scaled to a water particle's velocity) passes to the nearest water particle
-    /// and it is removed. The film it stood for is 1e-5 m thick: its own volume is
-    /// `h_film a_p`, 1/200 of a particle's, and stays in the rim it joined. The thin film
-    /// recruits no water, so only the scene's initial film, which sat above the still water
-    /// and was never part of it, is absorbed: the water particles are all kept. Counted in
-    /// `film_absorbed`. Returns how many were absorbed.
+    /// The thin film's particles stand for a film `h_film` thick: 1/200 of a particle's
+    /// volume at 10 um, and none of the scene's water (the film sat above the still water).
+    /// A particle that leaves the film by the paper's rules (or as spray, bonds all broken)
+    /// is therefore not turned into a water particle of volume `l0^3`, which would rain a
+    /// phantom dome of water onto the surface, nor left in a rim knot a fraction of `l0`
+    /// from others, which would blow the water's PPE apart. It is removed: its momentum at
+    /// the film's mass passes to the nearest water particle within `re` (`film_absorbed`),
+    /// or, with no water that near, leaves with it as unresolved spray (`film_spray`). The
+    /// water particles are all kept. Returns how many were removed.
     fn absorb_gathered(&mut self, nb: &Neighbours, was_film: &[bool], model: FilmModel) -> usize {
-        let limit = ABSORB_DISTANCE * self.spec.numerics.l0;
         let p = &self.particles;
-        // The absorbed particle and the one that takes its momentum; a particle that takes
-        // momentum is not absorbed itself.
         let mut remove = vec![false; p.len()];
-        let mut taker = vec![false; p.len()];
         let mut gifts = Vec::new();
+        let mut spray = 0u64;
         for i in 0..p.len() {
-            if !(was_film[i] && p.kind[i] != Kind::Film) || taker[i] {
+            if !(was_film[i] && p.kind[i] != Kind::Film) {
                 continue;
             }
+            remove[i] = true;
             let (idx, dist) = nb.of(i);
-            let nearest = idx.iter().zip(dist).filter(|(&j, &d)| d < limit && p.kind[j as usize].is_water() && !remove[j as usize]).min_by(|a, b| a.1.total_cmp(b.1));
-            if let Some((&j, _)) = nearest {
-                remove[i] = true;
-                taker[j as usize] = true;
-                gifts.push((j as usize, p.velocity[i]));
+            let nearest = idx.iter().zip(dist).filter(|(&j, _)| matches!(p.kind[j as usize], Kind::Water | Kind::Surface) && !was_film[j as usize]).min_by(|a, b| a.1.total_cmp(b.1));
+            match nearest {
+                Some((&j, _)) => gifts.push((j as usize, p.velocity[i])),
+                None => spray += 1,
             }
         }
-        if gifts.is_empty() {
+        if !remove.iter().any(|&r| r) {
             return 0;
         }
+        let absorbed = gifts.len() as u64;
         for (j, u) in gifts {
-            // u is already m_film/m_water times the film velocity: the momentum over m_water.
-            let k = self.particles.kind[j];
-            self.particles.velocity[j] += u * (model.water_mass / model.mass(k));
+            // u is already the film velocity times m_film / m_water.
+            self.particles.velocity[j] += u;
         }
+        let _ = model;
         let n = remove.iter().filter(|&&r| r).count();
         self.remove_particles(&remove);
-        self.counters.film_absorbed += n as u64;
+        self.counters.film_absorbed += absorbed;
+        self.counters.film_spray += spray;
         n
     }
 
@@ -987,10 +1004,6 @@ impl Simulation {
 /// rim is a thread of liquid far thinner than a particle).
 const FILM_GATHER: f64 = 0.25;
 
-/// A thin-film particle returning to water closer than this many `l0` to a water particle
-/// is absorbed by it (see `Simulation::absorb_gathered`): the water's lattice puts them
-/// `l0` apart, and a denser knot would blow the water's PPE apart.
-const ABSORB_DISTANCE: f64 = 0.8;
 
 /// `r += dt u` for water and air.
 fn move_fluid(p: &mut Particles, dt: f64) {
