@@ -151,14 +151,22 @@ fn ko_experiment() -> Vec<(f64, f64)> {
 
 /// Case 3: the dam break at `n_across` particles across the column.
 pub fn dam_break(n_across: usize) -> Result<Vec<Record>> {
+    dam_break_with(n_across, 1.0, Ppe::default().tolerance)
+}
+
+/// Case 3 at `n_across` particles across, the time step times `dt_factor` (the default
+/// dt = 1e-3 s at a/l0 = 10, scaled with l0) and the PPE tolerance `tolerance`.
+pub fn dam_break_with(n_across: usize, dt_factor: f64, tolerance: f64) -> Result<Vec<Record>> {
     let a = 0.146;
     let l0 = a / n_across as f64;
-    let dt = 1e-3 * l0 / 0.0146;
+    let dt = dt_factor * 1e-3 * l0 / 0.0146;
     let g = Geometry::DamBreak(DamBreak { column_width: a, column_height: 2.0 * a, tank_length: 4.0 * a, tank_depth: 4.0 * l0, tank_height: 2.5 * a });
     let t_scale = (2.0 * G / a).sqrt();
     let t_end = 3.2 / t_scale;
     let t0 = Instant::now();
-    let mut s = Simulation::new(spec(g, l0, dt))?;
+    let mut sp = spec(g, l0, dt);
+    sp.numerics.ppe.tolerance = tolerance;
+    let mut s = Simulation::new(sp)?;
     let mut curve = vec![(0.0, 1.0)];
     while s.time < t_end {
         s.step()?;
@@ -175,10 +183,13 @@ pub fn dam_break(n_across: usize) -> Result<Vec<Record>> {
     let rms = |shift: f64| (data.iter().map(|&(t, z)| ((z_at((t - shift).max(0.0)) - z) / z).powi(2)).sum::<f64>() / data.len() as f64).sqrt();
     let (best_shift, best) = (0..=50).map(|k| k as f64 * 0.01).map(|s| (s, rms(s))).fold((0.0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
     let n = s.particles.len();
-    let setting = format!("a/l0 = {n_across} ({:.1} mm)", l0 * 1e3);
+    let mut setting = format!("a/l0 = {n_across} ({:.1} mm){}", l0 * 1e3, if n_across == 10 { " [the shipped dam_break]" } else { "" });
+    if dt_factor != 1.0 || tolerance != Ppe::default().tolerance {
+        setting = format!("a/l0 = {n_across}, dt = {dt:.2e} s, PPE tolerance {tolerance:.0e}");
+    }
     Ok(vec![
-        Record { case: "dam_break", setting: setting.clone(), metric: "RMS relative error of the front against Koshizuka & Oka, no time shift", error: rms(0.0), wall_s: wall, detail: format!("{n} particles, dt = {dt:.2e} s") },
-        Record { case: "dam_break_shifted", setting, metric: "RMS relative error of the front against Koshizuka & Oka, best time shift", error: best, wall_s: wall, detail: format!("shift {best_shift:.2} in T = t sqrt(2g/a)") },
+        Record { case: if dt_factor != 1.0 { "dam_break (dt)" } else if tolerance != Ppe::default().tolerance { "dam_break (PPE tolerance)" } else { "dam_break" }, setting: setting.clone(), metric: "RMS relative error of the front against Koshizuka & Oka, no time shift", error: rms(0.0), wall_s: wall, detail: format!("{n} particles, dt = {dt:.2e} s") },
+        Record { case: if dt_factor != 1.0 { "dam_break_shifted (dt)" } else if tolerance != Ppe::default().tolerance { "dam_break_shifted (PPE tolerance)" } else { "dam_break_shifted" }, setting, metric: "RMS relative error of the front against Koshizuka & Oka, best time shift", error: best, wall_s: wall, detail: format!("shift {best_shift:.2} in T = t sqrt(2g/a)") },
     ])
 }
 
@@ -234,8 +245,8 @@ pub fn film_retraction(h_film: Option<f64>, dt: f64) -> Result<Record> {
     Ok(Record {
         case: "film_retraction",
         setting: match h_film {
-            Some(h) => format!("thin film h_film = {:.0} um, dt = {dt:.1e} s", h * 1e6),
-            None => format!("paper springs, 10% prestretch, dt = {dt:.1e} s"),
+            Some(h) => format!("thin film h_film = {:.0} um, dt = {dt:.1e} s{}", h * 1e6, if h == 1e-5 && dt == 1e-4 { " [bubble_real_film's]" } else { "" }),
+            None => format!("paper springs, 10% prestretch, dt = {dt:.1e} s [the paper's model]"),
         },
         metric: "relative error of the rim speed against Taylor-Culick sqrt(2 sigma / (rho h))",
         error: (speed / r.taylor_culick - 1.0).abs(),
@@ -369,6 +380,13 @@ pub fn run(out: &Path, quick: bool, rep: Reporter) -> Result<String> {
     for &n in dams {
         rep.detail(None, &format!("validate: dam break at a/l0 = {n}"));
         records.extend(dam_break(n)?);
+    }
+    if !quick {
+        // The other knobs at a/l0 = 6: the time step and the PPE tolerance.
+        for &(f, tol) in &[(0.5, 1e-8), (2.0, 1e-8), (1.0, 1e-4), (1.0, 1e-6)] {
+            rep.detail(None, &format!("validate: dam break at a/l0 = 6, dt x {f}, tolerance {tol:e}"));
+            records.extend(dam_break_with(6, f, tol)?);
+        }
     }
     let drops: &[f64] = if quick { &[1e-3] } else { &[1e-3, 0.5e-3, 0.33e-3] };
     for &l0 in drops {

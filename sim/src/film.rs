@@ -58,8 +58,8 @@
 //!   rule 2's mean height (film included) lies above the dome's foot;
 //! - water does not become film (the paper's recruitment of free-surface water is off: a
 //!   water particle is `l0^3` of bulk water, not a membrane);
-//! - a film particle whose bonds have all broken, or a fragment whose bonds reach no
-//!   water, is spray and leaves the film (thin film only);
+//! - a film particle whose bonds have all broken, or a piece of fewer than 20 particles
+//!   torn free of the water, is spray and leaves the film (thin film only);
 //! - a film particle that leaves the film by the paper's rules is removed, its momentum at
 //!   the film's mass passed to the nearest water particle (or gone with it as spray): it
 //!   stood for 10 um of film, not for `l0^3` of water, and the scene's water particles,
@@ -95,10 +95,12 @@ impl Bonds {
         self.retired.truncate(n);
     }
 
-    /// The thin film's fragments: film particles whose bonds, followed from particle to
-    /// particle, reach no water particle have torn free of the bubble. A 10 um fragment is
-    /// spray far below the resolution: they leave the film (kind set to free-surface water,
-    /// bonds dropped, retired) for the caller to remove. Returns how many.
+    /// The thin film's spray: film particles whose bonds, followed from particle to
+    /// particle, reach no water particle have torn free of the bubble; a torn-free piece of
+    /// fewer than `SPRAY_PARTICLES` particles is a drop of 10 um film far below the
+    /// resolution, and leaves the film (kind set to free-surface water, bonds dropped,
+    /// retired) for the caller to remove. A larger piece is still film and retracts.
+    /// Returns how many left.
     pub fn detach_fragments(&mut self, kind: &mut [Kind]) -> usize {
         let n = self.of.len();
         let mut parent: Vec<u32> = (0..n as u32).collect();
@@ -124,9 +126,17 @@ impl Bonds {
                 anchored[r] = true;
             }
         }
+        let mut size = vec![0u32; n];
+        for i in 0..n {
+            if kind[i] == Kind::Film {
+                let r = find(&mut parent, i as u32) as usize;
+                size[r] += 1;
+            }
+        }
         let mut count = 0;
         for i in 0..n {
-            if kind[i] == Kind::Film && !anchored[find(&mut parent, i as u32) as usize] {
+            let r = find(&mut parent, i as u32) as usize;
+            if kind[i] == Kind::Film && !anchored[r] && size[r] < SPRAY_PARTICLES {
                 kind[i] = Kind::Surface;
                 self.unlink_all(i);
                 self.retired[i] = true;
@@ -173,6 +183,10 @@ impl Bonds {
         broken.len()
     }
 }
+
+/// A piece of thin film torn free of the water with fewer particles than this is spray
+/// (see [`Bonds::detach_fragments`]): a few bond lengths across.
+pub const SPRAY_PARTICLES: u32 = 20;
 
 /// Lengths of the film rules (m) and the free-surface threshold.
 pub struct FilmRules {
