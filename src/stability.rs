@@ -78,7 +78,7 @@ fn numerics(l0: f64, dt: f64) -> Numerics {
 }
 
 /// The coarse bubble (l0 = 2 mm) of pipeline.toml, built here so the case stands alone.
-fn coarse_bubble(film: bool) -> SceneSpec {
+pub fn coarse_bubble(film: bool) -> SceneSpec {
     SceneSpec {
         geometry: Geometry::Bubble(Bubble { tank_width: 0.05, tank_height: 0.076, water_depth: 0.03, radius: 0.01, film_thickness: 0.0036 }),
         physics: Physics { density: 1000.0, viscosity: 0.0015, gravity: [0.0, 0.0, -9.81] },

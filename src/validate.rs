@@ -23,8 +23,9 @@
 //!    against Taylor-Culick's `sqrt(2 sigma / (rho h_film))` at several `h_film` and time
 //!    steps; and the paper's springs on the same film, 10% prestretched (unstretched they
 //!    do not pull), against Taylor-Culick for the film's particle thickness 2 l0.
-//! 7. `bubble_events`: the hole, water-line and film-gone times of the bubble scenes
-//!    already simulated under OUT (events.json) against the video's 2, 6 and 10 ms.
+//! 7. `bubble_events`: the hole, water-line and film-gone times against the video's 2, 6
+//!    and 10 ms: at l0 = 2 mm run here (the paper's film and the thin film; full run
+//!    only), at 1 mm read from the runs of `bubble` and `bubble_real_film` under OUT.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -328,13 +329,59 @@ pub fn oscillating_drop(l0: f64, radius: f64, nu: f64) -> Result<Record> {
     })
 }
 
-/// Case 7: the bubble's events (sim::events) against the video's (hole 2 ms, water line
-/// 6 ms, film gone 10 ms), read from the events.json of runs already made under `out`
-/// (`pipeline sim --scene S`): one record per scene found, the error the mean relative
-/// difference over the three events (an event that never came counts 1).
+/// The three events against the video's: the mean relative difference (an event that
+/// never came counts 1) and a description.
+fn events_error(e: &sim::events::Events) -> (f64, String) {
+    let pairs = [("hole_opened", e.hole_opened, 0.002), ("hole_at_water_line", e.hole_at_water_line, 0.006), ("film_gone", e.film_gone, 0.010)];
+    let mut err = 0.0;
+    let mut detail = Vec::new();
+    for (key, t, video) in pairs {
+        match t {
+            Some(t) => {
+                err += ((t - video) / video).abs();
+                detail.push(format!("{key} {:.1} ms (video {:.0})", t * 1e3, video * 1e3));
+            }
+            None => {
+                err += 1.0;
+                detail.push(format!("{key} never (video {:.0} ms)", video * 1e3));
+            }
+        }
+    }
+    (err / 3.0, detail.join(", "))
+}
+
+/// Case 7 at l0 = 2 mm, run here: the coarse bubble with the paper's film or the thin film
+/// (h_film = 10 um, the film's viscosity water's), 0.06 s.
+pub fn bubble_coarse_events(thin: bool) -> Result<Record> {
+    let mut spec = crate::stability::coarse_bubble(true);
+    if thin {
+        if let Some(f) = &mut spec.film {
+            f.thickness = Some(1e-5);
+            f.viscosity = Some(1e-6);
+        }
+    }
+    let t0 = Instant::now();
+    let mut s = Simulation::new(spec)?;
+    s.advance_to(0.06)?;
+    let (error, detail) = events_error(&s.events);
+    Ok(Record {
+        case: "bubble_events",
+        setting: format!("l0 = 2 mm, {} (run here, 0.06 s)", if thin { "thin film 10 um" } else { "the paper's film" }),
+        metric: "mean relative difference of the hole, water-line and film-gone times from the video's",
+        error,
+        wall_s: t0.elapsed().as_secs_f64(),
+        detail,
+    })
+}
+
+/// Case 7 at l0 = 1 mm: the bubble's events (sim::events) against the video's (hole 2 ms,
+/// water line 6 ms, film gone 10 ms), read from the events.json of the runs made under
+/// `out` (`pipeline sim --scene bubble`, `--scene bubble_real_film`; ten minutes each): one
+/// record per scene found, the error the mean relative difference over the three events
+/// (an event that never came counts 1).
 pub fn bubble_events(out: &Path) -> Vec<Record> {
     let mut v = Vec::new();
-    for scene in ["bubble_coarse", "bubble", "bubble_real_film_coarse", "bubble_real_film"] {
+    for scene in ["bubble", "bubble_real_film"] {
         let path = out.join(scene).join("events.json");
         let Ok(bytes) = std::fs::read(&path) else { continue };
         let Ok(j) = serde_json::from_slice::<serde_json::Value>(&bytes) else { continue };
@@ -398,7 +445,17 @@ pub fn run(out: &Path, quick: bool, rep: Reporter) -> Result<String> {
         rep.detail(None, &format!("validate: oscillating drop at l0 = {l0} m"));
         records.push(oscillating_drop(l0, r, 1e-5)?);
     }
-    records.extend(bubble_events(out));
+    if !quick {
+        for thin in [false, true] {
+            rep.detail(None, &format!("validate: coarse bubble, thin film {thin}"));
+            records.push(bubble_coarse_events(thin)?);
+        }
+    }
+    let found = bubble_events(out);
+    if found.is_empty() {
+        rep.line(None, "validate: no 1 mm bubble runs under the output folder; `pipeline sim --scene bubble` (and `--scene bubble_real_film`) add them to case 7");
+    }
+    records.extend(found);
     let films: &[(Option<f64>, f64)] =
         if quick { &[(Some(1e-5), 1e-4), (Some(2e-5), 1e-4)] } else { &[(Some(1e-5), 1e-4), (Some(1e-5), 5e-5), (Some(2e-5), 1e-4), (Some(5e-6), 5e-5), (None, 1e-4)] };
     for &(h, dt) in films {

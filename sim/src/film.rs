@@ -65,10 +65,13 @@
 //!   stood for 10 um of film, not for `l0^3` of water, and the scene's water particles,
 //!   which never were film, are all kept (`Simulation::absorb_gathered`).
 //!
-//! The stretch rule still tears the film (`break_strain`). Measured on a flat film with a
-//! hole (`sim::retraction`): the rim's speed is 0.98 of Taylor-Culick's at h_film = 5, 10
-//! and 20 um and at dt from 1.25e-5 to 1e-4 s, with the film's viscosity water's; the
-//! paper's springs on the same film (no stretch: no pull) do not retract at all.
+//! The stretch rule still tears the film (`break_strain`). Measured on a flat film 100 mm
+//! wide with a 5 mm hole (`sim::retraction`), the rim's speed fitted from 25 to 45 mm:
+//! 0.93 of Taylor-Culick's at h_film = 10 um (dt 1e-4 and 5e-5 s alike), 0.94 at 5 um, 0.95
+//! at 20 um, with the film's viscosity water's, still gaining (0.89 fitted from 9 mm): the
+//! rim, a few particles wide where a real rim is a thread of liquid, takes a while to
+//! reach the steady state. The paper's springs on the same film pull only when stretched:
+//! unstretched, the hole stays; 10% prestretched, it grows to 12.5 mm and stops.
 
 use glam::DVec3;
 use rayon::prelude::*;
