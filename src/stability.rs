@@ -85,7 +85,7 @@ pub fn coarse_bubble(film: bool) -> SceneSpec {
         numerics: numerics(0.002, 1e-4),
         surface_tension: Some(SurfaceTension { sigma: 0.0727, curvature_radius: 3.1 }),
         air: Some(Air { density: 1.25, speed_of_sound: 340.0, viscosity: 0.0015, ambient_pressure: 101_325.0, free_surface_beta: 0.9, fragment_fraction: 0.15 }),
-        film: film.then(|| Film { break_strain: 0.15, bond_radius: 0.75, air_distance: 3.0, thickness: None, viscosity: None }),
+        film: film.then_some(Film { break_strain: 0.15, bond_radius: 0.75, air_distance: 3.0, thickness: None, viscosity: None }),
     }
 }
 

@@ -104,6 +104,7 @@ impl Bonds {
     /// resolution, and leaves the film (kind set to free-surface water, bonds dropped,
     /// retired) for the caller to remove. A larger piece is still film and retracts.
     /// Returns how many left.
+    #[allow(clippy::needless_range_loop)] // union-find over several arrays by index
     pub fn detach_fragments(&mut self, kind: &mut [Kind]) -> usize {
         let n = self.of.len();
         let mut parent: Vec<u32> = (0..n as u32).collect();
