@@ -24,8 +24,9 @@
 //!    steps; and the paper's springs on the same film, 10% prestretched (unstretched they
 //!    do not pull), against Taylor-Culick for the film's particle thickness 2 l0.
 //! 7. `bubble_events`: the hole, water-line and film-gone times against the video's 2, 6
-//!    and 10 ms: at l0 = 2 mm run here (the paper's film and the thin film; full run
-//!    only), at 1 mm read from the runs of `bubble` and `bubble_real_film` under OUT.
+//!    and 10 ms: at l0 = 2 mm run here (the paper's film and the thin film; `--quick`
+//!    the thin film only), at 1 mm read from the runs of `bubble` and `bubble_real_film`
+//!    under OUT.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -445,8 +446,10 @@ pub fn run(out: &Path, quick: bool, rep: Reporter) -> Result<String> {
         rep.detail(None, &format!("validate: oscillating drop at l0 = {l0} m"));
         records.push(oscillating_drop(l0, r, 1e-5)?);
     }
-    if !quick {
-        for thin in [false, true] {
+    {
+        // Quick: the thin film only (a minute); full: both models.
+        let models: &[bool] = if quick { &[true] } else { &[false, true] };
+        for &thin in models {
             rep.detail(None, &format!("validate: coarse bubble, thin film {thin}"));
             records.push(bubble_coarse_events(thin)?);
         }
