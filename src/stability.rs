@@ -26,7 +26,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use glam::DVec3;
 use sim::params::{Adaptive, Air, Film, PressureSolve, SurfaceTension, ViscositySolve};
-use sim::{Bubble, DamBreak, Geometry, Kind, Numerics, Physics, Ppe, SceneSpec, Simulation};
+use sim::{Bubble, DamBreak, Geometry, Kind, Numerics, Physics, SceneSpec, Simulation};
 
 use crate::cache::write_atomic;
 use crate::progress::Reporter;
@@ -59,30 +59,12 @@ pub struct Run {
     pub note: String,
 }
 
-fn numerics(l0: f64, dt: f64) -> Numerics {
-    Numerics {
-        l0,
-        re_over_l0: 3.1,
-        dt,
-        beta: 0.97,
-        collision_distance: 0.5,
-        wall_collision_distance: 0.8,
-        restitution: 0.2,
-        max_speed: 50.0,
-        ppe: Ppe::default(),
-        adaptive: None,
-        viscosity_solve: ViscositySolve::Explicit,
-        kernel: Default::default(),
-        pressure_solve: PressureSolve::TwoStage,
-    }
-}
-
 /// The coarse bubble (l0 = 2 mm) of pipeline.toml, built here so the case stands alone.
 pub fn coarse_bubble(film: bool) -> SceneSpec {
     SceneSpec {
         geometry: Geometry::Bubble(Bubble { tank_width: 0.05, tank_height: 0.076, water_depth: 0.03, radius: 0.01, film_thickness: 0.0036 }),
         physics: Physics { density: 1000.0, viscosity: 0.0015, gravity: [0.0, 0.0, -9.81] },
-        numerics: numerics(0.002, 1e-4),
+        numerics: Numerics::with_defaults(0.002, 1e-4),
         surface_tension: Some(SurfaceTension { sigma: 0.0727, curvature_radius: 3.1 }),
         air: Some(Air { density: 1.25, speed_of_sound: 340.0, viscosity: 0.0015, ambient_pressure: 101_325.0, free_surface_beta: 0.9, fragment_fraction: 0.15 }),
         film: film.then_some(Film { break_strain: 0.15, bond_radius: 0.75, air_distance: 3.0, thickness: None, viscosity: None }),
@@ -212,7 +194,7 @@ fn column(l0: f64, dt: f64, nu: f64) -> SceneSpec {
     SceneSpec {
         geometry: Geometry::DamBreak(DamBreak { column_width: a, column_height: 2.0 * a, tank_length: 4.0 * a, tank_depth: 4.0 * l0, tank_height: 2.5 * a }),
         physics: Physics { density: 1000.0, viscosity: nu, gravity: [0.0, 0.0, -9.81] },
-        numerics: numerics(l0, dt),
+        numerics: Numerics::with_defaults(l0, dt),
         surface_tension: None,
         air: None,
         film: None,
@@ -243,7 +225,7 @@ pub fn capillary(factors: &[f64], duration: f64) -> Vec<Run> {
             let spec = SceneSpec {
                 geometry: Geometry::Drop(sim::Drop { radius }),
                 physics: Physics { density: 1000.0, viscosity: 1e-6, gravity: [0.0; 3] },
-                numerics: numerics(l0, f * limit),
+                numerics: Numerics::with_defaults(l0, f * limit),
                 surface_tension: Some(SurfaceTension { sigma, curvature_radius: 3.1 }),
                 air: None,
                 film: None,

@@ -54,26 +54,8 @@ pub struct Record {
 
 const G: f64 = 9.81;
 
-fn numerics(l0: f64, dt: f64) -> Numerics {
-    Numerics {
-        l0,
-        re_over_l0: 3.1,
-        dt,
-        beta: 0.97,
-        collision_distance: 0.5,
-        wall_collision_distance: 0.8,
-        restitution: 0.2,
-        max_speed: 50.0,
-        ppe: Ppe::default(),
-        adaptive: None,
-        viscosity_solve: Default::default(),
-            kernel: Default::default(),
-            pressure_solve: Default::default(),
-    }
-}
-
 fn spec(geometry: Geometry, l0: f64, dt: f64) -> SceneSpec {
-    SceneSpec { geometry, physics: Physics::default(), numerics: numerics(l0, dt), surface_tension: None, air: None, film: None }
+    SceneSpec { geometry, physics: Physics::default(), numerics: Numerics::with_defaults(l0, dt), surface_tension: None, air: None, film: None }
 }
 
 /// Case 1: the lattice constants.
@@ -387,28 +369,20 @@ pub fn bubble_events(out: &Path) -> Vec<Record> {
         let Ok(bytes) = std::fs::read(&path) else { continue };
         let Ok(j) = serde_json::from_slice::<serde_json::Value>(&bytes) else { continue };
         let e = &j["events_s"];
-        let pairs = [("hole_opened", 0.002), ("hole_at_water_line", 0.006), ("film_gone", 0.010)];
-        let mut err = 0.0;
-        let mut detail = Vec::new();
-        for (key, video) in pairs {
-            match e[key].as_f64() {
-                Some(t) => {
-                    err += ((t - video) / video).abs();
-                    detail.push(format!("{key} {:.1} ms (video {:.0})", t * 1e3, video * 1e3));
-                }
-                None => {
-                    err += 1.0;
-                    detail.push(format!("{key} never (video {:.0} ms)", video * 1e3));
-                }
-            }
-        }
+        let events = sim::events::Events {
+            hole_opened: e["hole_opened"].as_f64(),
+            hole_at_water_line: e["hole_at_water_line"].as_f64(),
+            film_gone: e["film_gone"].as_f64(),
+            ..Default::default()
+        };
+        let (error, detail) = events_error(&events);
         v.push(Record {
             case: "bubble_events",
             setting: format!("{scene} (its events.json, simulated to {:.3} s)", j["simulated_until_s"].as_f64().unwrap_or(0.0)),
             metric: "mean relative difference of the hole, water-line and film-gone times from the video's",
-            error: err / 3.0,
+            error,
             wall_s: 0.0,
-            detail: detail.join(", "),
+            detail,
         });
     }
     v

@@ -194,6 +194,26 @@ fn default_max_speed() -> f64 {
 }
 
 impl Numerics {
+    /// Spacing `l0` (m) and time step `dt` (s) with every other key at its default, as a
+    /// scene table naming only those two would give.
+    pub fn with_defaults(l0: f64, dt: f64) -> Self {
+        Self {
+            l0,
+            re_over_l0: default_re_over_l0(),
+            dt,
+            beta: default_beta(),
+            collision_distance: default_collision_distance(),
+            wall_collision_distance: default_wall_collision_distance(),
+            restitution: default_restitution(),
+            max_speed: default_max_speed(),
+            ppe: Ppe::default(),
+            adaptive: None,
+            kernel: Default::default(),
+            pressure_solve: PressureSolve::TwoStage,
+            viscosity_solve: ViscositySolve::Explicit,
+        }
+    }
+
     /// The influence radius `re` (m).
     pub fn re(&self) -> f64 {
         self.re_over_l0 * self.l0

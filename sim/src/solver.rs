@@ -351,11 +351,7 @@ impl Simulation {
                 let n_water = ops.number_density(&nb, &self.particles.kind, water_sees);
                 // The free surface at r^n (eq. 3), so that rule 2's mean surface height
                 // counts it from the first step on (the scene is built as interior water).
-                self.particles.kind.par_iter_mut().zip(&n_water).for_each(|(k, &n)| {
-                    if matches!(*k, Kind::Water | Kind::Surface) {
-                        *k = if n < beta_n0 { Kind::Surface } else { Kind::Water };
-                    }
-                });
+                classify_free_surface(&mut self.particles.kind, &n_water, beta_n0);
                 let rules = FilmRules { air_distance: f.air_distance * l0, bond_distance: f.bond_radius * ops.re, beta_n0, bondless_to_water: model.thin, recruit: !model.thin, air_rule: !model.thin, contact: l0 };
                 let was_film: Vec<bool> = self.particles.kind.iter().map(|k| *k == Kind::Film).collect();
                 let (became, mut reverted) = film::classify(&mut self.particles, &mut self.bonds, &nb, &n_water, &rules);
@@ -374,7 +370,7 @@ impl Simulation {
                             *u *= ratio;
                         }
                     });
-                    if self.absorb_gathered(&nb, &was_film, model) > 0 {
+                    if self.absorb_gathered(&nb, &was_film) > 0 {
                         nb = self.neighbours();
                     }
                 }
@@ -456,11 +452,7 @@ impl Simulation {
             //    neighbours' pressure as Dirichlet value.
             let n_star = ops.number_density(&nb, &self.particles.kind, water_sees);
             let p = &mut self.particles;
-            p.kind.par_iter_mut().zip(&n_star).for_each(|(k, &n)| {
-                if matches!(*k, Kind::Water | Kind::Surface) {
-                    *k = if n < beta_n0 { Kind::Surface } else { Kind::Water };
-                }
-            });
+            classify_free_surface(&mut p.kind, &n_star, beta_n0);
             let unknown: Vec<bool> = p
                 .kind
                 .par_iter()
@@ -541,7 +533,7 @@ impl Simulation {
     /// the film's mass passes to the nearest water particle within `re` (`film_absorbed`),
     /// or, with no water that near, leaves with it as unresolved spray (`film_spray`). The
     /// water particles are all kept. Returns how many were removed.
-    fn absorb_gathered(&mut self, nb: &Neighbours, was_film: &[bool], model: FilmModel) -> usize {
+    fn absorb_gathered(&mut self, nb: &Neighbours, was_film: &[bool]) -> usize {
         let p = &self.particles;
         let mut remove = vec![false; p.len()];
         let mut gifts = Vec::new();
@@ -566,7 +558,6 @@ impl Simulation {
             // u is already the film velocity times m_film / m_water.
             self.particles.velocity[j] += u;
         }
-        let _ = model;
         let n = remove.iter().filter(|&&r| r).count();
         self.remove_particles(&remove);
         self.counters.film_absorbed += absorbed;
@@ -614,11 +605,8 @@ impl Simulation {
         let p = &self.particles;
         let ops = self.ops;
         let c = self.dt * nu * 2.0 * ops.dim as f64 / (ops.lambda * ops.n0);
-        let row_of: Vec<u32> = (0..p.len() as u32).filter(|&i| p.kind[i as usize].is_water()).collect();
-        let mut row_index = vec![u32::MAX; p.len()];
-        for (r, &i) in row_of.iter().enumerate() {
-            row_index[i as usize] = r as u32;
-        }
+        let water: Vec<bool> = p.kind.iter().map(|k| k.is_water()).collect();
+        let (row_of, row_index) = rows(&water);
         let (m, _) = ppe::assemble(row_of.len(), |r, cols, vals| {
             let i = row_of[r] as usize;
             let (idx, dist) = nb.of(i);
@@ -671,19 +659,11 @@ impl Simulation {
         let beta_n0 = self.spec.numerics.beta * ops.n0;
         let n_star = ops.number_density(nb, &self.particles.kind, |_, _| true);
         let p = &mut self.particles;
-        p.kind.par_iter_mut().zip(&n_star).for_each(|(k, &n)| {
-            if matches!(*k, Kind::Water | Kind::Surface) {
-                *k = if n < beta_n0 { Kind::Surface } else { Kind::Water };
-            }
-        });
+        classify_free_surface(&mut p.kind, &n_star, beta_n0);
         let rho = |k: Kind| if k == Kind::Air { rho_a } else { rho_w };
         let unknown: Vec<bool> =
             p.kind.iter().zip(&n_star).map(|(k, &n)| matches!(k, Kind::Water) || (matches!(k, Kind::Air | Kind::Wall) && n >= beta_n0)).collect();
-        let row_of: Vec<u32> = (0..p.len() as u32).filter(|&i| unknown[i as usize]).collect();
-        let mut row_index = vec![u32::MAX; p.len()];
-        for (r, &i) in row_of.iter().enumerate() {
-            row_index[i as usize] = r as u32;
-        }
+        let (row_of, row_index) = rows(&unknown);
         let c = 2.0 * ops.dim as f64 / (ops.lambda * ops.n0);
         let num = &self.spec.numerics;
         let (m, rhs) = ppe::assemble(row_of.len(), |r, cols, vals| {
@@ -770,11 +750,7 @@ impl Simulation {
         let num = &self.spec.numerics;
         let rho = self.spec.physics.density;
         let dt = self.dt;
-        let row_of: Vec<u32> = (0..p.len() as u32).filter(|&i| unknown[i as usize]).collect();
-        let mut row_index = vec![u32::MAX; p.len()];
-        for (r, &i) in row_of.iter().enumerate() {
-            row_index[i as usize] = r as u32;
-        }
+        let (row_of, row_index) = rows(unknown);
         let div = match num.ppe.source {
             PpeSource::Mixed => Some(ops.divergence(nb, &p.kind, &p.position, &p.velocity)),
             PpeSource::NumberDensity => None,
@@ -1004,6 +980,27 @@ impl Simulation {
 /// rim is a thread of liquid far thinner than a particle).
 const FILM_GATHER: f64 = 0.25;
 
+
+/// Eq. (3) at number densities `n` (counted as the caller chooses): water below
+/// `beta_n0` is free surface, the rest interior; other kinds are left as they are.
+fn classify_free_surface(kind: &mut [Kind], n: &[f64], beta_n0: f64) {
+    kind.par_iter_mut().zip(n).for_each(|(k, &n)| {
+        if matches!(*k, Kind::Water | Kind::Surface) {
+            *k = if n < beta_n0 { Kind::Surface } else { Kind::Water };
+        }
+    });
+}
+
+/// The rows of a linear system over the particles marked `unknown`: the particle of each
+/// row, and each particle's row (`u32::MAX` for none).
+fn rows(unknown: &[bool]) -> (Vec<u32>, Vec<u32>) {
+    let row_of: Vec<u32> = (0..unknown.len() as u32).filter(|&i| unknown[i as usize]).collect();
+    let mut row_index = vec![u32::MAX; unknown.len()];
+    for (r, &i) in row_of.iter().enumerate() {
+        row_index[i as usize] = r as u32;
+    }
+    (row_of, row_index)
+}
 
 /// `r += dt u` for water and air.
 fn move_fluid(p: &mut Particles, dt: f64) {
