@@ -224,7 +224,7 @@ pub fn film_retraction(h_film: Option<f64>, dt: f64) -> Result<Record> {
     let t0 = Instant::now();
     let r = sim::retraction::run(spec, prestrain, 0.025, 0.045, if h_film.is_some() { 4000 } else { 600 })?;
     let wall = t0.elapsed().as_secs_f64();
-    let reached = r.radii.last().copied().unwrap_or(0.0);
+    let reached = if r.by_sweep { r.swept.last() } else { r.inner.last() }.copied().unwrap_or(0.0);
     let speed = if r.speed.is_finite() { r.speed } else { 0.0 };
     Ok(Record {
         case: "film_retraction",
@@ -236,9 +236,11 @@ pub fn film_retraction(h_film: Option<f64>, dt: f64) -> Result<Record> {
         error: (speed / r.taylor_culick - 1.0).abs(),
         wall_s: wall,
         detail: format!(
-            "rim {speed:.3} m/s against {:.3} m/s (h = {:.1e} m); hole {:.1} mm after {} steps",
+            "rim {speed:.3} m/s ({}) against {:.3} m/s (h = {:.1e} m); {}hole {:.1} mm after {} steps",
+            if r.by_sweep { "swept radius" } else { "inner edge" },
             r.taylor_culick,
             r.thickness,
+            if r.by_sweep { format!("the rim band's inner edge {:.3} m/s; ", r.inner_speed) } else { String::new() },
             reached * 1e3,
             r.steps
         ),

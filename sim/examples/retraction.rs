@@ -12,8 +12,20 @@ fn main() {
     let spec = retraction::spec(l0, a.get(8).and_then(|s| s.parse().ok()).unwrap_or(0.06), layers, 0.005, h, nu, dt, 0.0727);
     let t0 = std::time::Instant::now();
     let r = retraction::run(spec, a.get(6).and_then(|s| s.parse().ok()).unwrap_or(0.0), a.get(9).and_then(|s| s.parse().ok()).unwrap_or(0.009), a.get(7).and_then(|s| s.parse().ok()).unwrap_or(0.020), a.get(5).and_then(|s| s.parse().ok()).unwrap_or(20_000)).unwrap();
-    for (t, x) in r.times.iter().zip(&r.radii).step_by((r.times.len() / 20).max(1)) {
-        println!("t {:.5} s  r {:.3} mm", t, x * 1e3);
+    for i in (0..r.times.len()).step_by((r.times.len() / 20).max(1)) {
+        println!("t {:.5} s  swept {:.3} mm  inner edge {:.3} mm", r.times[i], r.swept[i] * 1e3, r.inner[i] * 1e3);
     }
-    println!("h {:.2e} m: rim {:.3} m/s, Taylor-Culick {:.3} m/s, ratio {:.3}, {} steps, {:.1} s", r.thickness, r.speed, r.taylor_culick, r.speed / r.taylor_culick, r.steps, t0.elapsed().as_secs_f64());
+    println!(
+        "h {:.2e} m: rim {:.3} m/s (by the {}), swept {:.3} m/s, inner edge {:.3} m/s, Taylor-Culick {:.3} m/s, ratios {:.3} / {:.3}, {} steps, {:.1} s",
+        r.thickness,
+        r.speed,
+        if r.by_sweep { "swept radius" } else { "inner edge" },
+        r.swept_speed,
+        r.inner_speed,
+        r.taylor_culick,
+        r.swept_speed / r.taylor_culick,
+        r.inner_speed / r.taylor_culick,
+        r.steps,
+        t0.elapsed().as_secs_f64()
+    );
 }

@@ -66,11 +66,13 @@
 //!   which never were film, are all kept (`Simulation::absorb_gathered`).
 //!
 //! The stretch rule still tears the film (`break_strain`). Measured on a flat film 100 mm
-//! wide with a 5 mm hole (`sim::retraction`), the rim's speed fitted from 25 to 45 mm:
-//! 0.93 of Taylor-Culick's at h_film = 10 um (dt 1e-4 and 5e-5 s alike), 0.94 at 5 um, 0.95
-//! at 20 um, with the film's viscosity water's, still gaining (0.89 fitted from 9 mm): the
-//! rim, a few particles wide where a real rim is a thread of liquid, takes a while to
-//! reach the steady state. The paper's springs on the same film pull only when stretched:
+//! wide with a 5 mm hole (`sim::retraction`), the speed at which the intact film is swept
+//! into the rim, fitted from 25 to 45 mm: 0.985 of Taylor-Culick's at h_film = 10 um
+//! (0.991 at dt 5e-5 s), 0.989 at 5 um, 0.991 at 20 um, with the film's viscosity water's
+//! (0.93 fitted from 9 to 20 mm: the rim gathers its first mass). The rim is a band of
+//! gathered particles some 4 l0 wide, where a real rim is a thread of liquid; its inner
+//! edge trails (0.91-0.95 of Taylor-Culick) because the band widens as it gathers. The
+//! paper's springs on the same film pull only when stretched:
 //! unstretched, the hole stays; 10% prestretched, it grows to 12.5 mm and stops.
 
 use glam::DVec3;
