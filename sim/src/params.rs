@@ -304,8 +304,9 @@ pub struct Film {
     pub thickness: Option<f64>,
     /// Kinematic viscosity of the film particles (m^2/s). Default: the water's,
     /// `physics.viscosity`. A real film is water (1.0e-6); at the paper's 0.0015 the
-    /// explicit viscosity spreads the rim's momentum into the film ahead and a flat film's
-    /// hole opens at 0.8 of Taylor-Culick's speed instead of 0.98.
+    /// explicit viscosity spreads the rim's momentum into the film ahead: on a flat film
+    /// the film ahead of the rim is dragged into motion (swept radius 1.13, the rim's inner
+    /// edge 0.82 of Taylor-Culick's speed, against 0.985 and 0.93 at water's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viscosity: Option<f64>,
 }
