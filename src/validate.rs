@@ -19,7 +19,8 @@
 //! 5. `oscillating_drop`: a drop of R = 5 mm set oscillating in mode 2 (nu = 1e-5 m^2/s,
 //!    far from overdamped); the period against Rayleigh's, the decay against Lamb's.
 //! 6. `film_retraction`: a flat two-layer film 100 mm wide with a 5 mm hole, held at its
-//!    edge ([`sim::retraction`]); the thin-film model's rim speed, fitted from 25 to 45 mm,
+//!    edge ([`sim::retraction`]); the thin-film model's rim speed (the speed at which the
+//!    intact film is swept into the rim; the rim band's inner edge in the detail), fitted from 25 to 45 mm,
 //!    against Taylor-Culick's `sqrt(2 sigma / (rho h_film))` at several `h_film` and time
 //!    steps; and the paper's springs on the same film, 10% prestretched (unstretched they
 //!    do not pull), against Taylor-Culick for the film's particle thickness 2 l0.
