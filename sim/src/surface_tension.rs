@@ -11,6 +11,16 @@
 //! of the number density, `-sum_j (r_j - r_i) w_ij` normalised (pointing out of the water);
 //! `delta` is `1/l0` on free-surface particles. The acceleration is
 //! `a_i = -sigma kappa N_i / (rho l0)`: towards the centre of a convex surface.
+//!
+//! The count gives a curvature only on the surface. A free-surface particle (`n < beta
+//! n0`) whose liquid share exceeds that of a concave surface of radius `r` (`f > f_flat +
+//! 3/16`, the lens relation at `R = r`) lies inside the liquid and takes no force. Without
+//! this guard, particles below the surface that the number density marks as free surface
+//! (their count is the bulk's, `f` near 1) read a strongly concave surface (`kappa` ~
+//! -1.3 / l0) and are pushed outwards by ~100 m/s^2 at l0 = 1 mm (the force scales as
+//! `1/l0^2`): measured on the 1 mm `bubble`, the water expanded from its surface down, its
+//! mean height rising from 14.6 to 17.9 mm and its meshed volume by 17% over 60 ms; with
+//! the guard (as with no surface tension at all) the mean height stays at 14.6 mm.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -85,7 +95,14 @@ pub fn accelerations(p: &Particles, nb: &Neighbours, curv: &Curvature, re: f64, 
                 grad += (p.position[j] - p.position[i]) * weight(d, re);
             }
             let n_out = (-grad).normalize_or_zero();
-            -n_out * (c * curv.kappa(count / curv.full))
+            // The count gives a curvature only on the surface: a particle whose share of
+            // liquid exceeds that of a concave surface of radius r (f_flat + 3/16, the lens
+            // relation at R = r) is inside the liquid, whatever its number density says.
+            let f = count / curv.full;
+            if f > curv.f_flat + 3.0 / 16.0 || n_out == DVec3::ZERO {
+                return DVec3::ZERO;
+            }
+            -n_out * (c * curv.kappa(f))
         })
         .collect()
 }
@@ -118,6 +135,35 @@ mod tests {
         }
         let f = inside as f64 / total as f64;
         assert!((f - (0.5 - 3.0 * r / (16.0 * big_r))).abs() < 2e-3, "f = {f}");
+    }
+
+    /// A lattice slab: a particle of its top layer reads a flat surface (no force); one
+    /// deep inside, even if marked free surface, takes none (the guard); a lone corner of
+    /// a cube is convex and is pulled inwards.
+    #[test]
+    fn force_only_on_the_surface() {
+        let l0 = 1e-3;
+        let mut p = Particles::default();
+        for k in -8..=0 {
+            for j in -8..=8 {
+                for i in -8..=8 {
+                    p.push(DVec3::new(i as f64, j as f64, k as f64) * l0, Kind::Water);
+                }
+            }
+        }
+        let at = |p: &Particles, x: DVec3| p.position.iter().position(|r| (*r - x * l0).length() < 1e-9).unwrap();
+        let (top, deep, corner) = (at(&p, DVec3::ZERO), at(&p, DVec3::new(0.0, 0.0, -2.0)), at(&p, DVec3::new(8.0, 8.0, 0.0)));
+        for i in [top, deep, corner] {
+            p.kind[i] = Kind::Surface;
+        }
+        let re = 3.1 * l0;
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let curv = Curvature::new(3.1, l0);
+        let a = accelerations(&p, &nb, &curv, re, 0.0727, 1000.0, l0);
+        assert!(a[top].length() < 1e-9, "flat top {:?}", a[top]);
+        assert_eq!(a[deep], DVec3::ZERO);
+        // The corner is pulled back into the cube (towards -x, -y, -z).
+        assert!(a[corner].x < 0.0 && a[corner].y < 0.0 && a[corner].z < 0.0, "corner {:?}", a[corner]);
     }
 
     #[test]
