@@ -20,8 +20,8 @@
 //!    far from overdamped); the period against Rayleigh's, the decay against Lamb's.
 //! 6. `film_retraction`: a flat two-layer film 100 mm wide with a 5 mm hole, held at its
 //!    edge ([`sim::retraction`]); the thin-film model's rim speed (the speed at which the
-//!    intact film is swept into the rim; the rim band's inner edge in the detail), fitted from 25 to 45 mm,
-//!    against Taylor-Culick's `sqrt(2 sigma / (rho h_film))` at several `h_film` and time
+//!    intact film is swept into the rim; the rim band's inner edge in the detail), fitted
+//!    from 25 to 45 mm, against Taylor-Culick's `sqrt(2 sigma / (rho h_film))` at several `h_film` and time
 //!    steps; and the paper's springs on the same film, 10% prestretched (unstretched they
 //!    do not pull), against Taylor-Culick for the film's particle thickness 2 l0.
 //! 7. `bubble_events`: the hole, water-line and film-gone times against the video's 2, 6
@@ -172,9 +172,16 @@ pub fn dam_break_with(n_across: usize, dt_factor: f64, tolerance: f64) -> Result
     if dt_factor != 1.0 || tolerance != Ppe::default().tolerance {
         setting = format!("a/l0 = {n_across}, dt = {dt:.2e} s, PPE tolerance {tolerance:.0e}");
     }
+    let case = if dt_factor != 1.0 {
+        ["dam_break (dt)", "dam_break_shifted (dt)"]
+    } else if tolerance != Ppe::default().tolerance {
+        ["dam_break (PPE tolerance)", "dam_break_shifted (PPE tolerance)"]
+    } else {
+        ["dam_break", "dam_break_shifted"]
+    };
     Ok(vec![
-        Record { case: if dt_factor != 1.0 { "dam_break (dt)" } else if tolerance != Ppe::default().tolerance { "dam_break (PPE tolerance)" } else { "dam_break" }, setting: setting.clone(), metric: "RMS relative error of the front against Koshizuka & Oka, no time shift", error: rms(0.0), wall_s: wall, detail: format!("{n} particles, dt = {dt:.2e} s") },
-        Record { case: if dt_factor != 1.0 { "dam_break_shifted (dt)" } else if tolerance != Ppe::default().tolerance { "dam_break_shifted (PPE tolerance)" } else { "dam_break_shifted" }, setting, metric: "RMS relative error of the front against Koshizuka & Oka, best time shift", error: best, wall_s: wall, detail: format!("shift {best_shift:.2} in T = t sqrt(2g/a)") },
+        Record { case: case[0], setting: setting.clone(), metric: "RMS relative error of the front against Koshizuka & Oka, no time shift", error: rms(0.0), wall_s: wall, detail: format!("{n} particles, dt = {dt:.2e} s") },
+        Record { case: case[1], setting, metric: "RMS relative error of the front against Koshizuka & Oka, best time shift", error: best, wall_s: wall, detail: format!("shift {best_shift:.2} in T = t sqrt(2g/a)") },
     ])
 }
 

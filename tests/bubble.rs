@@ -8,20 +8,26 @@ use glam::DVec3;
 use sim::grid::Neighbours;
 use sim::kernel::{lattice_constants, weight};
 
-#[test]
-fn bubble_coarse_ruptures_and_keeps_its_water() {
+/// Runs the real binary's `sim` stage on `scene` of the shipped config in a fresh folder;
+/// returns the folder (kept alive), the scene's output folder and its events.json.
+fn run_sim(scene: &str) -> (tempfile::TempDir, std::path::PathBuf, serde_json::Value) {
     let dir = tempfile::tempdir().unwrap();
     let config = concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml");
     let out = Command::new(env!("CARGO_BIN_EXE_pipeline"))
         .current_dir(dir.path())
-        .args(["sim", "--scene", "bubble_coarse", "-q", "--config", config])
+        .args(["sim", "--scene", scene, "-q", "--config", config])
         .output()
         .unwrap();
     let log = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "the simulation failed:\n{log}");
-
-    let root = dir.path().join("out/bubble_coarse");
+    assert!(out.status.success(), "the simulation of {scene} failed:\n{log}");
+    let root = dir.path().join("out").join(scene);
     let events: serde_json::Value = serde_json::from_slice(&std::fs::read(root.join("events.json")).unwrap()).unwrap();
+    (dir, root, events)
+}
+
+#[test]
+fn bubble_coarse_ruptures_and_keeps_its_water() {
+    let (_dir, root, events) = run_sim("bubble_coarse");
     let e = &events["events_s"];
     for key in ["first_bond_broken", "hole_opened", "film_gone"] {
         assert!(e[key].as_f64().is_some(), "event `{key}` did not happen: {e}");
@@ -66,17 +72,7 @@ fn bubble_coarse_ruptures_and_keeps_its_water() {
 /// the water it landed on, or spray).
 #[test]
 fn bubble_real_film_coarse_opens_fast_and_keeps_its_water() {
-    let dir = tempfile::tempdir().unwrap();
-    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml");
-    let out = Command::new(env!("CARGO_BIN_EXE_pipeline"))
-        .current_dir(dir.path())
-        .args(["sim", "--scene", "bubble_real_film_coarse", "-q", "--config", config])
-        .output()
-        .unwrap();
-    let log = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "the simulation failed:\n{log}");
-    let root = dir.path().join("out/bubble_real_film_coarse");
-    let events: serde_json::Value = serde_json::from_slice(&std::fs::read(root.join("events.json")).unwrap()).unwrap();
+    let (_dir, root, events) = run_sim("bubble_real_film_coarse");
     let e = &events["events_s"];
     let t = |k: &str| e[k].as_f64().unwrap_or_else(|| panic!("event `{k}` did not happen: {e}"));
     assert!(t("hole_opened") < 0.005, "{e}");

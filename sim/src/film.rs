@@ -45,8 +45,8 @@
 //!   ([`thin_film_bond_force`]) so that the film's tension is `2 sigma`, whatever its
 //!   stretch (the tension of a liquid film is its two surfaces', not an elastic one); the
 //!   pull acts in the film's tangent plane (the bubble's sphere, or a flat film's plane),
-//!   so that bonds across the film's layers do not squeeze them; a rim that sweeps up film of mass `rho h` per area under tension
-//!   `2 sigma` moves at `sqrt(2 sigma / (rho h))`, Taylor-Culick's speed;
+//!   so that bonds across the film's layers do not squeeze them; a rim that sweeps up film
+//!   of mass `rho h` per area under tension `2 sigma` moves at `sqrt(2 sigma / (rho h))`, Taylor-Culick's speed;
 //! - the rim gathers the film it sweeps: film pairs collide perfectly inelastically, and
 //!   closer (a quarter of the collision distance) than water, so that the rim stays narrow;
 //! - the film is a membrane between the air and the atmosphere: the water's pressure
@@ -425,32 +425,6 @@ pub fn thin_film_bond_force(sigma: f64, l0: f64, bond_distance: f64, layers: u32
     8.0 * sigma * area / s
 }
 
-/// Unit normal of the film at a particle from the offsets `d` (m) to its bonded partners:
-/// the direction of least spread, the eigenvector of the smallest eigenvalue of the offsets'
-/// second-moment matrix (found by power iteration on `tr(C) I - C`). `None` with fewer
-/// than three partners.
-pub fn film_normal(d: impl Iterator<Item = DVec3>) -> Option<DVec3> {
-    let (mut c, mut n) = (glam::DMat3::ZERO, 0);
-    for v in d {
-        c += glam::DMat3::from_cols(v * v.x, v * v.y, v * v.z);
-        n += 1;
-    }
-    if n < 3 {
-        return None;
-    }
-    let tr = c.x_axis.x + c.y_axis.y + c.z_axis.z;
-    let m = glam::DMat3::from_diagonal(DVec3::splat(tr)) - c;
-    // Start from the column of m with the largest norm: never orthogonal to the answer.
-    let mut v = [m.x_axis, m.y_axis, m.z_axis].into_iter().max_by(|a, b| a.length_squared().total_cmp(&b.length_squared()))?;
-    for _ in 0..30 {
-        v = (m * v).normalize_or_zero();
-        if v == DVec3::ZERO {
-            return None;
-        }
-    }
-    Some(v)
-}
-
 /// Spring accelerations (m/s^2) of eq. (4): `a_i = -(1/m_i) sum_j f_ij (r_i - r_j)/|r_ij|`,
 /// `f_ij` the bond force of `model.springs` (strain times `2 R sigma / n0` in the paper's
 /// model, see the module doc) and `m_i` the particle's mass.
@@ -594,18 +568,6 @@ mod tests {
         // The rows above sum over one row of the line (length l0): over n rows, n l0.
         let t = fx * n as f64 / (n as f64 * l0);
         assert!((t / (2.0 * sigma) - 1.0).abs() < 1e-9, "{t}");
-    }
-
-    #[test]
-    fn normal_of_a_two_layer_slab_is_z() {
-        let mut d = Vec::new();
-        for (a, b, c) in (-2..=2).flat_map(|a| (-2..=2).flat_map(move |b| (0..=1).map(move |c| (a, b, c)))) {
-            if (a, b, c) != (0, 0, 0) && a * a + b * b + c * c < 6 {
-                d.push(DVec3::new(a as f64, b as f64, c as f64));
-            }
-        }
-        let n = film_normal(d.into_iter()).unwrap();
-        assert!(n.z.abs() > 1.0 - 1e-9, "{n}");
     }
 
     /// Two bonded particles at a known elongation get eq. (4)'s acceleration, equal and

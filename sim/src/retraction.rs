@@ -39,6 +39,19 @@ pub fn taylor_culick(sigma: f64, rho: f64, h: f64) -> f64 {
     (2.0 * sigma / (rho * h)).sqrt()
 }
 
+/// The angular sector, of `sectors` equal ones, of the offset `d` from the hole's centre.
+fn sector(d: DVec2, sectors: usize) -> usize {
+    let a = d.y.atan2(d.x) + std::f64::consts::PI;
+    ((a / std::f64::consts::TAU * sectors as f64) as usize).min(sectors - 1)
+}
+
+/// The median of the per-sector radii (at least one).
+fn median(edge: &mut [f64]) -> f64 {
+    edge.sort_by(f64::total_cmp);
+    let n = edge.len();
+    0.5 * (edge[(n - 1) / 2] + edge[n / 2])
+}
+
 /// Radius (m) of the hole about `centre` (x, y in m) in a film of `layers` layers at
 /// spacing `l0` (m): in each of `sectors` angular sectors, the inner edge of the first
 /// radial bin (one spacing wide) that holds at least half the undisturbed film's particles,
@@ -52,8 +65,7 @@ pub fn hole_radius(position: &[DVec3], kind: &[Kind], centre: DVec2, sectors: us
             continue;
         }
         let d = r.truncate() - centre;
-        let a = d.y.atan2(d.x) + std::f64::consts::PI;
-        let s = ((a / std::f64::consts::TAU * sectors as f64) as usize).min(sectors - 1);
+        let s = sector(d, sectors);
         let b = (d.length() / l0) as usize;
         if b < bins {
             count[s * bins + b] += 1;
@@ -68,8 +80,7 @@ pub fn hole_radius(position: &[DVec3], kind: &[Kind], centre: DVec2, sectors: us
         })?;
         edge.push(first as f64 * l0);
     }
-    edge.sort_by(f64::total_cmp);
-    Some(0.5 * (edge[(sectors - 1) / 2] + edge[sectors / 2]))
+    Some(median(&mut edge))
 }
 
 /// Swept radius (m) of the hole about `centre` (x, y in m): the film particles that have
@@ -79,11 +90,7 @@ pub fn hole_radius(position: &[DVec3], kind: &[Kind], centre: DVec2, sectors: us
 /// radius where the intact film begins. The median over the sectors. `initial[id]` is the
 /// starting position of the film particle of that id (`None` for other kinds).
 pub fn swept_radius(initial: &[Option<DVec3>], particles: &crate::Particles, centre: DVec2, sectors: usize, l0: f64) -> Option<f64> {
-    let sector = |r: DVec3| {
-        let d = r.truncate() - centre;
-        let a = d.y.atan2(d.x) + std::f64::consts::PI;
-        ((a / std::f64::consts::TAU * sectors as f64) as usize).min(sectors - 1)
-    };
+    let sector = |r: DVec3| sector(r.truncate() - centre, sectors);
     let mut start = vec![Vec::new(); sectors];
     for r in initial.iter().flatten() {
         start[sector(*r)].push((r.truncate() - centre).length());
@@ -102,8 +109,7 @@ pub fn swept_radius(initial: &[Option<DVec3>], particles: &crate::Particles, cen
         radii.sort_by(f64::total_cmp);
         edge.push(*radii.get(n)?);
     }
-    edge.sort_by(f64::total_cmp);
-    Some(0.5 * (edge[(sectors - 1) / 2] + edge[sectors / 2]))
+    Some(median(&mut edge))
 }
 
 /// Least-squares slope of `y` against `x`.

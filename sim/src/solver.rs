@@ -980,7 +980,6 @@ impl Simulation {
 /// rim is a thread of liquid far thinner than a particle).
 const FILM_GATHER: f64 = 0.25;
 
-
 /// Eq. (3) at number densities `n` (counted as the caller chooses): water below
 /// `beta_n0` is free surface, the rest interior; other kinds are left as they are.
 fn classify_free_surface(kind: &mut [Kind], n: &[f64], beta_n0: f64) {
