@@ -11,7 +11,8 @@ use anyhow::{bail, Context, Result};
 use mesher::MeshParams;
 use render::{Camera, RenderParams, Stage};
 use serde::{Deserialize, Serialize};
-use sim::params::{Air, Film, SurfaceTension};
+use sim::params::{Air, SurfaceTension};
+use sim::FilmSpec;
 use sim::{Geometry, Numerics, Physics, SceneSpec};
 
 /// The whole config file.
@@ -55,7 +56,7 @@ pub struct SceneConfig {
     pub air: Option<Air>,
     /// Film springs and rules; no springs without this table.
     #[serde(default)]
-    pub film: Option<Film>,
+    pub film: Option<FilmSpec>,
     /// The set around the water in the render stage.
     #[serde(default)]
     pub stage: Stage,
@@ -262,16 +263,13 @@ impl Config {
                 need(a.viscosity >= 0.0, k("air.viscosity"), "must be >= 0 (m^2/s)");
             }
             if let Some(f) = &s.film {
-                need(f.break_strain > 0.0, k("film.break_strain"), "must be > 0");
-                need(f.bond_radius > 0.0 && f.bond_radius <= 1.0, k("film.bond_radius"), "must lie in (0, 1] (fraction of re)");
-                need(f.air_distance > 0.0 && f.air_distance <= n.re_over_l0, k("film.air_distance"), "must lie in (0, numerics.re_over_l0] (units of l0)");
+                if let Err((key, why)) = f.check(n.l0) {
+                    need(false, k(&format!("film.{key}")), &why);
+                }
+                if let FilmSpec::Paper(p) = f {
+                    need(p.air_distance <= n.re_over_l0, k("film.air_distance"), "must lie in (0, numerics.re_over_l0] (units of l0)");
+                }
                 need(matches!(s.geometry, Geometry::Bubble(_) | Geometry::FlatFilm(_)), k("film"), "a film needs a bubble or flat_film geometry (R of eq. 4)");
-                if let Some(v) = f.viscosity {
-                    need(v >= 0.0, k("film.viscosity"), "must be >= 0 (m^2/s)");
-                }
-                if let Some(h) = f.thickness {
-                    need(h > 0.0 && h < n.l0, k("film.thickness"), "must lie in (0, numerics.l0) (m): the real film is thinner than a particle");
-                }
             }
             let (lo, hi) = s.geometry.tank();
             let size = (hi - lo).max_element();

@@ -127,9 +127,9 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
             "; {} steps, {:.4} s/step (neighbours {:.0}%, PPE assembly {:.0}%, PPE solve {:.0}%, mean {:.1} PCG it), {} particles",
             sim.step,
             tm.total() / sim.step.max(1) as f64,
-            100.0 * tm.neighbours / tm.total().max(1e-12),
-            100.0 * tm.ppe_assembly / tm.total().max(1e-12),
-            100.0 * tm.ppe_solve / tm.total().max(1e-12),
+            100.0 * tm.get(sim::Stage::Neighbours) / tm.total().max(1e-12),
+            100.0 * tm.get(sim::Stage::PpeAssembly) / tm.total().max(1e-12),
+            100.0 * tm.get(sim::Stage::PpeSolve) / tm.total().max(1e-12),
             sim.total_iterations as f64 / sim.step.max(1) as f64,
             sim.particles.len()
         ),

@@ -25,7 +25,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use glam::DVec3;
-use sim::params::{Adaptive, Air, Film, PressureSolve, SurfaceTension, ViscositySolve};
+use sim::film::{FilmSpec, PaperFilm};
+use sim::params::{Adaptive, Air, PressureSolve, SurfaceTension, ViscositySolve};
 use sim::{Bubble, DamBreak, Geometry, Kind, Numerics, Physics, SceneSpec, Simulation};
 
 use crate::cache::write_atomic;
@@ -65,9 +66,9 @@ pub fn coarse_bubble(film: bool) -> SceneSpec {
         geometry: Geometry::Bubble(Bubble { tank_width: 0.05, tank_height: 0.076, water_depth: 0.03, radius: 0.01, film_thickness: 0.0036 }),
         physics: Physics { density: 1000.0, viscosity: 0.0015, gravity: [0.0, 0.0, -9.81] },
         numerics: Numerics::with_defaults(0.002, 1e-4),
-        surface_tension: Some(SurfaceTension { sigma: 0.0727, curvature_radius: 3.1 }),
+        surface_tension: Some(SurfaceTension { model: Default::default(), sigma: 0.0727, curvature_radius: 3.1 }),
         air: Some(Air { density: 1.25, speed_of_sound: 340.0, viscosity: 0.0015, ambient_pressure: 101_325.0, free_surface_beta: 0.9, fragment_fraction: 0.15 }),
-        film: film.then_some(Film { break_strain: 0.15, bond_radius: 0.75, air_distance: 3.0, thickness: None, viscosity: None }),
+        film: film.then(|| FilmSpec::Paper(PaperFilm::default())),
     }
 }
 
@@ -226,7 +227,7 @@ pub fn capillary(factors: &[f64], duration: f64) -> Vec<Run> {
                 geometry: Geometry::Drop(sim::Drop { radius }),
                 physics: Physics { density: 1000.0, viscosity: 1e-6, gravity: [0.0; 3] },
                 numerics: Numerics::with_defaults(l0, f * limit),
-                surface_tension: Some(SurfaceTension { sigma, curvature_radius: 3.1 }),
+                surface_tension: Some(SurfaceTension { model: Default::default(), sigma, curvature_radius: 3.1 }),
                 air: None,
                 film: None,
             };

@@ -193,7 +193,7 @@ pub fn static_drop(l0: f64, radius: f64, duration: f64) -> Result<Record> {
     let dt = 1e-4f64.min(0.2 * (1000.0 * l0.powi(3) / (2.0 * std::f64::consts::PI * sigma)).sqrt());
     let mut spec = spec(Geometry::Drop(sim::Drop { radius }), l0, dt);
     spec.physics.gravity = [0.0; 3];
-    spec.surface_tension = Some(sim::params::SurfaceTension { sigma, curvature_radius: 3.1 });
+    spec.surface_tension = Some(sim::params::SurfaceTension { model: Default::default(), sigma, curvature_radius: 3.1 });
     let t0 = Instant::now();
     let mut s = Simulation::new(spec)?;
     let steps = (duration / dt).ceil() as usize;
@@ -270,7 +270,7 @@ pub fn oscillating_drop(l0: f64, radius: f64, nu: f64) -> Result<Record> {
     let mut spec = spec(Geometry::Drop(sim::Drop { radius }), l0, dt);
     spec.physics.gravity = [0.0; 3];
     spec.physics.viscosity = nu;
-    spec.surface_tension = Some(sim::params::SurfaceTension { sigma, curvature_radius: 3.1 });
+    spec.surface_tension = Some(sim::params::SurfaceTension { model: Default::default(), sigma, curvature_radius: 3.1 });
     let t0 = Instant::now();
     let mut s = Simulation::new(spec)?;
     let a = 0.05 * omega;
@@ -348,10 +348,7 @@ fn events_error(e: &sim::events::Events) -> (f64, String) {
 pub fn bubble_coarse_events(thin: bool) -> Result<Record> {
     let mut spec = crate::stability::coarse_bubble(true);
     if thin {
-        if let Some(f) = &mut spec.film {
-            f.thickness = Some(1e-5);
-            f.viscosity = Some(1e-6);
-        }
+        spec.film = Some(sim::FilmSpec::Thin(sim::film::ThinFilm { viscosity: Some(1e-6), ..sim::film::ThinFilm::with_thickness(1e-5) }));
     }
     let t0 = Instant::now();
     let mut s = Simulation::new(spec)?;

@@ -16,7 +16,7 @@ use crate::events::Events;
 use crate::film::Bonds;
 use crate::frame::FrameError;
 use crate::particles::{Kind, Particles};
-use crate::solver::{Counters, Simulation};
+use crate::simulation::{Counters, Simulation};
 
 const FORMAT: u32 = 1;
 

@@ -9,10 +9,14 @@
 //!   ([`kernel`]);
 //! - the MPS gradient, divergence and Laplacian ([`operators`]);
 //! - free-surface detection `n_i < beta n0` (eq. 3);
-//! - the semi-implicit step ([`solver::Simulation::step`]): explicit viscosity and gravity
-//!   (eq. 2), a collision model, the pressure Poisson equation for incompressibility
-//!   (eq. 9) solved by preconditioned conjugate gradients ([`ppe`]), and the pressure
-//!   gradient correction;
+//! - the semi-implicit step ([`step`], the paper's Fig. 4 as named stages): explicit
+//!   viscosity and gravity (eq. 2), a collision model ([`collision`]), the pressure Poisson
+//!   equation for incompressibility (eq. 9) assembled by [`system`] and solved by
+//!   preconditioned conjugate gradients ([`ppe`]), and the pressure gradient correction;
+//! - the paper's additions as models chosen by name in the scene ([`simulation::Models`]):
+//!   the film ([`film`]: the paper's springs, eq. 4-6, or the effective thin film), surface
+//!   tension ([`surface_tension`]), the viscosity solve ([`viscosity`]) and the two-stage
+//!   pressure solve with compressible air ([`pressure`], [`air`], eq. 10);
 //! - scene builders ([`scene`]) and HDF5 frames ([`frame`]).
 //!
 //! PPE source term: the default is the mixed source of Tanaka & Masunaga (2010) (velocity
@@ -24,25 +28,36 @@
 
 pub mod air;
 pub mod checkpoint;
+mod collision;
+mod compaction;
 pub mod events;
 pub mod film;
 pub mod frame;
+pub mod free_surface;
 pub mod grid;
+mod guards;
 pub mod kernel;
 pub mod limits;
 pub mod operators;
 pub mod params;
 pub mod particles;
 pub mod ppe;
+pub mod pressure;
 pub mod retraction;
 pub mod scene;
-pub mod solver;
+pub mod simulation;
+pub mod stage;
+pub mod step;
 pub mod surface_tension;
+pub mod system;
+pub mod viscosity;
 
+pub use film::FilmSpec;
 pub use params::{Numerics, Physics, Ppe, PpeSource};
 pub use particles::{Kind, Particles};
 pub use scene::{Bubble, DamBreak, Drop, FlatFilm, Geometry};
-pub use solver::{SceneSpec, Simulation, Timings};
+pub use simulation::{Counters, SceneSpec, Simulation};
+pub use stage::{Stage, Timings};
 
 /// Errors of the simulation stage.
 #[derive(Debug, thiserror::Error)]

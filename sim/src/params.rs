@@ -5,6 +5,10 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::film::FilmSpec;
+pub use crate::pressure::PressureSolve;
+pub use crate::viscosity::ViscositySolve;
+
 /// Fluid properties.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -117,38 +121,12 @@ pub struct Numerics {
     pub viscosity_solve: ViscositySolve,
 }
 
-/// Integration of the viscous term `nu lap u` of eq. (2).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ViscositySolve {
-    /// `u* = u + dt nu lap u`: stable only for `dt <= lambda / (2 d nu)` (3.3e-4 s for the
-    /// paper's nu = 0.0015 m^2/s at l0 = 1 mm).
-    #[default]
-    Explicit,
-    /// Backward Euler, `(I - dt nu lap) u* = u + dt (other forces)`, one conjugate-gradient
-    /// solve per component over the water: stable at any dt.
-    Implicit,
-}
-
 fn is_paper_kernel(k: &crate::kernel::Kernel) -> bool {
     *k == crate::kernel::Kernel::Paper
 }
 
 fn is_two_stage(p: &PressureSolve) -> bool {
     *p == PressureSolve::TwoStage
-}
-
-/// The pressure step with air.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PressureSolve {
-    /// The paper's: the water's PPE with the air's pressure as Dirichlet values, then the
-    /// air's compressible PPE with the water frozen.
-    #[default]
-    TwoStage,
-    /// One PPE over water and air together, `lap P = rho_i / dt^2 (n* - n0) / n0` with each
-    /// particle's own density and `u' = -dt / rho_i grad P`: what the paper's split avoids.
-    Single,
 }
 
 fn is_explicit(v: &ViscositySolve) -> bool {
@@ -225,10 +203,13 @@ impl Numerics {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SurfaceTension {
+    /// The model (see [`crate::surface_tension`]). Default `particle_count`.
+    #[serde(default)]
+    pub model: crate::surface_tension::SurfaceTensionMethod,
     /// Surface tension coefficient `sigma` (N/m). Table 1: 0.0727.
     pub sigma: f64,
-    /// Radius of the particle count that gives the curvature, in units of `l0`
-    /// (dimensionless). Default 3.1 (= re).
+    /// The `particle_count` model's radius of the count that gives the curvature, in units
+    /// of `l0` (dimensionless). Default 3.1 (= re).
     #[serde(default = "default_curvature_radius")]
     pub curvature_radius: f64,
 }
@@ -275,48 +256,4 @@ fn default_air_beta() -> f64 {
 
 fn default_p0() -> f64 {
     101_325.0
-}
-
-/// The film: springs between film particles (eq. 4-5), the internal pressure on it
-/// (eq. 6), and the film-to-water rules. A scene without this table has no springs.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Film {
-    /// A bond breaks when stretched past `(1 + break_strain)` times its rest length
-    /// (dimensionless). Default 0.15. The paper gives no value; see [`crate::film`].
-    #[serde(default = "default_break_strain")]
-    pub break_strain: f64,
-    /// A new film particle bonds to film and water particles within this fraction of `re`
-    /// (dimensionless). Default 0.75 (the paper).
-    #[serde(default = "default_bond_radius")]
-    pub bond_radius: f64,
-    /// Rule 1 of film-to-water conversion: no air particle within this many `l0`
-    /// (dimensionless). Default 3 (the paper).
-    #[serde(default = "default_air_distance")]
-    pub air_distance: f64,
-    /// The effective thin-film model (see [`crate::film`]): the thickness `h_film` (m) of
-    /// the real film that the film particles stand for. Their inertia becomes that of a
-    /// film `h_film` thick, and their bonds pull with the film's tension `2 sigma`, so that
-    /// a hole's rim retracts at Taylor-Culick's `sqrt(2 sigma / (rho h_film))`. Left out
-    /// (the default): the paper's model, film particles of water's mass and the springs of
-    /// eq. (4) as printed. Real films on water: about 1e-6 to 1e-5 m.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub thickness: Option<f64>,
-    /// Kinematic viscosity of the film particles (m^2/s). Default: the water's,
-    /// `physics.viscosity`. A real film is water (1.0e-6); at the paper's 0.0015 the
-    /// explicit viscosity spreads the rim's momentum into the film ahead: on a flat film
-    /// the film ahead of the rim is dragged into motion (swept radius 1.13, the rim's inner
-    /// edge 0.82 of Taylor-Culick's speed, against 0.985 and 0.93 at water's).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub viscosity: Option<f64>,
-}
-
-fn default_break_strain() -> f64 {
-    0.15
-}
-fn default_bond_radius() -> f64 {
-    0.75
-}
-fn default_air_distance() -> f64 {
-    3.0
 }

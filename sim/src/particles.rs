@@ -92,6 +92,19 @@ impl Particles {
         self.kind.push(kind);
     }
 
+    /// Keeps the particles marked `keep`, in order.
+    pub fn retain(&mut self, keep: &[bool]) {
+        fn retain<T>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = keep.iter();
+            v.retain(|_| *k.next().unwrap_or(&true));
+        }
+        retain(&mut self.position, keep);
+        retain(&mut self.velocity, keep);
+        retain(&mut self.pressure, keep);
+        retain(&mut self.kind, keep);
+        retain(&mut self.id, keep);
+    }
+
     /// Number of particles of each frame code 0..=4.
     pub fn count_by_frame_code(&self) -> [usize; 5] {
         let mut c = [0; 5];

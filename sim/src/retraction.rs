@@ -28,9 +28,10 @@
 
 use glam::{DVec2, DVec3};
 
-use crate::params::{Film, Numerics, Physics};
+use crate::film::{FilmSpec, PaperFilm, ThinFilm};
+use crate::params::{Numerics, Physics};
 use crate::scene::{FlatFilm, Geometry};
-use crate::solver::{SceneSpec, Simulation};
+use crate::simulation::{SceneSpec, Simulation};
 use crate::{Kind, SimError};
 
 /// Taylor-Culick rim speed (m/s) of a film of thickness `h` (m), surface tension `sigma`
@@ -156,9 +157,12 @@ pub fn spec(l0: f64, width: f64, layers: u32, hole: f64, h_film: Option<f64>, nu
         geometry: Geometry::FlatFilm(FlatFilm { width, layers, hole_radius: hole, spring_radius: 0.01 }),
         physics: Physics { density: 1000.0, viscosity: nu, gravity: [0.0; 3] },
         numerics: Numerics { max_speed: 200.0, ..Numerics::with_defaults(l0, dt) },
-        surface_tension: Some(crate::params::SurfaceTension { sigma, curvature_radius: 3.1 }),
+        surface_tension: Some(crate::params::SurfaceTension { model: Default::default(), sigma, curvature_radius: 3.1 }),
         air: None,
-        film: Some(Film { break_strain: 0.15, bond_radius: 0.75, air_distance: 3.0, thickness: h_film, viscosity: None }),
+        film: Some(match h_film {
+            Some(h) => FilmSpec::Thin(ThinFilm::with_thickness(h)),
+            None => FilmSpec::Paper(PaperFilm::default()),
+        }),
     }
 }
 
@@ -174,7 +178,7 @@ pub fn run(spec: SceneSpec, prestrain: f64, fit_from: f64, fit_to: f64, max_step
     let l0 = spec.numerics.l0;
     let rho = spec.physics.density;
     let sigma = spec.surface_tension.as_ref().map_or(0.0727, |s| s.sigma);
-    let thickness = spec.film.as_ref().and_then(|f| f.thickness).unwrap_or(f.layers as f64 * l0);
+    let thickness = spec.film.as_ref().and_then(|f| f.thickness()).unwrap_or(f.layers as f64 * l0);
     let mut s = Simulation::new(spec.clone())?;
     for r in &mut s.particles.position {
         r.x *= 1.0 + prestrain;
@@ -192,7 +196,7 @@ pub fn run(spec: SceneSpec, prestrain: f64, fit_from: f64, fit_to: f64, max_step
             initial[*id as usize] = Some(*r);
         }
     }
-    let by_sweep = spec.film.as_ref().is_some_and(|f| f.thickness.is_some());
+    let by_sweep = spec.film.as_ref().is_some_and(|f| f.thickness().is_some());
     let (mut times, mut swept, mut inner) = (Vec::new(), Vec::new(), Vec::new());
     while s.step < max_steps {
         s.step()?;

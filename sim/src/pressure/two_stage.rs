@@ -1,0 +1,163 @@
+//! The paper's two-stage pressure step (section 2.3): stage 1 solves the water's pressure
+//! Poisson equation with the air ignored, the interface water taking its air neighbours'
+//! pressure as a Dirichlet value; stage 2 solves the air's compressible PPE (eq. 10) with
+//! the water frozen as walls ([`crate::air`]). Computing one gradient for both fluids
+//! would accelerate the air 800 times more than the water at the same gradient.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::PressureSolver;
+use crate::air::{self, AirSolve};
+use crate::film::Coupling;
+use crate::free_surface::{self, water_sees};
+use crate::grid::Neighbours;
+use crate::params::PpeSource;
+use crate::particles::Kind;
+use crate::ppe::{self, Csr};
+use crate::simulation::Simulation;
+use crate::stage::Stage;
+use crate::system::{Laplacian, Rows};
+
+/// The two-stage solve.
+#[derive(Debug, Clone, Copy)]
+pub struct TwoStage;
+
+impl PressureSolver for TwoStage {
+    fn name(&self) -> &'static str {
+        "two_stage"
+    }
+
+    fn summary(&self, with_air: bool) -> &'static str {
+        if with_air { "water PPE, then compressible air PPE (eq. 10): two-stage pressure solve" } else { "water PPE" }
+    }
+
+    fn solve(&self, sim: &mut Simulation, nb: &Neighbours) {
+        water_stage(sim, nb);
+        if sim.spec.air.is_some() {
+            let t0 = Instant::now();
+            air_stage(sim, nb);
+            sim.timings.add(Stage::AirPressure, t0);
+        }
+    }
+}
+
+/// Stage 1: the water. Number density n* without air (eq. 8), free surface n* < beta n0
+/// (eq. 3); interface water and film take their air neighbours' pressure as Dirichlet
+/// value. Then the pressure gradient (eq. 2, first term): `u' = -dt/rho grad P`,
+/// `u = u* + u'`, `r = r* + dt u'`.
+fn water_stage(sim: &mut Simulation, nb: &Neighbours) {
+    let t0 = Instant::now();
+    let ops = sim.ops;
+    let beta_n0 = sim.spec.numerics.beta * ops.n0;
+    let n_star = ops.number_density(nb, &sim.particles.kind, water_sees);
+    let p = &mut sim.particles;
+    free_surface::classify(&mut p.kind, &n_star, beta_n0);
+    let unknown: Vec<bool> = p.kind.par_iter().zip(&n_star).map(|(k, &n)| matches!(k, Kind::Water) || (*k == Kind::Wall && n >= beta_n0)).collect();
+    let rows = Rows::new(&unknown);
+    let dirichlet = dirichlet_pressures(sim, nb, &unknown);
+    let (matrix, rhs) = assemble_water_ppe(sim, nb, &n_star, &rows, &dirichlet);
+    let t0 = sim.timings.add(Stage::PpeAssembly, t0);
+
+    let mut x = rows.gather(&sim.particles.pressure);
+    let cfg = &sim.spec.numerics.ppe;
+    sim.last_solve = ppe::pcg(&matrix, &rhs, &mut x, cfg.tolerance, cfg.max_iterations);
+    sim.total_iterations += sim.last_solve.iterations as u64;
+    sim.guard_solve("water", sim.last_solve);
+    let p = &mut sim.particles;
+    p.pressure.par_iter_mut().zip(&p.kind).zip(&dirichlet).for_each(|((v, k), d)| {
+        if *k != Kind::Air {
+            *v = *d;
+        }
+    });
+    for (&i, &v) in rows.of.iter().zip(&x) {
+        // Negative pressures are clamped: MPS water cannot carry tension.
+        p.pressure[i as usize] = v.max(0.0);
+    }
+    let t0 = sim.timings.add(Stage::PpeSolve, t0);
+
+    // A membrane film is not moved by the water's pressure gradient, scaled for water's
+    // mass (its load is the air's pressure, in the film stage).
+    let membrane = sim.film.as_ref().is_some_and(|f| matches!(f.coupling(), Coupling::Membrane { .. }));
+    let moved = |k: Kind| k.is_water() && !(membrane && k == Kind::Film);
+    let (dt, rho) = (sim.dt, sim.spec.physics.density);
+    let p = &mut sim.particles;
+    let grad = ops.pressure_gradient(nb, &p.kind, &p.position, &p.pressure, moved);
+    p.velocity.par_iter_mut().zip(&mut p.position).zip(&p.kind).zip(&grad).for_each(|(((u, r), k), gp)| {
+        if moved(*k) {
+            let du = *gp * (-dt / rho);
+            *u += du;
+            *r += du * dt;
+        }
+    });
+    sim.timings.add(Stage::Correction, t0);
+}
+
+/// The Dirichlet pressures of stage 1 (see [`air::interface_pressures`]); all zero
+/// without air. A membrane film carries the air's pressure itself: to the water beside
+/// it, it is a free surface at the atmosphere's pressure.
+fn dirichlet_pressures(sim: &Simulation, nb: &Neighbours, unknown: &[bool]) -> Vec<f64> {
+    if sim.spec.air.is_none() {
+        return vec![0.0; sim.particles.len()];
+    }
+    let mut d = air::interface_pressures(&sim.particles, nb, unknown, sim.ops.re, 1.5 * sim.spec.numerics.l0);
+    if sim.film.as_ref().is_some_and(|f| matches!(f.coupling(), Coupling::Membrane { .. })) {
+        d.par_iter_mut().zip(&sim.particles.kind).for_each(|(v, k)| {
+            if *k == Kind::Film {
+                *v = 0.0;
+            }
+        });
+    }
+    d
+}
+
+/// The water's PPE (see [`crate::ppe`]) over `rows`: `-lap P = b` with the source of
+/// `numerics.ppe.source` (eq. 9, or the mixed source of Tanaka & Masunaga 2010) and the
+/// artificial compressibility on the diagonal; known neighbours with a non-zero
+/// `dirichlet` pressure move to the right-hand side.
+fn assemble_water_ppe(sim: &Simulation, nb: &Neighbours, n_star: &[f64], rows: &Rows, dirichlet: &[f64]) -> (Csr, Vec<f64>) {
+    let p = &sim.particles;
+    let ops = sim.ops;
+    let cfg = &sim.spec.numerics.ppe;
+    let (rho, dt) = (sim.spec.physics.density, sim.dt);
+    let div = match cfg.source {
+        PpeSource::Mixed => Some(ops.divergence(nb, &p.kind, &p.position, &p.velocity)),
+        PpeSource::NumberDensity => None,
+    };
+    let c = 2.0 * ops.dim as f64 / (ops.lambda * ops.n0);
+    let diag_extra = rho * cfg.compressibility / (dt * dt);
+    let system = Laplacian {
+        rows,
+        pair: |_, j: usize, d: f64| (!matches!(p.kind[j], Kind::Dummy | Kind::Air)).then(|| c * ops.kernel.w(d, ops.re)),
+        own: |_| diag_extra,
+        rhs: |_, i: usize| {
+            // eq. (9)
+            let density = rho / (dt * dt) * (n_star[i] - ops.n0) / ops.n0;
+            match &div {
+                Some(div) => -(1.0 - cfg.gamma) * rho / dt * div[i] + cfg.gamma * density,
+                None => density,
+            }
+        },
+        known: Some(dirichlet),
+    };
+    system.assemble(nb)
+}
+
+/// Stage 2: the air, with the water frozen as walls (eq. 10); escaped air leaves.
+fn air_stage(sim: &mut Simulation, nb: &Neighbours) {
+    let Some(a) = sim.spec.air.clone() else { return };
+    let num = &sim.spec.numerics;
+    let s = AirSolve {
+        density: a.density,
+        speed_of_sound: a.speed_of_sound,
+        dt: sim.dt,
+        beta: a.free_surface_beta,
+        tolerance: num.ppe.tolerance,
+        max_iterations: num.ppe.max_iterations,
+    };
+    sim.last_air_solve = air::solve(&mut sim.particles, nb, &sim.ops, &s);
+    sim.total_iterations += sim.last_air_solve.iterations as u64;
+    sim.guard_solve("air", sim.last_air_solve);
+    sim.delete_escaped_air(nb, a.fragment_fraction);
+}
