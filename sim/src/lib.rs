@@ -51,6 +51,7 @@ pub mod step;
 pub mod surface_tension;
 pub mod system;
 pub mod viscosity;
+pub mod young_laplace;
 
 pub use film::FilmSpec;
 pub use params::{Numerics, Physics, Ppe, PpeSource};

@@ -1,0 +1,625 @@
+//! The static shape of a bubble floating at a water surface: the Young-Laplace equation
+//! with gravity (Toba 1959, J. Oceanogr. Soc. Japan 15:121; Princen 1963, J. Colloid Sci.
+//! 18:178), solved as in the Bond-number shapes of the Basilisk bursting-bubble cases
+//! (Deike, Ghabache, Liger-Belair, Das, Zaleski, Popinet & Séon 2018, Phys. Rev. Fluids 3,
+//! 013603; Lhuissier & Villermaux 2012, J. Fluid Mech. 696:5, their opening angle).
+//!
+//! SI units throughout. `r` is the distance from the bubble's axis, `z` the height above the
+//! flat water level far away (negative below it). Air density and the film's weight are
+//! neglected (air: 1.25 kg/m^3 against 1000; a 1-20 um film weighs 0.01-0.2 Pa against the
+//! cap's 21.6 Pa at R = 10 mm), so the air's pressure `P0 + dP` is uniform and the film carries no load
+//! but that pressure.
+//!
+//! ```text
+//!                       .-~~~~~~~~~~~~~~~-.        cap: a sphere of radius Rc about C,
+//!                   .-~         air         ~-.    a film of two surfaces,
+//!                 /                             \      dP = 4 sigma / Rc
+//!   meniscus    _/ foot (r_f, z_f)               \_
+//!  ~~~~~~~~~~--'(                                 )'--~~~~~~~~~~  z = 0: the level far away
+//!     water      `-._          cavity         _.-'       water    (the meniscus decays over
+//!                     `---------------------'                      the capillary length a)
+//!                         z = -d: the cavity's bottom, radius of curvature Rb
+//!                                    C
+//! ```
+//!
+//! At the foot the film, the cavity and the meniscus share one tangent; just below it the
+//! cavity bulges out past `r_f` and turns in to its bottom. (Heights are not to scale: at
+//! R = 10 mm the air is 25 mm wide and 13 mm high.)
+//!
+//! **Cavity** (air inside, water outside), in arc length `s` from the bottom, with `psi`
+//! the tangent's angle above the horizontal (0 at the bottom, past pi/2 where the cavity
+//! turns back under the foot):
+//!
+//! ```text
+//!   dpsi/ds = (dP + rho g z) / sigma - sin(psi) / r,   dr/ds = cos psi,   dz/ds = sin psi
+//! ```
+//!
+//! the air's overpressure over the water's hydrostatic pressure `P0 - rho g z`, held by the
+//! interface's two principal curvatures. At the bottom both curvatures are `1 / Rb`, so
+//! `dP = rho g d + 2 sigma / Rb`: the pressure at the cavity's bottom is `P_air - sigma
+//! kappa` with `kappa = 2 / Rb`. From the bottom the profile depends on `Rb` alone.
+//!
+//! **Cap**: two surfaces of tension `sigma`, gravity on the film neglected, so a sphere
+//! with `dP = 4 sigma / Rc`. The film, the cavity and the meniscus meet at the foot; the
+//! film pulls with `2 sigma`, each interface with `sigma`, which balance only if all three
+//! share one tangent there (the water between cavity and meniscus is a wedge of zero
+//! angle). So the cap is the sphere centred on the axis tangent to the cavity at the foot:
+//! `Rc = r_f / sin(psi_f)`, its polar angle at the foot `theta_f = pi - psi_f`.
+//!
+//! **Meniscus** (water below, atmosphere above), from the foot outward, tangent angle
+//! `alpha = psi_f - pi` at the foot:
+//!
+//! ```text
+//!   dalpha/ds = rho g z / sigma - sin(alpha) / r,   dr/ds = cos alpha,   dz/ds = sin alpha
+//! ```
+//!
+//! and `z -> 0` far away (a decaying `K0(r / a)`, `a = sqrt(sigma / (rho g))`, 2.72 mm for
+//! water).
+//!
+//! **Unknowns and conditions.** For a trial `Rb` the foot is shot along the cavity until the
+//! meniscus leaving it decays to the level (bisection: a foot too low sends it below the
+//! level, too high turns it back up); then `dP = 4 sigma / Rc` and `d = (dP - 2 sigma / Rb)
+//! / (rho g)` follow. `Rb` is shot (regula falsi in `ln Rb`) until the air's volume, the cavity
+//! below the foot's plane plus the spherical cap above it, is `4/3 pi R^3`: `R` is the
+//! equivalent sphere's radius, the convention of the Basilisk cases and the reference.
+//! The ODEs are integrated by fourth-order Runge-Kutta, the cavity at a fixed step of
+//! `min(R, a) / 500`, the meniscus from that step near the foot up to `a / 200` far away,
+//! to 8 capillary lengths beyond the foot (the level beyond: the meniscus is below
+//! `1e-3 z_f` there).
+//!
+//! **Checks** (tests): the pressure at the bottom closes (`P0 + rho g d = P_air - 2 sigma /
+//! Rb`), and the bubble's vertical force balance closes: the water's pressure on the cavity
+//! lifts it by `rho g (V_cav - pi r_f^2 z_f)` (`V_cav` the cavity below the foot's plane),
+//! the meniscus pulls it down at the foot by `2 pi r_f sigma sin(psi_f)`, the atmosphere's
+//! `P0` cancels; that pull is the weight of the water the meniscus raises above the level.
+//! So the weightless bubble displaces no water on balance: a tank filled to the level holds
+//! the flat tank's water.
+//!
+//! For R = 10 mm (Bond number 13.5): the cavity 2.06 mm deep (bottom radius of curvature
+//! Rb = 102 mm, nearly flat), the foot at r = 12.43 mm and 2.76 mm above the level with the
+//! cap at 67.5 degrees from its top, Rc = 13.45 mm centred 2.39 mm below the level, the
+//! apex 11.06 mm above it, dP = 21.6 Pa; 1,872 mm^3 of the air below the foot's plane,
+//! 2,317 mm^3 above (see the tests; unchanged to four digits at a quarter of the step).
+//!
+//! The reference's "rim crest, 1.33 mm above the level at r = 13.4 mm" is not the foot: it
+//! is the crest of the open cavity (the film removed) as the Basilisk case regularises its
+//! neck, a C1 cubic Hermite blend between the cavity and the meniscus over 0.22 R of arc
+//! each side of the foot. [`FloatingProfile::open_crest`] reproduces it: 1.34 mm at
+//! r = 13.44 mm. The static meniscus itself passes r = 13.4 mm about 1.5 mm above the
+//! level; the water's highest point is the foot.
+
+use std::f64::consts::PI;
+use std::sync::{Arc, Mutex, OnceLock};
+
+/// Standard surface tension of water against air (N/m), the paper's Table 1.
+pub const SIGMA: f64 = 0.0727;
+/// Density of water (kg/m^3).
+pub const DENSITY: f64 = 1000.0;
+/// Gravitational acceleration (m/s^2).
+pub const GRAVITY: f64 = 9.81;
+
+/// The equilibrium of a floating bubble (all lengths in m, heights above the far level).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FloatingProfile {
+    /// Equivalent sphere's radius `R`: the air's volume is `4/3 pi R^3`.
+    pub radius: f64,
+    pub sigma: f64,
+    pub density: f64,
+    pub gravity: f64,
+    /// Capillary length `a = sqrt(sigma / (rho g))`.
+    pub capillary_length: f64,
+    /// Radius of curvature `Rb` of the cavity at its bottom.
+    pub bottom_radius: f64,
+    /// Depth `d` of the cavity's bottom below the far level.
+    pub depth: f64,
+    /// The air's pressure over the atmosphere's, `dP = 4 sigma / Rc` (Pa).
+    pub overpressure: f64,
+    /// Radius `Rc` of the cap's sphere.
+    pub cap_radius: f64,
+    /// Height of the cap sphere's centre (below the level for a flattened bubble).
+    pub cap_centre_height: f64,
+    /// The cap's top, `z_c + Rc`.
+    pub apex_height: f64,
+    /// The foot, where film, cavity and meniscus meet: its radius `r_f` and height `z_f`.
+    pub foot_radius: f64,
+    pub foot_height: f64,
+    /// The cap's polar angle at the foot, `theta_f = pi - psi_f` (rad).
+    pub foot_angle: f64,
+    /// Air below the foot's plane (the cavity) and above it (the cap), m^3.
+    pub cavity_volume: f64,
+    pub cap_volume: f64,
+    /// Cavity samples `(psi, r, z)` from the bottom to the foot (the last is the foot).
+    cavity: Vec<[f64; 3]>,
+    /// Meniscus samples `(alpha, r, z)` from the foot outward, to 8 capillary lengths
+    /// beyond the foot (where `z < 1e-3 z_f`); the level beyond.
+    meniscus: Vec<[f64; 3]>,
+}
+
+/// Solves the floating bubble of equivalent radius `radius` (m) under surface tension
+/// `sigma` (N/m), water density `density` (kg/m^3) and gravity `gravity` (m/s^2).
+pub fn solve(radius: f64, sigma: f64, density: f64, gravity: f64) -> Result<FloatingProfile, String> {
+    for (v, what) in [(radius, "radius"), (sigma, "sigma"), (density, "density"), (gravity, "gravity")] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!("floating bubble: {what} must be finite and > 0 (got {v})"));
+        }
+    }
+    let a2 = sigma / (density * gravity);
+    let a = a2.sqrt();
+    let bond = radius * radius / a2;
+    if !(1e-4..=1e3).contains(&bond) {
+        return Err(format!("floating bubble: Bond number rho g R^2 / sigma = {bond:.3e} outside the solver's range [1e-4, 1e3]"));
+    }
+    let ds = radius.min(a) / 500.0;
+    let target = 4.0 / 3.0 * PI * radius.powi(3);
+    let shoot = Shooter { a2, a, ds };
+    // Bracket Rb: the volume grows with Rb (the bottom flattens and the bubble widens).
+    let (mut lo, mut hi) = (0.5 * radius, 2.0 * radius);
+    let mut v_lo = shoot.volume(lo)?;
+    while v_lo > target {
+        hi = lo;
+        lo *= 0.5;
+        v_lo = shoot.volume(lo)?;
+        if lo < 1e-3 * radius {
+            return Err("floating bubble: no bottom curvature gives the volume".into());
+        }
+    }
+    while shoot.volume(hi)? < target {
+        lo = hi;
+        hi *= 2.0;
+        if hi > 1e6 * radius {
+            return Err("floating bubble: no bottom curvature gives the volume".into());
+        }
+    }
+    // Illinois regula falsi in ln Rb (the volume is smooth and monotonic there).
+    let (mut x0, mut x1) = (lo.ln(), hi.ln());
+    let (mut f0, mut f1) = (v_lo / target - 1.0, shoot.volume(hi)? / target - 1.0);
+    let mut side = 0;
+    let mut rb = hi;
+    for _ in 0..100 {
+        let x = (x0 * f1 - x1 * f0) / (f1 - f0);
+        rb = x.exp();
+        let f = shoot.volume(rb)? / target - 1.0;
+        if f.abs() < 1e-12 || (x1 - x0).abs() < 1e-13 {
+            break;
+        }
+        if (f < 0.0) == (f0 < 0.0) {
+            (x0, f0) = (x, f);
+            if side == -1 {
+                f1 *= 0.5;
+            }
+            side = -1;
+        } else {
+            (x1, f1) = (x, f);
+            if side == 1 {
+                f0 *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    shoot.profile(rb, radius, sigma, density, gravity)
+}
+
+/// [`solve`], memoised by its arguments: scenes ask for the profile at every step.
+pub fn cached(radius: f64, sigma: f64, density: f64, gravity: f64) -> Result<Arc<FloatingProfile>, String> {
+    type Memo = Mutex<Vec<([u64; 4], Arc<FloatingProfile>)>>;
+    static MEMO: OnceLock<Memo> = OnceLock::new();
+    let key = [radius.to_bits(), sigma.to_bits(), density.to_bits(), gravity.to_bits()];
+    let memo = MEMO.get_or_init(|| Mutex::new(Vec::new()));
+    if let Some((_, p)) = memo.lock().unwrap().iter().find(|(k, _)| *k == key) {
+        return Ok(p.clone());
+    }
+    let p = Arc::new(solve(radius, sigma, density, gravity)?);
+    memo.lock().unwrap().push((key, p.clone()));
+    Ok(p)
+}
+
+impl FloatingProfile {
+    /// Bond number `rho g R^2 / sigma` (dimensionless).
+    pub fn bond(&self) -> f64 {
+        (self.radius / self.capillary_length).powi(2)
+    }
+
+    /// The air's volume (m^3), `4/3 pi R^3` to the solver's tolerance.
+    pub fn volume(&self) -> f64 {
+        self.cavity_volume + self.cap_volume
+    }
+
+    /// The cap's height above the foot's plane, `Rc (1 - cos theta_f)`.
+    pub fn cap_height(&self) -> f64 {
+        self.apex_height - self.foot_height
+    }
+
+    /// Radius of the cavity at height `z`, for `-d <= z <= z_f`; `None` outside.
+    pub fn cavity_radius(&self, z: f64) -> Option<f64> {
+        let c = &self.cavity;
+        if z < c[0][2] || z > c[c.len() - 1][2] {
+            return None;
+        }
+        let i = c.partition_point(|p| p[2] <= z).clamp(1, c.len() - 1);
+        let (p, q) = (c[i - 1], c[i]);
+        let t = if q[2] > p[2] { (z - p[2]) / (q[2] - p[2]) } else { 0.0 };
+        Some(p[1] + t * (q[1] - p[1]))
+    }
+
+    /// Height of the meniscus at `r >= r_f`; 0 (the level) beyond its samples; `None`
+    /// inside the foot.
+    pub fn meniscus_height(&self, r: f64) -> Option<f64> {
+        let m = &self.meniscus;
+        if r < m[0][1] {
+            return None;
+        }
+        if r >= m[m.len() - 1][1] {
+            return Some(0.0);
+        }
+        let i = m.partition_point(|p| p[1] <= r).clamp(1, m.len() - 1);
+        let (p, q) = (m[i - 1], m[i]);
+        let t = if q[1] > p[1] { (r - p[1]) / (q[1] - p[1]) } else { 0.0 };
+        Some(p[2] + t * (q[2] - p[2]))
+    }
+
+    /// Whether the point at distance `r` from the axis and height `z` is the bubble's air:
+    /// inside the cavity below the foot's plane, inside the cap's sphere above it.
+    pub fn is_air(&self, r: f64, z: f64) -> bool {
+        if z <= self.foot_height {
+            self.cavity_radius(z).is_some_and(|rc| r < rc)
+        } else {
+            r * r + (z - self.cap_centre_height).powi(2) < self.cap_radius * self.cap_radius
+        }
+    }
+
+    /// Whether the point is water: not air, and below the cavity's foot inside `r_f`, below
+    /// the meniscus outside it.
+    pub fn is_water(&self, r: f64, z: f64) -> bool {
+        if self.is_air(r, z) {
+            return false;
+        }
+        match self.meniscus_height(r) {
+            Some(h) => z < h,
+            None => z < self.foot_height,
+        }
+    }
+
+    /// The crest `(r, z)` of the open cavity, the film removed and the neck regularised as
+    /// the Basilisk bursting-bubble case does: a C1 cubic Hermite curve from the cavity's
+    /// point `span` (m) of arc below the foot to the meniscus's point `span` of arc beyond
+    /// it, matching positions and unit tangents (scaled by the chord). The reference's
+    /// figures use `span = 0.22 R`.
+    pub fn open_crest(&self, span: f64) -> (f64, f64) {
+        let along = |pts: &[[f64; 3]], span: f64, backward: bool| -> [f64; 3] {
+            let mut s = 0.0;
+            let n = pts.len();
+            for k in 1..n {
+                let (p, q) = if backward { (pts[n - k], pts[n - k - 1]) } else { (pts[k - 1], pts[k]) };
+                s += (q[1] - p[1]).hypot(q[2] - p[2]);
+                if s >= span {
+                    return q;
+                }
+            }
+            if backward { pts[0] } else { pts[n - 1] }
+        };
+        let p0 = along(&self.cavity, span, true);
+        let p1 = along(&self.meniscus, span, false);
+        let chord = (p1[1] - p0[1]).hypot(p1[2] - p0[2]);
+        let (t0, t1) = ([p0[0].cos(), p0[0].sin()], [p1[0].cos(), p1[0].sin()]);
+        let mut best = (p0[1], p0[2]);
+        for k in 0..=2000 {
+            let u = k as f64 / 2000.0;
+            let (h00, h10, h01, h11) = (2.0 * u.powi(3) - 3.0 * u * u + 1.0, u.powi(3) - 2.0 * u * u + u, -2.0 * u.powi(3) + 3.0 * u * u, u.powi(3) - u * u);
+            let r = h00 * p0[1] + h10 * chord * t0[0] + h01 * p1[1] + h11 * chord * t1[0];
+            let z = h00 * p0[2] + h10 * chord * t0[1] + h01 * p1[2] + h11 * chord * t1[1];
+            if z > best.1 {
+                best = (r, z);
+            }
+        }
+        best
+    }
+
+    /// The cavity's samples `(psi, r, z)`, bottom to foot.
+    pub fn cavity(&self) -> &[[f64; 3]] {
+        &self.cavity
+    }
+
+    /// The meniscus's samples `(alpha, r, z)`, foot outward.
+    pub fn meniscus(&self) -> &[[f64; 3]] {
+        &self.meniscus
+    }
+}
+
+/// One classical Runge-Kutta step of `y' = f(y)`.
+fn rk4<const N: usize>(y: [f64; N], h: f64, f: impl Fn(&[f64; N]) -> [f64; N]) -> [f64; N] {
+    let add = |a: &[f64; N], b: &[f64; N], k: f64| std::array::from_fn(|i| a[i] + k * b[i]);
+    let k1 = f(&y);
+    let k2 = f(&add(&y, &k1, 0.5 * h));
+    let k3 = f(&add(&y, &k2, 0.5 * h));
+    let k4 = f(&add(&y, &k3, h));
+    std::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+}
+
+/// Where a trial meniscus goes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Tail {
+    /// Below the level (the foot too low or too steep).
+    Below,
+    /// Turned back up above the level (the foot too high or too flat).
+    Above,
+}
+
+struct Shooter {
+    /// Capillary length squared and itself (m^2, m).
+    a2: f64,
+    a: f64,
+    /// Arc-length step (m).
+    ds: f64,
+}
+
+/// A trial cavity for one `Rb`: samples `(psi, r, y, V)` at arc lengths `k ds`, with `y`
+/// the height above the bottom and `V` the air below `y`.
+struct Cavity {
+    rb: f64,
+    samples: Vec<[f64; 4]>,
+}
+
+/// A foot: the cavity's state there, the cap radius and the far level's height above the
+/// bottom (the depth `d`).
+struct Foot {
+    state: [f64; 4],
+    cap_radius: f64,
+    depth: f64,
+}
+
+impl Shooter {
+    fn cavity_rhs(&self, rb: f64) -> impl Fn(&[f64; 4]) -> [f64; 4] + '_ {
+        move |y: &[f64; 4]| {
+            let (psi, r, z) = (y[0], y[1], y[2]);
+            [2.0 / rb + z / self.a2 - psi.sin() / r, psi.cos(), psi.sin(), PI * r * r * psi.sin()]
+        }
+    }
+
+    fn meniscus_rhs(&self) -> impl Fn(&[f64; 3]) -> [f64; 3] + '_ {
+        move |y: &[f64; 3]| {
+            let (al, r, z) = (y[0], y[1], y[2]);
+            [z / self.a2 - al.sin() / r, al.cos(), al.sin()]
+        }
+    }
+
+    /// The cavity from its bottom until it turns horizontal again (psi -> pi) or closes.
+    fn cavity(&self, rb: f64) -> Result<Cavity, String> {
+        let ds = self.ds;
+        let f = self.cavity_rhs(rb);
+        // Series about the bottom: psi = s / Rb, r = s - s^3 / (6 Rb^2), y = s^2 / (2 Rb).
+        let s = ds;
+        let mut y = [s / rb, s - s.powi(3) / (6.0 * rb * rb), s * s / (2.0 * rb), PI * s.powi(4) / (4.0 * rb)];
+        let mut samples = vec![[0.0, 0.0, 0.0, 0.0], y];
+        let max = (400.0 * (rb + self.a) / ds) as usize;
+        while y[0] < PI - 1e-6 && y[1] > 0.0 && samples.len() < max {
+            y = rk4(y, ds, &f);
+            samples.push(y);
+        }
+        if samples.iter().all(|p| p[0] <= 0.5 * PI) {
+            return Err(format!("floating bubble: the cavity for Rb = {rb:.4e} m never turns past the vertical"));
+        }
+        Ok(Cavity { rb, samples })
+    }
+
+    /// The foot at arc length `s` along the cavity.
+    fn foot(&self, c: &Cavity, s: f64) -> Foot {
+        let k = ((s / self.ds) as usize).min(c.samples.len() - 1);
+        let h = s - k as f64 * self.ds;
+        let state = if h > 0.0 && k > 0 { rk4(c.samples[k], h, self.cavity_rhs(c.rb)) } else { c.samples[k] };
+        let cap_radius = state[1] / state[0].sin();
+        let depth = self.a2 * (4.0 / cap_radius - 2.0 / c.rb);
+        Foot { state, cap_radius, depth }
+    }
+
+    /// Integrates the meniscus from `foot` outward; calls `keep` with each sample while it
+    /// stays above the level and descending, and returns where it went.
+    fn meniscus(&self, foot: &Foot, mut keep: impl FnMut([f64; 3])) -> Tail {
+        let f = self.meniscus_rhs();
+        let [psi, r0, y0, _] = foot.state;
+        let mut m = [psi - PI, r0, y0 - foot.depth];
+        let rmax = r0 + 8.0 * self.a;
+        keep(m);
+        loop {
+            // The step grows from the cavity's away from the foot, up to a / 200.
+            let h = (self.ds + 0.02 * (m[1] - r0)).min(self.a / 200.0);
+            m = rk4(m, h, &f);
+            if m[2] < 0.0 || m[0] < -0.5 * PI {
+                return Tail::Below;
+            }
+            if m[0] > 0.0 {
+                return Tail::Above;
+            }
+            keep(m);
+            if m[1] > rmax {
+                return Tail::Above;
+            }
+        }
+    }
+
+    /// Shoots the foot along the cavity so that the meniscus decays to the level; returns
+    /// its arc length.
+    fn foot_arc(&self, c: &Cavity) -> Result<f64, String> {
+        let ds = self.ds;
+        let first = c.samples.iter().position(|p| p[0] > 0.5 * PI + 1e-6).ok_or("floating bubble: cavity never turns")?;
+        let (mut lo, mut hi) = (first as f64 * ds, (c.samples.len() - 1) as f64 * ds);
+        let class = |s: f64| self.meniscus(&self.foot(c, s), |_| {});
+        let (c_lo, c_hi) = (class(lo), class(hi));
+        if c_lo == c_hi {
+            return Err(format!("floating bubble: no foot on the cavity for Rb = {:.4e} m lets the meniscus reach the level", c.rb));
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi || hi - lo < 1e-15 * hi {
+                break;
+            }
+            if class(mid) == c_lo {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        Ok(0.5 * (lo + hi))
+    }
+
+    /// The air's volume (m^3) of the equilibrium with bottom radius `rb`.
+    fn volume(&self, rb: f64) -> Result<f64, String> {
+        let c = self.cavity(rb)?;
+        let foot = self.foot(&c, self.foot_arc(&c)?);
+        Ok(foot.state[3] + cap_volume(foot.cap_radius, PI - foot.state[0]))
+    }
+
+    fn profile(&self, rb: f64, radius: f64, sigma: f64, density: f64, gravity: f64) -> Result<FloatingProfile, String> {
+        let c = self.cavity(rb)?;
+        let s_f = self.foot_arc(&c)?;
+        let foot = self.foot(&c, s_f);
+        let d = foot.depth;
+        let k = ((s_f / self.ds) as usize).min(c.samples.len() - 1);
+        let mut cavity: Vec<[f64; 3]> = c.samples[..=k].iter().map(|p| [p[0], p[1], p[2] - d]).collect();
+        cavity.push([foot.state[0], foot.state[1], foot.state[2] - d]);
+        let z_f = foot.state[2] - d;
+        let mut meniscus = Vec::new();
+        self.meniscus(&foot, |m| meniscus.push(m));
+        // The level beyond the last sample: append it where the meniscus reaches it.
+        if let Some(&last) = meniscus.last() {
+            meniscus.push([last[0], last[1] + self.a / 200.0, 0.0]);
+        }
+        if meniscus.len() < 3 {
+            return Err("floating bubble: the meniscus did not resolve".into());
+        }
+        let theta = PI - foot.state[0];
+        let rc = foot.cap_radius;
+        let centre = z_f - rc * theta.cos();
+        Ok(FloatingProfile {
+            radius,
+            sigma,
+            density,
+            gravity,
+            capillary_length: self.a,
+            bottom_radius: rb,
+            depth: d,
+            overpressure: 4.0 * sigma / rc,
+            cap_radius: rc,
+            cap_centre_height: centre,
+            apex_height: centre + rc,
+            foot_radius: foot.state[1],
+            foot_height: z_f,
+            foot_angle: theta,
+            cavity_volume: foot.state[3],
+            cap_volume: cap_volume(rc, theta),
+            cavity,
+            meniscus,
+        })
+    }
+}
+
+/// Volume of the cap of a sphere of radius `rc` within polar angle `theta` of its top.
+fn cap_volume(rc: f64, theta: f64) -> f64 {
+    let h = rc * (1.0 - theta.cos());
+    PI * h * h * (3.0 * rc - h) / 3.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ten_mm() -> Arc<FloatingProfile> {
+        cached(0.01, SIGMA, DENSITY, GRAVITY).unwrap()
+    }
+
+    /// The reference's floating cavity at R = 10 mm (Bo = 13.5): 2.06 mm deep; the open
+    /// cavity's crest 1.33 mm above the level at r = 13.4 mm (within 5%).
+    #[test]
+    fn ten_mm_matches_the_reference() {
+        let p = ten_mm();
+        let (r, z) = p.open_crest(0.22 * p.radius);
+        eprintln!(
+            "R = 10 mm, Bo = {:.3}: depth {:.4} mm, Rb {:.3} mm; foot r {:.4} mm, z {:.4} mm, theta_f {:.3} deg; cap Rc {:.4} mm, centre {:.4} mm, apex {:.4} mm, height {:.4} mm; dP {:.3} Pa; open crest r {:.3} mm, z {:.4} mm; V cavity {:.1} mm^3, cap {:.1} mm^3",
+            p.bond(), p.depth * 1e3, p.bottom_radius * 1e3, p.foot_radius * 1e3, p.foot_height * 1e3, p.foot_angle.to_degrees(),
+            p.cap_radius * 1e3, p.cap_centre_height * 1e3, p.apex_height * 1e3, p.cap_height() * 1e3, p.overpressure, r * 1e3, z * 1e3,
+            p.cavity_volume * 1e9, p.cap_volume * 1e9
+        );
+        assert!((p.bond() - 13.5).abs() < 0.1, "Bo = {}", p.bond());
+        assert!((p.depth / 2.06e-3 - 1.0).abs() < 0.05, "depth {} m", p.depth);
+        assert!((z / 1.33e-3 - 1.0).abs() < 0.05, "open crest {z} m high");
+        assert!((r / 13.4e-3 - 1.0).abs() < 0.05, "open crest at r = {r} m");
+        let z_static = p.meniscus_height(13.4e-3).unwrap();
+        assert!((1.4e-3..1.6e-3).contains(&z_static), "static meniscus at r = 13.4 mm: {z_static} m");
+        // The static shape itself (documented in the module).
+        for (got, want, what) in [
+            (p.foot_radius, 12.430e-3, "foot radius"),
+            (p.foot_height, 2.756e-3, "foot height"),
+            (p.cap_radius, 13.452e-3, "cap radius"),
+            (p.apex_height, 11.064e-3, "apex height"),
+            (p.overpressure, 21.62, "overpressure"),
+            (p.foot_angle.to_degrees(), 67.52, "foot angle"),
+        ] {
+            assert!((got / want - 1.0).abs() < 1e-3, "{what}: {got} against {want}");
+        }
+        assert!((p.volume() / (4.0 / 3.0 * PI * 1e-6) - 1.0).abs() < 1e-9, "volume {}", p.volume());
+    }
+
+    /// Pressure at the bottom: the water's hydrostatic pressure there is the air's less the
+    /// bottom's Laplace pressure, `rho g d = 4 sigma / Rc - 2 sigma / Rb`; and the meniscus
+    /// has reached the level far away, where the depth is measured from.
+    #[test]
+    fn bottom_pressure_closes() {
+        let p = ten_mm();
+        let water = p.density * p.gravity * p.depth;
+        let air = p.overpressure - 2.0 * p.sigma / p.bottom_radius;
+        assert!((water - air).abs() < 1e-9 * air, "{water} Pa against {air} Pa");
+        assert!((p.overpressure - 4.0 * p.sigma / p.cap_radius).abs() < 1e-12);
+        let m = p.meniscus();
+        let far = m[m.len() - 2];
+        assert!(far[1] > p.foot_radius + 7.9 * p.capillary_length, "meniscus resolved to r = {}", far[1]);
+        assert!(far[2] < 1e-3 * p.foot_height && far[0].abs() < 1e-3, "meniscus ends at {far:?}");
+        assert!(m.windows(2).all(|w| w[1][2] <= w[0][2] && w[1][1] > w[0][1]), "meniscus not monotonic");
+        // Four capillary lengths beyond the foot (scene::MENISCUS_ROOM) it is below 2% of
+        // its height at the foot.
+        let z4 = p.meniscus_height(p.foot_radius + 4.0 * p.capillary_length).unwrap();
+        assert!(z4 < 0.02 * p.foot_height, "{z4} m at 4 a");
+        // The cavity's bottom is the lowest point of the air.
+        assert!(p.cavity().iter().all(|q| q[2] >= -p.depth - 1e-12));
+    }
+
+    /// The bubble's vertical force balance: the water's pressure on the cavity lifts it by
+    /// `rho g (V_cav - pi r_f^2 z_f)`; the meniscus pulls the foot down by
+    /// `2 pi r_f sigma sin(psi_f)`; the atmosphere's pressure on the cap cancels the
+    /// uniform part of the water's; and that pull is the weight of the water the meniscus
+    /// raises above the level outside the foot. Checked at several Bond numbers.
+    #[test]
+    fn force_balance_closes() {
+        for radius in [1e-3, 3e-3, 0.01, 0.02] {
+            let p = solve(radius, SIGMA, DENSITY, GRAVITY).unwrap();
+            // The lift from the cavity's own samples, independent of the ODE's volume.
+            let c = p.cavity();
+            let lift: f64 = c
+                .windows(2)
+                .map(|w| {
+                    let (zm, rm) = (0.5 * (w[0][2] + w[1][2]), 0.5 * (w[0][1] + w[1][1]));
+                    -p.density * p.gravity * zm * 2.0 * PI * rm * (w[1][1] - w[0][1])
+                })
+                .sum();
+            let pull = 2.0 * PI * p.foot_radius * p.sigma * p.foot_angle.sin();
+            let buoyancy = p.density * p.gravity * (p.cavity_volume - PI * p.foot_radius.powi(2) * p.foot_height);
+            assert!((lift - pull).abs() < 1e-4 * pull, "R = {radius}: lift {lift} N, pull {pull} N");
+            assert!((buoyancy - pull).abs() < 1e-4 * pull, "R = {radius}: buoyancy {buoyancy} N, pull {pull} N");
+            assert!((p.volume() / (4.0 / 3.0 * PI * radius.powi(3)) - 1.0).abs() < 1e-9);
+            // The meniscus carries that pull to the water it raises above the level (to
+            // 0.5%: its samples stop 8 capillary lengths out).
+            let m = p.meniscus();
+            let raised: f64 = m.windows(2).map(|w| p.density * p.gravity * 0.5 * (w[0][2] + w[1][2]) * PI * (w[1][1].powi(2) - w[0][1].powi(2))).sum();
+            assert!((raised - pull).abs() < 5e-3 * pull, "R = {radius}: raised water weighs {raised} N, pull {pull} N");
+        }
+    }
+
+    /// Small bubbles are nearly spheres: at R = 0.3 mm (Bo = 0.012) the bottom radius is R
+    /// within 2% and the cap is nearly closed (Lhuissier & Villermaux's small opening angle
+    /// `alpha_c ~ Rc / (2 sqrt 3 a)` within 10%).
+    #[test]
+    fn small_bubble_is_nearly_a_sphere() {
+        let p = solve(3e-4, SIGMA, DENSITY, GRAVITY).unwrap();
+        assert!((p.bottom_radius / p.radius - 1.0).abs() < 0.02, "Rb / R = {}", p.bottom_radius / p.radius);
+        let alpha = p.cap_radius / (2.0 * 3f64.sqrt() * p.capillary_length);
+        assert!((p.foot_angle / alpha - 1.0).abs() < 0.1, "opening {} rad against {alpha}", p.foot_angle);
+    }
+}
