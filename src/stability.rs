@@ -63,7 +63,7 @@ pub struct Run {
 /// The coarse bubble (l0 = 2 mm) of pipeline.toml, built here so the case stands alone.
 pub fn coarse_bubble(film: bool) -> SceneSpec {
     SceneSpec {
-        geometry: Geometry::Bubble(Bubble { tank_width: 0.05, tank_height: 0.076, water_depth: 0.03, radius: 0.01, film_thickness: 0.0036 }),
+        geometry: Geometry::Bubble(Bubble { tank_width: 0.05, tank_height: 0.076, water_depth: 0.03, radius: 0.01, film_thickness: 0.0036, ..Default::default() }),
         physics: Physics { density: 1000.0, viscosity: 0.0015, gravity: [0.0, 0.0, -9.81] },
         numerics: Numerics::with_defaults(0.002, 1e-4),
         surface_tension: Some(SurfaceTension { model: Default::default(), sigma: 0.0727, curvature_radius: 3.1 }),
