@@ -17,11 +17,11 @@ use crate::stages::Ctx;
 pub struct BenchArgs {
     /// The stage to time.
     pub stage: BenchStage,
-    /// Simulation steps to time (sim).
-    #[arg(long, default_value_t = 20)]
+    /// Simulation steps to time (sim), at least 1.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: u64,
-    /// Repetitions; the fastest is reported (mesh, render).
-    #[arg(long, default_value_t = 3)]
+    /// Repetitions, at least 1; the fastest is reported (mesh, render).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
     pub repeat: u32,
     /// Print one JSON object on stdout instead of a table.
     #[arg(long)]

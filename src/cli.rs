@@ -9,7 +9,7 @@ use crate::config::Config;
 use crate::lock::Lock;
 use crate::progress::Reporter;
 use crate::stages::{Ctx, FrameRange};
-use crate::{bench, compare, mesh_stage, render_stage, sim_stage, stability, validate};
+use crate::{bench, budget, compare, mesh_stage, render_stage, sim_stage, stability, validate};
 
 /// Bursting-bubble film: MPS particle simulation -> marching-cubes surface -> Embree
 /// ray-traced PNG sequence. Each stage reads only what the previous one cached under
@@ -50,7 +50,7 @@ pub enum Command {
     Sim {
         /// Stop at this simulated time (s) instead of the scene's end; 0 writes only the
         /// initial frame.
-        #[arg(long)]
+        #[arg(long, value_parser = non_negative, allow_negative_numbers = true)]
         until: Option<f64>,
         /// Continue an interrupted run from its last complete frame.
         #[arg(long)]
@@ -90,6 +90,15 @@ pub enum Command {
     },
 }
 
+/// A time or other quantity on the command line that must be finite and >= 0.
+pub fn non_negative(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        Ok(_) => Err(format!("`{s}` is not a finite number >= 0")),
+        Err(_) => Err(format!("`{s}` is not a number")),
+    }
+}
+
 /// Parses the command line, runs it, prints any error with its whole cause chain, and
 /// returns the process exit code.
 pub fn run() -> i32 {
@@ -117,14 +126,15 @@ fn execute(cli: &Cli) -> Result<()> {
     }
     let cfg = Config::load(&c.config)?;
     let ctx = Ctx::new(&cfg, c.scene.as_deref(), &c.out, rep)?;
+    plan(&ctx, &cli.command)?;
     let _lock = match &cli.command {
         // These write nothing into the scene's folder.
         Command::Bench(_) | Command::Validate { .. } | Command::Stability { .. } => None,
         Command::Render { single, .. } if single.mesh.is_some() => None,
         _ => {
             let (lock, stale) = Lock::acquire(&ctx.layout.root)?;
-            if let Some(pid) = stale {
-                rep.line(None, &format!("note: took over the stale lock of process {pid}, which is gone"));
+            if let Some(owner) = stale {
+                rep.line(None, &format!("note: took over the stale lock of {owner}"));
             }
             Some(lock)
         }
@@ -150,4 +160,31 @@ fn execute(cli: &Cli) -> Result<()> {
         Command::Validate { .. } | Command::Stability { .. } => {}
     }
     Ok(())
+}
+
+/// Checks each stage the command runs against the machine's memory and the config's
+/// `[limits]` (see [`budget`]), before anything is written.
+fn plan(ctx: &Ctx, command: &Command) -> Result<()> {
+    let (cfg, name, scene) = (ctx.cfg, ctx.name, ctx.scene);
+    let sim = |until: f64| budget::check_sim(cfg, name, scene, until);
+    let mesh = || budget::check_mesh(cfg, name, scene);
+    let render = || budget::check_render(cfg, budget::tank_triangles(cfg, scene));
+    match command {
+        Command::All => {
+            sim(scene.end_time)?;
+            mesh()?;
+            render()
+        }
+        Command::Sim { until, .. } => sim(until.unwrap_or(scene.end_time).min(scene.end_time)),
+        Command::Mesh { .. } => mesh(),
+        // A single mesh's triangles are checked when its header is read.
+        Command::Render { single, .. } if single.mesh.is_some() => budget::check_render(cfg, 0.0),
+        Command::Render { .. } => render(),
+        Command::Bench(b) => match b.stage {
+            bench::BenchStage::Sim => sim(b.steps as f64 * scene.numerics.dt),
+            bench::BenchStage::Mesh => sim(0.0).and_then(|_| mesh()),
+            bench::BenchStage::Render => sim(0.0).and_then(|_| mesh()).and_then(|_| render()),
+        },
+        Command::Compare(_) | Command::Validate { .. } | Command::Stability { .. } => Ok(()),
+    }
 }

@@ -20,21 +20,37 @@ pub struct CompareArgs {
     /// The camera whose frames to use (default: `side`, or the scene's first camera).
     #[arg(long)]
     pub camera: Option<String>,
-    /// Times on the contact sheet, in milliseconds.
-    #[arg(long, value_delimiter = ',', default_value = "0,2,4,6,10,41")]
+    /// Times on the contact sheet, in milliseconds (finite, >= 0).
+    #[arg(long, value_delimiter = ',', default_value = "0,2,4,6,10,41", value_parser = crate::cli::non_negative)]
     pub times_ms: Vec<f64>,
     /// A folder of high-speed video frames (PNG or JPEG), in name order.
     #[arg(long)]
     pub video: Option<PathBuf>,
-    /// Frames per second of the video.
-    #[arg(long, default_value_t = 5000.0)]
+    /// Frames per second of the video (finite, > 0).
+    #[arg(long, default_value_t = 5000.0, value_parser = rate)]
     pub video_fps: f64,
-    /// Video time (s) at the simulation's t = 0.
-    #[arg(long, default_value_t = 0.0)]
+    /// Video time (s) at the simulation's t = 0 (finite).
+    #[arg(long, default_value_t = 0.0, value_parser = offset, allow_negative_numbers = true)]
     pub video_offset: f64,
     /// Also encode the side-by-side sequence as MP4 (needs ffmpeg on the PATH).
     #[arg(long)]
     pub mp4: bool,
+}
+
+/// A frame rate on the command line (1/s): finite and > 0.
+fn rate(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{s}` is not a frame rate: a finite number of frames per second > 0 is expected")),
+    }
+}
+
+/// A time offset on the command line (s): finite, of either sign.
+fn offset(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("`{s}` is not a time offset: a finite number of seconds is expected")),
+    }
 }
 
 fn load(path: &Path) -> Result<RgbImage> {

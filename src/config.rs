@@ -14,6 +14,8 @@ use serde::{Deserialize, Serialize};
 use sim::params::{Air, Film, SurfaceTension};
 use sim::{Geometry, Numerics, Physics, SceneSpec};
 
+use crate::budget::Limits;
+
 /// The whole config file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -27,6 +29,9 @@ pub struct Config {
     #[serde(default)]
     pub render: RenderParams,
     pub scenes: BTreeMap<String, SceneConfig>,
+    /// Ceilings on each stage's work and memory.
+    #[serde(default)]
+    pub limits: Limits,
     /// Where the file was read from (for messages).
     #[serde(skip)]
     pub path: PathBuf,
@@ -121,6 +126,7 @@ impl Config {
     }
 
     pub fn parse(text: &str, path: &Path) -> Result<Self> {
+        reject_non_finite(text, path)?;
         let mut cfg: Config = toml::from_str(text).map_err(|e| {
             let msg = e.to_string();
             anyhow::anyhow!("{}: {}{}", path.display(), msg.trim_end(), suggestion(&msg))
@@ -286,10 +292,150 @@ impl Config {
                 need(near(c.position, 10.0), k(&format!("cameras.{cam}.position")), "must lie within ten tank sizes of the tank (m)");
             }
         }
+        self.check_ranges(&mut need);
         if !errors.is_empty() {
             bail!("{file}: invalid config:\n  {}", errors.join("\n  "));
         }
         Ok(())
+    }
+}
+
+/// The unit of a config key, by its last part, for messages about its value.
+fn unit_of(key: &str) -> &'static str {
+    let last = key.rsplit('.').next().unwrap_or(key);
+    let last = last.split('[').next().unwrap_or(last);
+    match last {
+        "end_time" | "dt" | "dt_min" => " (s)",
+        "frame_rate" => " (1/s)",
+        "density" => " (kg/m^3)",
+        "viscosity" => " (m^2/s)",
+        "gravity" => " (m/s^2)",
+        "l0" | "thickness" | "column_width" | "column_height" | "tank_length" | "tank_depth" | "tank_height" | "tank_width"
+        | "water_depth" | "radius" | "film_thickness" | "width" if !key.starts_with("render.") => " (m)",
+        "hole_radius" | "spring_radius" | "position" | "target" | "checker_size" | "backdrop_distance" => " (m)",
+        "max_speed" | "speed_of_sound" => " (m/s)",
+        "sigma" => " (N/m)",
+        "ambient_pressure" => " (Pa)",
+        "compressibility" => " (1/Pa)",
+        "absorption" => " (1/m)",
+        "fov_deg" => " (degrees)",
+        "width" | "height" => " (px)",
+        _ => "",
+    }
+}
+
+/// Refuses every number of the file that is not finite (TOML allows `inf`, `-inf` and
+/// `nan`) or beyond single precision (the renderer's keys are `f32`, where 1e39 would
+/// become infinite), naming its key, its line and its unit, before anything reads it.
+fn reject_non_finite(text: &str, path: &Path) -> Result<()> {
+    // A syntax error is reported by the typed parse that follows, with its line.
+    let Ok(doc) = toml_edit::ImDocument::parse(text) else { return Ok(()) };
+    let line = |span: Option<std::ops::Range<usize>>| span.map(|r| text[..r.start.min(text.len())].matches('\n').count() + 1);
+    let mut bad = Vec::new();
+    fn value(v: &toml_edit::Value, key: String, line: &dyn Fn(Option<std::ops::Range<usize>>) -> Option<usize>, bad: &mut Vec<String>) {
+        match v {
+            toml_edit::Value::Float(f) => {
+                let x = *f.value();
+                if !x.is_finite() || x.abs() > f32::MAX as f64 {
+                    let at = line(v.span()).map_or(String::new(), |l| format!(" (line {l})"));
+                    let unit = unit_of(&key);
+                    bad.push(format!("{key}{at}: must be a finite number{unit} of at most 3.4e38 in size, not {x}"));
+                }
+            }
+            toml_edit::Value::Array(a) => {
+                for (i, e) in a.iter().enumerate() {
+                    value(e, format!("{key}[{i}]"), line, bad);
+                }
+            }
+            toml_edit::Value::InlineTable(t) => {
+                for (k, e) in t.iter() {
+                    value(e, join(&key, k), line, bad);
+                }
+            }
+            _ => {}
+        }
+    }
+    fn join(key: &str, k: &str) -> String {
+        if key.is_empty() { k.to_string() } else { format!("{key}.{k}") }
+    }
+    fn item(it: &toml_edit::Item, key: String, line: &dyn Fn(Option<std::ops::Range<usize>>) -> Option<usize>, bad: &mut Vec<String>) {
+        match it {
+            toml_edit::Item::Value(v) => value(v, key, line, bad),
+            toml_edit::Item::Table(t) => {
+                for (k, e) in t.iter() {
+                    item(e, join(&key, k), line, bad);
+                }
+            }
+            toml_edit::Item::ArrayOfTables(a) => {
+                for (i, t) in a.iter().enumerate() {
+                    for (k, e) in t.iter() {
+                        item(e, join(&format!("{key}[{i}]"), k), line, bad);
+                    }
+                }
+            }
+            toml_edit::Item::None => {}
+        }
+    }
+    item(doc.as_item(), String::new(), &line, &mut bad);
+    if !bad.is_empty() {
+        bail!("{}: invalid config:\n  {}", path.display(), bad.join("\n  "));
+    }
+    Ok(())
+}
+
+impl Config {
+    /// The range and consistency checks beyond [`Config::validate`]'s own: keys whose
+    /// extreme values would make a stage loop for ever (smoothing passes, split depth) or
+    /// that no physical scene has (negative radiance, a water column taller than its tank,
+    /// a tank thinner than the influence radius), and the `[limits]`.
+    fn check_ranges(&self, need: &mut dyn FnMut(bool, String, &str)) {
+        let m = &self.mesh;
+        need(m.film_weight >= 0.0, "mesh.film_weight".into(), "must be >= 0 (a weight against 1 for water)");
+        need(m.smoothing_iterations <= 1000, "mesh.smoothing_iterations".into(), "must be at most 1000 passes");
+        let r = &self.render;
+        need(r.max_depth <= 1024, "render.max_depth".into(), "must be at most 1024 bounces");
+        need(r.split_depth <= 16 && r.split_depth <= r.max_depth, "render.split_depth".into(), "must be at most 16 and at most render.max_depth (each split level doubles the rays)");
+        need(r.environment_scale >= 0.0, "render.environment_scale".into(), "must be >= 0");
+        for (key, rgb) in [("sky_zenith", r.sky_zenith), ("sky_horizon", r.sky_horizon), ("sky_ground", r.sky_ground), ("floor_light", r.floor_light)] {
+            need(rgb.iter().all(|&c| c >= 0.0), format!("render.{key}"), "must be >= 0 (linear RGB radiance)");
+        }
+        let l = &self.limits;
+        need(l.memory_fraction > 0.0 && l.memory_fraction <= 1.0, "limits.memory_fraction".into(), "must lie in (0, 1] (a share of the available memory)");
+        need(l.steps >= 1.0, "limits.steps".into(), "must be >= 1 (time steps)");
+        need(l.frames >= 1.0, "limits.frames".into(), "must be >= 1 (frames)");
+        need(l.paths_per_image >= 1.0, "limits.paths_per_image".into(), "must be >= 1 (paths)");
+        for (name, s) in &self.scenes {
+            let k = |key: &str| format!("scenes.{name}.{key}");
+            let re = s.numerics.re();
+            let sides = match &s.geometry {
+                Geometry::DamBreak(d) => vec![("tank_length", d.tank_length), ("tank_depth", d.tank_depth), ("tank_height", d.tank_height)],
+                Geometry::Bubble(b) => vec![("tank_width", b.tank_width), ("tank_height", b.tank_height)],
+                Geometry::Drop(_) | Geometry::FlatFilm(_) => vec![],
+            };
+            for (key, v) in sides {
+                need(v >= re, k(&format!("geometry.{key}")), &format!("must be at least the influence radius re = numerics.re_over_l0 x numerics.l0 = {re} m: the tank is thinner than a particle's neighbourhood"));
+            }
+            match &s.geometry {
+                Geometry::DamBreak(d) => {
+                    need(d.column_height <= d.tank_height, k("geometry.column_height"), "must not exceed geometry.tank_height (m): the water column must fit in its tank");
+                }
+                Geometry::Bubble(b) => {
+                    need(b.radius < b.water_depth, k("geometry.radius"), "must be below geometry.water_depth (m): the sphere's lower half is a cavity in the water");
+                }
+                Geometry::Drop(_) | Geometry::FlatFilm(_) => {}
+            }
+            if let Some(a) = &s.air {
+                need(a.ambient_pressure > 0.0, k("air.ambient_pressure"), "must be > 0 (Pa)");
+                need(a.free_surface_beta > 0.0 && a.free_surface_beta <= 1.0, k("air.free_surface_beta"), "must lie in (0, 1] (fraction of n0)");
+                need((0.0..1.0).contains(&a.fragment_fraction), k("air.fragment_fraction"), "must lie in [0, 1) (fraction of a full lattice's neighbours)");
+            }
+            let st = &s.stage;
+            let albedo = |c: &[f32; 3]| c.iter().all(|v| (0.0..=1.0).contains(v));
+            need(st.checker_albedo.iter().all(albedo), k("stage.checker_albedo"), "must lie in [0, 1] (linear RGB albedo)");
+            need(albedo(&st.floor_albedo), k("stage.floor_albedo"), "must lie in [0, 1] (linear RGB albedo)");
+            need(st.backlight_radiance.iter().all(|&c| c >= 0.0), k("stage.backlight_radiance"), "must be >= 0 (linear RGB radiance)");
+            need((0.0..=1.0).contains(&st.grid_line_width), k("stage.grid_line_width"), "must lie in [0, 1] (fraction of stage.checker_size)");
+        }
     }
 }
 

@@ -4,9 +4,12 @@
 //! HDF5 frames), [`mesher`] (marching-cubes water surface to PLY) and [`render`] (Embree
 //! ray tracing to PNG). It owns the command line ([`cli`]), the config file ([`config`]),
 //! the cache of every stage's outputs and their hashes ([`cache`]), and progress
-//! ([`progress`]). The stage crates read and write only the files they are handed.
+//! ([`progress`]), and the estimate of each stage's work and memory that refuses what the
+//! machine or the config's `[limits]` cannot take before anything is written
+//! ([`budget`]). The stage crates read and write only the files they are handed.
 
 pub mod bench;
+pub mod budget;
 pub mod cache;
 pub mod cli;
 pub mod compare;

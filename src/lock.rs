@@ -1,7 +1,21 @@
-//! One writer per scene folder: `OUT/<scene>/.lock` holds the writing process's PID. A
-//! second `pipeline` that would write there is refused; a lock whose process is gone (a
-//! killed run) is stale and taken over.
+//! One writer per scene folder: `OUT/<scene>/.lock` records who writes there. A second
+//! `pipeline` that would write there is refused; a lock whose owner is gone (a killed run)
+//! is stale and taken over.
+//!
+//! The lock names its owner by process id, the process's start time (field 22 of
+//! `/proc/PID/stat`, clock ticks after boot) and its program, so that a PID the system has
+//! since given to another process is not taken for the owner:
+//!
+//! ```text
+//! pid 48213
+//! started 9183377
+//! program /home/me/bubble-film/target/release/pipeline
+//! command pipeline sim --scene bubble
+//! ```
+//!
+//! The file is created exclusively (`O_EXCL`), so of two runs started together one wins.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
@@ -11,36 +25,150 @@ pub struct Lock {
     path: PathBuf,
 }
 
-fn alive(pid: u32) -> bool {
-    Path::new(&format!("/proc/{pid}")).exists()
+/// A process as a lock records it.
+#[derive(Debug, Clone, PartialEq)]
+struct Owner {
+    pid: u32,
+    /// Start time in clock ticks after boot; `None` in a lock written by an older version
+    /// (the PID alone).
+    started: Option<u64>,
+    program: Option<String>,
+    command: Option<String>,
+}
+
+/// The start time of process `pid` (clock ticks after boot), `None` if there is no such
+/// process.
+fn start_time(pid: u32) -> Option<u64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces.
+    let rest = &stat[stat.rfind(')')? + 1..];
+    rest.split_whitespace().nth(19)?.parse().ok()
+}
+
+/// The program that process `pid` runs, as far as it can be read.
+fn program_of(pid: u32) -> Option<String> {
+    match std::fs::read_link(format!("/proc/{pid}/exe")) {
+        Ok(p) => Some(p.to_string_lossy().trim_end_matches(" (deleted)").to_string()),
+        Err(_) => std::fs::read_to_string(format!("/proc/{pid}/comm")).ok().map(|s| s.trim().to_string()),
+    }
+}
+
+impl Owner {
+    fn me() -> Self {
+        let pid = std::process::id();
+        let args: Vec<String> = std::env::args().skip(1).collect();
+        Owner { pid, started: start_time(pid), program: program_of(pid), command: Some(format!("pipeline {}", args.join(" "))) }
+    }
+
+    fn parse(text: &str) -> Option<Self> {
+        let t = text.trim();
+        // An older lock: the PID alone.
+        if let Ok(pid) = t.parse() {
+            return Some(Owner { pid, started: None, program: None, command: None });
+        }
+        let field = |key: &str| t.lines().find_map(|l| l.strip_prefix(key).map(|v| v.trim().to_string()));
+        Some(Owner { pid: field("pid ")?.parse().ok()?, started: field("started ")?.parse().ok(), program: field("program "), command: field("command ") })
+    }
+
+    fn record(&self) -> String {
+        let mut s = format!("pid {}\n", self.pid);
+        if let Some(t) = self.started {
+            s += &format!("started {t}\n");
+        }
+        for (key, v) in [("program", &self.program), ("command", &self.command)] {
+            if let Some(v) = v {
+                s += &format!("{key} {}\n", v.replace('\n', " "));
+            }
+        }
+        s
+    }
+
+    fn describe(&self) -> String {
+        match (&self.command, &self.program) {
+            (Some(c), _) => format!("process {} (`{c}`)", self.pid),
+            (None, Some(p)) => format!("process {} ({p})", self.pid),
+            (None, None) => format!("process {}", self.pid),
+        }
+    }
+
+    /// `None` while the recorded process still runs; else why the lock is stale.
+    fn gone(&self) -> Option<String> {
+        let Some(now) = start_time(self.pid) else { return Some(format!("{}, which is gone", self.describe())) };
+        let running = program_of(self.pid).unwrap_or_else(|| "an unknown program".into());
+        match self.started {
+            Some(t) if t == now => None,
+            Some(_) => Some(format!("{}, which is gone: PID {} is now another process ({running})", self.describe(), self.pid)),
+            // An older lock names no start time: the owner is the same program or none.
+            None if Path::new(&running).file_name().is_some_and(|n| n == "pipeline") => None,
+            None => Some(format!("{}, which is gone: PID {} is now {running}, not a pipeline run", self.describe(), self.pid)),
+        }
+    }
 }
 
 impl Lock {
-    /// Takes the lock of `root` (creating the folder), or says who holds it.
-    pub fn acquire(root: &Path) -> Result<(Self, Option<u32>)> {
+    /// Takes the lock of `root` (creating the folder), or says who holds it. Returns with
+    /// the lock a description of the stale owner it replaced, if any.
+    pub fn acquire(root: &Path) -> Result<(Self, Option<String>)> {
         std::fs::create_dir_all(root).with_context(|| format!("cannot create the output folder {}", root.display()))?;
         let path = root.join(".lock");
-        let me = std::process::id();
+        let me = Owner::me();
         let mut stale = None;
-        if let Ok(text) = std::fs::read_to_string(&path) {
-            match text.trim().parse::<u32>() {
-                Ok(pid) if pid != me && alive(pid) => bail!(
-                    "{} is being written by another pipeline process (PID {pid}); wait for it to finish, \
-                     or delete {} if no such process is running",
-                    root.display(),
-                    path.display()
-                ),
-                Ok(pid) => stale = Some(pid),
-                Err(_) => {}
+        for _ in 0..3 {
+            match std::fs::OpenOptions::new().write(true).create_new(true).open(&path) {
+                Ok(mut f) => {
+                    let written = f.write_all(me.record().as_bytes()).and_then(|_| f.sync_all());
+                    if let Err(e) = written {
+                        let _ = std::fs::remove_file(&path);
+                        return Err(e).with_context(|| format!("cannot write the lock file {}", path.display()));
+                    }
+                    return Ok((Self { path }, stale));
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let text = std::fs::read_to_string(&path).unwrap_or_default();
+                    let why = match Owner::parse(&text) {
+                        Some(o) if o.pid == me.pid && o.started == me.started => Some("this process".to_string()),
+                        Some(o) => match o.gone() {
+                            None => bail!(
+                                "{} is being written by another pipeline process, {}; wait for it to finish, \
+                                 or delete {} if no such process is running",
+                                root.display(),
+                                o.describe(),
+                                path.display()
+                            ),
+                            why => why,
+                        },
+                        // Half written by a process killed while it wrote the lock.
+                        None => Some("an unreadable lock".to_string()),
+                    };
+                    std::fs::remove_file(&path).with_context(|| format!("cannot remove the stale lock file {}", path.display()))?;
+                    stale = why.filter(|w| w != "this process");
+                }
+                Err(e) => return Err(e).with_context(|| format!("cannot write the lock file {}", path.display())),
             }
         }
-        std::fs::write(&path, format!("{me}\n")).with_context(|| format!("cannot write the lock file {}", path.display()))?;
-        Ok((Self { path }, stale.filter(|&p| p != me)))
+        bail!("cannot take the lock {}: other processes keep taking it", path.display())
     }
 }
 
 impl Drop for Lock {
     fn drop(&mut self) {
         let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_lock_records_and_recognises_its_owner() {
+        let me = Owner::me();
+        assert_eq!(Owner::parse(&me.record()), Some(me.clone()));
+        assert_eq!(me.gone(), None, "this process is alive");
+        let reused = Owner { started: me.started.map(|t| t + 1), ..me.clone() };
+        assert!(reused.gone().unwrap().contains("another process"));
+        // An old PID-only lock held by a live process that is not a pipeline run.
+        let old = Owner::parse(&format!("{}\n", me.pid)).unwrap();
+        assert!(old.gone().unwrap().contains("not a pipeline run"), "{:?}", old.gone());
     }
 }

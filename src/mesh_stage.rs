@@ -8,6 +8,7 @@ use glam::Vec3;
 use mesher::{ply, Mesh, MeshParams};
 use sim::Kind;
 
+use crate::budget;
 use crate::cache::lookup;
 use crate::stages::{summary, Ctx, FrameRange};
 
@@ -40,16 +41,35 @@ pub fn up_to_date(ctx: &Ctx, k: usize) -> bool {
         && ply::read_comments(&path).ok().and_then(|c| lookup(&c, "input_hash").map(|h| h == ctx.hashes.mesh(k))).unwrap_or(false)
 }
 
-/// Reads frame `k` and reconstructs its water surface.
+/// Reads frame `k` and reconstructs its water surface, once its needs are checked against
+/// the machine's memory.
 pub fn mesh_frame(ctx: &Ctx, k: usize) -> Result<(Mesh, f64, usize)> {
     let path = ctx.layout.frame(k);
-    let f = sim::frame::read(&path).with_context(|| format!("run `{}` to regenerate the frames", ctx.command("sim")))?;
+    let f = sim::frame::read(&path).map_err(|e| {
+        anyhow::anyhow!(
+            "{e}\n  to write frame {k} again, re-simulate up to it (the later frames are kept): `{} --until {}`",
+            ctx.command("sim"),
+            ctx.scene.frame_time(k)
+        )
+    })?;
     if f.meta.config_hash != ctx.hashes.sim {
         bail!("{} was simulated with other settings than the config's: run `{}`", path.display(), ctx.command("sim"));
     }
     let (points, weights) = surface_particles(&f, &ctx.cfg.mesh);
     let n = points.len();
+    if let Some((lo, hi)) = bounds(&points) {
+        let e = mesher::reconstruct::estimate(n as f64, lo, hi, f.meta.l0, &ctx.cfg.mesh);
+        let what = format!("meshing frame {k} ({n} particles over {:.3} x {:.3} x {:.3} m, {} grid cells)", hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], budget::count(e.cells));
+        budget::check_mesh_estimate(&ctx.cfg.limits, &what, &e)?;
+    }
     Ok((mesher::reconstruct(&points, &weights, f.meta.l0, &ctx.cfg.mesh), f.meta.time, n))
+}
+
+/// The corners (m) of the box around `points`.
+fn bounds(points: &[Vec3]) -> Option<([f64; 3], [f64; 3])> {
+    let first = *points.first()?;
+    let (lo, hi) = points.iter().fold((first, first), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    Some((lo.as_dvec3().to_array(), hi.as_dvec3().to_array()))
 }
 
 /// Meshes the frames in `range` (all written frames by default). With `skip_current`,

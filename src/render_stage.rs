@@ -9,6 +9,7 @@ use clap::{Args, ValueEnum};
 use glam::Vec3;
 use mesher::ply;
 
+use crate::budget;
 use crate::cache::lookup;
 use crate::stages::{summary, Ctx, FrameRange};
 
@@ -40,7 +41,9 @@ pub fn run(ctx: &Ctx, range: Option<&FrameRange>, skip_current: bool) -> Result<
             continue;
         }
         let mesh_path = ctx.layout.mesh(k);
-        let file = ply::read(&mesh_path).with_context(|| format!("run `{}` to make the meshes", ctx.command("mesh")))?;
+        let file = read_mesh(ctx, &mesh_path).map_err(|e| {
+            anyhow::anyhow!("{e:#}\n  to make mesh {k} again: `{} --frames {k}`", ctx.command("mesh"))
+        })?;
         if lookup(&file.comments, "input_hash") != Some(ctx.hashes.mesh(k).as_str()) {
             bail!("{} is stale (made from other frames or mesh settings): run `{}`", mesh_path.display(), ctx.command("mesh"));
         }
@@ -73,6 +76,16 @@ pub fn run(ctx: &Ctx, range: Option<&FrameRange>, skip_current: bool) -> Result<
         wall,
         &format!("; {}x{} at {} spp, {mrays:.2} Mrays/s", params.width, params.height, params.spp),
     ))
+}
+
+/// Reads a PLY mesh once the memory its header asks for is checked against the machine's.
+fn read_mesh(ctx: &Ctx, path: &std::path::Path) -> Result<ply::PlyFile> {
+    let info = ply::inspect(path)?;
+    let need = info.bytes as f64 + info.vertices as f64 * 24.0 + info.faces as f64 * 12.0;
+    let what = format!("reading {} ({} vertices, {} faces)", path.display(), budget::count(info.vertices as f64), budget::count(info.faces as f64));
+    budget::check_memory(&ctx.cfg.limits, &what, need, "the file is too large for this machine, or its header is wrong")?;
+    budget::check_render(ctx.cfg, info.faces as f64)?;
+    Ok(ply::read(path)?)
 }
 
 /// Length unit of a PLY from another tool.
@@ -112,7 +125,7 @@ pub struct SingleMesh {
 /// Renders one PLY file with the scene's camera, stage and render settings.
 pub fn render_single(ctx: &Ctx, s: &SingleMesh) -> Result<String> {
     let Some(path) = &s.mesh else { bail!("--mesh FILE.ply is required") };
-    let mut mesh = ply::read(path)?.mesh;
+    let mut mesh = read_mesh(ctx, path)?.mesh;
     let scale = match s.units.unwrap_or(Units::M) {
         Units::M => 1.0,
         Units::Mm => 1e-3,

@@ -21,17 +21,33 @@ pub fn up_to_date(ctx: &Ctx) -> Result<bool> {
 /// The datasets every frame of this solver holds.
 const DATASETS: [&str; 5] = ["position", "velocity", "pressure", "kind", "id"];
 
+/// The frames an earlier run under the same settings wrote after frame `n - 1`, up to
+/// the scene's end, each still on disk. The solver is deterministic (the same frames bit
+/// for bit, at any thread count and after a resume), so a run that stops at frame `n - 1`
+/// writes the same frames as that run did, and its later frames stay valid.
+fn later_frames(ctx: &Ctx, n: usize) -> Vec<FrameRecord> {
+    let Ok(Some(old)) = SimManifest::read(&ctx.layout.sim_manifest()) else { return Vec::new() };
+    if old.sim_hash != ctx.hashes.sim || old.version != VERSION {
+        return Vec::new();
+    }
+    let end = ctx.scene.frame_count(ctx.scene.end_time);
+    old.frames.into_iter().enumerate().skip(n).take_while(|(k, _)| *k < end && ctx.layout.frame(*k).exists()).map(|(_, f)| f).collect()
+}
+
 /// Runs the simulation from t = 0 (or, with `resume`, from the last checkpoint) to `until`
-/// (s; default the scene's end time). On a blow-up the run stops with the diagnosis and
-/// every frame written before is kept. Each frame is listed in `sim.json` once written,
-/// and the state after it then goes to a checkpoint: a killed run leaves only complete,
-/// listed frames and resumes from the newest intact checkpoint bit for bit.
+/// (s; default the scene's end time). Nothing is written until the first frame after the
+/// start is simulated: a run that fails in its first steps leaves `sim.json` and the
+/// frames of the run before as they were. On a later blow-up the run stops with the
+/// diagnosis and every frame written before is kept. Each frame is listed in `sim.json`
+/// once written, and the state after it then goes to a checkpoint: a killed run leaves
+/// only complete, listed frames and resumes from the newest intact checkpoint bit for bit.
+/// A run that stops before the end of an earlier run under the same settings keeps that
+/// run's later frames listed (see [`later_frames`]).
 pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
     let scene = ctx.scene;
     let until = until.unwrap_or(scene.end_time).min(scene.end_time);
     let n_frames = scene.frame_count(until);
     let dir = ctx.layout.frames_dir();
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create the output folder {}", dir.display()))?;
     let t0 = Instant::now();
     let (mut sim, mut manifest, first) = if resume {
         resume_state(ctx)?
@@ -39,6 +55,8 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
         let m = SimManifest { sim_hash: ctx.hashes.sim.clone(), version: VERSION.into(), frames: vec![], complete: false };
         (Simulation::new(scene.spec())?, m, 0)
     };
+    let kept = if resume { Vec::new() } else { later_frames(ctx, n_frames) };
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create the output folder {}", dir.display()))?;
     let counts = sim.particles.count_by_frame_code();
     let ppe = &scene.numerics.ppe;
     ctx.rep.line(
@@ -63,10 +81,12 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
             ppe.tolerance,
         ),
     );
-    manifest.write(&ctx.layout.sim_manifest())?;
     let bar = ctx.rep.bar("sim", n_frames as u64, "frames");
     bar.inc(first.min(n_frames) as u64);
     let complete_at = scene.frame_count(scene.end_time);
+    // Frame 0 of a fresh run, held until frame 1 is simulated.
+    let mut held: Option<(sim::Particles, FrameMeta)> = None;
+    let mut written = 0usize;
     for k in first..n_frames {
         let advanced = sim.advance_to(scene.frame_time(k));
         for w in sim.take_warnings() {
@@ -74,6 +94,15 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
         }
         if let Err(e) = advanced {
             bar.abandon();
+            if written == 0 {
+                return Err(e).with_context(|| {
+                    format!(
+                        "the simulation stopped before its first new frame (after t = {} s); nothing was written: {} is as it was",
+                        scene.frame_time(first.saturating_sub(1)),
+                        dir.display()
+                    )
+                });
+            }
             write_events(ctx, &sim)?;
             return Err(e).with_context(|| {
                 format!("the simulation stopped; frames 0..{k} are kept in {} and are valid", dir.display())
@@ -87,13 +116,21 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
             config_hash: ctx.hashes.sim.clone(),
             version: VERSION.into(),
         };
+        if k == 0 && n_frames > 1 {
+            held = Some((sim.particles.clone(), meta));
+            bar.inc(1);
+            continue;
+        }
+        if let Some((particles, meta)) = held.take() {
+            frame::write(&ctx.layout.frame(0), &particles, &meta)?;
+            manifest.frames.push(record(&meta, particles.len()));
+        }
         frame::write(&ctx.layout.frame(k), &sim.particles, &meta)?;
-        manifest.frames.push(FrameRecord {
-            time: sim.time,
-            step: sim.step,
-            particles: sim.particles.len(),
-            datasets: DATASETS.iter().map(|s| s.to_string()).collect(),
-        });
+        written += 1;
+        manifest.frames.push(record(&meta, sim.particles.len()));
+        if k + 1 == n_frames {
+            manifest.frames.extend(kept.iter().cloned());
+        }
         manifest.complete = manifest.frames.len() == complete_at;
         manifest.write(&ctx.layout.sim_manifest())?;
         write_atomic(&ctx.layout.xdmf(), xdmf::series(&manifest.frames).as_bytes())?;
@@ -115,7 +152,10 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
         );
     }
     bar.finish_and_clear();
-    if let Some(text) = write_events(ctx, &sim)? {
+    if !kept.is_empty() {
+        let last = n_frames + kept.len() - 1;
+        ctx.rep.line(None, &format!("    sim: frames {n_frames}..={last} of the earlier run under the same settings are kept, and its events.json"));
+    } else if let Some(text) = write_events(ctx, &sim)? {
         ctx.rep.line(None, &text);
     }
     let wall = t0.elapsed().as_secs_f64();
@@ -134,6 +174,11 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
             sim.particles.len()
         ),
     ))
+}
+
+/// The listing of a frame written with `meta`.
+fn record(meta: &FrameMeta, particles: usize) -> FrameRecord {
+    FrameRecord { time: meta.time, step: meta.step, particles, datasets: DATASETS.iter().map(|s| s.to_string()).collect() }
 }
 
 /// The simulation, its manifest and the first frame to write, from the checkpoint of an

@@ -79,12 +79,14 @@ impl FromStr for FrameRange {
     fn from_str(s: &str) -> Result<Self, String> {
         let num = |t: &str| t.trim().parse::<usize>().map_err(|_| format!("`{s}` is not a frame range (A..B, A..=B, A.. or A)"));
         let r = if let Some((a, b)) = s.split_once("..=") {
-            FrameRange { start: num(a)?, end: Some(num(b)? + 1) }
+            let end = num(b)?.checked_add(1).ok_or_else(|| format!("`{s}`: frame {b} is past the last frame number this program counts"))?;
+            FrameRange { start: num(a)?, end: Some(end) }
         } else if let Some((a, b)) = s.split_once("..") {
             FrameRange { start: num(a)?, end: if b.trim().is_empty() { None } else { Some(num(b)?) } }
         } else {
             let a = num(s)?;
-            FrameRange { start: a, end: Some(a + 1) }
+            let end = a.checked_add(1).ok_or_else(|| format!("`{s}`: frame {a} is past the last frame number this program counts"))?;
+            FrameRange { start: a, end: Some(end) }
         };
         if matches!(r.end, Some(e) if e <= r.start) {
             return Err(format!("`{s}` is an empty frame range"));
@@ -114,5 +116,6 @@ mod tests {
         assert_eq!("7".parse::<FrameRange>().unwrap(), FrameRange { start: 7, end: Some(8) });
         assert!("5..2".parse::<FrameRange>().is_err());
         assert!("x..2".parse::<FrameRange>().is_err());
+        assert!(format!("0..={}", usize::MAX).parse::<FrameRange>().unwrap_err().contains("past the last frame"));
     }
 }

@@ -5,6 +5,12 @@
 //! of the inputs, the simulated time), through a temporary file and a rename.
 //! Read: binary little-endian or ASCII files with any vertex properties (x, y, z and,
 //! when present, nx, ny, nz are used) and polygon faces, which are split into fans.
+//!
+//! Reading trusts nothing in the file: header lines are read at most 4096 bytes at a time
+//! and the header at most 1 MiB; every element count is checked against the bytes the body
+//! holds before anything is allocated for it; every coordinate and normal must be finite,
+//! every face must have at least three corners, and every corner must be a whole number
+//! indexing one of the vertices.
 
 use std::io::{BufRead, BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
@@ -15,17 +21,27 @@ use crate::mesh::Mesh;
 
 #[derive(Debug, thiserror::Error)]
 pub enum PlyError {
-    #[error("cannot write mesh {path}: {source}")]
+    /// The cause is the error's source (printed once, by the caller's cause chain).
+    #[error("cannot write mesh {path}")]
     Write { path: PathBuf, source: std::io::Error },
     #[error("cannot read mesh {path}: {what}")]
     Read { path: PathBuf, what: String },
 }
 
-/// Writes `mesh` with `comments` (`(key, value)` pairs, no newlines) to `path`.
+/// Writes `mesh` with `comments` (`(key, value)` pairs, no newlines) to `path`, through a
+/// temporary file that no error leaves behind.
 pub fn write(path: &Path, mesh: &Mesh, comments: &[(&str, String)]) -> Result<(), PlyError> {
     let tmp = path.with_extension("ply.tmp");
+    let written = write_through(&tmp, path, mesh, comments);
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
+}
+
+fn write_through(tmp: &Path, path: &Path, mesh: &Mesh, comments: &[(&str, String)]) -> Result<(), PlyError> {
     let wrap = |source| PlyError::Write { path: path.to_path_buf(), source };
-    let mut w = BufWriter::new(std::fs::File::create(&tmp).map_err(wrap)?);
+    let mut w = BufWriter::new(std::fs::File::create(tmp).map_err(wrap)?);
     let mut header = String::from("ply\nformat binary_little_endian 1.0\n");
     for (k, v) in comments {
         header += &format!("comment {k} {v}\n");
@@ -53,7 +69,7 @@ pub fn write(path: &Path, mesh: &Mesh, comments: &[(&str, String)]) -> Result<()
     w.write_all(&body).map_err(wrap)?;
     w.flush().map_err(wrap)?;
     drop(w);
-    std::fs::rename(&tmp, path).map_err(wrap)
+    std::fs::rename(tmp, path).map_err(wrap)
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -125,22 +141,58 @@ pub struct PlyFile {
 
 /// Reads only the header's comments (cheap: stops at `end_header`).
 pub fn read_comments(path: &Path) -> Result<Vec<(String, String)>, PlyError> {
-    let f = std::fs::File::open(path).map_err(|e| PlyError::Read { path: path.to_path_buf(), what: e.to_string() })?;
-    let mut r = BufReader::new(f);
-    Ok(header(&mut r, path)?.2)
+    Ok(header(&mut open(path)?.0, path)?.2)
+}
+
+/// What a PLY file holds, from its header and its size: for a check of the memory a read
+/// would need before it is made.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlyInfo {
+    /// Size of the file (bytes).
+    pub bytes: u64,
+    pub vertices: u64,
+    pub faces: u64,
+}
+
+/// The header's element counts and the file's size.
+pub fn inspect(path: &Path) -> Result<PlyInfo, PlyError> {
+    let (mut r, bytes) = open(path)?;
+    let elements = header(&mut r, path)?.1;
+    let count = |name: &str| elements.iter().filter(|e| e.name == name).map(|e| e.count as u64).sum();
+    Ok(PlyInfo { bytes, vertices: count("vertex"), faces: count("face") })
+}
+
+/// A regular file opened for reading, and its size.
+fn open(path: &Path) -> Result<(BufReader<std::fs::File>, u64), PlyError> {
+    let err = |what: String| PlyError::Read { path: path.to_path_buf(), what };
+    let f = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+    let meta = f.metadata().map_err(|e| err(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(err("not a regular file".into()));
+    }
+    Ok((BufReader::new(f), meta.len()))
 }
 
 type Header = (bool, Vec<Element>, Vec<(String, String)>);
 
+/// Longest header line, and longest header (bytes).
+const MAX_LINE: u64 = 4096;
+const MAX_HEADER: usize = 1 << 20;
+
 fn header(r: &mut impl BufRead, path: &Path) -> Result<Header, PlyError> {
     let err = |what: String| PlyError::Read { path: path.to_path_buf(), what };
     let mut line = String::new();
+    let mut total = 0usize;
     let mut next = |line: &mut String| -> Result<bool, PlyError> {
         line.clear();
         let mut raw = Vec::new();
-        let n = r.read_until(b'\n', &mut raw).map_err(|e| err(e.to_string()))?;
-        if raw.len() > 4096 {
-            return Err(err("header line longer than 4096 bytes: not a PLY file".into()));
+        let n = r.by_ref().take(MAX_LINE + 1).read_until(b'\n', &mut raw).map_err(|e| err(e.to_string()))?;
+        if raw.len() as u64 > MAX_LINE {
+            return Err(err(format!("header line longer than {MAX_LINE} bytes: not a PLY file")));
+        }
+        total += n;
+        if total > MAX_HEADER {
+            return Err(err(format!("header longer than {MAX_HEADER} bytes: not a PLY file")));
         }
         *line = String::from_utf8_lossy(&raw).trim_end().to_string();
         Ok(n > 0)
@@ -161,11 +213,16 @@ fn header(r: &mut impl BufRead, path: &Path) -> Result<Header, PlyError> {
             ["format", f, ..] => return Err(err(format!("format `{f}` is not supported (binary_little_endian or ascii)"))),
             ["comment", key, rest @ ..] => comments.push((key.to_string(), rest.join(" "))),
             ["comment"] | ["obj_info", ..] => {}
-            ["element", name, count] => elements.push(Element {
-                name: name.to_string(),
-                count: count.parse().map_err(|_| err(format!("bad element count `{count}`")))?,
-                props: Vec::new(),
-            }),
+            ["element", name, count] => {
+                if elements.iter().any(|e| e.name == *name) {
+                    return Err(err(format!("element `{name}` is declared twice")));
+                }
+                elements.push(Element {
+                    name: name.to_string(),
+                    count: count.parse().map_err(|_| err(format!("bad element count `{count}` (a whole number below 2^64 is expected)")))?,
+                    props: Vec::new(),
+                })
+            }
             ["property", "list", c, v, name] => {
                 let (c, v) = (Scalar::parse(c), Scalar::parse(v));
                 let (Some(c), Some(v), Some(e)) = (c, v, elements.last_mut()) else {
@@ -190,17 +247,28 @@ fn header(r: &mut impl BufRead, path: &Path) -> Result<Header, PlyError> {
 /// are left empty.
 pub fn read(path: &Path) -> Result<PlyFile, PlyError> {
     let err = |what: String| PlyError::Read { path: path.to_path_buf(), what };
-    let f = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
-    let mut r = BufReader::new(f);
+    let (mut r, size) = open(path)?;
     let (binary, elements, comments) = header(&mut r, path)?;
     let mut rest = Vec::new();
-    r.read_to_end(&mut rest).map_err(|e| err(e.to_string()))?;
+    r.take(size).read_to_end(&mut rest).map_err(|e| err(e.to_string()))?;
+    check_counts(binary, &elements, rest.len()).map_err(err)?;
     let mut src = Source { binary, bytes: &rest, pos: 0, words: None };
     let mut mesh = Mesh::default();
     for e in &elements {
         let col = |n: &str| e.props.iter().position(|p| matches!(p, Property::Scalar(m, _) if m == n));
         let (xyz, nrm) = ([col("x"), col("y"), col("z")], [col("nx"), col("ny"), col("nz")]);
-        for _ in 0..e.count {
+        if e.name == "vertex" && xyz.iter().any(|c| c.is_none()) && e.count > 0 {
+            return Err(err("vertices lack x, y or z".into()));
+        }
+        let lists = e.props.iter().filter(|p| matches!(p, Property::List(..))).count();
+        if e.name == "face" && e.count > 0 && lists != 1 {
+            return Err(err(format!("faces must have one list of vertex indices, not {lists}")));
+        }
+        if e.props.is_empty() {
+            // Nothing to read, however many there are.
+            continue;
+        }
+        for index in 0..e.count {
             let mut scalars = Vec::with_capacity(e.props.len());
             let mut list = Vec::new();
             for p in &e.props {
@@ -225,14 +293,32 @@ pub fn read(path: &Path) -> Result<PlyFile, PlyError> {
                     let [Some(x), Some(y), Some(z)] = xyz.map(get) else {
                         return Err(err("vertices lack x, y or z".into()));
                     };
-                    mesh.positions.push(Vec3::new(x, y, z));
+                    let p = Vec3::new(x, y, z);
+                    if !p.is_finite() {
+                        return Err(err(format!("vertex {index} is at {p}: its coordinates must be finite numbers")));
+                    }
+                    mesh.positions.push(p);
                     if let [Some(a), Some(b), Some(c)] = nrm.map(get) {
-                        mesh.normals.push(Vec3::new(a, b, c));
+                        let n = Vec3::new(a, b, c);
+                        if !n.is_finite() {
+                            return Err(err(format!("vertex {index} has the normal {n}: its components must be finite numbers")));
+                        }
+                        mesh.normals.push(n);
                     }
                 }
                 "face" => {
-                    for k in 1..list.len().saturating_sub(1) {
-                        mesh.triangles.push([list[0] as u32, list[k] as u32, list[k + 1] as u32]);
+                    if list.len() < 3 {
+                        return Err(err(format!("face {index} has {} corners: a face needs at least 3", list.len())));
+                    }
+                    let mut corners = Vec::with_capacity(list.len());
+                    for &v in &list {
+                        if !(v >= 0.0 && v.fract() == 0.0 && v < u32::MAX as f64) {
+                            return Err(err(format!("face {index} has the vertex index {v}: indices are whole numbers from 0")));
+                        }
+                        corners.push(v as u32);
+                    }
+                    for k in 1..corners.len() - 1 {
+                        mesh.triangles.push([corners[0], corners[k], corners[k + 1]]);
                     }
                 }
                 _ => {}
@@ -241,12 +327,41 @@ pub fn read(path: &Path) -> Result<PlyFile, PlyError> {
     }
     let n = mesh.positions.len() as u32;
     if let Some(t) = mesh.triangles.iter().find(|t| t.iter().any(|&i| i >= n)) {
-        return Err(err(format!("face {t:?} indexes past the {n} vertices")));
+        return Err(err(format!("a face {t:?} indexes past the {n} vertices (0..{n})")));
     }
     if !mesh.normals.is_empty() && mesh.normals.len() != mesh.positions.len() {
         mesh.normals.clear();
     }
     Ok(PlyFile { mesh, comments })
+}
+
+/// Checks that the body's `len` bytes can hold every element the header declares, so that
+/// no count in a corrupt or hostile header makes the reader allocate or loop beyond the
+/// file: a binary element takes at least its scalars' and list counts' bytes, an ASCII
+/// one at least a character per property.
+fn check_counts(binary: bool, elements: &[Element], len: usize) -> Result<(), String> {
+    let mut need: u128 = 0;
+    for e in elements {
+        let per: u128 = if binary {
+            e.props
+                .iter()
+                .map(|p| match p {
+                    Property::Scalar(_, t) | Property::List(_, t, _) => t.size() as u128,
+                })
+                .sum()
+        } else {
+            e.props.len() as u128
+        };
+        need += per * e.count as u128;
+        if need > len as u128 {
+            return Err(format!(
+                "the header declares {} `{}` elements, which need at least {need} bytes, but the body holds {len}: \
+                 the file is truncated or its header is wrong",
+                e.count, e.name
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Sequential values from a binary or ASCII body.
@@ -308,6 +423,58 @@ mod tests {
         assert_eq!(m.positions.len(), 4);
         assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
         assert!(m.normals.is_empty());
+    }
+
+    fn ascii(path: &Path, vertices: &str, faces: &str, nv: usize, nf: usize) {
+        std::fs::write(
+            path,
+            format!(
+                "ply\nformat ascii 1.0\nelement vertex {nv}\nproperty float x\nproperty float y\nproperty float z\n\
+                 element face {nf}\nproperty list uchar int vertex_indices\nend_header\n{vertices}{faces}"
+            ),
+        )
+        .unwrap();
+    }
+
+    #[test]
+    fn vertices_and_faces_that_are_not_what_they_say_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bad.ply");
+        let three = "0 0 0\n1 0 0\n0 1 0\n";
+        for (vertices, faces, nf, want) in [
+            ("0 0 0\nnan 0 0\n0 1 0\n", "3 0 1 2\n", 1, "vertex 1 is at"),
+            ("0 0 0\n1 inf 0\n0 1 0\n", "3 0 1 2\n", 1, "must be finite"),
+            (three, "3 0 -1 2\n", 1, "vertex index -1"),
+            (three, "3 0 1 3\n", 1, "indexes past the 3 vertices"),
+            (three, "2 0 1\n", 1, "at least 3"),
+            (three, "3 0 1 2\n", 5, "truncated"),
+        ] {
+            ascii(&path, vertices, faces, 3, nf);
+            let e = read(&path).err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(e.contains(want) && e.contains("bad.ply"), "{want}: {e}");
+        }
+        ascii(&path, three, "3 0 1 2\n", 3, 1);
+        assert_eq!(read(&path).unwrap().mesh.triangles, vec![[0, 1, 2]]);
+    }
+
+    #[test]
+    fn huge_declared_counts_are_refused_at_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("huge.ply");
+        let max = u64::MAX;
+        // An element without properties would loop 2^64 times; one with them would
+        // allocate for 2^64 vertices.
+        std::fs::write(&path, format!("ply\nformat binary_little_endian 1.0\nelement junk {max}\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n")).unwrap();
+        let t0 = std::time::Instant::now();
+        assert!(read(&path).is_err());
+        std::fs::write(&path, format!("ply\nformat binary_little_endian 1.0\nelement vertex {max}\nproperty float x\nproperty float y\nproperty float z\nend_header\n0000")).unwrap();
+        let e = read(&path).err().unwrap().to_string();
+        assert!(e.contains(&max.to_string()) && e.contains("the body holds 4"), "{e}");
+        assert_eq!(inspect(&path).unwrap().vertices, max);
+        assert!(t0.elapsed().as_secs() < 5);
+        // A header that never ends a line.
+        std::fs::write(&path, vec![b'p'; 1 << 16]).unwrap();
+        assert!(read(&path).err().unwrap().to_string().contains("longer than 4096"));
     }
 
     #[test]

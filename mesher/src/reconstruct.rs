@@ -184,6 +184,35 @@ fn node_index(i: i64, j: i64, k: i64) -> usize {
     (i + NB1 * (j + NB1 * k)) as usize
 }
 
+/// What [`reconstruct`] would need, worked out before it runs: upper estimates of its grid
+/// cells and of its memory (bytes), and whether its 32-bit grid and vertex indices suffice.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    pub cells: f64,
+    pub bytes: f64,
+    pub fits_indices: bool,
+}
+
+/// The needs of [`reconstruct`] for `n` particles inside the box `lo..hi` (m) at spacing
+/// `l0` (m): the blocks within reach of a particle (at most every block of the box, at
+/// most those `n` particles each touch), the list of their keys before it is deduplicated,
+/// each block's nodes, edges and surface, and the buckets of size `h` over the box.
+pub fn estimate(n: f64, lo: [f64; 3], hi: [f64; 3], l0: f64, params: &MeshParams) -> Estimate {
+    let (h, dx) = (params.kernel_radius * l0, params.grid_spacing * l0);
+    let b = B as f64;
+    let pad = h + 2.0 * dx;
+    let box_blocks: f64 = (0..3).map(|a| ((hi[a] - lo[a] + 2.0 * pad) / (b * dx)).ceil() + 1.0).product();
+    let per_particle = ((2.0 * h / dx / b).floor() + 2.0).powi(3);
+    let blocks = box_blocks.min(n * per_particle);
+    // Field nodes (f32), owned edges (u32) and, near the surface, about B^2 crossed
+    // edges a block: a vertex, its normal and two triangles each.
+    let block_bytes = (b + 1.0).powi(3) * 4.0 + 3.0 * b.powi(3) * 4.0 + b * b * (24.0 + 24.0);
+    let bucket_cells: f64 = (0..3).map(|a| ((hi[a] - lo[a]) / h).floor() + 3.0).product();
+    let bytes = n * per_particle * 8.0 + blocks * block_bytes + bucket_cells * 4.0 + n * 16.0;
+    let fits_indices = bucket_cells < i32::MAX as f64 && box_blocks < i64::MAX as f64 && blocks * b * b < u32::MAX as f64;
+    Estimate { cells: blocks * b.powi(3), bytes, fits_indices }
+}
+
 /// Reconstructs the surface of the particles at `points` (m) with weights `weights`
 /// (1 for water; see [`MeshParams::film_weight`]), spaced `l0` (m) apart. Returns an empty
 /// mesh for no particles.

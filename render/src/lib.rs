@@ -42,6 +42,8 @@ pub enum RenderError {
     Write { path: PathBuf, what: String },
     #[error("cannot read image {path}: {what}")]
     Read { path: PathBuf, what: String },
+    #[error("an image of {0} x {1} px is empty or has more pixels than 32-bit indices count")]
+    Size(u32, u32),
 }
 
 /// Image and material settings.
@@ -158,8 +160,11 @@ impl RenderParams {
 /// [`RenderParams::environment`]). Tiles of 16 x 16 pixels are traced in parallel; each
 /// pixel's samples depend only on its coordinates, the sample index and the seed.
 pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &RenderParams, environment: &Environment) -> Result<LinearImage, RenderError> {
-    let scene = RenderScene::new(mesh, stage, params, environment)?;
     let (w, h) = (params.width, params.height);
+    if w == 0 || h == 0 || w.checked_mul(h).is_none() {
+        return Err(RenderError::Size(w, h));
+    }
+    let scene = RenderScene::new(mesh, stage, params, environment)?;
     let proj = Projection::new(camera, w, h);
     let spp = params.spp.max(1);
     let strata = (spp as f32).sqrt().ceil() as u32;
@@ -200,12 +205,21 @@ pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &Render
     Ok(LinearImage { width: w, height: h, pixels, rays })
 }
 
-/// Writes an 8-bit RGB PNG with `text` as tEXt chunks, via a temporary file and a rename.
+/// Writes an 8-bit RGB PNG with `text` as tEXt chunks, via a temporary file that no error
+/// leaves behind and a rename.
 pub fn write_png(path: &Path, img: &image::RgbImage, text: &[(&str, String)]) -> Result<(), RenderError> {
-    let err = |what: String| RenderError::Write { path: path.to_path_buf(), what };
     let tmp = path.with_extension("png.tmp");
+    let written = write_png_through(&tmp, path, img, text);
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
+}
+
+fn write_png_through(tmp: &Path, path: &Path, img: &image::RgbImage, text: &[(&str, String)]) -> Result<(), RenderError> {
+    let err = |what: String| RenderError::Write { path: path.to_path_buf(), what };
     {
-        let f = std::fs::File::create(&tmp).map_err(|e| err(e.to_string()))?;
+        let f = std::fs::File::create(tmp).map_err(|e| err(e.to_string()))?;
         let mut enc = png::Encoder::new(std::io::BufWriter::new(f), img.width(), img.height());
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
@@ -216,7 +230,7 @@ pub fn write_png(path: &Path, img: &image::RgbImage, text: &[(&str, String)]) ->
         w.write_image_data(img.as_raw()).map_err(|e| err(e.to_string()))?;
         w.finish().map_err(|e| err(e.to_string()))?;
     }
-    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+    std::fs::rename(tmp, path).map_err(|e| err(e.to_string()))
 }
 
 /// The tEXt chunks of a PNG (without decoding the image).

@@ -34,15 +34,20 @@ pub struct State {
 }
 
 fn wrap(path: &Path) -> impl Fn(hdf5::Error) -> FrameError + '_ {
-    move |e| FrameError::Write { path: path.to_path_buf(), source: Box::new(e) }
+    move |e| crate::frame::write_error(path, e)
 }
 
-/// Saves `sim` as the state after output frame `frame`, computed under `config_hash`.
+/// Saves `sim` as the state after output frame `frame`, computed under `config_hash`; on
+/// an error no temporary file is left.
 pub fn write(path: &Path, sim: &Simulation, frame: usize, config_hash: &str) -> Result<(), FrameError> {
     let tmp = path.with_extension("h5.tmp");
+    crate::frame::discard_on_error(&tmp, path, write_sealed(&tmp, path, sim, frame, config_hash))
+}
+
+fn write_sealed(tmp: &Path, path: &Path, sim: &Simulation, frame: usize, config_hash: &str) -> Result<(), FrameError> {
     let e = wrap(path);
     {
-        let f = hdf5::File::create(&tmp).map_err(&e)?;
+        let f = hdf5::File::create(tmp).map_err(&e)?;
         let p = &sim.particles;
         let n = p.len();
         let flat = |v: &[DVec3]| -> Vec<f64> { v.iter().flat_map(|x| x.to_array()).collect() };
@@ -86,7 +91,7 @@ pub fn write(path: &Path, sim: &Simulation, frame: usize, config_hash: &str) -> 
         attrs().map_err(&e)?;
         f.close().map_err(&e)?;
     }
-    crate::frame::seal_and_rename(&tmp, path)
+    crate::frame::seal_and_rename(tmp, path)
 }
 
 /// Reads a checkpoint back.

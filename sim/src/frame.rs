@@ -29,10 +29,39 @@ pub const FORMAT_VERSION: u32 = 1;
 
 #[derive(Debug, thiserror::Error)]
 pub enum FrameError {
-    #[error("cannot write frame {path}: {source}")]
+    /// The cause is the error's source (printed once, by the caller's cause chain).
+    #[error("cannot write frame {path}")]
     Write { path: PathBuf, source: Box<dyn std::error::Error + Send + Sync> },
     #[error("cannot read frame {path}: {what}")]
     Read { path: PathBuf, what: String },
+}
+
+/// A libhdf5 failure in one line: the system's reason from its error stack
+/// (`error message = 'No space left on device'`) and the call that met it, where the stack
+/// names one, else the stack's first line.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Hdf5Failure(String);
+
+/// The write error of `path` for the libhdf5 error `e`.
+pub fn write_error(path: &Path, e: hdf5::Error) -> FrameError {
+    let full = e.to_string();
+    let call: Vec<&str> = full.lines().next().unwrap_or("").split(": ").take(2).collect();
+    let text = match full.split("error message = '").nth(1).and_then(|r| r.split('\'').next()) {
+        Some(reason) => format!("{reason} ({})", call.join(": ")),
+        None => call.join(": "),
+    };
+    FrameError::Write { path: path.to_path_buf(), source: Box::new(Hdf5Failure(text)) }
+}
+
+/// Passes `written` on; on an error first removes what a write to `path` through the
+/// temporary file `tmp` may have left (the file and its seal's temporary).
+pub fn discard_on_error(tmp: &Path, path: &Path, written: Result<(), FrameError>) -> Result<(), FrameError> {
+    if written.is_err() {
+        let _ = std::fs::remove_file(tmp);
+        let _ = std::fs::remove_file(path.with_extension("crc32.tmp"));
+    }
+    written
 }
 
 fn seal_path(path: &Path) -> PathBuf {
@@ -117,12 +146,17 @@ fn flat3(v: &[glam::DVec3]) -> Vec<f64> {
     v.iter().flat_map(|p| p.to_array()).collect()
 }
 
-/// Writes `particles` to `path` (via `path` + `.tmp` and a rename).
+/// Writes `particles` to `path` (via `path` + `.tmp` and a rename); on an error no
+/// temporary file is left.
 pub fn write(path: &Path, particles: &Particles, meta: &FrameMeta) -> Result<(), FrameError> {
     let tmp = path.with_extension("h5.tmp");
-    let wrap = |e: hdf5::Error| FrameError::Write { path: path.to_path_buf(), source: Box::new(e) };
+    discard_on_error(&tmp, path, write_sealed(&tmp, path, particles, meta))
+}
+
+fn write_sealed(tmp: &Path, path: &Path, particles: &Particles, meta: &FrameMeta) -> Result<(), FrameError> {
+    let wrap = |e: hdf5::Error| write_error(path, e);
     {
-        let f = hdf5::File::create(&tmp).map_err(wrap)?;
+        let f = hdf5::File::create(tmp).map_err(wrap)?;
         let n = particles.len();
         let write3 = |name: &str, v: &[glam::DVec3]| -> hdf5::Result<()> {
             f.new_dataset::<f64>().shape((n, 3)).create(name)?.write_raw(&flat3(v)[..])
@@ -146,7 +180,7 @@ pub fn write(path: &Path, particles: &Particles, meta: &FrameMeta) -> Result<(),
         attrs().map_err(wrap)?;
         f.close().map_err(wrap)?;
     }
-    seal_and_rename(&tmp, path)
+    seal_and_rename(tmp, path)
 }
 
 /// Reads the metadata of a frame only.
@@ -271,5 +305,21 @@ mod tests {
         std::fs::write(&path, b"not hdf5 at all").unwrap();
         let e = read(&path).unwrap_err().to_string();
         assert!(e.contains("frame_000000.h5") && e.contains("seal"), "{e}");
+    }
+
+    #[test]
+    fn a_failed_write_says_why_once_and_leaves_no_temporary_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("frame_000000.h5");
+        // Every write to /dev/full fails as on a full disk.
+        std::os::unix::fs::symlink("/dev/full", path.with_extension("h5.tmp")).unwrap();
+        let mut p = Particles::default();
+        p.push(DVec3::ZERO, Kind::Water);
+        let meta = FrameMeta { time: 0.0, step: 0, l0: 1e-3, scene: "s".into(), config_hash: "h".into(), version: "v".into() };
+        let e = write(&path, &p, &meta).unwrap_err();
+        let chain = format!("{}: {}", e, std::error::Error::source(&e).unwrap());
+        assert!(chain.contains("No space left on device") && chain.matches("No space").count() == 1, "{chain}");
+        assert!(!chain.contains('\n'), "{chain}");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "a temporary file is left");
     }
 }
