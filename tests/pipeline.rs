@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::SystemTime;
 
-/// A dam break small enough to run in about a second: a 4 x 8 x 3 particle column.
+/// A dam break small enough to run in about a second: a 4 x 8 x 4 particle column in a tank
+/// 4 particles deep (no thinner than re = 3.1 l0).
 const TINY: &str = r#"
 default_scene = "tiny"
 [mesh]
@@ -26,7 +27,7 @@ kind = "dam_break"
 column_width = 0.04
 column_height = 0.08
 tank_length = 0.16
-tank_depth = 0.03
+tank_depth = 0.04
 tank_height = 0.1
 [scenes.tiny.numerics]
 l0 = 0.01
@@ -36,16 +37,16 @@ checker_size = 0.02
 backdrop = "checker"
 [scenes.tiny.cameras.side]
 position = [0.08, -0.5, 0.05]
-target = [0.08, 0.015, 0.05]
+target = [0.08, 0.02, 0.05]
 fov_deg = 30.0
 [scenes.tiny.cameras.oblique]
 position = [0.19, -0.11, 0.11]
-target = [0.06, 0.015, 0.02]
+target = [0.06, 0.02, 0.02]
 "#;
 
 const FRAMES: usize = 7; // t = 0, 0.025, ..., 0.15 s
-const WATER: usize = 4 * 8 * 3;
-const WALL: usize = (16 + 6) * (3 + 6) * (10 + 3) - 16 * 3 * 10;
+const WATER: usize = 4 * 8 * 4;
+const WALL: usize = (16 + 6) * (4 + 6) * (10 + 3) - 16 * 4 * 10;
 
 struct Run {
     dir: tempfile::TempDir,
@@ -115,7 +116,7 @@ fn all_writes_frames_meshes_and_a_film_of_the_collapse() {
         assert!((f.meta.time - k as f64 / 40.0).abs() < 1.5e-3, "frame {k} at t = {}", f.meta.time);
         for (p, &c) in f.position.iter().zip(&f.kind) {
             if c <= 2 {
-                assert!(p[0] > -0.005 && p[0] < 0.165 && p[2] > -0.005 && p[1] > -0.005 && p[1] < 0.035, "water at {p:?}");
+                assert!(p[0] > -0.005 && p[0] < 0.165 && p[2] > -0.005 && p[1] > -0.005 && p[1] < 0.045, "water at {p:?}");
             }
         }
     }
@@ -132,7 +133,7 @@ fn all_writes_frames_meshes_and_a_film_of_the_collapse() {
         assert!(m.triangles.len() > 50, "frame {k}: {} triangles", m.triangles.len());
         assert_eq!(m.open_edges(), 0, "frame {k}: mesh not closed");
         let (lo, hi) = m.bounds().unwrap();
-        assert!(lo.x > -0.025 && lo.z > -0.025 && hi.x < 0.185 && hi.y < 0.055, "frame {k}: bounds {lo} {hi}");
+        assert!(lo.x > -0.025 && lo.z > -0.025 && hi.x < 0.185 && hi.y < 0.065, "frame {k}: bounds {lo} {hi}");
         assert!(m.volume() > 0.0);
     }
 

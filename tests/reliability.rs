@@ -149,21 +149,23 @@ fn killed_mesh_and_render_leave_only_complete_files() {
 #[test]
 fn a_second_writer_is_refused_and_a_stale_lock_taken_over() {
     let d = dir_with(BUBBLE);
-    std::fs::create_dir_all(d.path().join("out/b")).unwrap();
     let lock = d.path().join("out/b/.lock");
-    // A live process (this test) holds the lock.
-    std::fs::write(&lock, format!("{}\n", std::process::id())).unwrap();
+    // A live pipeline run holds the lock.
+    let mut first = Command::new(env!("CARGO_BIN_EXE_pipeline")).current_dir(d.path()).args(["sim", "-q"]).spawn().unwrap();
+    let t0 = Instant::now();
+    while !lock.exists() && t0.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
     let o = pipeline(d.path(), &["sim", "--until", "0"]);
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("another pipeline process") && e.contains(&std::process::id().to_string()), "{e}");
-    // A process that is gone held it.
-    let mut gone = Command::new("true").spawn().unwrap();
-    let pid = gone.id();
-    gone.wait().unwrap();
-    std::fs::write(&lock, format!("{pid}\n")).unwrap();
+    assert!(e.contains("another pipeline process") && e.contains(&first.id().to_string()) && e.contains("pipeline sim"), "{e}");
+    // Killed, it leaves its lock behind, which the next run takes over.
+    first.kill().unwrap();
+    first.wait().unwrap();
+    assert!(lock.exists());
     let log = ok(d.path(), &["sim", "--until", "0"]);
-    assert!(log.contains("stale lock"), "{log}");
+    assert!(log.contains("stale lock") && log.contains("which is gone"), "{log}");
     assert!(!lock.exists(), "the lock is released at the end");
 }
 
@@ -189,8 +191,9 @@ fn an_unwritable_output_is_a_clear_error_and_keeps_earlier_outputs() {
 
 #[test]
 fn a_blow_up_is_diagnosed_and_earlier_frames_kept() {
-    // A time step 50 times too large for this resolution.
-    let d = dir_with(&BUBBLE.replace("dt = 1.0e-4", "dt = 5.0e-3").replace("frame_rate = 5000.0", "frame_rate = 100.0"));
+    // A time step 50 times too large for this resolution: the second step blows up, after
+    // frame 1 (a run that fails before its first frame after t = 0 writes nothing).
+    let d = dir_with(&BUBBLE.replace("dt = 1.0e-4", "dt = 5.0e-3").replace("frame_rate = 5000.0", "frame_rate = 200.0"));
     let o = pipeline(d.path(), &["sim"]);
     assert!(!o.status.success(), "the run should blow up");
     let e = String::from_utf8_lossy(&o.stderr);
