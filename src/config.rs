@@ -385,7 +385,8 @@ fn reject_non_finite(text: &str, path: &Path) -> Result<()> {
 
 impl Config {
     /// The range and consistency checks beyond [`Config::validate`]'s own: keys whose
-    /// extreme values would make a stage loop for ever (smoothing passes, split depth) or
+    /// extreme values would make a stage loop for ever (smoothing passes, split depth, a
+    /// solver tolerance below double precision) or
     /// that no physical scene has (negative radiance, a water column taller than its tank,
     /// a tank thinner than the influence radius), and the `[limits]`.
     fn check_ranges(&self, need: &mut dyn FnMut(bool, String, &str)) {
@@ -407,6 +408,9 @@ impl Config {
         for (name, s) in &self.scenes {
             let k = |key: &str| format!("scenes.{name}.{key}");
             let re = s.numerics.re();
+            let ppe = &s.numerics.ppe;
+            need(ppe.tolerance >= 1e-14, k("numerics.ppe.tolerance"), "must be at least 1e-14: double precision cannot reach a smaller relative residual, and every solve would run to numerics.ppe.max_iterations");
+            need(ppe.max_iterations <= 1_000_000, k("numerics.ppe.max_iterations"), "must be at most 1e6 iterations per solve");
             let sides = match &s.geometry {
                 Geometry::DamBreak(d) => vec![("tank_length", d.tank_length), ("tank_depth", d.tank_depth), ("tank_height", d.tank_height)],
                 Geometry::Bubble(b) => vec![("tank_width", b.tank_width), ("tank_height", b.tank_height)],
@@ -496,6 +500,18 @@ mod tests {
         let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
         assert!(e.contains(&format!("scenes.dam_break.numerics.beta (line {}): must lie in (0, 1)", line("beta = 1.5"))), "{e}");
         assert!(e.contains(&format!("scenes.dam_break.numerics.dt (line {})", line("dt = -1.0"))), "{e}");
+    }
+
+    #[test]
+    fn settings_that_would_run_for_ever_are_refused() {
+        let text = shipped()
+            .replacen("split_depth = 2 ", "split_depth = 40 ", 1)
+            .replacen("smoothing_iterations = 10 ", "smoothing_iterations = 4000000000 ", 1)
+            .replacen("tolerance = 1.0e-8 ", "tolerance = 1.0e-300 ", 1);
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        for key in ["render.split_depth (line", "mesh.smoothing_iterations (line", "scenes.dam_break.numerics.ppe.tolerance (line"] {
+            assert!(e.contains(key), "{key}: {e}");
+        }
     }
 
     #[test]

@@ -56,8 +56,8 @@ fn program_of(pid: u32) -> Option<String> {
 impl Owner {
     fn me() -> Self {
         let pid = std::process::id();
-        let args: Vec<String> = std::env::args().skip(1).collect();
-        Owner { pid, started: start_time(pid), program: program_of(pid), command: Some(format!("pipeline {}", args.join(" "))) }
+        let command = std::iter::once("pipeline".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
+        Owner { pid, started: start_time(pid), program: program_of(pid), command: Some(command) }
     }
 
     fn parse(text: &str) -> Option<Self> {
@@ -129,10 +129,11 @@ impl Lock {
                         Some(o) if o.pid == me.pid && o.started == me.started => Some("this process".to_string()),
                         Some(o) => match o.gone() {
                             None => bail!(
-                                "{} is being written by another pipeline process, {}; wait for it to finish, \
+                                "{} is being written by another pipeline process (PID {}{}); wait for it to finish, \
                                  or delete {} if no such process is running",
                                 root.display(),
-                                o.describe(),
+                                o.pid,
+                                o.command.as_ref().map_or(String::new(), |c| format!(", `{c}`")),
                                 path.display()
                             ),
                             why => why,
