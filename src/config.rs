@@ -268,6 +268,9 @@ impl Config {
                 need(a.speed_of_sound > 0.0, k("air.speed_of_sound"), "must be > 0 (m/s)");
                 need(a.viscosity >= 0.0, k("air.viscosity"), "must be >= 0 (m^2/s)");
             }
+            if let Err(why) = s.geometry.check() {
+                need(false, k("geometry"), &why);
+            }
             if let Some(f) = &s.film {
                 if let Err((key, why)) = f.check(n.l0) {
                     need(false, k(&format!("film.{key}")), &why);
