@@ -407,7 +407,8 @@ impl Config {
         need(l.paths_per_image >= 1.0, "limits.paths_per_image".into(), "must be >= 1 (paths)");
         for (name, s) in &self.scenes {
             let k = |key: &str| format!("scenes.{name}.{key}");
-            let re = s.numerics.re();
+            // To the nanometre, for the messages (3.1 x 0.01 is 0.031000000000000003).
+            let re = (s.numerics.re() * 1e9).round() / 1e9;
             let ppe = &s.numerics.ppe;
             need(ppe.tolerance >= 1e-14, k("numerics.ppe.tolerance"), "must be at least 1e-14: double precision cannot reach a smaller relative residual, and every solve would run to numerics.ppe.max_iterations");
             need(ppe.max_iterations <= 1_000_000, k("numerics.ppe.max_iterations"), "must be at most 1e6 iterations per solve");
