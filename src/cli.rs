@@ -9,7 +9,9 @@ use crate::config::Config;
 use crate::lock::Lock;
 use crate::progress::Reporter;
 use crate::stages::{Ctx, FrameRange};
-use crate::{bench, compare, mesh_stage, render_stage, sim_stage, stability, validate};
+use crate::cases::runner::{self, Dest};
+use crate::cases::{Cases, Suite};
+use crate::{bench, compare, mesh_stage, render_stage, sim_stage};
 
 /// Bursting-bubble film: MPS particle simulation -> marching-cubes surface -> Embree
 /// ray-traced PNG sequence. Each stage reads only what the previous one cached under
@@ -75,19 +77,29 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Time one stage on a scene and print a table (or JSON).
     Bench(bench::BenchArgs),
-    /// Error against run time on cases with known answers (OUT/validation/).
-    Validate {
-        /// CI size: one setting per case, in a minute or so.
-        #[arg(long)]
-        quick: bool,
-    },
+    /// Error against run time on cases with known answers (OUT/validation/; the results and
+    /// their plot also to RESULTS/results.md).
+    Validate(SuiteArgs),
     /// Stiff and extreme cases: where each method's stability limit lies
-    /// (OUT/stability/report.md, stability.csv and a plot per case).
-    Stability {
-        /// Two settings per case, in a minute or so.
-        #[arg(long)]
-        quick: bool,
-    },
+    /// (OUT/stability/report.md, stability.csv and a plot per case; also RESULTS/stability.md).
+    Stability(SuiteArgs),
+}
+
+/// The options of `validate` and `stability`.
+#[derive(Args, Debug, Clone)]
+pub struct SuiteArgs {
+    /// CI size: the quick settings of each case, in minutes.
+    #[arg(long)]
+    pub quick: bool,
+    /// The cases file (its base scenes may name the config's).
+    #[arg(long, default_value = "validation.toml")]
+    pub cases: PathBuf,
+    /// Where the results file and its plots go (committed: docs/).
+    #[arg(long, default_value = "docs")]
+    pub results: PathBuf,
+    /// Only the named cases (repeatable); the results file is then left as it is.
+    #[arg(long)]
+    pub only: Vec<String>,
 }
 
 /// Parses the command line, runs it, prints any error with its whole cause chain, and
@@ -106,20 +118,20 @@ pub fn run() -> i32 {
 fn execute(cli: &Cli) -> Result<()> {
     let c = &cli.common;
     let rep = Reporter { quiet: c.quiet, verbose: c.verbose };
-    if let Command::Stability { quick } = &cli.command {
-        println!("{}", stability::run_all(&c.out, *quick, rep)?);
-        return Ok(());
-    }
-    if let Command::Validate { quick } = &cli.command {
-        // The cases are defined in code, not by the config: they test the method.
-        println!("{}", validate::run(&c.out, *quick, rep)?);
+    if let Command::Validate(a) | Command::Stability(a) = &cli.command {
+        let suite = if matches!(cli.command, Command::Validate(_)) { Suite::Validation } else { Suite::Stability };
+        // The cases are the cases file's; the config only lends them its scenes.
+        let cfg = Config::load(&c.config)?;
+        let cases = Cases::load(&a.cases, &cfg)?.only(suite, &a.only)?;
+        let results = a.only.is_empty().then_some(a.results.as_path());
+        println!("{}", runner::run_suite(&cases, suite, a.quick, &Dest { out: &c.out, results }, rep)?);
         return Ok(());
     }
     let cfg = Config::load(&c.config)?;
     let ctx = Ctx::new(&cfg, c.scene.as_deref(), &c.out, rep)?;
     let _lock = match &cli.command {
         // These write nothing into the scene's folder.
-        Command::Bench(_) | Command::Validate { .. } | Command::Stability { .. } => None,
+        Command::Bench(_) | Command::Validate(_) | Command::Stability(_) => None,
         Command::Render { single, .. } if single.mesh.is_some() => None,
         _ => {
             let (lock, stale) = Lock::acquire(&ctx.layout.root)?;
@@ -147,7 +159,7 @@ fn execute(cli: &Cli) -> Result<()> {
         },
         Command::Compare(args) => rep.line(None, &compare::run(&ctx, args)?),
         Command::Bench(args) => bench::run(&ctx, args)?,
-        Command::Validate { .. } | Command::Stability { .. } => {}
+        Command::Validate(_) | Command::Stability(_) => {}
     }
     Ok(())
 }

@@ -2,7 +2,9 @@
 //!
 //! Two steps (as ripgrep's low-level and high-level arguments): serde reads the raw file,
 //! rejecting unknown keys and wrong types with the line they are on; [`Config::validate`]
-//! then checks ranges and consistency, naming the key.
+//! then checks ranges and consistency, naming the key. Between the two, a scene that says
+//! `inherits = "NAME"` is merged over the scene it names ([`crate::inherit`]); the merged
+//! keys keep the lines they were written on, so every message names a line of the file.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -30,9 +32,13 @@ pub struct Config {
     /// Where the file was read from (for messages).
     #[serde(skip)]
     pub path: PathBuf,
-    /// Its text (for the line numbers of messages).
+    /// The line of every key of the file, by dotted path, scenes as resolved (for the line
+    /// numbers of messages).
     #[serde(skip)]
-    text: String,
+    lines: BTreeMap<String, usize>,
+    /// The scenes' tables as resolved (inheritance merged), for the cases file's bases.
+    #[serde(skip)]
+    scene_tables: toml_edit::Table,
 }
 
 /// One scene: what to simulate, for how long, and how to film it.
@@ -120,45 +126,44 @@ impl Config {
         Self::parse(&text, path)
     }
 
+    /// Parses and checks `text`, read from `path` (named in messages): scenes resolved
+    /// over the scenes they inherit, then read and validated.
     pub fn parse(text: &str, path: &Path) -> Result<Self> {
-        let mut cfg: Config = toml::from_str(text).map_err(|e| {
-            let msg = e.to_string();
-            anyhow::anyhow!("{}: {}{}", path.display(), msg.trim_end(), suggestion(&msg))
+        let doc = toml_edit::ImDocument::parse(text).map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim_end()))?;
+        let mut root = doc.as_table().clone();
+        if let Some(scenes) = root.get("scenes").and_then(crate::inherit::table_of) {
+            let resolved = crate::inherit::resolve_all(&scenes).map_err(|e| {
+                let known: Vec<String> = scenes.iter().map(|(k, _)| k.to_string()).collect();
+                let at = e.span().map(|s| format!(" (line {})", crate::inherit::line_at(text, s.start))).unwrap_or_default();
+                anyhow::anyhow!("{}: {}{at}", path.display(), e.message(&known))
+            })?;
+            let key = root.key("scenes").expect("the scenes key").clone();
+            root.insert_formatted(&key, toml_edit::Item::Table(resolved));
+        }
+        let scene_tables = root.get("scenes").and_then(toml_edit::Item::as_table).cloned().unwrap_or_default();
+        let mut lines = BTreeMap::new();
+        crate::inherit::key_lines(&root, "", text, &mut lines);
+        let mut cfg: Config = toml_edit::de::from_document(toml_edit::DocumentMut::from(root)).map_err(|e| {
+            let msg = e.message().to_string();
+            let at = e.span().map(|s| format!("TOML parse error at {}\n", crate::inherit::snippet(text, &s))).unwrap_or_default();
+            anyhow::anyhow!("{}: {at}{}{}", path.display(), msg.trim_end(), suggestion(&msg))
         })?;
         cfg.path = path.to_path_buf();
-        cfg.text = text.to_string();
+        cfg.lines = lines;
+        cfg.scene_tables = scene_tables;
         cfg.validate()?;
         Ok(cfg)
     }
 
-    /// The line (1-based) of dotted `key` in the config's text: the key's last part within
-    /// its table (the others, or the nearest table above that exists). `None` for a key
-    /// left at its default.
+    /// The line (1-based) of dotted `key` in the config's file, where the user wrote it (for
+    /// an inherited key, in the scene it came from); `None` for a key left at its default.
     fn line_of(&self, key: &str) -> Option<usize> {
-        let parts: Vec<&str> = key.split('.').collect();
-        let (name, table) = parts.split_last()?;
-        // Tables from the most to the least specific: a.b.c, a.b, a.
-        for cut in (0..=table.len()).rev() {
-            let header = format!("[{}]", table[..cut].join("."));
-            let start = if cut == 0 {
-                Some(0)
-            } else {
-                self.text.lines().position(|l| l.trim_start().starts_with(&header))
-            };
-            let Some(start) = start else { continue };
-            let rest: Vec<&str> = parts[cut..].to_vec();
-            let want = rest.join(".");
-            for (i, l) in self.text.lines().enumerate().skip(start + (cut > 0) as usize) {
-                let t = l.trim_start();
-                if t.starts_with('[') && cut > 0 {
-                    break;
-                }
-                if t.starts_with(&format!("{want} ")) || t.starts_with(&format!("{want}=")) || t.starts_with(&format!("{name} ")) && rest.len() == 1 {
-                    return Some(i + 1);
-                }
-            }
-        }
-        None
+        self.lines.get(key).copied()
+    }
+
+    /// Every scene's table, inheritance resolved, by name.
+    pub fn scene_tables(&self) -> &toml_edit::Table {
+        &self.scene_tables
     }
 
     /// The scene called `name`, or the default one.
@@ -350,6 +355,60 @@ mod tests {
         let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
         assert!(e.contains(&format!("scenes.dam_break.numerics.beta (line {}): must lie in (0, 1)", line("beta = 1.5"))), "{e}");
         assert!(e.contains(&format!("scenes.dam_break.numerics.dt (line {})", line("dt = -1.0"))), "{e}");
+    }
+
+    /// pipeline.toml as it was before its bubble variants inherited `bubble`, every scene
+    /// written out: the resolved scenes must be these, key for key.
+    #[test]
+    fn inherited_scenes_equal_the_explicit_tables_they_replace() {
+        let explicit = include_str!("../tests/data/pipeline_explicit.toml");
+        let old = Config::parse(explicit, Path::new("pipeline_explicit.toml")).unwrap();
+        let new = Config::parse(&shipped(), Path::new("pipeline.toml")).unwrap();
+        assert_eq!(json(&old.mesh), json(&new.mesh));
+        assert_eq!(json(&old.render), json(&new.render));
+        assert_eq!(old.scenes.keys().collect::<Vec<_>>(), new.scenes.keys().collect::<Vec<_>>());
+        for (name, scene) in &old.scenes {
+            assert_eq!(json(scene), json(&new.scenes[name]), "scene {name}");
+        }
+        assert!(shipped().contains("inherits = \"bubble\""), "the variants are written over bubble");
+    }
+
+    fn json<T: Serialize>(v: &T) -> serde_json::Value {
+        serde_json::to_value(v).unwrap()
+    }
+
+    fn line(text: &str, pat: &str) -> usize {
+        text[..text.find(pat).unwrap()].lines().count() + 1
+    }
+
+    #[test]
+    fn errors_in_inherited_scenes_name_the_line_written() {
+        // An unknown key in a child scene: the child's line.
+        let text = shipped().replacen("numerics.l0 = 0.002 ", "numerics.l00 = 0.002 ", 1);
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("l00") && e.contains(&format!("line {}", line(&text, "numerics.l00"))), "{e}");
+        // A bad value in the parent: the parent's line, for the parent and its heirs.
+        let text = shipped().replacen("re_over_l0 = 3.1     # re = 3.1 mm", "re_over_l0 = 0.5     # re", 1);
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        let at = line(&text, "re_over_l0 = 0.5");
+        for scene in ["bubble", "bubble_coarse", "bubble_real_film_coarse"] {
+            assert!(e.contains(&format!("scenes.{scene}.numerics.re_over_l0 (line {at})")), "{e}");
+        }
+        // A wrong type in the parent, read through a child.
+        let text = shipped().replacen("sigma = 0.0727 ", "sigma = \"strong\" ", 1);
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains(&format!("line {}", line(&text, "sigma = \"strong\""))), "{e}");
+    }
+
+    #[test]
+    fn unknown_parents_and_cycles_are_refused_naming_the_scene() {
+        let text = shipped().replacen("inherits = \"bubble_real_film\"", "inherits = \"bubble_real\"", 1);
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        let at = line(&text, "inherits = \"bubble_real\"");
+        assert!(e.contains("scenes.bubble_real_film_coarse: inherits `bubble_real`, which is not a scene") && e.contains(&format!("line {at}")), "{e}");
+        let text = shipped().replacen("[scenes.bubble]\n", "[scenes.bubble]\ninherits = \"bubble_real_film\"\n", 1);
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("cycle") && e.contains("bubble -> bubble_real_film -> bubble"), "{e}");
     }
 
     #[test]

@@ -8,9 +8,11 @@
 
 pub mod bench;
 pub mod cache;
+pub mod cases;
 pub mod cli;
 pub mod compare;
 pub mod config;
+pub mod inherit;
 pub mod label;
 pub mod lock;
 pub mod plot;
@@ -18,7 +20,6 @@ pub mod mesh_stage;
 pub mod progress;
 pub mod render_stage;
 pub mod sim_stage;
-pub mod stability;
 pub mod stages;
-pub mod validate;
+pub mod text;
 pub mod xdmf;

@@ -1,88 +1,395 @@
-//! Log-log scatter plots with lines, drawn into an image with the label font: enough for
-//! "error against run time" figures without a plotting stack.
+//! Line plots of the validation and stability reports, drawn with `plotters` into an RGB
+//! image: a title, axes titled with their units, linear or logarithmic, one colour per line,
+//! hollow markers on the runs at the shipped scene's setting (square) and at the paper's
+//! (triangle), a cross on a failed run, and a legend below the chart that names each line.
+//!
+//! plotters draws the grid, lines and markers; the text (title, tick labels, axis titles,
+//! legend) is drawn after it by [`crate::text`] from the committed DejaVu Sans, so that a
+//! machine without system fonts draws the same image.
 
-use image::{Rgb, RgbImage};
+use std::cell::RefCell;
 
-use crate::label;
+use anyhow::{anyhow, Result};
+use image::RgbImage;
+use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
 
-/// One line of the plot: its points `(x, y)` (both > 0) and colour.
+use crate::text::{self, Align};
+
+/// One point of a line.
+#[derive(Debug, Clone, Copy)]
+pub struct Point {
+    pub x: f64,
+    pub y: f64,
+    /// At the shipped scene's setting, at the paper's.
+    pub default: bool,
+    pub paper: bool,
+    /// A run that failed (unstable): marked with a cross.
+    pub failed: bool,
+}
+
+/// One line: its legend text and points (drawn in order of x).
+#[derive(Debug, Clone)]
 pub struct Series {
-    pub name: String,
-    pub points: Vec<(f64, f64)>,
-    pub color: [u8; 3],
+    pub label: String,
+    pub points: Vec<Point>,
+    /// A second figure of the same runs: dashed, with smaller points, so that it shows
+    /// where it lies on the first.
+    pub secondary: bool,
 }
 
-/// Colours for successive series.
-pub const PALETTE: [[u8; 3]; 6] = [[31, 119, 180], [214, 39, 40], [44, 160, 44], [148, 103, 189], [255, 127, 14], [23, 190, 207]];
+/// A chart.
+#[derive(Debug, Clone)]
+pub struct Chart {
+    pub title: String,
+    /// Axis titles, with their units.
+    pub x_label: String,
+    pub y_label: String,
+    pub log_x: bool,
+    pub log_y: bool,
+    pub series: Vec<Series>,
+    /// What a cross means (e.g. "unstable"), if any point failed.
+    pub failed_label: String,
+}
 
-fn line(img: &mut RgbImage, (x0, y0): (i64, i64), (x1, y1): (i64, i64), c: [u8; 3]) {
-    let n = (x1 - x0).abs().max((y1 - y0).abs()).max(1);
-    for k in 0..=n {
-        let (x, y) = (x0 + (x1 - x0) * k / n, y0 + (y1 - y0) * k / n);
-        if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
-            img.put_pixel(x as u32, y as u32, Rgb(c));
-        }
+/// Line colours: Tableau's ten, then six more, all distinct on white (past sixteen lines
+/// they repeat).
+pub const PALETTE: [RGBColor; 16] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+    RGBColor(0, 0, 128),
+    RGBColor(128, 0, 0),
+    RGBColor(0, 128, 128),
+    RGBColor(128, 128, 0),
+    RGBColor(255, 0, 255),
+    RGBColor(0, 0, 0),
+];
+
+/// A tick label: plain decimals from 0.001 to 9999, else "1e-5".
+pub fn tick(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 {
+        "0".into()
+    } else if (1e-3..1e4).contains(&a) {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        let s = format!("{v:.0e}");
+        s.replace("e-0", "e-").replace("e0", "e")
     }
 }
 
-/// Draws `series` on log-log axes, decades labelled as powers of ten, a legend of the
-/// series' numbers (1, 2, ...) in their colours; `x_name`/`y_name` are not drawn (the
-/// report names them).
-pub fn loglog(series: &[Series], width: u32, height: u32) -> RgbImage {
-    let mut img = RgbImage::from_pixel(width, height, Rgb([255, 255, 255]));
-    let pts: Vec<(f64, f64)> = series.iter().flat_map(|s| s.points.iter().copied()).filter(|p| p.0 > 0.0 && p.1 > 0.0).collect();
-    if pts.is_empty() {
-        return img;
-    }
-    let (lx0, lx1) = pts.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0.log10()), b.max(p.0.log10())));
-    let (ly0, ly1) = pts.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1.log10()), b.max(p.1.log10())));
-    let (lx0, lx1) = (lx0.floor(), lx1.ceil().max(lx0.floor() + 1.0));
-    let (ly0, ly1) = (ly0.floor(), ly1.ceil().max(ly0.floor() + 1.0));
-    let (left, right, top, bottom) = (60i64, width as i64 - 20, 20i64, height as i64 - 40);
-    let to_px = |x: f64, y: f64| {
-        let u = (x.log10() - lx0) / (lx1 - lx0);
-        let v = (y.log10() - ly0) / (ly1 - ly0);
-        (left + ((right - left) as f64 * u) as i64, bottom - ((bottom - top) as f64 * v) as i64)
+/// Whether any point is marked as `f` says.
+fn any(chart: &Chart, f: fn(&Point) -> bool) -> bool {
+    chart.series.iter().flat_map(|s| &s.points).any(f)
+}
+
+/// The marker keys of the legend's last row: (shown, marker kind, text).
+fn keys(chart: &Chart) -> [(bool, usize, &str); 3] {
+    [
+        (any(chart, |p| p.default), 0, "the shipped scene's setting"),
+        (any(chart, |p| p.paper), 1, "the paper's setting"),
+        (any(chart, |p| p.failed), 2, chart.failed_label.as_str()),
+    ]
+}
+
+/// Rows of the legend: one per line, then the marker keys.
+fn legend_rows(chart: &Chart) -> usize {
+    chart.series.len() + usize::from(keys(chart).iter().any(|k| k.0))
+}
+
+const ROW: i32 = 20;
+/// Text sizes (px): title, axis titles, tick labels and legend.
+const TITLE: f32 = 18.0;
+const AXIS: f32 = 15.0;
+const LABEL: f32 = 13.0;
+/// Plot area margins (px): left (y labels and title), bottom (x labels and title), top, right.
+const LEFT: u32 = 84;
+const BOTTOM: u32 = 56;
+const TOP: u32 = 40;
+const RIGHT: u32 = 20;
+
+/// Where plotters put the plot and its ticks, for the text drawn after it.
+#[derive(Debug, Default)]
+struct Frame {
+    /// Plot area in pixels: left, top, right, bottom.
+    area: (i32, i32, i32, i32),
+    /// Tick values and their pixel position along the axis.
+    x_ticks: Vec<(f64, i32)>,
+    y_ticks: Vec<(f64, i32)>,
+}
+
+/// Draws `chart` into an image `width` px wide, the chart `chart_height` px high and the
+/// legend below it.
+pub fn draw(chart: &Chart, width: u32, chart_height: u32) -> Result<RgbImage> {
+    text::register_with_plotters();
+    let rows = legend_rows(chart) as u32;
+    let height = chart_height + 16 + rows * ROW as u32;
+    let mut buf = vec![255u8; (width * height * 3) as usize];
+    let frame = {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
+        let (top, bottom) = root.split_vertically(chart_height);
+        let frame = plot_area(chart, &top)?;
+        legend_marks(chart, &bottom)?;
+        root.present().map_err(|e| anyhow!("plot: {e}"))?;
+        frame
     };
-    let grey = [200, 200, 200];
-    for d in lx0 as i64..=lx1 as i64 {
-        let (x, _) = to_px(10f64.powi(d as i32), 10f64.powi(ly0 as i32));
-        line(&mut img, (x, top), (x, bottom), grey);
-        label::draw(&mut img, (x - 12).max(0) as u32, (bottom + 8) as u32, 1, [0, 0, 0], &format!("1e{d}"));
+    let mut img = RgbImage::from_raw(width, height, buf).ok_or_else(|| anyhow!("plot: buffer size"))?;
+    labels(&mut img, chart, &frame);
+    legend_text(&mut img, chart, chart_height as i32);
+    Ok(img)
+}
+
+/// The range of `v`: whole decades about it (log), or padded by a tenth of its span.
+fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
+    let (lo, hi) = v.filter(|x| x.is_finite() && (!log || *x > 0.0)).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    if !lo.is_finite() {
+        return if log { (0.1, 10.0) } else { (0.0, 1.0) };
     }
-    for d in ly0 as i64..=ly1 as i64 {
-        let (_, y) = to_px(10f64.powi(lx0 as i32), 10f64.powi(d as i32));
-        line(&mut img, (left, y), (right, y), grey);
-        label::draw(&mut img, 8, (y - 3).max(0) as u32, 1, [0, 0, 0], &format!("1e{d}"));
+    if log {
+        // Whole decades, so that both ends carry a labelled power of ten, and a point near
+        // a decade is not drawn on the frame.
+        let (l, h) = (lo.log10() - 0.05, hi.log10() + 0.05);
+        (0.999 * 10f64.powf(l.floor()), 1.001 * 10f64.powf(h.ceil().max(l.floor() + 1.0)))
+    } else {
+        let pad = ((hi - lo) * 0.08).max(1e-12 + lo.abs() * 0.1);
+        (lo - pad, hi + pad)
     }
-    line(&mut img, (left, bottom), (right, bottom), [0, 0, 0]);
-    line(&mut img, (left, top), (left, bottom), [0, 0, 0]);
-    for (n, s) in series.iter().enumerate() {
-        let mut p: Vec<(i64, i64)> = s.points.iter().filter(|p| p.0 > 0.0 && p.1 > 0.0).map(|p| to_px(p.0, p.1)).collect();
-        p.sort();
-        for w in p.windows(2) {
-            line(&mut img, w[0], w[1], s.color);
+}
+
+fn plot_area(chart: &Chart, area: &DrawingArea<BitMapBackend, Shift>) -> Result<Frame> {
+    let pts = || chart.series.iter().flat_map(|s| s.points.iter());
+    let (x0, x1) = range(pts().map(|p| p.x), chart.log_x);
+    let (y0, y1) = range(pts().map(|p| p.y), chart.log_y);
+    let mut b = ChartBuilder::on(area);
+    b.margin_top(TOP).margin_right(RIGHT).x_label_area_size(BOTTOM).y_label_area_size(LEFT);
+    match (chart.log_x, chart.log_y) {
+        (true, true) => lines(chart, b.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())),
+        (true, false) => lines(chart, b.build_cartesian_2d((x0..x1).log_scale(), y0..y1)),
+        (false, true) => lines(chart, b.build_cartesian_2d(x0..x1, (y0..y1).log_scale())),
+        (false, false) => lines(chart, b.build_cartesian_2d(x0..x1, y0..y1)),
+    }
+}
+
+/// A hollow square (the shipped setting) or triangle (the paper's) around a point, in
+/// pixels about it.
+fn marker(kind: usize) -> Vec<(i32, i32)> {
+    match kind {
+        0 => vec![(-7, -7), (7, -7), (7, 7), (-7, 7), (-7, -7)],
+        _ => vec![(0, -10), (9, 6), (-9, 6), (0, -10)],
+    }
+}
+
+const FAILED: RGBColor = RGBColor(200, 0, 0);
+
+type Built<'a, X, Y> = Result<ChartContext<'a, BitMapBackend<'a>, Cartesian2d<X, Y>>, DrawingAreaErrorKind<<BitMapBackend<'a> as DrawingBackend>::ErrorType>>;
+
+/// The grid (its tick values collected for the labels drawn later), then each line, its
+/// points and their markers.
+fn lines<X, Y>(chart: &Chart, built: Built<'_, X, Y>) -> Result<Frame>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let err = |e: &dyn std::fmt::Display| anyhow!("plot: {e}");
+    let mut c = built.map_err(|e| err(&e))?;
+    let (xs, ys) = (RefCell::new(Vec::new()), RefCell::new(Vec::new()));
+    let fx = |v: &f64| {
+        xs.borrow_mut().push(*v);
+        String::new()
+    };
+    let fy = |v: &f64| {
+        ys.borrow_mut().push(*v);
+        String::new()
+    };
+    c.configure_mesh()
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .x_labels(7)
+        .y_labels(7)
+        .max_light_lines(0)
+        .bold_line_style(RGBColor(200, 200, 200))
+        .draw()
+        .map_err(|e| err(&e))?;
+    minor_lines(&mut c, chart)?;
+    for (k, s) in chart.series.iter().enumerate() {
+        let colour = PALETTE[k % PALETTE.len()];
+        let mut p = s.points.clone();
+        p.sort_by(|a, b| a.x.total_cmp(&b.x));
+        let xy: Vec<(f64, f64)> = p.iter().map(|p| (p.x, p.y)).collect();
+        let style = colour.stroke_width(2);
+        if s.secondary {
+            c.draw_series(DashedLineSeries::new(xy.clone(), 8, 5, style)).map_err(|e| err(&e))?;
+        } else {
+            c.draw_series(LineSeries::new(xy.clone(), style)).map_err(|e| err(&e))?;
         }
-        for &(x, y) in &p {
-            for d in -3..=3 {
-                line(&mut img, (x - 3, y + d), (x + 3, y + d), s.color);
+        let radius = if s.secondary { 2 } else { 5 };
+        c.draw_series(xy.iter().map(|&q| Circle::new(q, radius, colour.filled()))).map_err(|e| err(&e))?;
+        for q in &p {
+            let at = (q.x, q.y);
+            for (on, kind) in [(q.default, 0), (q.paper, 1)] {
+                if on {
+                    c.draw_series(std::iter::once(EmptyElement::at(at) + PathElement::new(marker(kind), BLACK.stroke_width(2)))).map_err(|e| err(&e))?;
+                }
+            }
+            if q.failed {
+                c.draw_series(std::iter::once(Cross::new(at, 7, FAILED.stroke_width(3)))).map_err(|e| err(&e))?;
             }
         }
-        label::draw(&mut img, (right - 30) as u32, (top + 4 + 12 * n as i64) as u32, 1, s.color, &format!("{}", n + 1));
     }
-    img
+    let (px, py) = c.plotting_area().get_pixel_range();
+    let (ya, xa) = (c.as_coord_spec().y_spec().range().start, c.as_coord_spec().x_spec().range().start);
+    let dedup = |v: Vec<f64>| {
+        let mut v = v;
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    };
+    Ok(Frame {
+        area: (px.start, py.start, px.end, py.end),
+        x_ticks: dedup(xs.into_inner()).into_iter().map(|x| (x, c.backend_coord(&(x, ya)).0)).collect(),
+        y_ticks: dedup(ys.into_inner()).into_iter().map(|y| (y, c.backend_coord(&(xa, y)).1)).collect(),
+    })
+}
+
+/// The values 2..9 times each power of ten within `lo..hi`.
+fn minor(lo: f64, hi: f64) -> Vec<f64> {
+    let (a, b) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    (a..b).flat_map(|d| (2..10).map(move |m| m as f64 * 10f64.powi(d))).filter(|v| (lo..hi).contains(v)).collect()
+}
+
+/// Light grid lines at 2..9 times each power of ten along a logarithmic axis.
+fn minor_lines<X, Y>(c: &mut ChartContext<'_, BitMapBackend<'_>, Cartesian2d<X, Y>>, chart: &Chart) -> Result<()>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let (xr, yr) = (c.as_coord_spec().x_spec().range(), c.as_coord_spec().y_spec().range());
+    let light = RGBColor(238, 238, 238);
+    let mut segs = Vec::new();
+    if chart.log_x {
+        segs.extend(minor(xr.start, xr.end).into_iter().map(|x| vec![(x, yr.start), (x, yr.end)]));
+    }
+    if chart.log_y {
+        segs.extend(minor(yr.start, yr.end).into_iter().map(|y| vec![(xr.start, y), (xr.end, y)]));
+    }
+    c.draw_series(segs.into_iter().map(|s| PathElement::new(s, light))).map_err(|e| anyhow!("plot: {e}"))?;
+    Ok(())
+}
+
+/// The title, the tick labels and the axis titles.
+fn labels(img: &mut RgbImage, chart: &Chart, f: &Frame) {
+    let (l, t, r, b) = f.area;
+    let black = [0, 0, 0];
+    text::draw(img, &chart.title, TITLE, ((l + r) / 2, t / 2), Align::Centre, black, false);
+    for &(v, x) in &f.x_ticks {
+        text::draw(img, &tick(v), LABEL, (x, b + 14), Align::Centre, black, false);
+    }
+    for &(v, y) in &f.y_ticks {
+        text::draw(img, &tick(v), LABEL, (l - 8, y), Align::Right, black, false);
+    }
+    text::draw(img, &chart.x_label, AXIS, ((l + r) / 2, b + 40), Align::Centre, black, false);
+    let widest = f.y_ticks.iter().map(|(v, _)| text::width(&tick(*v), LABEL)).fold(0.0, f32::max) as i32;
+    text::draw(img, &chart.y_label, AXIS, (l - 24 - widest, (t + b) / 2), Align::Centre, black, true);
+}
+
+/// The line samples and marker keys of the legend (its text is drawn after).
+fn legend_marks(chart: &Chart, area: &DrawingArea<BitMapBackend, Shift>) -> Result<()> {
+    let err = |e: &dyn std::fmt::Display| anyhow!("plot: {e}");
+    for (k, s) in chart.series.iter().enumerate() {
+        let colour = PALETTE[k % PALETTE.len()];
+        let y = row_y(k);
+        let line: Vec<(i32, i32)> = vec![(24, y), (64, y)];
+        if s.secondary {
+            area.draw(&DashedPathElement::new(line, 8, 5, colour.stroke_width(2))).map_err(|e| err(&e))?;
+        } else {
+            area.draw(&PathElement::new(line, colour.stroke_width(2))).map_err(|e| err(&e))?;
+        }
+        area.draw(&Circle::new((44, y), if s.secondary { 2 } else { 5 }, colour.filled())).map_err(|e| err(&e))?;
+    }
+    let y = row_y(chart.series.len());
+    for (x, (_, kind, _)) in key_positions(chart) {
+        if kind == 2 {
+            area.draw(&Cross::new((x, y), 7, FAILED.stroke_width(3))).map_err(|e| err(&e))?;
+        } else {
+            area.draw(&(EmptyElement::at((x, y)) + PathElement::new(marker(kind), BLACK.stroke_width(2)))).map_err(|e| err(&e))?;
+        }
+    }
+    Ok(())
+}
+
+/// The y (px, from the legend's top) of legend row `k`.
+fn row_y(k: usize) -> i32 {
+    8 + k as i32 * ROW + ROW / 2
+}
+
+/// The x (px) of each marker key shown in the legend's last row.
+fn key_positions(chart: &Chart) -> Vec<(i32, (bool, usize, &str))> {
+    let mut x = 44;
+    let mut out = Vec::new();
+    for k in keys(chart).into_iter().filter(|k| k.0) {
+        out.push((x, k));
+        x += 56 + text::width(k.2, LABEL) as i32;
+    }
+    out
+}
+
+/// The legend's text, beside its marks.
+fn legend_text(img: &mut RgbImage, chart: &Chart, top: i32) {
+    for (k, s) in chart.series.iter().enumerate() {
+        text::draw(img, &s.label, LABEL + 1.0, (76, top + row_y(k)), Align::Left, [0, 0, 0], false);
+    }
+    for (x, (_, _, what)) in key_positions(chart) {
+        text::draw(img, what, LABEL + 1.0, (x + 16, top + row_y(chart.series.len())), Align::Left, [0, 0, 0], false);
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn chart(log: bool) -> Chart {
+        let p = |x: f64, y: f64| Point { x, y, default: x == 1.0, paper: x == 10.0, failed: x == 100.0 };
+        Chart {
+            title: "t".into(),
+            x_label: "x (s)".into(),
+            y_label: "y".into(),
+            log_x: log,
+            log_y: log,
+            series: vec![Series { label: "a".into(), points: vec![p(1.0, 1.0), p(10.0, 0.1), p(100.0, 0.01)], secondary: false }],
+            failed_label: "unstable".into(),
+        }
+    }
+
     #[test]
-    fn points_land_where_the_axes_put_them() {
-        let s = Series { name: "a".into(), points: vec![(1.0, 1.0), (10.0, 0.1)], color: [255, 0, 0] };
-        let img = loglog(&[s], 200, 140);
-        // (1, 1) at the left of the x decade [0, 1] and the top of the y decade [-1, 0].
-        assert_eq!(img.get_pixel(60, 20).0, [255, 0, 0]);
-        assert_eq!(img.get_pixel(180, 100).0, [255, 0, 0]);
+    fn draws_lines_markers_and_text() {
+        for log in [true, false] {
+            let img = draw(&chart(log), 400, 300).unwrap();
+            assert_eq!(img.dimensions(), (400, 300 + 16 + 2 * ROW as u32));
+            let has = |c: [u8; 3]| img.pixels().any(|p| p.0 == c);
+            let RGBColor(r, g, b) = PALETTE[0];
+            assert!(has([r, g, b]), "the line's colour");
+            assert!(has([200, 0, 0]), "the failed run's cross");
+            assert!(img.pixels().filter(|p| p.0 == [0, 0, 0]).count() > 200, "text and markers in black");
+        }
+    }
+
+    #[test]
+    fn ticks_read_as_numbers() {
+        assert_eq!(tick(0.01), "0.01");
+        assert_eq!(tick(20.0), "20");
+        assert_eq!(tick(1e-5), "1e-5");
+        assert_eq!(tick(3e5), "3e5");
     }
 }

@@ -1,0 +1,377 @@
+//! Runs the cases of a suite and writes, under `OUT/<suite>/`, one CSV (`<suite>.csv`, a
+//! row per figure of each run), one report (`report.md`: each case's runs, figures, bounds
+//! and detail) and the plots; the same report, its plots beside it, goes to the results
+//! folder (`docs/results.md` for the validation suite, `docs/stability.md` for the other).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use toml::Value;
+
+use super::metrics::{self, Input, Outcome};
+use super::{Bound, Case, Cases, Run, Suite};
+use crate::cache::write_atomic;
+use crate::plot;
+use crate::progress::Reporter;
+
+/// A bound checked on one run.
+#[derive(Debug, Clone)]
+pub struct Checked {
+    pub figure: String,
+    /// The limit in words.
+    pub limit: String,
+    /// The figure's value; none if the metric gave no such figure.
+    pub value: Option<f64>,
+    pub holds: bool,
+    pub why: String,
+}
+
+impl Checked {
+    fn of(bound: &Bound, outcome: &Outcome) -> Self {
+        let value = outcome.figure(&bound.figure).map(|f| f.value);
+        Checked { figure: bound.figure.clone(), limit: bound.describe(), value, holds: value.is_some_and(|v| bound.holds(v)), why: bound.why.clone() }
+    }
+}
+
+/// One run measured.
+#[derive(Debug, Clone)]
+pub struct Record {
+    pub case: String,
+    /// Knob name and value.
+    pub setting: Vec<(String, Value)>,
+    /// The setting in words, with units.
+    pub described: String,
+    pub is_default: bool,
+    pub is_paper: bool,
+    pub outcome: Outcome,
+    pub wall_s: f64,
+    /// The case's bounds that apply to this run.
+    pub checked: Vec<Checked>,
+}
+
+/// Measures `run` of `case`; `None` when there was nothing to measure.
+pub fn measure(case: &Case, run: &Run, out: &Path) -> Result<Option<Record>> {
+    let metric = metrics::find(&case.metric).with_context(|| format!("no metric `{}`", case.metric))?;
+    let t0 = Instant::now();
+    let Some(outcome) = (metric.measure)(&Input { run, out }).with_context(|| format!("case `{}`, {}", case.name, run.describe(case)))? else {
+        return Ok(None);
+    };
+    let wall_s = t0.elapsed().as_secs_f64();
+    let checked = case.bounds.iter().filter(|b| b.applies(&run.setting)).map(|b| Checked::of(b, &outcome)).collect();
+    Ok(Some(Record {
+        case: case.name.clone(),
+        setting: run.setting.clone(),
+        described: run.describe(case),
+        is_default: run.is_default,
+        is_paper: run.is_paper,
+        outcome,
+        wall_s,
+        checked,
+    }))
+}
+
+/// Where a suite's outputs go.
+pub struct Dest<'a> {
+    /// The output folder; the suite writes into `OUT/<suite>/`.
+    pub out: &'a Path,
+    /// The results folder (`docs`); none to write no results file.
+    pub results: Option<&'a Path>,
+}
+
+/// Runs every case of `suite` (its quick runs with `quick`) and writes the CSV, the report
+/// and the plots; returns a summary and the report.
+pub fn run_suite(cases: &Cases, suite: Suite, quick: bool, dest: &Dest, rep: Reporter) -> Result<String> {
+    let dir = dest.out.join(suite.name());
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut records = Vec::new();
+    let mut missing = Vec::new();
+    for case in cases.of(suite) {
+        for run in cases.runs(case, quick)? {
+            rep.detail(None, &format!("{}: {}, {}", suite.name(), case.name, run.describe(case)));
+            match measure(case, &run, dest.out)? {
+                Some(r) => records.push(r),
+                None => missing.push(format!("{}, {}", case.name, run.describe(case))),
+            }
+        }
+    }
+    for m in &missing {
+        rep.line(None, &format!("{}: nothing to measure for {m} (its run is not under {})", suite.name(), dest.out.display()));
+    }
+    write_atomic(&dir.join(format!("{}.csv", suite.name())), csv(&records).as_bytes())?;
+    let plots = draw_plots(cases, suite, &records)?;
+    for (name, img) in &plots {
+        render::write_png(&dir.join(name), img, &[("Title", format!("{} {name}", suite.name()))])?;
+    }
+    let header = format!("{} run of {}, {} threads, pipeline {}.", if quick { "Quick (`--quick`)" } else { "Full" }, cases.path.display(), rayon::current_num_threads(), env!("CARGO_PKG_VERSION"));
+    let md = report(cases, suite, &records, &missing, &header, "");
+    write_atomic(&dir.join("report.md"), md.as_bytes())?;
+    let mut written = vec![dir.join(format!("{}.csv", suite.name())), dir.join("report.md")];
+    if let Some(results) = dest.results {
+        written.push(write_results(cases, suite, &records, &missing, &header, results, &plots)?);
+    }
+    let failed = records.iter().flat_map(|r| &r.checked).filter(|c| !c.holds).count();
+    let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
+    Ok(format!("{}: {} runs, {} bounds outside; {}\n{md}", suite.name(), records.len(), failed, names.join(", ")))
+}
+
+/// The results file and its plots: `RESULTS/results.md` and `RESULTS/results/` for the
+/// validation suite, `RESULTS/stability.md` and `RESULTS/stability/` for the other.
+fn write_results(cases: &Cases, suite: Suite, records: &[Record], missing: &[String], header: &str, results: &Path, plots: &[(String, image::RgbImage)]) -> Result<PathBuf> {
+    let stem = match suite {
+        Suite::Validation => "results",
+        Suite::Stability => "stability",
+    };
+    let pics = results.join(stem);
+    std::fs::create_dir_all(&pics).with_context(|| format!("cannot create {}", pics.display()))?;
+    for (name, img) in plots {
+        render::write_png(&pics.join(name), img, &[("Title", format!("{} {name}", suite.name()))])?;
+    }
+    let note = format!("Generated by `pipeline {}`; do not edit: run it again.", suite.name());
+    let md = report(cases, suite, records, missing, &format!("{note} {header}"), &format!("{stem}/"));
+    let path = results.join(format!("{stem}.md"));
+    write_atomic(&path, md.as_bytes())?;
+    Ok(path)
+}
+
+/// A CSV field, quoted.
+fn quoted(s: &str) -> String {
+    format!("\"{}\"", s.replace('"', "'"))
+}
+
+/// One row per figure of each run.
+pub fn csv(records: &[Record]) -> String {
+    let mut s = String::from("case,setting,figure,value,unit,bound,within_bound,wall_s,detail\n");
+    for r in records {
+        for f in &r.outcome.figures {
+            let bound = r.checked.iter().find(|c| c.figure == f.name);
+            let _ = writeln!(
+                s,
+                "{},{},{},{:.6e},{},{},{},{:.4},{}",
+                r.case,
+                quoted(&r.described),
+                f.name,
+                f.value,
+                f.unit,
+                quoted(&bound.map(|b| b.limit.clone()).unwrap_or_default()),
+                bound.map_or(String::new(), |b| b.holds.to_string()),
+                r.wall_s,
+                quoted(&r.outcome.detail)
+            );
+        }
+    }
+    s
+}
+
+/// A figure's column title: its name and unit.
+fn title(f: &metrics::Figure) -> String {
+    if f.unit.is_empty() {
+        f.name.to_string()
+    } else {
+        format!("{} ({})", f.name, f.unit)
+    }
+}
+
+/// The report: per case, what it measures, a table of its runs and the verdicts; image
+/// links under `pics`.
+fn report(cases: &Cases, suite: Suite, records: &[Record], missing: &[String], header: &str, pics: &str) -> String {
+    let mut md = match suite {
+        Suite::Validation => format!("# Validation: error against run time\n\n{header} Errors are relative (1 = 100%); a bound is what CI asserts on the quick runs (tests/validation.rs).\n"),
+        Suite::Stability => format!("# Stability: stiff and extreme cases\n\n{header} A bound is what CI asserts on the quick runs (tests/stability.rs).\n"),
+    };
+    if suite == Suite::Validation {
+        let _ = writeln!(md, "\n![error against wall time]({pics}error_vs_time.png)\n\nLog-log: the relative error of each timed run against its wall time, a line per case and figure over its knob; untimed cases (a lattice sum, events read from earlier runs) are in the tables only.");
+    }
+    for case in cases.of(suite) {
+        let rs: Vec<&Record> = records.iter().filter(|r| r.case == case.name).collect();
+        if rs.is_empty() {
+            continue;
+        }
+        let _ = writeln!(md, "\n## {}\n\n{}\n", case.name, case.about);
+        table(&mut md, &rs);
+        if suite == Suite::Stability {
+            verdicts(&mut md, case, &rs);
+            if plottable(case, &rs) {
+                let _ = writeln!(md, "\n![{0}]({pics}{0}.png)\n\nLog-log: the largest water speed against {1}, a line per setting of the other knobs; a cross marks an unstable run.", case.name, case.knobs[0].label);
+            }
+        }
+    }
+    if !missing.is_empty() {
+        let _ = writeln!(md, "\nNot measured (no run under the output folder): {}.", missing.join("; "));
+    }
+    md
+}
+
+/// The runs of one case: setting, figures, wall time, bounds and detail.
+fn table(md: &mut String, rs: &[&Record]) {
+    let figures = &rs[0].outcome.figures;
+    let heads: Vec<String> = figures.iter().map(title).collect();
+    let _ = writeln!(md, "| setting | {} | wall (s) | bounds | detail |", heads.join(" | "));
+    let _ = writeln!(md, "|---|{}---|---|---|", "---|".repeat(heads.len()));
+    for r in rs {
+        let marks = match (r.is_default, r.is_paper) {
+            (true, true) => " (shipped, paper)",
+            (true, false) => " (shipped)",
+            (false, true) => " (paper)",
+            _ => "",
+        };
+        let values: Vec<String> = r.outcome.figures.iter().map(|f| f.show()).collect();
+        let bounds: Vec<String> =
+            r.checked.iter().map(|c| format!("{} {}: {}", c.figure, c.limit, if c.holds { "within" } else { "**outside**" })).collect();
+        let _ = writeln!(md, "| {}{marks} | {} | {:.2} | {} | {} |", r.described, values.join(" | "), r.wall_s, bounds.join("; "), r.outcome.detail);
+    }
+}
+
+/// Whether the first knob is numeric, as a stability plot's x axis needs.
+fn plottable(case: &Case, rs: &[&Record]) -> bool {
+    !case.knobs.is_empty() && rs.iter().all(|r| r.setting.first().and_then(|(_, v)| super::number(v)).is_some())
+}
+
+/// The runs grouped by the values of every knob but the first, in order.
+fn by_rest<'a>(rs: &[&'a Record]) -> Vec<(String, Vec<&'a Record>)> {
+    let mut groups: Vec<(String, Vec<&Record>)> = Vec::new();
+    for r in rs {
+        let rest: Vec<String> = r.setting.iter().skip(1).map(|(n, v)| format!("{n} = {}", super::show(v))).collect();
+        let key = rest.join(", ");
+        match groups.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, g)) => g.push(r),
+            None => groups.push((key, vec![r])),
+        }
+    }
+    groups
+}
+
+/// For each setting of the other knobs, where along the first knob the runs turn unstable.
+fn verdicts(md: &mut String, case: &Case, rs: &[&Record]) {
+    if !plottable(case, rs) {
+        return;
+    }
+    let knob = &case.knobs[0];
+    let _ = writeln!(md);
+    for (rest, mut of) in by_rest(rs) {
+        let x = |r: &Record| r.setting.first().and_then(|(_, v)| super::number(v)).unwrap_or(0.0);
+        of.sort_by(|a, b| if knob.harsher_smaller() { x(b).total_cmp(&x(a)) } else { x(a).total_cmp(&x(b)) });
+        let stable = |r: &Record| r.outcome.figure("stable").is_some_and(|f| f.value != 0.0);
+        let verdict = match of.iter().position(|r| !stable(r)) {
+            None => format!("stable at every {} tried ({} to {})", knob.name, x(of[0]), x(of[of.len() - 1])),
+            Some(0) => format!("unstable from the mildest {} tried, {}", knob.name, x(of[0])),
+            Some(k) => {
+                let again: Vec<String> = of[k + 1..].iter().filter(|r| stable(r)).map(|r| x(r).to_string()).collect();
+                format!(
+                    "the limit lies between {} = {} (stable) and {} (unstable){}",
+                    knob.name,
+                    x(of[k - 1]),
+                    x(of[k]),
+                    if again.is_empty() { String::new() } else { format!("; stable again at {} (not to be trusted: the runs are short)", again.join(", ")) }
+                )
+            }
+        };
+        let _ = writeln!(md, "- **{}**: {verdict}.", if rest.is_empty() { case.name.as_str() } else { rest.as_str() });
+    }
+}
+
+/// A point of a record at (x, y).
+fn point(r: &Record, x: f64, y: f64) -> plot::Point {
+    let failed = r.outcome.figure("stable").is_some_and(|f| f.value == 0.0);
+    plot::Point { x, y, default: r.is_default, paper: r.is_paper, failed }
+}
+
+/// The suite's plots: the validation suite's error against wall time; a stability case's
+/// largest water speed against its first knob.
+fn draw_plots(cases: &Cases, suite: Suite, records: &[Record]) -> Result<Vec<(String, image::RgbImage)>> {
+    let mut out = Vec::new();
+    match suite {
+        Suite::Validation => {
+            let mut series = Vec::new();
+            for case in cases.of(suite) {
+                let rs: Vec<&Record> = records.iter().filter(|r| r.case == case.name && r.outcome.timed).collect();
+                let Some(first) = rs.first() else { continue };
+                let over = case.knobs.iter().map(|k| k.label.as_str()).collect::<Vec<_>>().join(", ");
+                for (n, f) in first.outcome.figures.iter().filter(|f| f.is_error).enumerate() {
+                    let points = rs.iter().filter_map(|r| r.outcome.figure(f.name).map(|g| point(r, r.wall_s, g.value.max(1e-6)))).collect();
+                    let label = if over.is_empty() { format!("{}: {}", case.name, f.name) } else { format!("{}: {}, over {over}", case.name, f.name) };
+                    series.push(plot::Series { label, points, secondary: n > 0 });
+                }
+            }
+            let chart = plot::Chart {
+                title: "Validation: relative error against run time".into(),
+                x_label: "wall time (s)".into(),
+                y_label: "relative error".into(),
+                log_x: true,
+                log_y: true,
+                series,
+                failed_label: String::new(),
+            };
+            out.push(("error_vs_time.png".to_string(), plot::draw(&chart, 900, 520)?));
+        }
+        Suite::Stability => {
+            for case in cases.of(suite) {
+                let rs: Vec<&Record> = records.iter().filter(|r| r.case == case.name).collect();
+                if rs.is_empty() || !plottable(case, &rs) {
+                    continue;
+                }
+                out.push((format!("{}.png", case.name), plot::draw(&speed_chart(case, &rs), 760, 440)?));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// A stability case's largest water speed against its first knob, a line per setting of
+/// the others.
+fn speed_chart(case: &Case, rs: &[&Record]) -> plot::Chart {
+    let knob = &case.knobs[0];
+    let series = by_rest(rs)
+        .into_iter()
+        .map(|(rest, of)| {
+            let points = of
+                .iter()
+                .map(|r| {
+                    let x = r.setting.first().and_then(|(_, v)| super::number(v)).unwrap_or(0.0);
+                    point(r, x, r.outcome.figure("max_speed").map_or(1e-6, |f| f.value.max(1e-6)))
+                })
+                .collect();
+            plot::Series { label: if rest.is_empty() { case.name.clone() } else { format!("{}: {rest}", case.name) }, points, secondary: false }
+        })
+        .collect();
+    plot::Chart {
+        title: format!("Stability: {}", case.name),
+        x_label: if knob.unit.is_empty() { knob.label.clone() } else { format!("{} ({})", knob.label, knob.unit) },
+        y_label: "largest water speed (m/s)".into(),
+        log_x: true,
+        log_y: true,
+        series,
+        failed_label: "unstable".into(),
+    }
+}
+
+/// The quick runs of `suite` that a bound applies to, measured in parallel: how many bounds
+/// were checked, and each that does not hold, in words.
+pub fn check_quick_bounds(cases: &Cases, suite: Suite, out: &Path) -> Result<(usize, Vec<String>)> {
+    use rayon::prelude::*;
+    let mut jobs = Vec::new();
+    for case in cases.of(suite) {
+        for run in cases.runs(case, true)? {
+            if case.bounds.iter().any(|b| b.applies(&run.setting)) {
+                jobs.push((case, run));
+            }
+        }
+    }
+    let records: Vec<Result<Option<Record>>> = jobs.par_iter().map(|(case, run)| measure(case, run, out)).collect();
+    let (mut checked, mut failed) = (0, Vec::new());
+    for (r, (case, run)) in records.into_iter().zip(&jobs) {
+        let Some(r) = r? else {
+            failed.push(format!("{}, {}: nothing measured", case.name, run.describe(case)));
+            continue;
+        };
+        for c in &r.checked {
+            checked += 1;
+            if !c.holds {
+                let got = c.value.map_or("no such figure".to_string(), |v| format!("{v:.4e}"));
+                failed.push(format!("{}, {}: {} = {got}, wanted {} ({}); {}", r.case, r.described, c.figure, c.limit, c.why, r.outcome.detail));
+            }
+        }
+    }
+    Ok((checked, failed))
+}
