@@ -2,9 +2,11 @@
 //!
 //! The thin orchestrating crate over the three stage crates: [`sim`] (MPS simulation to
 //! HDF5 frames), [`mesher`] (marching-cubes water surface to PLY) and [`render`] (Embree
-//! ray tracing to PNG). It owns the command line ([`cli`]), the config file ([`config`]),
-//! the cache of every stage's outputs and their hashes ([`cache`]), and progress
-//! ([`progress`]). The stage crates read and write only the files they are handed.
+//! ray tracing to PNG). It owns the command line ([`cli`]), the config file ([`config`],
+//! with scene inheritance in [`inherit`]), the cache of every stage's outputs and their
+//! hashes ([`cache`]), progress ([`progress`]), and the validation and stability cases read
+//! from `validation.toml` ([`cases`], plotted by [`plot`]). The stage crates read and write
+//! only the files they are handed.
 
 pub mod bench;
 pub mod cache;

@@ -160,7 +160,7 @@ fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     if log {
         // Whole decades, so that both ends carry a labelled power of ten, and a point near
         // a decade is not drawn on the frame.
-        let (l, h) = (lo.log10() - 0.05, hi.log10() + 0.05);
+        let (l, h) = (lo.log10() - 0.02, hi.log10() + 0.02);
         (0.999 * 10f64.powf(l.floor()), 1.001 * 10f64.powf(h.ceil().max(l.floor() + 1.0)))
     } else {
         let pad = ((hi - lo) * 0.08).max(1e-12 + lo.abs() * 0.1);
@@ -355,6 +355,45 @@ fn legend_text(img: &mut RgbImage, chart: &Chart, top: i32) {
     }
 }
 
+/// The 256 most frequent colours of `img` and each pixel's index into them: a colour outside
+/// them (an anti-aliased edge over a line) takes the nearest.
+fn quantise(img: &RgbImage) -> (Vec<u8>, Vec<u8>) {
+    let mut count: std::collections::HashMap<[u8; 3], usize> = std::collections::HashMap::new();
+    for p in img.pixels() {
+        *count.entry(p.0).or_default() += 1;
+    }
+    let mut by_count: Vec<([u8; 3], usize)> = count.into_iter().collect();
+    by_count.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    let palette: Vec<[u8; 3]> = by_count.iter().take(256).map(|c| c.0).collect();
+    let mut index: std::collections::HashMap<[u8; 3], u8> = palette.iter().enumerate().map(|(k, c)| (*c, k as u8)).collect();
+    let nearest = |c: [u8; 3]| {
+        let d = |q: &[u8; 3]| (0..3).map(|i| (c[i] as i32 - q[i] as i32).pow(2)).sum::<i32>();
+        (0..palette.len()).min_by_key(|&k| d(&palette[k])).unwrap_or(0) as u8
+    };
+    let indices = img.pixels().map(|p| *index.entry(p.0).or_insert_with(|| nearest(p.0))).collect();
+    (palette.concat(), indices)
+}
+
+/// The PNG file of `img`, with `title` as its tEXt `Title`: indexed colour (the 256 most
+/// frequent colours; a chart is white, greys and its lines' colours, with a few blends at
+/// edges), best compression, so that the committed plots stay small.
+pub fn png_bytes(img: &RgbImage, title: &str) -> Result<Vec<u8>> {
+    let (palette, indices) = quantise(img);
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, img.width(), img.height());
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::Best);
+        enc.set_color(png::ColorType::Indexed);
+        enc.set_palette(palette);
+        enc.add_text_chunk("Title".into(), title.into()).map_err(|e| anyhow!("png: {e}"))?;
+        let mut w = enc.write_header().map_err(|e| anyhow!("png: {e}"))?;
+        w.write_image_data(&indices).map_err(|e| anyhow!("png: {e}"))?;
+        w.finish().map_err(|e| anyhow!("png: {e}"))?;
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -383,6 +422,20 @@ mod tests {
             assert!(has([200, 0, 0]), "the failed run's cross");
             assert!(img.pixels().filter(|p| p.0 == [0, 0, 0]).count() > 200, "text and markers in black");
         }
+    }
+
+    #[test]
+    fn a_chart_is_written_as_an_indexed_png_that_reads_back() {
+        let img = draw(&chart(true), 400, 300).unwrap();
+        let bytes = png_bytes(&img, "t").unwrap();
+        let mut r = png::Decoder::new(std::io::Cursor::new(bytes)).read_info().unwrap();
+        assert_eq!(r.info().color_type, png::ColorType::Indexed);
+        let mut buf = vec![0; r.output_buffer_size()];
+        r.next_frame(&mut buf).unwrap();
+        let palette = r.info().palette.as_ref().unwrap().to_vec();
+        let back: Vec<u8> = buf[..(400 * img.height()) as usize].iter().flat_map(|&i| palette[3 * i as usize..3 * i as usize + 3].to_vec()).collect();
+        let same = back.chunks(3).zip(img.as_raw().chunks(3)).filter(|(a, b)| a == b).count();
+        assert!(same as f64 > 0.99 * (400 * img.height()) as f64, "{same} pixels kept");
     }
 
     #[test]

@@ -78,13 +78,14 @@ impl FromStr for FrameRange {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         let num = |t: &str| t.trim().parse::<usize>().map_err(|_| format!("`{s}` is not a frame range (A..B, A..=B, A.. or A)"));
+        // The frame after `t`, refused where it does not exist (usize::MAX).
+        let after = |t: &str| num(t)?.checked_add(1).ok_or_else(|| format!("`{s}`: frame {} has no frame after it", t.trim()));
         let r = if let Some((a, b)) = s.split_once("..=") {
-            FrameRange { start: num(a)?, end: Some(num(b)? + 1) }
+            FrameRange { start: num(a)?, end: Some(after(b)?) }
         } else if let Some((a, b)) = s.split_once("..") {
             FrameRange { start: num(a)?, end: if b.trim().is_empty() { None } else { Some(num(b)?) } }
         } else {
-            let a = num(s)?;
-            FrameRange { start: a, end: Some(a + 1) }
+            FrameRange { start: num(s)?, end: Some(after(s)?) }
         };
         if matches!(r.end, Some(e) if e <= r.start) {
             return Err(format!("`{s}` is an empty frame range"));
@@ -114,5 +115,10 @@ mod tests {
         assert_eq!("7".parse::<FrameRange>().unwrap(), FrameRange { start: 7, end: Some(8) });
         assert!("5..2".parse::<FrameRange>().is_err());
         assert!("x..2".parse::<FrameRange>().is_err());
+        // The last frame number has no frame after it: refused, not wrapped to 0.
+        let max = usize::MAX;
+        assert!(format!("0..={max}").parse::<FrameRange>().unwrap_err().contains("no frame after it"));
+        assert!(max.to_string().parse::<FrameRange>().is_err());
+        assert_eq!(format!("{max}..").parse::<FrameRange>().unwrap(), FrameRange { start: max, end: None });
     }
 }

@@ -107,8 +107,8 @@ pub fn draw(img: &mut RgbImage, text: &str, size: f32, (x, y): (i32, i32), align
                 continue;
             }
             let p = img.get_pixel_mut(px as u32, py as u32);
-            for ch in 0..3 {
-                p.0[ch] = (p.0[ch] as f32 * (1.0 - a) + colour[ch] as f32 * a).round() as u8;
+            for (ch, c) in p.0.iter_mut().zip(colour) {
+                *ch = (*ch as f32 * (1.0 - a) + c as f32 * a).round() as u8;
             }
         }
     }

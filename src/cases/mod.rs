@@ -265,7 +265,8 @@ impl Knob {
 
     fn check(&self, case: &str) -> Result<()> {
         let all = self.all_points();
-        if (self.key.is_some()) == !self.points.is_empty() || all.is_empty() {
+        let forms = usize::from(self.key.is_some()) + usize::from(!self.points.is_empty());
+        if forms != 1 || all.is_empty() {
             bail!("case `{case}`, knob `{}`: give either `key` and `values` or `points`", self.name);
         }
         for v in self.quick.iter().flatten().chain(&self.default).chain(&self.paper) {
