@@ -2,18 +2,22 @@
 //!
 //! The thin orchestrating crate over the three stage crates: [`sim`] (MPS simulation to
 //! HDF5 frames), [`mesher`] (marching-cubes water surface to PLY) and [`render`] (Embree
-//! ray tracing to PNG). It owns the command line ([`cli`]), the config file ([`config`]),
-//! the cache of every stage's outputs and their hashes ([`cache`]), and progress
-//! ([`progress`]), and the estimate of each stage's work and memory that refuses what the
-//! machine or the config's `[limits]` cannot take before anything is written
-//! ([`budget`]). The stage crates read and write only the files they are handed.
+//! ray tracing to PNG). It owns the command line ([`cli`]), the config file ([`config`],
+//! with scene inheritance in [`inherit`]), the cache of every stage's outputs and their
+//! hashes ([`cache`]), progress ([`progress`]), the estimate of each stage's work and
+//! memory that refuses what the machine or the config's `[limits]` cannot take before
+//! anything is written ([`budget`]), and the validation and stability cases read from
+//! `validation.toml` ([`cases`], plotted by [`plot`]). The stage crates read and write
+//! only the files they are handed.
 
 pub mod bench;
 pub mod budget;
 pub mod cache;
+pub mod cases;
 pub mod cli;
 pub mod compare;
 pub mod config;
+pub mod inherit;
 pub mod label;
 pub mod lock;
 pub mod plot;
@@ -21,7 +25,6 @@ pub mod mesh_stage;
 pub mod progress;
 pub mod render_stage;
 pub mod sim_stage;
-pub mod stability;
 pub mod stages;
-pub mod validate;
+pub mod text;
 pub mod xdmf;

@@ -78,6 +78,7 @@ impl FromStr for FrameRange {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         let num = |t: &str| t.trim().parse::<usize>().map_err(|_| format!("`{s}` is not a frame range (A..B, A..=B, A.. or A)"));
+        // The frame after `t`, refused where it does not exist (usize::MAX).
         let r = if let Some((a, b)) = s.split_once("..=") {
             let end = num(b)?.checked_add(1).ok_or_else(|| format!("`{s}`: frame {b} is past the last frame number this program counts"))?;
             FrameRange { start: num(a)?, end: Some(end) }
