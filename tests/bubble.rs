@@ -65,7 +65,7 @@ fn bubble_coarse_ruptures_and_keeps_its_water() {
     assert!((mean / n0 - 1.0).abs() < 0.01, "interior n = {mean}, n0 = {n0}");
 }
 
-/// The thin film (issue 8) on `bubble_real_film_coarse`: the film particles are 1/200 of a
+/// The thin film on `bubble_real_film_coarse`: the film particles are 1/200 of a
 /// water particle's mass and the pressure solve stays stable; the hole opens and the film
 /// goes far sooner than the paper's model on the same scene (32.8 and 52.1 ms); every water
 /// particle is kept, and every film particle is still film or was removed (absorbed into
