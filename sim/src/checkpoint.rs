@@ -18,7 +18,7 @@ use crate::frame::FrameError;
 use crate::particles::{Kind, Particles};
 use crate::simulation::{Counters, Simulation};
 
-const FORMAT: u32 = 1;
+const FORMAT: u32 = 2;
 
 /// The saved state of a simulation after output frame `frame`.
 pub struct State {
@@ -74,6 +74,9 @@ fn write_sealed(tmp: &Path, path: &Path, sim: &Simulation, frame: usize, config_
         f.new_dataset::<f64>().shape(rest.len()).create("bond_rest").and_then(|d| d.write_raw(&rest[..])).map_err(&e)?;
         let retired: Vec<u8> = sim.bonds.retired.iter().map(|&r| r as u8).collect();
         f.new_dataset::<u8>().shape(n).create("film_retired").and_then(|d| d.write_raw(&retired[..])).map_err(&e)?;
+        f.new_dataset::<f64>().shape(n).create("film_mass").and_then(|d| d.write_raw(&sim.bonds.mass[..])).map_err(&e)?;
+        let lost: Vec<u8> = sim.bonds.lost.iter().map(|&r| r as u8).collect();
+        f.new_dataset::<u8>().shape(n).create("film_lost").and_then(|d| d.write_raw(&lost[..])).map_err(&e)?;
         let text = |name: &str, v: &str| -> hdf5::Result<()> {
             let s: VarLenUnicode = v.parse().map_err(|x| hdf5::Error::from(format!("{x}")))?;
             f.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&s)
@@ -138,6 +141,13 @@ pub fn read(path: &Path) -> Result<State, FrameError> {
         return Err(err("dataset `film_retired` has the wrong length".into()));
     }
     bonds.retired = retired.iter().map(|&r| r != 0).collect();
+    let mass = f64s("film_mass")?;
+    let lost: Vec<u8> = f.dataset("film_lost").and_then(|d| d.read_raw()).map_err(|x| err(format!("dataset `film_lost`: {x}")))?;
+    if mass.len() != n || lost.len() != n {
+        return Err(err("dataset `film_mass` or `film_lost` has the wrong length".into()));
+    }
+    bonds.mass = mass;
+    bonds.lost = lost.iter().map(|&r| r != 0).collect();
     for i in 0..n {
         let (a, b) = (start[i] as usize, start[i + 1] as usize);
         if a > b || b > partner.len() || partner[a..b].iter().any(|&j| j as usize >= n) {

@@ -187,8 +187,9 @@ pub fn run(spec: SceneSpec, prestrain: f64, fit_from: f64, fit_to: f64, max_step
     // The frame: film within 3 l0 of the outer edge is held still, as a film on a wire
     // frame, so that only the hole's rim retracts.
     let edge = 0.5 * f.width - 3.0 * l0;
-    let frame: Vec<(usize, DVec3)> =
-        s.particles.position.iter().enumerate().filter(|(_, r)| r.x.abs().max(r.y.abs()) > edge).map(|(i, r)| (i, *r)).collect();
+    // Held by id: a model that removes particles (the rim film) compacts the arrays, in order.
+    let frame: Vec<(u32, DVec3)> =
+        s.particles.position.iter().zip(&s.particles.id).filter(|(r, _)| r.x.abs().max(r.y.abs()) > edge).map(|(r, id)| (*id, *r)).collect();
     let p = &s.particles;
     let mut initial = vec![None; p.id.iter().max().map_or(0, |m| *m as usize + 1)];
     for ((r, k), id) in p.position.iter().zip(&p.kind).zip(&p.id) {
@@ -200,9 +201,11 @@ pub fn run(spec: SceneSpec, prestrain: f64, fit_from: f64, fit_to: f64, max_step
     let (mut times, mut swept, mut inner) = (Vec::new(), Vec::new(), Vec::new());
     while s.step < max_steps {
         s.step()?;
-        for &(i, r) in &frame {
-            s.particles.position[i] = r;
-            s.particles.velocity[i] = DVec3::ZERO;
+        for &(id, r) in &frame {
+            if let Ok(i) = s.particles.id.binary_search(&id) {
+                s.particles.position[i] = r;
+                s.particles.velocity[i] = DVec3::ZERO;
+            }
         }
         let p = &s.particles;
         let Some(r) = swept_radius(&initial, p, DVec2::ZERO, 16, l0) else { break };

@@ -66,6 +66,9 @@ pub struct Counters {
     /// removed with their momentum.
     #[serde(default)]
     pub film_spray: u64,
+    /// Holes opened by the rim film's nucleation (`film.rupture`).
+    #[serde(default)]
+    pub holes_nucleated: u64,
 }
 
 /// The models a scene runs, built once from its spec.
@@ -158,6 +161,14 @@ impl Simulation {
         let particles = spec.geometry.build(spec.numerics.l0, spec.numerics.re());
         let mut sim = Self::with_particles(spec, particles)?;
         sim.bond_initial_film();
+        if let Some(f) = &sim.film {
+            let m = f.mechanics().film_mass;
+            for (mass, k) in sim.bonds.mass.iter_mut().zip(&sim.particles.kind) {
+                if *k == Kind::Film {
+                    *mass = m;
+                }
+            }
+        }
         Ok(sim)
     }
 

@@ -1,6 +1,8 @@
-//! The film's bonds (eq. 5: `omega_ij = 1` for a bonded pair): each particle's partners with
-//! the rest length the pair had when the bond was made, stored at both ends, and which
-//! particles have been film and returned to water (they do not become film again).
+//! The film's state per particle: its bonds (eq. 5: `omega_ij = 1` for a bonded pair), each
+//! particle's partners with the rest length the pair had when the bond was made, stored at
+//! both ends; which particles have been film and returned to water (they do not become
+//! film again); the mass a film particle carries where a model gives it one of its own
+//! (the rim film's gathered rim); and which particles lost a partner to a hole.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -13,6 +15,11 @@ use crate::particles::Kind;
 pub struct Bonds {
     pub of: Vec<Vec<(u32, f64)>>,
     pub retired: Vec<bool>,
+    /// Mass (kg) a film particle carries, for models that track it (the rim film); 0
+    /// elsewhere.
+    pub mass: Vec<f64>,
+    /// The particle lost a bond partner that left the film or joined a rim.
+    pub lost: Vec<bool>,
 }
 
 /// A piece of film torn free of the water with fewer particles than this is spray (see
@@ -21,7 +28,7 @@ pub const SPRAY_PARTICLES: u32 = 20;
 
 impl Bonds {
     pub fn new(n: usize) -> Self {
-        Self { of: vec![Vec::new(); n], retired: vec![false; n] }
+        Self { of: vec![Vec::new(); n], retired: vec![false; n], mass: vec![0.0; n], lost: vec![false; n] }
     }
 
     /// The number of bonds.
@@ -41,12 +48,18 @@ impl Bonds {
     pub(crate) fn unlink_all(&mut self, i: usize) {
         for (j, _) in std::mem::take(&mut self.of[i]) {
             self.of[j as usize].retain(|&(k, _)| k as usize != i);
+            self.lost[j as usize] = true;
         }
     }
 
     /// Keeps the entries of the particles marked `keep`, in order, and renumbers the
     /// partners (`new_index[old]`, `u32::MAX` for a removed particle, whose bonds go with it).
     pub(crate) fn compact(&mut self, keep: &[bool], new_index: &[u32]) {
+        for (i, b) in self.of.iter().enumerate() {
+            if b.iter().any(|(j, _)| new_index[*j as usize] == u32::MAX) {
+                self.lost[i] = true;
+            }
+        }
         let of = std::mem::take(&mut self.of);
         self.of = of
             .into_iter()
@@ -54,8 +67,13 @@ impl Bonds {
             .filter(|(_, &k)| k)
             .map(|(b, _)| b.into_iter().filter(|(j, _)| new_index[*j as usize] != u32::MAX).map(|(j, r)| (new_index[j as usize], r)).collect())
             .collect();
-        let retired = std::mem::take(&mut self.retired);
-        self.retired = retired.into_iter().zip(keep).filter(|(_, &k)| k).map(|(r, _)| r).collect();
+        fn kept<T>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = keep.iter();
+            v.retain(|_| *k.next().unwrap_or(&true));
+        }
+        kept(&mut self.retired, keep);
+        kept(&mut self.mass, keep);
+        kept(&mut self.lost, keep);
     }
 
     /// Removes every bond longer than `(1 + break_strain)` times its rest length; returns
@@ -158,5 +176,6 @@ mod tests {
         b.compact(&keep, &[0, u32::MAX, 1, 2]);
         assert_eq!(b.of, vec![vec![], vec![(2, 3.0)], vec![(1, 3.0)]]);
         assert_eq!(b.retired, vec![false, false, true]);
+        assert_eq!(b.lost, vec![true, false, true], "0 and 3 lost their partner 1");
     }
 }

@@ -1,13 +1,16 @@
 //! The film over the bubble's dome: its models, bonds and rules (paper sections 2.2-3,
 //! eq. 4-6).
 //!
-//! A film model is chosen by name in the scene's `[film]` table (`model = "paper"` or
-//! `"thin"`) and owns its parameters (see [`FilmSpec`]). Every model runs the film stage
+//! A film model is chosen by name in the scene's `[film]` table (`model = "paper"`,
+//! `"thin"` or `"rim"`) and owns its parameters (see [`FilmSpec`]). Every model runs the film stage
 //! of the step (Fig. 4: film classification and conversion, then the film's forces):
 //!
 //! - [`paper`]: the paper's springs (eq. 4-5) on film particles of water's mass;
 //! - [`thin`]: the effective thin film, particles of a real film's inertia pulling with its
-//!   tension `2 sigma`, so that a hole's rim opens at Taylor-Culick's speed.
+//!   tension `2 sigma`, so that a hole's rim opens at Taylor-Culick's speed;
+//! - [`rim`]: the rim-driven thin film: the intact film at rest in its equilibrium, the
+//!   hole's rim pulled by `2 sigma` per unit length and gathering the film it sweeps
+//!   (Culick's balance), nucleated at a chosen point and time.
 //!
 //! Shared by both: the bonds ([`Bonds`]), the classification rules ([`rules`]), the
 //! internal pressure on the film (eq. 6, [`internal_pressure`]) and the spring
@@ -19,6 +22,7 @@
 
 pub mod bonds;
 pub mod paper;
+pub mod rim;
 pub mod rules;
 pub mod thin;
 
@@ -28,6 +32,7 @@ use serde::{Deserialize, Serialize};
 
 pub use bonds::{Bonds, SPRAY_PARTICLES};
 pub use paper::PaperFilm;
+pub use rim::{RimFilm, Rupture};
 pub use rules::{classify, mean_surface_height, FilmRules};
 pub use thin::{quasi_static_air_pressure, thin_film_bond_force, ThinFilm};
 
@@ -45,6 +50,8 @@ pub enum FilmSpec {
     Paper(PaperFilm),
     /// The effective thin film of thickness `h_film` (see [`thin`]).
     Thin(ThinFilm),
+    /// The rim-driven thin film (see [`rim`]).
+    Rim(RimFilm),
 }
 
 impl FilmSpec {
@@ -53,6 +60,7 @@ impl FilmSpec {
         match self {
             FilmSpec::Paper(_) => "paper",
             FilmSpec::Thin(_) => "thin",
+            FilmSpec::Rim(_) => "rim",
         }
     }
 
@@ -62,6 +70,7 @@ impl FilmSpec {
         match self {
             FilmSpec::Paper(_) => None,
             FilmSpec::Thin(t) => Some(t.thickness),
+            FilmSpec::Rim(r) => Some(r.thickness),
         }
     }
 
@@ -70,6 +79,7 @@ impl FilmSpec {
         match self {
             FilmSpec::Paper(p) => p.viscosity,
             FilmSpec::Thin(t) => t.viscosity,
+            FilmSpec::Rim(r) => r.viscosity,
         }
     }
 
@@ -78,6 +88,7 @@ impl FilmSpec {
         match self {
             FilmSpec::Paper(p) => p.bond_radius,
             FilmSpec::Thin(t) => t.bond_radius,
+            FilmSpec::Rim(_) => 0.75,
         }
     }
 
@@ -87,6 +98,7 @@ impl FilmSpec {
         match self {
             FilmSpec::Paper(p) => p.check(),
             FilmSpec::Thin(t) => t.check(l0),
+            FilmSpec::Rim(r) => r.check(l0),
         }
     }
 }
@@ -214,6 +226,7 @@ pub fn build(spec: &FilmSpec, scene: &FilmScene) -> std::sync::Arc<dyn FilmModel
     match spec {
         FilmSpec::Paper(p) => std::sync::Arc::new(paper::Paper::new(p, scene)),
         FilmSpec::Thin(t) => std::sync::Arc::new(thin::Thin::new(t, scene)),
+        FilmSpec::Rim(r) => std::sync::Arc::new(rim::Rim::new(r, scene)),
     }
 }
 

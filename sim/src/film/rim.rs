@@ -1,0 +1,475 @@
+//! The rim-driven thin film (`film.model = "rim"`): a real film `h_film` thick whose
+//! intact part is at rest and whose hole's edge is a rim pulled by the film's tension.
+//!
+//! **The model.** A soap or water film of thickness `h` (1-20 um on a bubble cap) is far
+//! below the particle spacing; what the particles can carry is its mass and its tension:
+//! - each film particle stands for the area `a_p = l0^2 / layers` of the film: mass
+//!   `m_f = rho h a_p`;
+//! - inside the intact film the in-plane tension `2 sigma` of its two surfaces cancels: the
+//!   intact film is at rest and takes only its normal load, the air's overpressure against
+//!   its own Laplace pressure `4 sigma / R` (and its weight, `rho h g` = 0.2 Pa at 20 um, a
+//!   hundredth of it). A floating cap is in that equilibrium (its shape is the one that
+//!   balances them), so the model holds the intact film there: it moves only when the rim
+//!   reaches it;
+//! - the edge of a hole is found from the film's own connectivity: a film particle that has
+//!   lost a bond partner to the hole, with no rim particle within reach, joins the rim
+//!   (a rim particle is film with no bonds left);
+//! - the rim is pulled into the film with `2 sigma` per unit length of edge. Its pull is
+//!   given sweep by sweep: film of area `a_j` that joins the rim (swept, or at the edge of
+//!   the hole) brings the impulse `2 sigma a_j / v` (the pull times the time the rim takes
+//!   to cover that area), along the film's tangent plane towards the intact film, `v` the
+//!   rim's speed that way. So the pull needs no estimate of the edge's length, and the
+//!   rim's total impulse is `2 sigma` times the area it has swept over its speed;
+//! - the film it sweeps joins it with momentum conserved: an intact particle that the rim
+//!   has reached (within `sweep_distance` of a rim particle) is removed and its mass and
+//!   momentum go to the nearest rim particle; rim particles that come that close merge, so
+//!   that the rim stays a thread of particles about a spacing apart. This is Culick's
+//!   balance (Culick 1960, J. Appl. Phys. 31:1128; Taylor 1959, Proc. R. Soc. A 253:313),
+//!   `d(M V)/dt = 2 sigma` per unit length with `dM/dt = rho h V`: a rim at speed `v` that
+//!   takes in mass `m_j` at rest with the impulse `m_j V^2 / v` keeps its speed only at
+//!   `v = V = sqrt(2 sigma / (rho h))`. Measured on a flat film 100 mm wide (a 5 mm hole,
+//!   fitted from 25 to 45 mm): 0.929 of `V` at 10 um, 0.945 at 20 um;
+//! - on a bubble the rim slides on the dome's sphere (the film it has not reached holds
+//!   its shape): its velocity is kept in the tangent plane and it takes the centripetal
+//!   acceleration `|v|^2 / r` of its path;
+//! - a rim particle that comes within `sweep_distance` of the water has reached it: it is
+//!   removed and its momentum passes to the nearest water particle. The mass it carried,
+//!   `rho h` times the area it swept (12 mm^3 for a whole 20 um cap of R = 10 mm), is not
+//!   added to the water's particles, so the water's volume is kept.
+//!
+//! Area-gradient membrane models (e.g. a surface-tension force from the gradient of each
+//! particle's film area) pull everywhere in the film and need the film's area to be smooth
+//! on the particles' scale; on a lattice dome they have no rest state (the effective thin
+//! film of [`super::thin`] measured that). The rim model puts the force where the physics
+//! puts it, at the edge, and leaves the rest of the film at its equilibrium.
+//!
+//! **Nucleation** (`film.rupture`): the model does not resolve why a cap ruptures where it
+//! does (drainage and contamination thin it there; Champougny et al. 2016, Lhuissier &
+//! Villermaux 2012). The hole is an initial condition of the scene: at `time` the film
+//! particles within `radius` (in l0) of the point at `polar_deg` from the dome's apex and
+//! `azimuth_deg` about its axis (from +x towards +y) are removed (spray); on a flat film the
+//! point is the film's centre. Reading the high-speed video with the cap's geometry: a hole
+//! at 2 ms whose edge reaches the water line 4 ms later and whose film is gone 8 ms later
+//! fits a hole opened about 30 degrees off the apex, the near side running
+//! `(pi/2 - theta) R` and the far side `(pi/2 + theta) R` at one speed
+//! `V = pi R / 12 ms = 2.6 m/s`, a film of `h = 2 sigma / (rho V^2)` ~ 21 um
+//! (../shared/reference/README.md, "The burst of a bubble cap").
+
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::{Coupling, FilmModel, FilmNormal, FilmRules, FilmScene, Mechanics, Springs};
+use crate::grid::Neighbours;
+use crate::particles::Kind;
+use crate::simulation::Simulation;
+
+/// Parameters of the rim film.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RimFilm {
+    /// The thickness `h_film` (m) of the real film. Required. Bubble caps at burst: about
+    /// 1e-6 to 2e-5 m.
+    pub thickness: f64,
+    /// Where and when the hole opens; without it the film stays intact.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rupture: Option<Rupture>,
+    /// An intact film particle joins the rim when it lies within this distance of a rim
+    /// particle, in units of l0 (dimensionless). Default 1.1: just over the lattice's
+    /// spacing, so that a rim next to intact film reaches it. The rim also reaches the water
+    /// at this distance.
+    #[serde(default = "default_sweep_distance")]
+    pub sweep_distance: f64,
+    /// Kinematic viscosity of the film particles (m^2/s). Default: the water's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscosity: Option<f64>,
+}
+
+/// The nucleation of the hole (see the module doc).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rupture {
+    /// When the hole opens (s).
+    pub time: f64,
+    /// Angle of the hole's centre from the dome's apex (degrees). Default 0.
+    #[serde(default)]
+    pub polar_deg: f64,
+    /// Angle about the dome's axis, from +x towards +y (degrees). Default 0.
+    #[serde(default)]
+    pub azimuth_deg: f64,
+    /// Radius of the hole (in units of l0, dimensionless). Default 3.
+    #[serde(default = "default_hole_radius")]
+    pub radius: f64,
+}
+
+fn default_sweep_distance() -> f64 {
+    1.1
+}
+fn default_hole_radius() -> f64 {
+    3.0
+}
+
+impl RimFilm {
+    /// A film `thickness` (m) thick that ruptures as `rupture` says, every other key at its
+    /// default.
+    pub fn new(thickness: f64, rupture: Option<Rupture>) -> Self {
+        Self { thickness, rupture, sweep_distance: default_sweep_distance(), viscosity: None }
+    }
+
+    /// Range checks at spacing `l0` (m): `Err((key, message))`.
+    pub fn check(&self, l0: f64) -> Result<(), (&'static str, String)> {
+        if !(self.thickness > 0.0 && self.thickness < l0) {
+            return Err(("thickness", format!("must lie in (0, numerics.l0 = {l0}) (m): the real film is thinner than a particle, got {}", self.thickness)));
+        }
+        if !(self.sweep_distance >= 1.0 && self.sweep_distance <= 2.0) {
+            return Err(("sweep_distance", format!("must lie in [1, 2] (units of l0), got {}", self.sweep_distance)));
+        }
+        if let Some(nu) = self.viscosity.filter(|nu| !(*nu >= 0.0 && nu.is_finite())) {
+            return Err(("viscosity", format!("must be a kinematic viscosity >= 0 (m^2/s), got {nu}")));
+        }
+        if let Some(r) = &self.rupture {
+            if !(r.time >= 0.0 && r.time.is_finite()) {
+                return Err(("rupture.time", format!("must be a time >= 0 (s), got {}", r.time)));
+            }
+            if !(0.0..=90.0).contains(&r.polar_deg) {
+                return Err(("rupture.polar_deg", format!("must lie in [0, 90] degrees from the apex, got {}", r.polar_deg)));
+            }
+            if !r.azimuth_deg.is_finite() {
+                return Err(("rupture.azimuth_deg", format!("must be a finite angle (degrees), got {}", r.azimuth_deg)));
+            }
+            if !(r.radius >= 1.0 && r.radius <= 20.0) {
+                return Err(("rupture.radius", format!("must lie in [1, 20] (units of l0), got {}", r.radius)));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The rim-film model at one resolution.
+#[derive(Debug, Clone)]
+pub struct Rim {
+    params: RimFilm,
+    mechanics: Mechanics,
+    sigma: f64,
+    l0: f64,
+    /// The bubble's centre and radius (m), for a bubble's film.
+    bubble: Option<(DVec3, f64)>,
+}
+
+impl Rim {
+    pub fn new(params: &RimFilm, scene: &FilmScene) -> Self {
+        let bubble = match scene.normal {
+            FilmNormal::Radial(c) => Some((c, scene.radius)),
+            _ => None,
+        };
+        let l0 = scene.l0;
+        let mechanics = Mechanics {
+            springs: Springs::Tension { force: 0.0 },
+            normal: scene.normal,
+            film_mass: scene.density * params.thickness * l0 * l0 / scene.layers as f64,
+            water_mass: scene.density * l0.powi(3),
+            areal_density: scene.density * params.thickness,
+        };
+        Self { params: params.clone(), mechanics, sigma: scene.sigma, l0, bubble }
+    }
+
+    /// The centre of the hole to nucleate (m).
+    fn nucleation_point(&self, r: &Rupture, film_centroid: DVec3) -> DVec3 {
+        match (self.mechanics.normal, self.bubble) {
+            (FilmNormal::Radial(c), Some((_, radius))) => {
+                let (t, p) = (r.polar_deg.to_radians(), r.azimuth_deg.to_radians());
+                c + DVec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos()) * radius
+            }
+            _ => film_centroid,
+        }
+    }
+
+    /// Opens the hole once its time has come: removes the film within its radius.
+    fn nucleate(&self, sim: &mut Simulation) -> bool {
+        let Some(r) = &self.params.rupture else { return false };
+        if sim.counters.holes_nucleated > 0 || sim.time + 0.5 * sim.dt < r.time {
+            return false;
+        }
+        sim.counters.holes_nucleated += 1;
+        let p = &sim.particles;
+        let film: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Film).collect();
+        let centroid = film.iter().map(|&i| p.position[i]).sum::<DVec3>() / film.len().max(1) as f64;
+        let at = self.nucleation_point(r, centroid);
+        // Distance in the film's surface: the tangential part, so that both layers go.
+        let reach = r.radius * self.l0;
+        let remove: Vec<bool> = (0..p.len())
+            .map(|i| {
+                p.kind[i] == Kind::Film && {
+                    let d = p.position[i] - at;
+                    let n = self.mechanics.normal.at(at).unwrap_or(DVec3::Z);
+                    (d - n * d.dot(n)).length() < reach && d.dot(n).abs() < reach
+                }
+            })
+            .collect();
+        let removed = sim.remove_particles(&remove);
+        sim.counters.film_spray += removed as u64;
+        removed > 0
+    }
+
+    /// The unit normal of the film at `r`.
+    fn normal(&self, r: DVec3) -> DVec3 {
+        self.mechanics.normal.at(r).unwrap_or(DVec3::Z)
+    }
+}
+
+/// A film particle's role in the rim model.
+fn is_rim(sim: &Simulation, i: usize) -> bool {
+    sim.particles.kind[i] == Kind::Film && sim.bonds.of[i].is_empty()
+}
+
+impl FilmModel for Rim {
+    fn name(&self) -> &'static str {
+        "rim"
+    }
+
+    fn summary(&self) -> &'static str {
+        "rim-driven thin film (intact film at rest, rim pulled by 2 sigma per length, Culick's momentum balance; sim::film::rim)"
+    }
+
+    fn mechanics(&self) -> &Mechanics {
+        &self.mechanics
+    }
+
+    fn coupling(&self) -> Coupling {
+        Coupling::Membrane { gather: 0.25 }
+    }
+
+    fn break_strain(&self) -> f64 {
+        f64::INFINITY
+    }
+
+    fn rules(&self, l0: f64, re: f64, beta_n0: f64) -> FilmRules {
+        FilmRules { air_distance: 0.0, bond_distance: 0.75 * re, beta_n0, bondless_to_water: false, recruit: false, air_rule: false, contact: l0 }
+    }
+
+    /// The rim model's film stage: nucleation, the edge from the film's connectivity, the
+    /// sweep (Culick's balance), the rim's arrival at the water, then the accelerations:
+    /// the rim's pull `2 sigma L_i` along the film, and for the intact film the
+    /// equilibrium that cancels its weight.
+    fn stage(&self, sim: &mut Simulation, nb: Neighbours) -> (Neighbours, Vec<DVec3>) {
+        let mut nb = nb;
+        if self.nucleate(sim) {
+            nb = sim.neighbours();
+        }
+        self.join_edge(sim, &nb);
+        if self.sweep(sim, &nb) > 0 {
+            nb = sim.neighbours();
+        }
+        if self.gather(sim, &nb) > 0 {
+            nb = sim.neighbours();
+        }
+        if self.reach_water(sim, &nb) > 0 {
+            nb = sim.neighbours();
+        }
+        let a = self.accelerations(sim);
+        (nb, a)
+    }
+}
+
+impl Rim {
+    /// Film particles that lost a bond partner and have no rim particle within reach (the
+    /// bond distance and the sweep distance: a partner the rim swept lay that near) face
+    /// an open hole: they join the rim.
+    fn join_edge(&self, sim: &mut Simulation, nb: &Neighbours) {
+        let reach = 0.75 * sim.ops.re + (self.params.sweep_distance + 0.1) * self.l0;
+        let kind = &sim.particles.kind;
+        let film_nb = Neighbours::build(&sim.particles.position, reach, |i| kind[i] == Kind::Film);
+        let joining: Vec<usize> = (0..sim.particles.len())
+            .into_par_iter()
+            .filter(|&i| {
+                sim.particles.kind[i] == Kind::Film && sim.bonds.lost[i] && !sim.bonds.of[i].is_empty() && {
+                    let (idx, dist) = film_nb.of(i);
+                    !idx.iter().zip(dist).any(|(&j, &d)| d < reach && is_rim(sim, j as usize))
+                }
+            })
+            .collect();
+        for &i in &joining {
+            sim.bonds.unlink_all(i);
+        }
+        // The film that joins takes the tension's impulse for its own area, as swept film
+        // does (see `sweep`): every bit of film gets it once.
+        let dirs = self.pull_directions(sim, nb);
+        let v_tc = (2.0 * self.sigma / self.mechanics.areal_density).sqrt();
+        for i in joining {
+            let e = dirs[i];
+            let u = &mut sim.particles.velocity[i];
+            let v = u.dot(e).max(0.5 * v_tc);
+            *u += e * (v_tc * v_tc / v);
+        }
+    }
+
+    /// Intact film within `sweep_distance` of a rim particle joins the nearest: removed, its
+    /// mass `m_j` and momentum added, and the tension's impulse for the area `a_j` it
+    /// covered, `2 sigma a_j / v = m_j V^2 / v` along the pull (`v` the rim's speed along
+    /// it, at least `V / 2` with `V = sqrt(2 sigma / (rho h))`, so that a rim at rest starts). Culick's
+    /// balance, sweep by sweep: a rim at `v` stays at `v` when `m_j v = m_j V^2 / v`, so it
+    /// runs at `V` whatever the number and spacing of its particles. Returns how many.
+    fn sweep(&self, sim: &mut Simulation, nb: &Neighbours) -> usize {
+        let ds = self.params.sweep_distance * self.l0;
+        let n = sim.particles.len();
+        let target: Vec<Option<usize>> = (0..n)
+            .into_par_iter()
+            .map(|j| {
+                if sim.particles.kind[j] != Kind::Film || is_rim(sim, j) {
+                    return None;
+                }
+                let (idx, dist) = nb.of(j);
+                let (i, _) = idx.iter().zip(dist).filter(|(&i, &d)| d < ds && is_rim(sim, i as usize)).min_by(|a, b| a.1.total_cmp(b.1))?;
+                Some(*i as usize)
+            })
+            .collect();
+        let dirs = self.pull_directions(sim, nb);
+        let v_tc2 = 2.0 * self.sigma / self.mechanics.areal_density;
+        let mut remove = vec![false; n];
+        for (j, t) in target.iter().enumerate() {
+            let Some(i) = *t else { continue };
+            let (mi, mj) = (sim.bonds.mass[i], sim.bonds.mass[j]);
+            let p = &mut sim.particles;
+            // The tension's impulse for the swept area a_j: 2 sigma a_j / v = m_j V^2 / v
+            // along the pull, v the rim's speed along it (at least V / 2, so that a rim at
+            // rest starts with a finite kick).
+            let e = dirs[i];
+            let v = p.velocity[i].dot(e).max(0.5 * v_tc2.sqrt());
+            let impulse = e * (mj * v_tc2 / v);
+            p.velocity[i] = (p.velocity[i] * mi + p.velocity[j] * mj + impulse) / (mi + mj);
+            sim.bonds.mass[i] = mi + mj;
+            remove[j] = true;
+        }
+        sim.remove_particles(&remove)
+    }
+
+    /// Rim particles closer than `sweep_distance` are one piece of the rim: each, in index
+    /// order, takes in the rim particles after it within that distance, mass and momentum
+    /// added, so that the rim stays a thread of particles about a spacing apart (its pull is
+    /// per length of edge, whatever the particles' number). Returns how many merged.
+    fn gather(&self, sim: &mut Simulation, nb: &Neighbours) -> usize {
+        let ds = self.params.sweep_distance * self.l0;
+        let n = sim.particles.len();
+        let mut remove = vec![false; n];
+        for i in 0..n {
+            if remove[i] || !is_rim(sim, i) {
+                continue;
+            }
+            let (idx, dist) = nb.of(i);
+            for (&j, &d) in idx.iter().zip(dist) {
+                let j = j as usize;
+                if j > i && d < ds && !remove[j] && is_rim(sim, j) {
+                    let (mi, mj) = (sim.bonds.mass[i], sim.bonds.mass[j]);
+                    let p = &mut sim.particles;
+                    p.position[i] = (p.position[i] * mi + p.position[j] * mj) / (mi + mj);
+                    p.velocity[i] = (p.velocity[i] * mi + p.velocity[j] * mj) / (mi + mj);
+                    sim.bonds.mass[i] = mi + mj;
+                    remove[j] = true;
+                }
+            }
+        }
+        sim.remove_particles(&remove)
+    }
+
+    /// Rim particles within `sweep_distance` of water have reached it: removed, their
+    /// momentum to the nearest water particle. Returns how many.
+    fn reach_water(&self, sim: &mut Simulation, nb: &Neighbours) -> usize {
+        let ds = self.params.sweep_distance * self.l0;
+        let p = &sim.particles;
+        let landed: Vec<Option<usize>> = (0..p.len())
+            .into_par_iter()
+            .map(|i| {
+                if !is_rim(sim, i) {
+                    return None;
+                }
+                let (idx, dist) = nb.of(i);
+                let (j, _) = idx.iter().zip(dist).filter(|(&j, &d)| d < ds && matches!(p.kind[j as usize], Kind::Water | Kind::Surface)).min_by(|a, b| a.1.total_cmp(b.1))?;
+                Some(*j as usize)
+            })
+            .collect();
+        let water_mass = self.mechanics.water_mass;
+        let mut remove = vec![false; p.len()];
+        for (i, t) in landed.iter().enumerate() {
+            let Some(j) = *t else { continue };
+            let gift = sim.particles.velocity[i] * (sim.bonds.mass[i] / water_mass);
+            sim.particles.velocity[j] += gift;
+            remove[i] = true;
+            sim.counters.film_absorbed += 1;
+        }
+        sim.remove_particles(&remove)
+    }
+
+    /// The rim's front: the rim particles that are the nearest rim particle (within `re`) of
+    /// some intact film particle. The tension pulls there; a rim particle behind the front
+    /// borders no film and coasts.
+    fn front(&self, sim: &Simulation, nb: &Neighbours) -> Vec<bool> {
+        let n = sim.particles.len();
+        let nearest: Vec<Option<u32>> = (0..n)
+            .into_par_iter()
+            .map(|j| {
+                if sim.particles.kind[j] != Kind::Film || is_rim(sim, j) {
+                    return None;
+                }
+                let (idx, dist) = nb.of(j);
+                idx.iter().zip(dist).filter(|(&i, _)| is_rim(sim, i as usize)).min_by(|a, b| a.1.total_cmp(b.1)).map(|(&i, _)| i)
+            })
+            .collect();
+        let mut front = vec![false; n];
+        for i in nearest.into_iter().flatten() {
+            front[i as usize] = true;
+        }
+        front
+    }
+
+    /// Unit vectors in the film's tangent plane from each particle of the rim's front
+    /// towards the centroid of the intact film within `re` (zero elsewhere).
+    fn pull_directions(&self, sim: &Simulation, nb: &Neighbours) -> Vec<DVec3> {
+        let p = &sim.particles;
+        let front = self.front(sim, nb);
+        (0..p.len())
+            .into_par_iter()
+            .map(|i| {
+                if !front[i] {
+                    return DVec3::ZERO;
+                }
+                let (idx, _) = nb.of(i);
+                let (s, k) = idx.iter().filter(|&&j| p.kind[j as usize] == Kind::Film && !is_rim(sim, j as usize)).fold((DVec3::ZERO, 0usize), |(s, k), &j| (s + p.position[j as usize], k + 1));
+                if k == 0 {
+                    return DVec3::ZERO;
+                }
+                let n = self.normal(p.position[i]);
+                let d = s / k as f64 - p.position[i];
+                (d - n * d.dot(n)).normalize_or_zero()
+            })
+            .collect()
+    }
+
+    /// The film's accelerations (m/s^2): a rim particle's path kept on the dome (normal
+    /// velocity removed, centripetal `|v|^2 / r` and the normal part of gravity taken by
+    /// the film; its pull comes as the impulses of [`Rim::sweep`]), and for the intact film
+    /// `-g`: the equilibrium of a floating cap's film holds its weight.
+    fn accelerations(&self, sim: &mut Simulation) -> Vec<DVec3> {
+        let g = DVec3::from_array(sim.spec.physics.gravity);
+        let centre = self.bubble.map(|(c, _)| c);
+        let rim: Vec<bool> = (0..sim.particles.len()).map(|i| is_rim(sim, i)).collect();
+        let p = &mut sim.particles;
+        let kind = &p.kind;
+        p.velocity
+            .par_iter_mut()
+            .zip(&p.position)
+            .enumerate()
+            .map(|(i, (u, r))| {
+                if kind[i] != Kind::Film {
+                    return DVec3::ZERO;
+                }
+                if !rim[i] {
+                    return -g;
+                }
+                let n = self.normal(*r);
+                *u -= n * u.dot(n);
+                let curve = centre.map_or(DVec3::ZERO, |c| -n * (u.length_squared() / r.distance(c)));
+                curve - n * g.dot(n)
+            })
+            .collect()
+    }
+}
