@@ -78,19 +78,24 @@ fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     }
     let wall = t0.elapsed().as_secs_f64();
     let steps = args.steps.max(1) as f64;
-    let t = sim.timings;
-    Ok(json!({
+    let mut out = json!({
         "stage": "sim",
         "scene": ctx.name,
         "particles": sim.particles.len(),
         "steps": args.steps,
         "s_per_step": wall / steps,
-        "stages_s_per_step": t.iter().map(|(stage, secs)| (stage.name().to_string(), json!(secs / steps))).collect::<serde_json::Map<_, _>>(),
         "ppe_iterations_per_step": sim.total_iterations as f64 / steps,
         "ppe_last_residual": sim.last_solve.residual,
         "peak_rss_mb": peak_rss_mb(),
         "threads": rayon::current_num_threads(),
-    }))
+    });
+    // One key per stage of the step (sim::Stage), `<stage>_s_per_step`.
+    if let Some(map) = out.as_object_mut() {
+        for (stage, secs) in sim.timings.iter() {
+            map.insert(format!("{}_s_per_step", stage.name()), json!(secs / steps));
+        }
+    }
+    Ok(out)
 }
 
 /// The mesher's particles and weights of frame 0: from the cache when it is current,
