@@ -34,6 +34,7 @@ density = 1.25
 speed_of_sound = 340.0
 viscosity = 0.0015
 [scenes.b.film]
+model = "paper"
 [scenes.b.cameras.side]
 position = [0.012, -0.08, 0.014]
 target = [0.012, 0.012, 0.014]
