@@ -547,8 +547,8 @@ mod tests {
         assert!(p.kind[first_air..].iter().all(|k| *k == Kind::Air));
     }
 
-    /// The builder of the paper's hemisphere as it stood before the floating shape, kept
-    /// verbatim to pin the default shape's particles.
+    /// The paper's hemisphere written out on its own, with no shape dispatch, to pin the
+    /// default shape's particles.
     fn hemisphere_before_floating(b: &Bubble, l0: f64, re: f64) -> Particles {
         let g = Lattice { l0, layers: wall_layers(l0, re) };
         let n = [g.count(b.tank_width), g.count(b.tank_width), g.count(b.tank_height)];
