@@ -2,9 +2,8 @@
 //! Taylor-Culick's speed `sqrt(2 sigma / (rho h_film))` (Taylor 1959; Culick 1960;
 //! ../shared/reference/README.md) by Culick's momentum balance, with no fitted constant.
 //! A 100 mm film, a 5 mm hole nucleated at its centre at t = 0, the speed at which the
-//! intact film is swept into the rim fitted while the hole grows from 25 to 45 mm. Measured
-//! when the test was written: 0.929 (10 um) and 0.945 (20 um) of Taylor-Culick; the bound
-//! is 10%, a regression guard short of the 5% the model is meant to reach.
+//! intact film is swept into the rim fitted while the hole grows from 25 to 45 mm, within
+//! 5% of Taylor-Culick's speed.
 
 use sim::film::{FilmSpec, RimFilm, Rupture};
 use sim::retraction;
@@ -20,7 +19,7 @@ fn check(h: f64) {
     let r = rim_speed(h, 1e-4);
     let ratio = r.speed / r.taylor_culick;
     assert!(r.by_sweep);
-    assert!((ratio - 1.0).abs() < 0.10, "h_film {h} m: rim {} m/s against Taylor-Culick {} m/s ({} steps)", r.speed, r.taylor_culick, r.steps);
+    assert!((ratio - 1.0).abs() < 0.05, "h_film {h} m: rim {} m/s against Taylor-Culick {} m/s ({} steps)", r.speed, r.taylor_culick, r.steps);
 }
 
 #[test]

@@ -21,14 +21,15 @@
 //!   rim's speed that way. So the pull needs no estimate of the edge's length, and the
 //!   rim's total impulse is `2 sigma` times the area it has swept over its speed;
 //! - the film it sweeps joins it with momentum conserved: an intact particle that the rim
-//!   has reached (within `sweep_distance` of a rim particle) is removed and its mass and
-//!   momentum go to the nearest rim particle; rim particles that come that close merge, so
-//!   that the rim stays a thread of particles about a spacing apart. This is Culick's
-//!   balance (Culick 1960, J. Appl. Phys. 31:1128; Taylor 1959, Proc. R. Soc. A 253:313),
-//!   `d(M V)/dt = 2 sigma` per unit length with `dM/dt = rho h V`: a rim at speed `v` that
-//!   takes in mass `m_j` at rest with the impulse `m_j V^2 / v` keeps its speed only at
-//!   `v = V = sqrt(2 sigma / (rho h))`. Measured on a flat film 100 mm wide (a 5 mm hole,
-//!   fitted from 25 to 45 mm): 0.929 of `V` at 10 um, 0.945 at 20 um;
+//!   has reached (within `sweep_distance` of a rim particle, or in its wake: behind it, so
+//!   that no film slips between the thread's particles as the edge lengthens) is removed
+//!   and its mass and momentum go to the nearest rim particle; rim particles that come
+//!   within `sweep_distance` merge, so that the rim stays a thread of particles about a
+//!   spacing apart. This is Culick's balance (Culick 1960, J. Appl. Phys. 31:1128; Taylor
+//!   1959, Proc. R. Soc. A 253:313), `d(M V)/dt = 2 sigma` per unit length with
+//!   `dM/dt = rho h V`: a rim at speed `v` that takes in mass `m_j` at rest with the
+//!   impulse `m_j V^2 / v` keeps its speed only at `v = V = sqrt(2 sigma / (rho h))`
+//!   (`sim/tests/rim.rs` holds a flat film's hole to it within 5%);
 //! - on a bubble the rim slides on the dome's sphere (the film it has not reached holds
 //!   its shape): its velocity is kept in the tangent plane and it takes the centripetal
 //!   acceleration `|v|^2 / r` of its path;
@@ -256,8 +257,8 @@ impl FilmModel for Rim {
         if self.nucleate(sim) {
             nb = sim.neighbours();
         }
-        self.join_edge(sim, &nb);
-        if self.sweep(sim, &nb) > 0 {
+        self.join_edge(sim);
+        if self.sweep(sim) > 0 {
             nb = sim.neighbours();
         }
         if self.gather(sim, &nb) > 0 {
@@ -272,13 +273,10 @@ impl FilmModel for Rim {
 }
 
 impl Rim {
-    /// Film particles that lost a bond partner and have no rim particle within reach (the
-    /// bond distance and the sweep distance: a partner the rim swept lay that near) face
-    /// an open hole: they join the rim.
-    fn join_edge(&self, sim: &mut Simulation, nb: &Neighbours) {
-        let reach = 0.75 * sim.ops.re + (self.params.sweep_distance + 0.1) * self.l0;
-        let kind = &sim.particles.kind;
-        let film_nb = Neighbours::build(&sim.particles.position, reach, |i| kind[i] == Kind::Film);
+    /// Film particles that lost a bond partner and have no rim particle within the join's
+    /// reach (see [`Rim::film_reach`]) face an open hole: they join the rim.
+    fn join_edge(&self, sim: &mut Simulation) {
+        let (sweep, reach, film_nb) = self.film_reach(sim);
         let joining: Vec<usize> = (0..sim.particles.len())
             .into_par_iter()
             .filter(|&i| {
@@ -293,7 +291,7 @@ impl Rim {
         }
         // The film that joins takes the tension's impulse for its own area, as swept film
         // does (see `sweep`): every bit of film gets it once.
-        let dirs = self.pull_directions(sim, nb);
+        let dirs = self.pull_directions(sim, &film_nb, sweep);
         let v_tc = (2.0 * self.sigma / self.mechanics.areal_density).sqrt();
         for i in joining {
             let e = dirs[i];
@@ -303,39 +301,61 @@ impl Rim {
         }
     }
 
-    /// Intact film within `sweep_distance` of a rim particle joins the nearest: removed, its
-    /// mass `m_j` and momentum added, and the tension's impulse for the area `a_j` it
-    /// covered, `2 sigma a_j / v = m_j V^2 / v` along the pull (`v` the rim's speed along
-    /// it, at least `V / 2` with `V = sqrt(2 sigma / (rho h))`, so that a rim at rest starts). Culick's
-    /// balance, sweep by sweep: a rim at `v` stays at `v` when `m_j v = m_j V^2 / v`, so it
-    /// runs at `V` whatever the number and spacing of its particles. Returns how many.
-    fn sweep(&self, sim: &mut Simulation, nb: &Neighbours) -> usize {
+    /// The sweep's reach (m): the bond distance and the sweep distance; the rim's pull is
+    /// towards the intact film within it. And the join's reach (m): the sweep's and a
+    /// bond's more (a film particle whose partner was swept lies that near a rim particle);
+    /// the rim's wake reaches as far. With the film-only neighbour lists at the join's.
+    fn film_reach(&self, sim: &Simulation) -> (f64, f64, Neighbours) {
+        let bond = 0.75 * sim.ops.re;
+        let sweep = bond + (self.params.sweep_distance + 0.1) * self.l0;
+        let join = sweep + bond + 0.1 * self.l0;
+        let kind = &sim.particles.kind;
+        (sweep, join, Neighbours::build(&sim.particles.position, join, |i| kind[i] == Kind::Film))
+    }
+
+    /// Intact film the rim has reached joins the nearest rim particle that reached it: the
+    /// film within `sweep_distance` of a rim particle, and the film in a rim particle's
+    /// wake (behind it both against its pull and against its motion, within the join's
+    /// reach), so that no film slips between two rim particles as the edge lengthens and
+    /// the thread's particles draw apart. The film is removed, its mass `m_j` and momentum
+    /// added, and the tension's impulse for the area `a_j` it covered,
+    /// `2 sigma a_j / v = m_j V^2 / v` along the pull (`v` the rim's speed along it, at
+    /// least `V / 2` with `V = sqrt(2 sigma / (rho h))`, so that a rim at rest starts).
+    /// Culick's balance, sweep by sweep: a rim at `v` stays at `v` when
+    /// `m_j v = m_j V^2 / v`, so it runs at `V` whatever the number and spacing of its
+    /// particles. Returns how many.
+    fn sweep(&self, sim: &mut Simulation) -> usize {
         let ds = self.params.sweep_distance * self.l0;
+        let (reach, wake, film_nb) = self.film_reach(sim);
+        let dirs = self.pull_directions(sim, &film_nb, reach);
         let n = sim.particles.len();
+        let p = &sim.particles;
         let target: Vec<Option<usize>> = (0..n)
             .into_par_iter()
             .map(|j| {
-                if sim.particles.kind[j] != Kind::Film || is_rim(sim, j) {
+                if p.kind[j] != Kind::Film || is_rim(sim, j) {
                     return None;
                 }
-                let (idx, dist) = nb.of(j);
-                let (i, _) = idx.iter().zip(dist).filter(|(&i, &d)| d < ds && is_rim(sim, i as usize)).min_by(|a, b| a.1.total_cmp(b.1))?;
+                let (idx, dist) = film_nb.of(j);
+                // Ahead of the rim within the sweep distance, or in its wake: behind it both
+                // against its pull and against its motion.
+                let reached = |i: usize, d: f64| {
+                    let back = p.position[j] - p.position[i];
+                    d < ds || (d < wake && dirs[i] != DVec3::ZERO && back.dot(dirs[i]) < 0.0 && back.dot(p.velocity[i]) < 0.0)
+                };
+                let (i, _) = idx.iter().zip(dist).filter(|(&i, &d)| is_rim(sim, i as usize) && reached(i as usize, d)).min_by(|a, b| a.1.total_cmp(b.1))?;
                 Some(*i as usize)
             })
             .collect();
-        let dirs = self.pull_directions(sim, nb);
         let v_tc2 = 2.0 * self.sigma / self.mechanics.areal_density;
         let mut remove = vec![false; n];
         for (j, t) in target.iter().enumerate() {
             let Some(i) = *t else { continue };
             let (mi, mj) = (sim.bonds.mass[i], sim.bonds.mass[j]);
-            let p = &mut sim.particles;
-            // The tension's impulse for the swept area a_j: 2 sigma a_j / v = m_j V^2 / v
-            // along the pull, v the rim's speed along it (at least V / 2, so that a rim at
-            // rest starts with a finite kick).
             let e = dirs[i];
-            let v = p.velocity[i].dot(e).max(0.5 * v_tc2.sqrt());
+            let v = sim.particles.velocity[i].dot(e).max(0.5 * v_tc2.sqrt());
             let impulse = e * (mj * v_tc2 / v);
+            let p = &mut sim.particles;
             p.velocity[i] = (p.velocity[i] * mi + p.velocity[j] * mj + impulse) / (mi + mj);
             sim.bonds.mass[i] = mi + mj;
             remove[j] = true;
@@ -399,41 +419,20 @@ impl Rim {
         sim.remove_particles(&remove)
     }
 
-    /// The rim's front: the rim particles that are the nearest rim particle (within `re`) of
-    /// some intact film particle. The tension pulls there; a rim particle behind the front
-    /// borders no film and coasts.
-    fn front(&self, sim: &Simulation, nb: &Neighbours) -> Vec<bool> {
-        let n = sim.particles.len();
-        let nearest: Vec<Option<u32>> = (0..n)
-            .into_par_iter()
-            .map(|j| {
-                if sim.particles.kind[j] != Kind::Film || is_rim(sim, j) {
-                    return None;
-                }
-                let (idx, dist) = nb.of(j);
-                idx.iter().zip(dist).filter(|(&i, _)| is_rim(sim, i as usize)).min_by(|a, b| a.1.total_cmp(b.1)).map(|(&i, _)| i)
-            })
-            .collect();
-        let mut front = vec![false; n];
-        for i in nearest.into_iter().flatten() {
-            front[i as usize] = true;
-        }
-        front
-    }
-
-    /// Unit vectors in the film's tangent plane from each particle of the rim's front
-    /// towards the centroid of the intact film within `re` (zero elsewhere).
-    fn pull_directions(&self, sim: &Simulation, nb: &Neighbours) -> Vec<DVec3> {
+    /// Unit vectors in the film's tangent plane from each rim particle (and each film
+    /// particle about to join the rim) towards the centroid of the intact film within the
+    /// film reach of `film_nb`: the direction of the rim's pull, the normal of the hole's
+    /// edge. Zero for a particle with no intact film in reach (it coasts).
+    fn pull_directions(&self, sim: &Simulation, film_nb: &Neighbours, reach: f64) -> Vec<DVec3> {
         let p = &sim.particles;
-        let front = self.front(sim, nb);
         (0..p.len())
             .into_par_iter()
             .map(|i| {
-                if !front[i] {
+                if p.kind[i] != Kind::Film {
                     return DVec3::ZERO;
                 }
-                let (idx, _) = nb.of(i);
-                let (s, k) = idx.iter().filter(|&&j| p.kind[j as usize] == Kind::Film && !is_rim(sim, j as usize)).fold((DVec3::ZERO, 0usize), |(s, k), &j| (s + p.position[j as usize], k + 1));
+                let (idx, dist) = film_nb.of(i);
+                let (s, k) = idx.iter().zip(dist).filter(|(&j, &d)| d < reach && !is_rim(sim, j as usize)).map(|(j, _)| j).fold((DVec3::ZERO, 0usize), |(s, k), &j| (s + p.position[j as usize], k + 1));
                 if k == 0 {
                     return DVec3::ZERO;
                 }
