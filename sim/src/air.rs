@@ -5,8 +5,11 @@
 //! `n = n0 + n0 / (rho0 c^2) P`. Put as the target of the PPE, it gives a Helmholtz equation:
 //!
 //! ```text
-//!   c_lap sum_j w_ij (P_i - P_j)  +  P_i / (c^2 dt^2)  =  rho0 / dt^2 (n*_i - n0) / n0
+//!   c_lap sum_j w_ij (P_i - P_j)  +  (P_i - P_rest) / (c^2 dt^2)  =  rho0 / dt^2 (n*_i - n0) / n0
 //! ```
+//!
+//! `P_rest` is the gauge pressure of the air as built (0 in the paper; a floating bubble's
+//! air is at the cap's Laplace pressure).
 //!
 //! over the air particles, `n*` counting every neighbour (water and walls complete the air's
 //! number density at the interface). Water, film and wall neighbours are walls with zero
@@ -33,6 +36,10 @@ pub struct AirSolve {
     pub beta: f64,
     pub tolerance: f64,
     pub max_iterations: usize,
+    /// Gauge pressure (Pa) at which the air's number density is `n0` (see
+    /// [`crate::scene::Bubble::air_rest_pressure`]): eq. (10) about that state,
+    /// `n = n0 + n0 / (rho0 c^2) (P - P_rest)`.
+    pub rest_pressure: f64,
 }
 
 /// Distance and weight between `i` and `j` at the current positions (the water has moved
@@ -87,7 +94,7 @@ pub fn solve(p: &mut Particles, nb: &Neighbours, ops: &Operators, s: &AirSolve) 
         }
         cols.push(r as u32);
         vals.push(diag as f32);
-        s.density / (s.dt * s.dt) * (n_star[a] - ops.n0) / ops.n0
+        s.density / (s.dt * s.dt) * (n_star[a] - ops.n0) / ops.n0 + helmholtz * s.rest_pressure
     });
     let mut x: Vec<f64> = rows.iter().map(|&a| p.pressure[air[a] as usize]).collect();
     let stats = ppe::pcg(&m, &b, &mut x, s.tolerance, s.max_iterations);
@@ -217,7 +224,7 @@ mod tests {
             }
         }
         let nb = Neighbours::build(&p.position, re, |_| true);
-        let s = AirSolve { density: 1.25, speed_of_sound: 340.0, dt: 1e-4, beta: 0.97, tolerance: 1e-12, max_iterations: 2000 };
+        let s = AirSolve { density: 1.25, speed_of_sound: 340.0, dt: 1e-4, beta: 0.97, tolerance: 1e-12, max_iterations: 2000, rest_pressure: 0.0 };
         let stats = solve(&mut p, &nb, &ops, &s);
         assert!(stats.converged, "{stats:?}");
         // The centre particle: its number density and the pressure eq. (10) gives for it.

@@ -9,7 +9,14 @@
 //! `R`) of its direction; a hole is a connected set of uncovered cells, and its width is the
 //! diameter of the circle of the same area, `2 sqrt(A / pi)`. A hole opens when one is wider
 //! than `2 l0`; it reaches the water line when it touches the map's rim, `1.5 l0` (of arc)
-//! above the still surface.
+//! above the water line: the still surface for the hemisphere (polar angle 90 degrees), the
+//! foot of the cap for the floating shape (its polar angle about the cap's centre). The
+//! holes wider than `2 l0` are counted at every step; the widest one's arc radius on the
+//! sphere, `R acos(1 - A / (2 pi R^2))` for a round hole of area `A` about its centre, is
+//! recorded from its opening to the water line, and its slope is the edge's arc speed.
+//!
+//! **The rise.** After the hole opens, the highest water (film left out) within `R` of the
+//! axis: how high, when, and how far from the axis.
 
 use std::collections::VecDeque;
 
@@ -36,6 +43,25 @@ pub struct Events {
     pub highest_surface_time: Option<f64>,
     /// Width (m) of the widest hole seen.
     pub widest_hole: f64,
+    /// Distance (m) of the highest water from the bubble's axis.
+    #[serde(default)]
+    pub highest_surface_axis_distance: Option<f64>,
+    /// The most holes wider than `2 l0` seen at one step while there was film.
+    #[serde(default)]
+    pub most_holes: usize,
+    /// `(t, s)`: time (s) and arc radius (m) of the widest hole, from its opening to the
+    /// water line.
+    #[serde(default)]
+    pub hole_growth: Vec<[f64; 2]>,
+}
+
+/// The dome the events are measured on: its sphere's centre and radius (m), and the polar
+/// angle (rad) of the water line about that centre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dome {
+    pub centre: DVec3,
+    pub radius: f64,
+    pub water_line: f64,
 }
 
 impl Events {
@@ -43,24 +69,45 @@ impl Events {
         Self { initial_film_particles, ..Default::default() }
     }
 
+    /// The arc speed (m/s) of the widest hole's edge on the dome: the least-squares slope
+    /// of its arc radius while it grew from `3 l0` to the water line; `None` with fewer
+    /// than three samples.
+    pub fn edge_arc_speed(&self, l0: f64) -> Option<f64> {
+        let s: Vec<&[f64; 2]> = self.hole_growth.iter().filter(|p| p[1] >= 3.0 * l0).collect();
+        if s.len() < 3 {
+            return None;
+        }
+        let n = s.len() as f64;
+        let (mt, ms) = (s.iter().map(|p| p[0]).sum::<f64>() / n, s.iter().map(|p| p[1]).sum::<f64>() / n);
+        let sts: f64 = s.iter().map(|p| (p[0] - mt) * (p[1] - ms)).sum();
+        let stt: f64 = s.iter().map(|p| (p[0] - mt) * (p[0] - mt)).sum();
+        Some(sts / stt)
+    }
+
     pub fn bond_broken(&mut self, t: f64) {
         self.first_bond_broken.get_or_insert(t);
     }
 
-    /// Updates the events from the state at time `t` (s); `bubble` is the initial centre and
-    /// radius (m).
-    pub fn observe(&mut self, p: &Particles, bubble: (DVec3, f64), l0: f64, t: f64) {
-        let (c, radius) = bubble;
+    /// Updates the events from the state at time `t` (s) on the initial `dome`; particles
+    /// with `in_hole[i]` (the rim film's rim; the list may be empty) cover no film.
+    pub fn observe(&mut self, p: &Particles, in_hole: &[bool], dome: Dome, l0: f64, t: f64) {
+        let (c, radius) = (dome.centre, dome.radius);
         let film = p.kind.iter().filter(|k| **k == Kind::Film).count();
         if self.initial_film_particles > 0 && self.film_gone.is_none() && (film as f64) < 0.01 * self.initial_film_particles as f64 {
             self.film_gone = Some(t);
         }
-        if self.hole_at_water_line.is_none() && film > 0 {
-            let (width, at_rim) = widest_hole(p, c, radius, l0);
-            self.widest_hole = self.widest_hole.max(width);
-            if width > 2.0 * l0 {
+        if self.film_gone.is_none() && film > 0 {
+            let holes = holes(p, in_hole, dome, l0);
+            let open: Vec<&Hole> = holes.iter().filter(|h| h.width > 2.0 * l0).collect();
+            self.most_holes = self.most_holes.max(open.len());
+            let widest = holes.iter().map(|h| h.width).fold(0.0, f64::max);
+            self.widest_hole = self.widest_hole.max(widest);
+            if self.hole_at_water_line.is_none() && !open.is_empty() {
                 self.hole_opened.get_or_insert(t);
-                if at_rim {
+                let area = open.iter().map(|h| h.area).fold(0.0, f64::max);
+                let cos = (1.0 - area / (2.0 * std::f64::consts::PI * radius * radius)).clamp(-1.0, 1.0);
+                self.hole_growth.push([t, radius * cos.acos()]);
+                if open.iter().any(|h| h.at_water_line) {
                     self.hole_at_water_line = Some(t);
                 }
             }
@@ -71,30 +118,49 @@ impl Events {
                 .iter()
                 .zip(&p.kind)
                 .filter(|(r, k)| matches!(k, Kind::Water | Kind::Surface) && (r.x - c.x).hypot(r.y - c.y) < radius)
-                .map(|(r, _)| r.z)
-                .fold(f64::NEG_INFINITY, f64::max);
-            if top.is_finite() && self.highest_surface.is_none_or(|h| top > h) {
-                self.highest_surface = Some(top);
+                .map(|r| (r.0.z, (r.0.x - c.x).hypot(r.0.y - c.y)))
+                .fold((f64::NEG_INFINITY, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+            if top.0.is_finite() && self.highest_surface.is_none_or(|h| top.0 > h) {
+                self.highest_surface = Some(top.0);
                 self.highest_surface_time = Some(t);
+                self.highest_surface_axis_distance = Some(top.1);
             }
         }
     }
 }
 
+/// A hole in the film: its area on the sphere (m^2), the width of the circle of that area
+/// (m), and whether it touches the water line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hole {
+    pub area: f64,
+    pub width: f64,
+    pub at_water_line: bool,
+}
+
 /// The widest hole in the film (its width in m) and whether a hole wider than 2 l0 touches
 /// the water line.
-pub fn widest_hole(p: &Particles, c: DVec3, radius: f64, l0: f64) -> (f64, bool) {
+pub fn widest_hole(p: &Particles, dome: Dome, l0: f64) -> (f64, bool) {
+    let holes = holes(p, &[], dome, l0);
+    let widest = holes.iter().map(|h| h.width).fold(0.0, f64::max);
+    (widest, holes.iter().any(|h| h.width > 2.0 * l0 && h.at_water_line))
+}
+
+/// The holes of the film on `dome` (see the module doc), in no particular order; the
+/// particles with `in_hole[i]` (the list may be empty) cover nothing.
+pub fn holes(p: &Particles, in_hole: &[bool], dome: Dome, l0: f64) -> Vec<Hole> {
+    let (c, radius) = (dome.centre, dome.radius);
     let cell = 0.5 * l0 / radius;
     let disk = 2f64.sqrt();
-    let rim_theta = std::f64::consts::FRAC_PI_2 - 1.5 * l0 / radius;
+    let rim_theta = dome.water_line - 1.5 * l0 / radius;
     let rim = 2.0 * (0.5 * rim_theta).sin();
     let n = (2.0 * disk / cell).ceil() as usize + 2;
     let origin = -disk - cell;
     let mut covered = vec![false; n * n];
     let reach = 0.6 * l0 / radius;
     let m = (reach / cell).ceil() as i64;
-    for (r, k) in p.position.iter().zip(&p.kind) {
-        if !k.is_water() {
+    for (i, (r, k)) in p.position.iter().zip(&p.kind).enumerate() {
+        if !k.is_water() || in_hole.get(i).copied().unwrap_or(false) {
             continue;
         }
         let d = *r - c;
@@ -125,7 +191,7 @@ pub fn widest_hole(p: &Particles, c: DVec3, radius: f64, l0: f64) -> (f64, bool)
         x.hypot(y) < rim
     };
     let mut seen = vec![false; n * n];
-    let (mut widest, mut touches) = (0.0f64, false);
+    let mut found = Vec::new();
     for start in 0..n * n {
         let (si, sj) = (start % n, start / n);
         if seen[start] || covered[start] || !inside(si, sj) {
@@ -156,12 +222,9 @@ pub fn widest_hole(p: &Particles, c: DVec3, radius: f64, l0: f64) -> (f64, bool)
         }
         let area = cells as f64 * (cell * radius) * (cell * radius);
         let width = 2.0 * (area / std::f64::consts::PI).sqrt();
-        widest = widest.max(width);
-        if width > 2.0 * l0 && at_rim {
-            touches = true;
-        }
+        found.push(Hole { area, width, at_water_line: at_rim });
     }
-    (widest, touches)
+    found
 }
 
 #[cfg(test)]
@@ -194,10 +257,14 @@ mod tests {
         p
     }
 
+    fn hemisphere(radius: f64) -> Dome {
+        Dome { centre: DVec3::ZERO, radius, water_line: std::f64::consts::FRAC_PI_2 }
+    }
+
     #[test]
     fn intact_dome_has_no_hole() {
         let (l0, r) = (1e-3, 1e-2);
-        let (w, rim) = widest_hole(&dome(l0, r, 0.0, false), DVec3::ZERO, r, l0);
+        let (w, rim) = widest_hole(&dome(l0, r, 0.0, false), hemisphere(r), l0);
         assert!(w < 2.0 * l0, "widest gap {w}");
         assert!(!rim);
     }
@@ -205,7 +272,7 @@ mod tests {
     #[test]
     fn round_hole_is_measured() {
         let (l0, r) = (1e-3, 1e-2);
-        let (w, rim) = widest_hole(&dome(l0, r, 3e-3, false), DVec3::ZERO, r, l0);
+        let (w, rim) = widest_hole(&dome(l0, r, 3e-3, false), hemisphere(r), l0);
         // A cut of radius 3 mm through a shell about 10.9 mm across leaves a gap a little
         // wider than 6 mm less a particle's size.
         assert!(w > 4e-3 && w < 8e-3, "hole width {w}");
@@ -215,7 +282,49 @@ mod tests {
     #[test]
     fn slot_to_the_water_line_touches_the_rim() {
         let (l0, r) = (1e-3, 1e-2);
-        let (w, rim) = widest_hole(&dome(l0, r, 0.0, true), DVec3::ZERO, r, l0);
+        let (w, rim) = widest_hole(&dome(l0, r, 0.0, true), hemisphere(r), l0);
         assert!(w > 2.0 * l0 && rim, "width {w}, rim {rim}");
+    }
+
+    #[test]
+    fn two_holes_are_counted_apart() {
+        let (l0, r) = (1e-3, 1e-2);
+        // Two round cuts of 2.5 mm radius, 5 mm either side of the apex.
+        let p = dome(l0, r, 0.0, false);
+        let mut q = Particles::default();
+        for (x, k) in p.position.iter().zip(&p.kind) {
+            if (x.x - 5e-3).hypot(x.y) < 2.5e-3 || (x.x + 5e-3).hypot(x.y) < 2.5e-3 {
+                continue;
+            }
+            q.push(*x, *k);
+        }
+        let open = holes(&q, &[], hemisphere(r), l0).into_iter().filter(|h| h.width > 2.0 * l0).count();
+        assert_eq!(open, 2);
+    }
+
+    #[test]
+    fn arc_speed_of_a_growing_hole() {
+        // A round hole about the apex whose arc radius grows at 2.5 m/s: the slope is read
+        // back from the areas the events record.
+        let (l0, r) = (1e-3, 1e-2);
+        let dome_at = hemisphere(r);
+        let mut e = Events::new(1);
+        for k in 0..6 {
+            let t = 1e-3 + 2e-4 * k as f64;
+            let s = 2e-3 + 2.5 * (t - 1e-3);
+            let alpha = s / r;
+            let p = dome(l0, r, 0.0, false);
+            let mut q = Particles::default();
+            for (x, kd) in p.position.iter().zip(&p.kind) {
+                if x.z > 0.0 && (x.z / x.length()).acos() < alpha {
+                    continue;
+                }
+                q.push(*x, *kd);
+            }
+            e.observe(&q, &[], dome_at, l0, t);
+        }
+        let v = e.edge_arc_speed(l0).unwrap();
+        assert!((v - 2.5).abs() < 0.25, "arc speed {v} m/s against 2.5");
+        assert_eq!(e.most_holes, 1);
     }
 }

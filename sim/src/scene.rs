@@ -58,6 +58,19 @@ impl Geometry {
         }
     }
 
+    /// The dome on which a bubble's events are measured ([`crate::events`]): its sphere and
+    /// the polar angle of the water line about the sphere's centre (90 degrees for the
+    /// hemisphere, the cap's foot for the floating shape).
+    pub fn dome(&self) -> Option<crate::events::Dome> {
+        let Geometry::Bubble(b) = self else { return None };
+        let (centre, radius) = b.sphere();
+        let water_line = match b.shape {
+            BubbleShape::Hemisphere => std::f64::consts::FRAC_PI_2,
+            BubbleShape::Floating => b.profile().map_or(std::f64::consts::FRAC_PI_2, |p| p.foot_angle),
+        };
+        Some(crate::events::Dome { centre, radius, water_line })
+    }
+
     /// The radius `R` (m) of the film's spring coefficient `2 R sigma / n0` (eq. 4): the
     /// bubble's sphere's (the cap's `Rc` for the floating shape, whose film holds
     /// `4 sigma / Rc`), or the one a flat film names; `None` for a scene without a film.
@@ -360,6 +373,17 @@ impl Bubble {
                 let p = self.profile().unwrap_or_else(|e| panic!("{e} (Bubble::check reports this before a build)"));
                 (self.axis() + DVec3::new(0.0, 0.0, p.cap_centre_height), p.cap_radius)
             }
+        }
+    }
+
+    /// The air's gauge pressure at rest (Pa), the pressure at which its number density is
+    /// `n0`: 0 for the hemisphere (the paper starts its air at the atmosphere's pressure),
+    /// the cap's Laplace pressure `4 sigma / Rc` for the floating shape, whose cavity and
+    /// cap are in equilibrium with the air at that pressure.
+    pub fn air_rest_pressure(&self) -> f64 {
+        match self.shape {
+            BubbleShape::Hemisphere => 0.0,
+            BubbleShape::Floating => self.profile().map_or(0.0, |p| p.overpressure),
         }
     }
 

@@ -119,8 +119,12 @@ impl Simulation {
         self.time += self.dt;
         self.step += 1;
         self.check("pressure gradient (eq. 2, first term)")?;
-        if let Some(bubble) = self.spec.geometry.bubble() {
-            self.events.observe(&self.particles, bubble, self.spec.numerics.l0, self.time);
+        if let Some(dome) = self.spec.geometry.dome() {
+            let open: Vec<bool> = match &self.film {
+                Some(f) => (0..self.particles.len()).map(|i| self.particles.kind[i] == Kind::Film && f.in_hole(self, i)).collect(),
+                None => Vec::new(),
+            };
+            self.events.observe(&self.particles, &open, dome, self.spec.numerics.l0, self.time);
         }
         Ok(())
     }

@@ -143,6 +143,13 @@ pub trait FilmModel: Send + Sync + std::fmt::Debug {
     fn coupling(&self) -> Coupling;
     /// A bond breaks past `(1 + break_strain)` times its rest length (dimensionless).
     fn break_strain(&self) -> f64;
+
+    /// Whether film particle `i` belongs to a hole rather than to the film over the dome
+    /// (the rim film's rim, which is the hole's edge): the events ([`crate::events`]) do
+    /// not count it as cover. None by default.
+    fn in_hole(&self, _sim: &Simulation, _i: usize) -> bool {
+        false
+    }
     /// The classification rules at spacing `l0` (m), influence radius `re` (m) and
     /// free-surface threshold `beta_n0`.
     fn rules(&self, l0: f64, re: f64, beta_n0: f64) -> FilmRules;

@@ -47,7 +47,8 @@
 //! **Nucleation** (`film.rupture`): the model does not resolve why a cap ruptures where it
 //! does (drainage and contamination thin it there; Champougny et al. 2016, Lhuissier &
 //! Villermaux 2012). The hole is an initial condition of the scene: at `time` the film
-//! particles within `radius` (in l0) of the point at `polar_deg` from the dome's apex and
+//! particles within `radius` (in l0, of arc on the dome's sphere, all its layers) of the point
+//! at `polar_deg` from the dome's apex and
 //! `azimuth_deg` about its axis (from +x towards +y) are removed (spray); on a flat film the
 //! point is the film's centre. Reading the high-speed video with the cap's geometry: a hole
 //! at 2 ms whose edge reaches the water line 4 ms later and whose film is gone 8 ms later
@@ -196,17 +197,18 @@ impl Rim {
         let film: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Film).collect();
         let centroid = film.iter().map(|&i| p.position[i]).sum::<DVec3>() / film.len().max(1) as f64;
         let at = self.nucleation_point(r, centroid);
-        // Distance in the film's surface: the tangential part, so that both layers go.
+        // On a bubble, the film within the cone of half-angle `radius / R` about the point
+        // (every layer of it); on a flat film, within the cylinder of that radius.
         let reach = r.radius * self.l0;
-        let remove: Vec<bool> = (0..p.len())
-            .map(|i| {
-                p.kind[i] == Kind::Film && {
-                    let d = p.position[i] - at;
-                    let n = self.mechanics.normal.at(at).unwrap_or(DVec3::Z);
-                    (d - n * d.dot(n)).length() < reach && d.dot(n).abs() < reach
-                }
-            })
-            .collect();
+        let n = self.mechanics.normal.at(at).unwrap_or(DVec3::Z);
+        let inside = |x: DVec3| match self.bubble {
+            Some((c, radius)) => (x - c).angle_between(at - c) < reach / radius,
+            None => {
+                let d = x - at;
+                (d - n * d.dot(n)).length() < reach
+            }
+        };
+        let remove: Vec<bool> = (0..p.len()).map(|i| p.kind[i] == Kind::Film && inside(p.position[i])).collect();
         let removed = sim.remove_particles(&remove);
         sim.counters.film_spray += removed as u64;
         removed > 0
@@ -242,6 +244,10 @@ impl FilmModel for Rim {
 
     fn break_strain(&self) -> f64 {
         f64::INFINITY
+    }
+
+    fn in_hole(&self, sim: &Simulation, i: usize) -> bool {
+        is_rim(sim, i)
     }
 
     fn rules(&self, l0: f64, re: f64, beta_n0: f64) -> FilmRules {
@@ -296,7 +302,7 @@ impl Rim {
         for i in joining {
             let e = dirs[i];
             let u = &mut sim.particles.velocity[i];
-            let v = u.dot(e).max(0.5 * v_tc);
+            let v = u.dot(e).max(v_tc);
             *u += e * (v_tc * v_tc / v);
         }
     }
@@ -320,7 +326,8 @@ impl Rim {
     /// the thread's particles draw apart. The film is removed, its mass `m_j` and momentum
     /// added, and the tension's impulse for the area `a_j` it covered,
     /// `2 sigma a_j / v = m_j V^2 / v` along the pull (`v` the rim's speed along it, at
-    /// least `V / 2` with `V = sqrt(2 sigma / (rho h))`, so that a rim at rest starts).
+    /// least `V = sqrt(2 sigma / (rho h))`, so that a rim at rest starts and no rim runs
+    /// faster than `V`).
     /// Culick's balance, sweep by sweep: a rim at `v` stays at `v` when
     /// `m_j v = m_j V^2 / v`, so it runs at `V` whatever the number and spacing of its
     /// particles. Returns how many.
@@ -337,11 +344,12 @@ impl Rim {
                     return None;
                 }
                 let (idx, dist) = film_nb.of(j);
-                // Ahead of the rim within the sweep distance, or in its wake: behind it both
-                // against its pull and against its motion.
+                // Within the sweep distance of the rim, or in its wake: just behind it (less
+                // than the sweep distance) both against its pull and against its motion.
                 let reached = |i: usize, d: f64| {
                     let back = p.position[j] - p.position[i];
-                    d < ds || (d < wake && dirs[i] != DVec3::ZERO && back.dot(dirs[i]) < 0.0 && back.dot(p.velocity[i]) < 0.0)
+                    let along = back.dot(dirs[i]);
+                    d < ds || (d < wake && dirs[i] != DVec3::ZERO && along < 0.0 && along > -ds && back.dot(p.velocity[i]) < 0.0)
                 };
                 let (i, _) = idx.iter().zip(dist).filter(|(&i, &d)| is_rim(sim, i as usize) && reached(i as usize, d)).min_by(|a, b| a.1.total_cmp(b.1))?;
                 Some(*i as usize)
@@ -353,7 +361,7 @@ impl Rim {
             let Some(i) = *t else { continue };
             let (mi, mj) = (sim.bonds.mass[i], sim.bonds.mass[j]);
             let e = dirs[i];
-            let v = sim.particles.velocity[i].dot(e).max(0.5 * v_tc2.sqrt());
+            let v = sim.particles.velocity[i].dot(e).max(v_tc2.sqrt());
             let impulse = e * (mj * v_tc2 / v);
             let p = &mut sim.particles;
             p.velocity[i] = (p.velocity[i] * mi + p.velocity[j] * mj + impulse) / (mi + mj);

@@ -155,6 +155,10 @@ fn air_stage(sim: &mut Simulation, nb: &Neighbours) {
         beta: a.free_surface_beta,
         tolerance: num.ppe.tolerance,
         max_iterations: num.ppe.max_iterations,
+        rest_pressure: match &sim.spec.geometry {
+            crate::scene::Geometry::Bubble(b) => b.air_rest_pressure(),
+            _ => 0.0,
+        },
     };
     sim.last_air_solve = air::solve(&mut sim.particles, nb, &sim.ops, &s);
     sim.total_iterations += sim.last_air_solve.iterations as u64;

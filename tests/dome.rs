@@ -1,0 +1,80 @@
+//! The rim-driven film (`sim::film::rim`) on the floating bubble of the shipped video
+//! scenes: held intact (`bubble_video_coarse`, l0 = 2 mm), the cap and the water around it stay at
+//! rest (the Young-Laplace equilibrium with the air at the cap's Laplace pressure); with a
+//! hole at the apex (`bubble_video`, l0 = 1 mm), one hole grows concentrically to the
+//! water line and its rim runs down the dome at Taylor-Culick's
+//! `V = sqrt(2 sigma / (rho h_film))` (Taylor 1959; Culick 1960;
+//! ../shared/reference/README.md).
+
+use glam::DVec3;
+use pipeline::config::Config;
+use sim::film::{FilmSpec, Rupture};
+use sim::{Kind, SceneSpec, Simulation};
+
+fn video(scene: &str, rupture: Option<Rupture>) -> SceneSpec {
+    let config = Config::load(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml").as_ref()).unwrap();
+    let (_, scene) = config.scene(Some(scene)).unwrap();
+    let mut spec = scene.spec();
+    let Some(FilmSpec::Rim(rim)) = &mut spec.film else { panic!("the video's scenes have the rim film") };
+    rim.rupture = rupture;
+    spec
+}
+
+fn rms_speed(s: &Simulation, kind: impl Fn(Kind) -> bool) -> f64 {
+    let p = &s.particles;
+    let (sum, n) = p.velocity.iter().zip(&p.kind).filter(|(_, k)| kind(**k)).fold((0.0, 0usize), |(s, n), (u, _)| (s + u.length_squared(), n + 1));
+    (sum / n.max(1) as f64).sqrt()
+}
+
+#[test]
+fn intact_floating_cap_stays_at_rest_for_5_ms() {
+    let mut s = Simulation::new(video("bubble_video_coarse", None)).unwrap();
+    let (film0, bonds0) = (s.particles.kind.iter().filter(|k| **k == Kind::Film).count(), s.bonds.count());
+    let (mut water_rms, mut film_rms) = (0.0f64, 0.0f64);
+    while s.time < 5e-3 - 1e-9 {
+        s.step().unwrap();
+        water_rms = water_rms.max(rms_speed(&s, |k| k.is_water() && k != Kind::Film));
+        film_rms = film_rms.max(rms_speed(&s, |k| k == Kind::Film));
+    }
+    assert!(water_rms < 0.02, "the water's rms speed reached {water_rms} m/s");
+    assert!(film_rms < 0.02, "the film's rms speed reached {film_rms} m/s");
+    assert_eq!(s.particles.kind.iter().filter(|k| **k == Kind::Film).count(), film0, "film particles changed");
+    assert_eq!(s.bonds.count(), bonds0, "bonds changed");
+    assert!(s.events.hole_opened.is_none(), "a hole opened: {:?}", s.events);
+}
+
+#[test]
+fn apex_hole_runs_down_the_dome_at_taylor_culick() {
+    // At the video scene's l0 = 1 mm (the coarse dome is seven particles from apex to
+    // foot), over 15 mm of water instead of 30: the cavity is 2 mm deep.
+    let mut spec = video("bubble_video", Some(Rupture { time: 0.0, polar_deg: 0.0, azimuth_deg: 0.0, radius: 3.0 }));
+    let sim::Geometry::Bubble(b) = &mut spec.geometry else { panic!("a bubble scene") };
+    b.water_depth = 0.015;
+    b.tank_height = 0.045;
+    let dome = spec.geometry.dome().unwrap();
+    let h = spec.film.as_ref().unwrap().thickness().unwrap();
+    let v_tc = (2.0 * spec.surface_tension.as_ref().unwrap().sigma / (spec.physics.density * h)).sqrt();
+    let mut s = Simulation::new(spec).unwrap();
+    let water0 = s.particles.kind.iter().filter(|k| matches!(k, Kind::Water | Kind::Surface)).count();
+    // The rim's arc distance from the apex (its mass-weighted polar angle times Rc) at
+    // every step.
+    let (mut times, mut arcs) = (Vec::new(), Vec::new());
+    while s.events.hole_at_water_line.is_none() && s.time < 0.02 {
+        s.step().unwrap();
+        assert!(s.events.most_holes <= 1, "{} holes at t = {} s", s.events.most_holes, s.time);
+        let p = &s.particles;
+        let rim: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Film && s.bonds.of[i].is_empty()).collect();
+        let m: f64 = rim.iter().map(|&i| s.bonds.mass[i]).sum();
+        let polar = rim.iter().map(|&i| s.bonds.mass[i] * (p.position[i] - dome.centre).angle_between(DVec3::Z)).sum::<f64>() / m;
+        times.push(s.time);
+        arcs.push(polar * dome.radius);
+    }
+    let e = &s.events;
+    assert!(e.hole_at_water_line.is_some(), "the hole did not reach the water line by {} s", s.time);
+    // From 0.5 ms (the nucleated edge has joined the rim) to the water line.
+    let from = times.iter().position(|t| *t >= 5e-4).unwrap();
+    let speed = sim::retraction::slope(&times[from..], &arcs[from..]);
+    assert!((speed / v_tc - 1.0).abs() < 0.05, "the rim's arc speed {speed} m/s against Taylor-Culick {v_tc} m/s");
+    let water = s.particles.kind.iter().filter(|k| matches!(k, Kind::Water | Kind::Surface)).count();
+    assert_eq!(water, water0, "the water's particles are kept");
+}
