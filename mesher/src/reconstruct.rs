@@ -345,10 +345,13 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
                                 let inside = (0..3).all(|ax| owner[ax] < grid.nb[ax]);
                                 let oi = if owner == b { Some(bi) } else if inside { find(grid.block_key(owner)) } else { None };
                                 *slot = match oi {
-                                    Some(oi) => {
-                                        let local = blocks[oi].edge_vertex[(3 * (n[0] + B * (n[1] + B * n[2]))) as usize + (e / 4) as usize];
-                                        offset[oi] + local
-                                    }
+                                    // The owner made no vertex on this edge (its field did not
+                                    // cross there): the triangle is left out rather than joined
+                                    // to a vertex that does not exist.
+                                    Some(oi) => match blocks[oi].edge_vertex[(3 * (n[0] + B * (n[1] + B * n[2]))) as usize + (e / 4) as usize] {
+                                        u32::MAX => u32::MAX,
+                                        local => offset[oi] + local,
+                                    },
                                     None => u32::MAX,
                                 };
                             }
