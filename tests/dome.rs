@@ -4,9 +4,9 @@
 //! hole at the apex (`bubble_video`, l0 = 1 mm), one hole grows concentrically to the
 //! water line and its rim runs down the dome at Taylor-Culick's
 //! `V = sqrt(2 sigma / (rho h_film))` (Taylor 1959; Culick 1960;
-//! ../shared/reference/README.md).
+//! ../shared/reference/README.md): its arc speed within 5%, its arrival at the water line
+//! within 10% of the time the rim needs at `V` from where it was first seen.
 
-use glam::DVec3;
 use pipeline::config::Config;
 use sim::film::{FilmSpec, Rupture};
 use sim::{Kind, SceneSpec, Simulation};
@@ -52,28 +52,23 @@ fn apex_hole_runs_down_the_dome_at_taylor_culick() {
     b.water_depth = 0.015;
     b.tank_height = 0.045;
     let dome = spec.geometry.dome().unwrap();
-    let h = spec.film.as_ref().unwrap().thickness().unwrap();
+    let (h, l0) = (spec.film.as_ref().unwrap().thickness().unwrap(), spec.numerics.l0);
     let v_tc = (2.0 * spec.surface_tension.as_ref().unwrap().sigma / (spec.physics.density * h)).sqrt();
     let mut s = Simulation::new(spec).unwrap();
     let water0 = s.particles.kind.iter().filter(|k| matches!(k, Kind::Water | Kind::Surface)).count();
-    // The rim's arc distance from the apex (its mass-weighted polar angle times Rc) at
-    // every step.
-    let (mut times, mut arcs) = (Vec::new(), Vec::new());
     while s.events.hole_at_water_line.is_none() && s.time < 0.02 {
         s.step().unwrap();
         assert!(s.events.most_holes <= 1, "{} holes at t = {} s", s.events.most_holes, s.time);
-        let p = &s.particles;
-        let rim: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Film && s.bonds.of[i].is_empty()).collect();
-        let m: f64 = rim.iter().map(|&i| s.bonds.mass[i]).sum();
-        let polar = rim.iter().map(|&i| s.bonds.mass[i] * (p.position[i] - dome.centre).angle_between(DVec3::Z)).sum::<f64>() / m;
-        times.push(s.time);
-        arcs.push(polar * dome.radius);
     }
     let e = &s.events;
-    assert!(e.hole_at_water_line.is_some(), "the hole did not reach the water line by {} s", s.time);
-    // From 0.5 ms (the nucleated edge has joined the rim) to the water line.
-    let from = times.iter().position(|t| *t >= 5e-4).unwrap();
-    let speed = sim::retraction::slope(&times[from..], &arcs[from..]);
+    let arrival = e.hole_at_water_line.unwrap_or_else(|| panic!("the hole did not reach the water line by {} s", s.time));
+    // The edge is at the water line when the rim is 1.5 l0 of arc above the foot
+    // (sim::events): from where the rim was first seen, at Taylor-Culick's speed.
+    let [t0, s0] = e.rim_growth[0];
+    let expected = t0 + (dome.radius * dome.water_line - 1.5 * l0 - s0) / v_tc;
+    assert!((arrival / expected - 1.0).abs() < 0.10, "the edge at the water line at {arrival} s, at Taylor-Culick's speed {expected} s");
+    let speed = e.edge_arc_speed(l0).unwrap();
+    eprintln!("apex hole: rim from {s0} m at {t0} s, at the water line {arrival} s (Taylor-Culick {expected} s), arc speed {speed} m/s (V = {v_tc} m/s)");
     assert!((speed / v_tc - 1.0).abs() < 0.05, "the rim's arc speed {speed} m/s against Taylor-Culick {v_tc} m/s");
     let water = s.particles.kind.iter().filter(|k| matches!(k, Kind::Water | Kind::Surface)).count();
     assert_eq!(water, water0, "the water's particles are kept");

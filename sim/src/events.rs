@@ -53,6 +53,14 @@ pub struct Events {
     /// water line.
     #[serde(default)]
     pub hole_growth: Vec<[f64; 2]>,
+    /// Direction (unit vector from the dome's centre) of the first hole's centre.
+    #[serde(default)]
+    pub hole_centre: Option<[f64; 3]>,
+    /// `(t, s)`: time (s) and the rim's mean arc distance (m) from the first hole's centre
+    /// (each rim particle's angle from it times its distance from the dome's centre), from
+    /// the opening to the water line; empty for a film model without a rim.
+    #[serde(default)]
+    pub rim_growth: Vec<[f64; 2]>,
 }
 
 /// The dome the events are measured on: its sphere's centre and radius (m), and the polar
@@ -69,11 +77,16 @@ impl Events {
         Self { initial_film_particles, ..Default::default() }
     }
 
-    /// The arc speed (m/s) of the widest hole's edge on the dome: the least-squares slope
-    /// of its arc radius while it grew from `3 l0` to the water line; `None` with fewer
-    /// than three samples.
+    /// The arc speed (m/s) of the hole's edge on the dome: the least-squares slope of the
+    /// rim's arc distance from the hole's centre ([`Events::rim_growth`]) from its second
+    /// sample on, or without a rim of the widest hole's arc radius while it grew from
+    /// `3 l0`, to the water line; `None` with fewer than three samples.
     pub fn edge_arc_speed(&self, l0: f64) -> Option<f64> {
-        let s: Vec<&[f64; 2]> = self.hole_growth.iter().filter(|p| p[1] >= 3.0 * l0).collect();
+        let s: Vec<&[f64; 2]> = if self.rim_growth.len() >= 4 {
+            self.rim_growth.iter().skip(1).collect()
+        } else {
+            self.hole_growth.iter().filter(|p| p[1] >= 3.0 * l0).collect()
+        };
         if s.len() < 3 {
             return None;
         }
@@ -104,9 +117,15 @@ impl Events {
             self.widest_hole = self.widest_hole.max(widest);
             if self.hole_at_water_line.is_none() && !open.is_empty() {
                 self.hole_opened.get_or_insert(t);
-                let area = open.iter().map(|h| h.area).fold(0.0, f64::max);
-                let cos = (1.0 - area / (2.0 * std::f64::consts::PI * radius * radius)).clamp(-1.0, 1.0);
+                let widest = open.iter().max_by(|a, b| a.area.total_cmp(&b.area)).unwrap();
+                let cos = (1.0 - widest.area / (2.0 * std::f64::consts::PI * radius * radius)).clamp(-1.0, 1.0);
                 self.hole_growth.push([t, radius * cos.acos()]);
+                let centre = DVec3::from_array(*self.hole_centre.get_or_insert(widest.centre.to_array()));
+                let rim: Vec<DVec3> = p.position.iter().zip(in_hole).filter(|(_, h)| **h).map(|(r, _)| *r - c).collect();
+                if !rim.is_empty() {
+                    let arc = rim.iter().map(|d| d.angle_between(centre) * d.length()).sum::<f64>() / rim.len() as f64;
+                    self.rim_growth.push([t, arc]);
+                }
                 if open.iter().any(|h| h.at_water_line) {
                     self.hole_at_water_line = Some(t);
                 }
@@ -129,10 +148,13 @@ impl Events {
     }
 }
 
-/// A hole in the film: its area on the sphere (m^2), the width of the circle of that area
-/// (m), and whether it touches the water line.
+/// A hole in the film: its centre, its area on the sphere (m^2), the width of the circle of
+/// that area (m), and whether it touches the water line.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hole {
+    /// Direction of its centre: the mean direction of its cells (a unit vector from the
+    /// dome's centre).
+    pub centre: DVec3,
     pub area: f64,
     pub width: f64,
     pub at_water_line: bool,
@@ -197,12 +219,17 @@ pub fn holes(p: &Particles, in_hole: &[bool], dome: Dome, l0: f64) -> Vec<Hole> 
         if seen[start] || covered[start] || !inside(si, sj) {
             continue;
         }
-        let (mut cells, mut at_rim) = (0usize, false);
+        let (mut cells, mut at_rim, mut dir) = (0usize, false, DVec3::ZERO);
         let mut queue = VecDeque::from([start]);
         seen[start] = true;
         while let Some(q) = queue.pop_front() {
             cells += 1;
             let (i, j) = (q % n, q / n);
+            // The cell's direction: the inverse of Lambert's map.
+            let (x, y) = centre(i, j);
+            let rho2 = x * x + y * y;
+            let k = (1.0 - 0.25 * rho2).max(0.0).sqrt();
+            dir += DVec3::new(x * k, y * k, 1.0 - 0.5 * rho2);
             for (di, dj) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {
                 let (a, b) = (i as i64 + di, j as i64 + dj);
                 if a < 0 || b < 0 || a >= n as i64 || b >= n as i64 {
@@ -222,7 +249,7 @@ pub fn holes(p: &Particles, in_hole: &[bool], dome: Dome, l0: f64) -> Vec<Hole> 
         }
         let area = cells as f64 * (cell * radius) * (cell * radius);
         let width = 2.0 * (area / std::f64::consts::PI).sqrt();
-        found.push(Hole { area, width, at_water_line: at_rim });
+        found.push(Hole { centre: dir.normalize_or_zero(), area, width, at_water_line: at_rim });
     }
     found
 }
@@ -277,6 +304,8 @@ mod tests {
         // wider than 6 mm less a particle's size.
         assert!(w > 4e-3 && w < 8e-3, "hole width {w}");
         assert!(!rim, "a hole at the top does not reach the water line");
+        let h = holes(&dome(l0, r, 3e-3, false), &[], hemisphere(r), l0).into_iter().max_by(|a, b| a.area.total_cmp(&b.area)).unwrap();
+        assert!(h.centre.angle_between(DVec3::Z) < 0.05, "the hole's centre is the apex: {:?}", h.centre);
     }
 
     #[test]
