@@ -518,7 +518,9 @@ mod tests {
         let new = Config::parse(&shipped(), Path::new("pipeline.toml")).unwrap();
         assert_eq!(json(&old.mesh), json(&new.mesh));
         assert_eq!(json(&old.render), json(&new.render));
-        assert_eq!(old.scenes.keys().collect::<Vec<_>>(), new.scenes.keys().collect::<Vec<_>>());
+        // Every scene written out there resolves to the same tables; the video's scenes
+        // are written over `bubble` only.
+        assert!(old.scenes.keys().all(|k| new.scenes.contains_key(k)), "{:?} against {:?}", old.scenes.keys(), new.scenes.keys());
         for (name, scene) in &old.scenes {
             assert_eq!(json(scene), json(&new.scenes[name]), "scene {name}");
         }
