@@ -263,8 +263,11 @@ impl FilmModel for Rim {
         if self.nucleate(sim) {
             nb = sim.neighbours();
         }
-        self.join_edge(sim);
-        if self.sweep(sim) > 0 {
+        // The film's own neighbour lists serve the join and the sweep: joining moves no
+        // particle and changes no kind.
+        let film_nb = self.film_reach(sim);
+        self.join_edge(sim, &film_nb);
+        if self.sweep(sim, &film_nb) > 0 {
             nb = sim.neighbours();
         }
         if self.gather(sim, &nb) > 0 {
@@ -281,8 +284,8 @@ impl FilmModel for Rim {
 impl Rim {
     /// Film particles that lost a bond partner and have no rim particle within the join's
     /// reach (see [`Rim::film_reach`]) face an open hole: they join the rim.
-    fn join_edge(&self, sim: &mut Simulation) {
-        let (sweep, reach, film_nb) = self.film_reach(sim);
+    fn join_edge(&self, sim: &mut Simulation, (sweep, reach, film_nb): &(f64, f64, Neighbours)) {
+        let (sweep, reach) = (*sweep, *reach);
         let joining: Vec<usize> = (0..sim.particles.len())
             .into_par_iter()
             .filter(|&i| {
@@ -297,7 +300,7 @@ impl Rim {
         }
         // The film that joins takes the tension's impulse for its own area, as swept film
         // does (see `sweep`): every bit of film gets it once.
-        let dirs = self.pull_directions(sim, &film_nb, sweep);
+        let dirs = self.pull_directions(sim, film_nb, sweep);
         let v_tc = (2.0 * self.sigma / self.mechanics.areal_density).sqrt();
         for i in joining {
             let e = dirs[i];
@@ -331,10 +334,10 @@ impl Rim {
     /// Culick's balance, sweep by sweep: a rim at `v` stays at `v` when
     /// `m_j v = m_j V^2 / v`, so it runs at `V` whatever the number and spacing of its
     /// particles. Returns how many.
-    fn sweep(&self, sim: &mut Simulation) -> usize {
+    fn sweep(&self, sim: &mut Simulation, (reach, wake, film_nb): &(f64, f64, Neighbours)) -> usize {
         let ds = self.params.sweep_distance * self.l0;
-        let (reach, wake, film_nb) = self.film_reach(sim);
-        let dirs = self.pull_directions(sim, &film_nb, reach);
+        let (reach, wake) = (*reach, *wake);
+        let dirs = self.pull_directions(sim, film_nb, reach);
         let n = sim.particles.len();
         let p = &sim.particles;
         let target: Vec<Option<usize>> = (0..n)
