@@ -25,13 +25,31 @@ pub fn surface_weight(code: u8, p: &MeshParams) -> Option<f32> {
     }
 }
 
-/// The positions (m, single precision) and weights of the particles the mesher uses.
+/// The positions (m, single precision) and weights of the particles the mesher's density
+/// field uses: a real film's rim particles are left to [`rim_thread`].
 pub fn surface_particles(f: &sim::frame::Frame, p: &MeshParams) -> (Vec<Vec3>, Vec<f32>) {
+    let rim = |i: usize| f.film.as_ref().is_some_and(|film| film.rim[i]);
     f.position
         .iter()
         .zip(&f.kind)
-        .filter_map(|(x, &k)| surface_weight(k, p).map(|w| (Vec3::new(x[0] as f32, x[1] as f32, x[2] as f32), w)))
+        .enumerate()
+        .filter(|(i, _)| !rim(*i))
+        .filter_map(|(_, (x, &k))| surface_weight(k, p).map(|w| (Vec3::new(x[0] as f32, x[1] as f32, x[2] as f32), w)))
         .unzip()
+}
+
+/// Reach (in l0) of a rim particle's links to its neighbours along the rim.
+const RIM_LINK: f64 = 4.0;
+
+/// The thread of a real film's rim (see [`mesher::thread`]), its particles' volumes their
+/// mass over the water's `density` (kg/m^3); empty without one.
+pub fn rim_thread(f: &sim::frame::Frame, density: f64) -> Mesh {
+    let Some(film) = &f.film else { return Mesh::default() };
+    let (points, volumes): (Vec<Vec3>, Vec<f64>) = (0..f.position.len())
+        .filter(|&i| film.rim[i])
+        .map(|i| (Vec3::from_array(f.position[i].map(|x| x as f32)), film.mass[i] / density))
+        .unzip();
+    mesher::thread::thread(&points, &volumes, (RIM_LINK * f.meta.l0) as f32)
 }
 
 /// Whether the mesh of frame `k` is written under the current config.
@@ -62,7 +80,9 @@ pub fn mesh_frame(ctx: &Ctx, k: usize) -> Result<(Mesh, f64, usize)> {
         let what = format!("meshing frame {k} ({n} particles over {:.3} x {:.3} x {:.3} m, {} grid cells)", hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], budget::count(e.cells));
         budget::check_mesh_estimate(&ctx.cfg.limits, &what, &e)?;
     }
-    Ok((mesher::reconstruct(&points, &weights, f.meta.l0, &ctx.cfg.mesh), f.meta.time, n))
+    let mut mesh = mesher::reconstruct(&points, &weights, f.meta.l0, &ctx.cfg.mesh);
+    mesher::thread::append(&mut mesh, rim_thread(&f, ctx.scene.physics.density));
+    Ok((mesh, f.meta.time, n))
 }
 
 /// The corners (m) of the box around `points`.

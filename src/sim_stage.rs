@@ -18,8 +18,10 @@ pub fn up_to_date(ctx: &Ctx) -> Result<bool> {
     Ok(m.sim_hash == ctx.hashes.sim && m.complete && m.frames.len() == want && (0..want).all(|k| ctx.layout.frame(k).exists()))
 }
 
-/// The datasets every frame of this solver holds.
+/// The datasets every frame of this solver holds; a real film's frames hold
+/// [`FILM_DATASETS`] too.
 const DATASETS: [&str; 5] = ["position", "velocity", "pressure", "kind", "id"];
+const FILM_DATASETS: [&str; 2] = ["film_mass", "rim"];
 
 /// The frames an earlier run under the same settings wrote after frame `n - 1`, up to
 /// the scene's end, each still on disk. The solver is deterministic (the same frames bit
@@ -85,7 +87,7 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
     bar.inc(first.min(n_frames) as u64);
     let complete_at = scene.frame_count(scene.end_time);
     // Frame 0 of a fresh run, held until frame 1 is simulated.
-    let mut held: Option<(sim::Particles, FrameMeta)> = None;
+    let mut held: Option<(sim::Particles, Option<frame::FilmMass>, FrameMeta)> = None;
     let mut written = 0usize;
     for k in first..n_frames {
         let advanced = sim.advance_to(scene.frame_time(k));
@@ -117,17 +119,18 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
             version: VERSION.into(),
         };
         if k == 0 && n_frames > 1 {
-            held = Some((sim.particles.clone(), meta));
+            held = Some((sim.particles.clone(), sim.film_mass(), meta));
             bar.inc(1);
             continue;
         }
-        if let Some((particles, meta)) = held.take() {
-            frame::write(&ctx.layout.frame(0), &particles, &meta)?;
-            manifest.frames.push(record(&meta, particles.len()));
+        if let Some((particles, film, meta)) = held.take() {
+            frame::write(&ctx.layout.frame(0), &particles, film.as_ref(), &meta)?;
+            manifest.frames.push(record(&meta, particles.len(), film.is_some()));
         }
-        frame::write(&ctx.layout.frame(k), &sim.particles, &meta)?;
+        let film = sim.film_mass();
+        frame::write(&ctx.layout.frame(k), &sim.particles, film.as_ref(), &meta)?;
         written += 1;
-        manifest.frames.push(record(&meta, sim.particles.len()));
+        manifest.frames.push(record(&meta, sim.particles.len(), film.is_some()));
         if k + 1 == n_frames {
             manifest.frames.extend(kept.iter().cloned());
         }
@@ -176,9 +179,10 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
     ))
 }
 
-/// The listing of a frame written with `meta`.
-fn record(meta: &FrameMeta, particles: usize) -> FrameRecord {
-    FrameRecord { time: meta.time, step: meta.step, particles, datasets: DATASETS.iter().map(|s| s.to_string()).collect() }
+/// The listing of a frame written with `meta` (with the real film's datasets or not).
+fn record(meta: &FrameMeta, particles: usize, film: bool) -> FrameRecord {
+    let film = if film { &FILM_DATASETS[..] } else { &[] };
+    FrameRecord { time: meta.time, step: meta.step, particles, datasets: DATASETS.iter().chain(film).map(|s| s.to_string()).collect() }
 }
 
 /// The simulation, its manifest and the first frame to write, from the checkpoint of an

@@ -32,6 +32,8 @@ pub fn series(frames: &[FrameRecord]) -> String {
                 "pressure" => (n.to_string(), "Float", 8, "Scalar"),
                 "kind" => (n.to_string(), "UChar", 1, "Scalar"),
                 "id" => (n.to_string(), "UInt", 4, "Scalar"),
+                "film_mass" => (n.to_string(), "Float", 8, "Scalar"),
+                "rim" => (n.to_string(), "UChar", 1, "Scalar"),
                 _ => continue,
             };
             let _ = writeln!(

@@ -11,11 +11,18 @@ use sim::kernel::{lattice_constants, weight};
 /// Runs the real binary's `sim` stage on `scene` of the shipped config in a fresh folder;
 /// returns the folder (kept alive), the scene's output folder and its events.json.
 fn run_sim(scene: &str) -> (tempfile::TempDir, std::path::PathBuf, serde_json::Value) {
+    run_sim_until(scene, None)
+}
+
+/// [`run_sim`] to `until` (s) instead of the scene's end.
+fn run_sim_until(scene: &str, until: Option<f64>) -> (tempfile::TempDir, std::path::PathBuf, serde_json::Value) {
     let dir = tempfile::tempdir().unwrap();
     let config = concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml");
+    let until = until.map(|t| t.to_string());
     let out = Command::new(env!("CARGO_BIN_EXE_pipeline"))
         .current_dir(dir.path())
         .args(["sim", "--scene", scene, "-q", "--config", config])
+        .args(until.iter().flat_map(|t| ["--until", t.as_str()]))
         .output()
         .unwrap();
     let log = String::from_utf8_lossy(&out.stderr);
@@ -86,4 +93,52 @@ fn bubble_real_film_coarse_opens_fast_and_keeps_its_water() {
     assert_eq!(count(&last, &[0, 1]), count(&first, &[0, 1]), "water particles were lost or made");
     assert!(last.position.iter().flatten().all(|v| v.is_finite()));
     assert!(last.pressure.as_ref().unwrap().iter().all(|v| v.is_finite()));
+}
+
+/// The video's scene at l0 = 2 mm (`bubble_video_coarse`, the rim film on the floating
+/// cap, run by the real binary to 14 ms): one hole from its nucleation until the film is
+/// gone; its rim at the water line and the film gone when the rim, at Taylor-Culick's
+/// `V = sqrt(2 sigma / (rho h))` from where it was first seen, covers the arcs to the water
+/// line on the near side and to the foot on the far side (within one spacing's run and 10%);
+/// the film the rim has not reached at rest; the film's mass kept by the sweep until the
+/// rim reaches the water; every water particle kept.
+#[test]
+fn bubble_video_coarse_bursts_once_at_taylor_culick() {
+    let config = pipeline::config::Config::load(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml").as_ref()).unwrap();
+    let spec = config.scene(Some("bubble_video_coarse")).unwrap().1.spec();
+    let Some(sim::film::FilmSpec::Rim(rim)) = &spec.film else { panic!("the video scene has the rim film") };
+    let rupture = rim.rupture.clone().expect("the video scene's hole");
+    let dome = spec.geometry.dome().unwrap();
+    let l0 = spec.numerics.l0;
+    let v_tc = (2.0 * spec.surface_tension.as_ref().unwrap().sigma / (spec.physics.density * rim.thickness)).sqrt();
+    let (_dir, root, events) = run_sim_until("bubble_video_coarse", Some(0.014));
+    let e = &events["events_s"];
+    let t = |k: &str| e[k].as_f64().unwrap_or_else(|| panic!("event `{k}` did not happen: {e}"));
+    assert_eq!(e["most_holes"].as_u64(), Some(1), "{e}");
+    assert!(t("hole_opened") >= rupture.time && t("hole_opened") < rupture.time + 3.0 * spec.numerics.dt, "{e}");
+    let [t0, s0] = [e["rim_growth"][0][0].as_f64().unwrap(), e["rim_growth"][0][1].as_f64().unwrap()];
+    let theta_c = rupture.polar_deg.to_radians();
+    let near = t0 + (dome.radius * (dome.water_line - theta_c) - 1.5 * l0 - s0) / v_tc;
+    let far = t0 + (dome.radius * (dome.water_line + theta_c) - s0) / v_tc;
+    let slack = |expected: f64| l0 / v_tc + 0.1 * (expected - t0);
+    eprintln!("bubble_video_coarse: rim from {s0} m at {t0} s; at the water line {} s (expected {near}), film gone {} s (expected {far})", t("hole_at_water_line"), t("film_gone"));
+    assert!((t("hole_at_water_line") - near).abs() < slack(near), "edge at the water line at {} s, expected {near} s", t("hole_at_water_line"));
+    assert!((t("film_gone") - far).abs() < slack(far), "film gone at {} s, expected {far} s", t("film_gone"));
+
+    let frames: Vec<_> = (0..=70).map(|k| sim::frame::read(&root.join(format!("frames/frame_{k:06}.h5"))).unwrap()).collect();
+    let water = |f: &sim::frame::Frame| f.kind.iter().filter(|&&k| k <= 1).count();
+    let mut swept_mass = None;
+    for f in &frames {
+        assert_eq!(water(f), water(&frames[0]), "water particles at t = {} s", f.meta.time);
+        let film = f.film.as_ref().expect("the rim film's frames carry its mass");
+        let intact = (0..f.kind.len()).filter(|&i| f.kind[i] == 2 && !film.rim[i]);
+        let fastest = intact.map(|i| f.velocity.as_ref().unwrap()[i].iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max);
+        assert!(fastest < 0.05, "intact film at {fastest} m/s at t = {} s", f.meta.time);
+        let mass: f64 = film.mass.iter().sum();
+        if f.meta.time > t0 && f.meta.time < t("hole_at_water_line") - 2.0 * spec.numerics.dt {
+            let m0 = *swept_mass.get_or_insert(mass);
+            assert!((mass / m0 - 1.0).abs() < 1e-9, "film mass {mass} kg against {m0} kg at t = {} s", f.meta.time);
+        }
+    }
+    assert!(swept_mass.is_some(), "no frame between the hole and the water line");
 }

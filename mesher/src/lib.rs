@@ -12,11 +12,16 @@
 //! welded by construction; normals from the field's exact gradient at each vertex.
 //! Everything runs in parallel chunks of fixed size, so the mesh is the same at any
 //! thread count.
+//!
+//! A thin film's rim ([`thread`]): where the frame carries a real film's mass, the rim's
+//! particles are a thread whose thickness follows the mass it has gathered, added to the
+//! surface as closed tubes, instead of lumps of the density field.
 
 pub mod marching_cubes;
 pub mod mesh;
 pub mod ply;
 pub mod reconstruct;
+pub mod thread;
 
 pub use mesh::Mesh;
 pub use reconstruct::{reconstruct, MeshParams};

@@ -10,7 +10,11 @@
 //! diameter of the circle of the same area, `2 sqrt(A / pi)`. A hole opens when one is wider
 //! than `2 l0`; it reaches the water line when it touches the map's rim, `1.5 l0` (of arc)
 //! above the water line: the still surface for the hemisphere (polar angle 90 degrees), the
-//! foot of the cap for the floating shape (its polar angle about the cap's centre). The
+//! foot of the cap for the floating shape (its polar angle about the cap's centre). A film
+//! model with a rim ([`crate::film::FilmModel::in_hole`]: the rim film's thread) has its
+//! hole's edge there: the hole reaches the water line when a rim particle is `1.5 l0` of arc
+//! above it (the film that the rim has swept ahead of itself, within a particle spacing, is
+//! not the edge that the video shows). The
 //! holes wider than `2 l0` are counted at every step; the widest one's arc radius on the
 //! sphere, `R acos(1 - A / (2 pi R^2))` for a round hole of area `A` about its centre, is
 //! recorded from its opening to the water line, and its slope is the edge's arc speed.
@@ -35,7 +39,8 @@ pub struct Events {
     pub hole_opened: Option<f64>,
     /// A hole wider than 2 l0 touches the water line.
     pub hole_at_water_line: Option<f64>,
-    /// Fewer than 1% of the initial film particles are film.
+    /// Fewer than 1% of the initial film particles are film of the sheet (a rim's thread,
+    /// [`crate::film::FilmModel::in_hole`], is not).
     pub film_gone: Option<f64>,
     /// Highest point (m) of the water (film left out) within `R` of the bubble's axis,
     /// after the hole opened, and when it was reached (s).
@@ -105,7 +110,8 @@ impl Events {
     /// with `in_hole[i]` (the rim film's rim; the list may be empty) cover no film.
     pub fn observe(&mut self, p: &Particles, in_hole: &[bool], dome: Dome, l0: f64, t: f64) {
         let (c, radius) = (dome.centre, dome.radius);
-        let film = p.kind.iter().filter(|k| **k == Kind::Film).count();
+        // The film is the sheet: a rim's thread (the film it has gathered) is not.
+        let film = (0..p.len()).filter(|&i| p.kind[i] == Kind::Film && !in_hole.get(i).copied().unwrap_or(false)).count();
         if self.initial_film_particles > 0 && self.film_gone.is_none() && (film as f64) < 0.01 * self.initial_film_particles as f64 {
             self.film_gone = Some(t);
         }
@@ -126,7 +132,12 @@ impl Events {
                     let arc = rim.iter().map(|d| d.angle_between(centre) * d.length()).sum::<f64>() / rim.len() as f64;
                     self.rim_growth.push([t, arc]);
                 }
-                if open.iter().any(|h| h.at_water_line) {
+                // With a rim, the hole's edge is the rim: it is at the water line when a rim
+                // particle is `1.5 l0` of arc above it (the film it has swept ahead of it is
+                // not the edge that is seen); without, when the hole touches the map's rim.
+                let edge_down = |d: &DVec3| d.angle_between(DVec3::Z) * radius >= radius * dome.water_line - 1.5 * l0;
+                let at_water_line = if rim.is_empty() { open.iter().any(|h| h.at_water_line) } else { rim.iter().any(edge_down) };
+                if at_water_line {
                     self.hole_at_water_line = Some(t);
                 }
             }

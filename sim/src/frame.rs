@@ -9,6 +9,12 @@
 //! | `pressure` | f64, N      | Pa (gauge)                                               |
 //! | `kind`     | u8, N       | 0 water, 1 free-surface water, 2 film, 3 air, 4 wall     |
 //! | `id`       | u32, N      | stable across frames                                     |
+//! | `film_mass`| f64, N      | kg: the mass of real film a film particle stands for; 0 for other kinds |
+//! | `rim`      | u8, N       | 1: the particle is part of a hole's rim (a thread of gathered film), else 0 |
+//!
+//! `film_mass` and `rim` are written only by a film model whose particles carry a real
+//! film's mass (the rim film, `sim::film::rim`): its intact film is a thin sheet and its
+//! rims a thread whose thickness follows the mass it has gathered.
 //!
 //! Attributes: `time` (s), `step`, `l0` (m), `scene`, `config_hash`, `version`,
 //! `kind_names`. A dataset that a scene does not produce is left out. A frame is written
@@ -126,6 +132,14 @@ pub struct FrameMeta {
     pub version: String,
 }
 
+/// The real film's datasets (see the module doc): per particle, the film's mass (kg, 0 for
+/// other kinds) and whether it is part of a rim.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FilmMass {
+    pub mass: Vec<f64>,
+    pub rim: Vec<bool>,
+}
+
 /// A frame as read back.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
@@ -135,6 +149,8 @@ pub struct Frame {
     pub pressure: Option<Vec<f64>>,
     pub kind: Vec<u8>,
     pub id: Vec<u32>,
+    /// Present in the frames of a film model with a real film's mass.
+    pub film: Option<FilmMass>,
 }
 
 fn attr_str(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
@@ -146,14 +162,14 @@ fn flat3(v: &[glam::DVec3]) -> Vec<f64> {
     v.iter().flat_map(|p| p.to_array()).collect()
 }
 
-/// Writes `particles` to `path` (via `path` + `.tmp` and a rename); on an error no
-/// temporary file is left.
-pub fn write(path: &Path, particles: &Particles, meta: &FrameMeta) -> Result<(), FrameError> {
+/// Writes `particles` (and the real film's datasets, where the model has them) to `path`
+/// (via `path` + `.tmp` and a rename); on an error no temporary file is left.
+pub fn write(path: &Path, particles: &Particles, film: Option<&FilmMass>, meta: &FrameMeta) -> Result<(), FrameError> {
     let tmp = path.with_extension("h5.tmp");
-    discard_on_error(&tmp, path, write_sealed(&tmp, path, particles, meta))
+    discard_on_error(&tmp, path, write_sealed(&tmp, path, particles, film, meta))
 }
 
-fn write_sealed(tmp: &Path, path: &Path, particles: &Particles, meta: &FrameMeta) -> Result<(), FrameError> {
+fn write_sealed(tmp: &Path, path: &Path, particles: &Particles, film: Option<&FilmMass>, meta: &FrameMeta) -> Result<(), FrameError> {
     let wrap = |e: hdf5::Error| write_error(path, e);
     {
         let f = hdf5::File::create(tmp).map_err(wrap)?;
@@ -167,6 +183,11 @@ fn write_sealed(tmp: &Path, path: &Path, particles: &Particles, meta: &FrameMeta
         let kind: Vec<u8> = particles.kind.iter().map(|k| k.frame_code()).collect();
         f.new_dataset::<u8>().shape(n).create("kind").and_then(|d| d.write_raw(&kind[..])).map_err(wrap)?;
         f.new_dataset::<u32>().shape(n).create("id").and_then(|d| d.write_raw(&particles.id[..])).map_err(wrap)?;
+        if let Some(film) = film {
+            f.new_dataset::<f64>().shape(n).create("film_mass").and_then(|d| d.write_raw(&film.mass[..])).map_err(wrap)?;
+            let rim: Vec<u8> = film.rim.iter().map(|&r| r as u8).collect();
+            f.new_dataset::<u8>().shape(n).create("rim").and_then(|d| d.write_raw(&rim[..])).map_err(wrap)?;
+        }
         let attrs = || -> hdf5::Result<()> {
             f.new_attr::<f64>().create("time")?.write_scalar(&meta.time)?;
             f.new_attr::<u64>().create("step")?.write_scalar(&meta.step)?;
@@ -258,7 +279,19 @@ pub fn read(path: &Path) -> Result<Frame, FrameError> {
     if let Some(k) = kind.iter().find(|&&k| k as usize >= Kind::FRAME_NAMES.len()) {
         return Err(err(format!("dataset `kind` holds the unknown code {k}")));
     }
-    Ok(Frame { meta, position, velocity, pressure, kind, id })
+    let film = match (f.link_exists("film_mass"), f.link_exists("rim")) {
+        (false, false) => None,
+        (true, true) => {
+            let mass: Vec<f64> = f.dataset("film_mass").and_then(|d| d.read_raw()).map_err(|e| err(format!("dataset `film_mass`: {e}")))?;
+            let rim: Vec<u8> = f.dataset("rim").and_then(|d| d.read_raw()).map_err(|e| err(format!("dataset `rim`: {e}")))?;
+            if mass.len() != n || rim.len() != n {
+                return Err(err(format!("datasets `film_mass` and `rim` have {} and {} values, expected {n}", mass.len(), rim.len())));
+            }
+            Some(FilmMass { mass, rim: rim.iter().map(|&r| r != 0).collect() })
+        }
+        _ => return Err(err("one of the datasets `film_mass` and `rim` without the other: the real film needs both".into())),
+    };
+    Ok(Frame { meta, position, velocity, pressure, kind, id, film })
 }
 
 #[cfg(test)]
@@ -284,7 +317,7 @@ mod tests {
             config_hash: "abc123".into(),
             version: "0.1.0".into(),
         };
-        write(&path, &p, &meta).unwrap();
+        write(&path, &p, None, &meta).unwrap();
         assert!(!path.with_extension("h5.tmp").exists());
         let f = read(&path).unwrap();
         assert_eq!(f.meta, meta);
@@ -294,6 +327,10 @@ mod tests {
         assert_eq!(f.velocity.unwrap()[0], [0.5, -0.5, 1e-9]);
         assert_eq!(f.pressure.unwrap()[2], 123.456);
         assert_eq!(read_meta(&path).unwrap(), meta);
+        assert_eq!(f.film, None, "no real film written, none read");
+        let film = FilmMass { mass: vec![0.0, 0.0, 2.5e-9], rim: vec![false, false, true] };
+        write(&path, &p, Some(&film), &meta).unwrap();
+        assert_eq!(read(&path).unwrap().film, Some(film));
     }
 
     #[test]
@@ -316,7 +353,7 @@ mod tests {
         let mut p = Particles::default();
         p.push(DVec3::ZERO, Kind::Water);
         let meta = FrameMeta { time: 0.0, step: 0, l0: 1e-3, scene: "s".into(), config_hash: "h".into(), version: "v".into() };
-        let e = write(&path, &p, &meta).unwrap_err();
+        let e = write(&path, &p, None, &meta).unwrap_err();
         let chain = format!("{}: {}", e, std::error::Error::source(&e).unwrap());
         assert!(chain.contains("No space left on device") && chain.matches("No space").count() == 1, "{chain}");
         assert!(!chain.contains('\n'), "{chain}");

@@ -263,6 +263,17 @@ impl Simulation {
         v
     }
 
+    /// The real film's per-particle data for the frames (see [`crate::frame`]), where the
+    /// film model's particles carry a real film's mass; `None` otherwise.
+    pub fn film_mass(&self) -> Option<crate::frame::FilmMass> {
+        let model = self.film.as_ref().filter(|f| f.real_film())?;
+        let film = |i: usize| self.particles.kind[i] == Kind::Film;
+        Some(crate::frame::FilmMass {
+            mass: (0..self.particles.len()).map(|i| if film(i) { self.bonds.mass[i] } else { 0.0 }).collect(),
+            rim: (0..self.particles.len()).map(|i| film(i) && model.in_hole(self, i)).collect(),
+        })
+    }
+
     /// Steps until the simulated time reaches `t` (s): with a fixed step, to within half a
     /// step; with adaptive time stepping, exactly (the last step is shortened to land on
     /// `t`, so that frames keep their own clock).

@@ -150,6 +150,12 @@ pub trait FilmModel: Send + Sync + std::fmt::Debug {
     fn in_hole(&self, _sim: &Simulation, _i: usize) -> bool {
         false
     }
+    /// Whether the film particles stand for a real film's mass (kg, in
+    /// [`crate::film::Bonds::mass`]) rather than for water particles: the frames then carry
+    /// it ([`crate::frame::FilmMass`]). False by default.
+    fn real_film(&self) -> bool {
+        false
+    }
     /// The classification rules at spacing `l0` (m), influence radius `re` (m) and
     /// free-surface threshold `beta_n0`.
     fn rules(&self, l0: f64, re: f64, beta_n0: f64) -> FilmRules;

@@ -50,12 +50,24 @@
 //! particles within `radius` (in l0, of arc on the dome's sphere, all its layers) of the point
 //! at `polar_deg` from the dome's apex and
 //! `azimuth_deg` about its axis (from +x towards +y) are removed (spray); on a flat film the
-//! point is the film's centre. Reading the high-speed video with the cap's geometry: a hole
-//! at 2 ms whose edge reaches the water line 4 ms later and whose film is gone 8 ms later
-//! fits a hole opened about 30 degrees off the apex, the near side running
-//! `(pi/2 - theta) R` and the far side `(pi/2 + theta) R` at one speed
-//! `V = pi R / 12 ms = 2.6 m/s`, a film of `h = 2 sigma / (rho V^2)` ~ 21 um
-//! (../shared/reference/README.md, "The burst of a bubble cap").
+//! point is the film's centre. The film that lost its bonds to the cut (a band a bond's reach
+//! wide) gathers into the rim's thread in the first step: at l0 = 1 mm the rim of a 3 mm
+//! hole is first seen `s0` = 4.6 mm from the hole's centre.
+//!
+//! **The video's initial conditions.** The floating cap of the video scene (R = 10 mm) is a
+//! sphere of radius `Rc` = 13.5 mm whose foot is at `theta_f` = 67.5 degrees (an arc
+//! `Rc theta_f` = 15.9 mm from apex to water line). A hole at `theta_c` off the apex sends
+//! the near side of its rim `Rc (theta_f - theta_c) - s0` to the water line (the event is
+//! taken `1.5 l0` above it, [`crate::events`]) and the far side `Rc (theta_f + theta_c) - s0`
+//! to the last of the film, both at one speed `V`. The video's hole at 2 ms, its edge at
+//! the water line at 6 ms and the film gone at 10 ms then give
+//! `V = (2 Rc theta_f - 1.5 l0 - 2 s0) / 12 ms` = 1.76 m/s, a film of
+//! `h = 2 sigma / (rho V^2)` ~ 45 um, and `theta_c = (4 ms V - 1.5 l0) / (2 Rc)` ~ 12
+//! degrees: the scene's values. Taking the hole as a point (s0 = 0, no offset) gives the
+//! reference's 2.6 m/s, 21 um and 30 degrees (../shared/reference/README.md, "The burst of a
+//! bubble cap"): the hole's own size is a third of the near side's run. 45 um lies above the
+//! 1-20 um measured on caps at burst (Lhuissier & Villermaux 2012): it is the thickness that
+//! gives the video's speed, which the video does not measure otherwise.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -248,6 +260,10 @@ impl FilmModel for Rim {
 
     fn in_hole(&self, sim: &Simulation, i: usize) -> bool {
         is_rim(sim, i)
+    }
+
+    fn real_film(&self) -> bool {
+        true
     }
 
     fn rules(&self, l0: f64, re: f64, beta_n0: f64) -> FilmRules {
