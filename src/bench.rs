@@ -78,10 +78,19 @@ fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     }
     let wall = t0.elapsed().as_secs_f64();
     let steps = args.steps.max(1) as f64;
+    // Neighbours within re of each particle at the end (the pairs every operator sums
+    // over), counted apart from the timed steps.
+    let re = ctx.scene.numerics.re();
+    let pairs = sim::grid::Neighbours::build(&sim.particles.position, re, |_| true).index.len();
+    let fluid = sim.particles.kind.iter().filter(|k| **k != sim::Kind::Wall).count();
     let mut out = json!({
         "stage": "sim",
         "scene": ctx.name,
         "particles": sim.particles.len(),
+        "fluid_particles": fluid,
+        "l0_m": ctx.scene.numerics.l0,
+        "re_m": re,
+        "neighbours_per_particle": pairs as f64 / sim.particles.len().max(1) as f64,
         "steps": args.steps,
         "s_per_step": wall / steps,
         "ppe_iterations_per_step": sim.total_iterations as f64 / steps,

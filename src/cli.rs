@@ -8,7 +8,7 @@ use clap::{Args, Parser, Subcommand};
 use crate::config::Config;
 use crate::lock::Lock;
 use crate::progress::Reporter;
-use crate::stages::{Ctx, FrameRange};
+use crate::stages::{Ctx, FrameRange, Selection, Shard};
 use crate::cases::runner::{self, Dest};
 use crate::cases::{Cases, Suite};
 use crate::{bench, budget, compare, mesh_stage, render_stage, sim_stage};
@@ -61,15 +61,23 @@ pub enum Command {
     /// Reconstruct the water surface of cached frames (OUT/<scene>/meshes/frame_NNNNNN.ply).
     Mesh {
         /// Frames to do: A..B (B excluded), A..=B, A.. or A. Default: all written frames.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "shard")]
         frames: Option<FrameRange>,
+        /// Part I of N equal parts of the written frames, I/N with 0 <= I < N (a cluster's
+        /// array task: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT).
+        #[arg(long)]
+        shard: Option<Shard>,
     },
     /// Ray-trace cached meshes for every camera (OUT/<scene>/png/<camera>/frame_NNNNNN.png),
     /// or, with --mesh, any PLY file to one PNG.
     Render {
         /// Frames to do: A..B (B excluded), A..=B, A.. or A. Default: all written frames.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "shard")]
         frames: Option<FrameRange>,
+        /// Part I of N equal parts of the written frames, I/N with 0 <= I < N (a cluster's
+        /// array task: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT).
+        #[arg(long, conflicts_with = "mesh")]
+        shard: Option<Shard>,
         #[command(flatten)]
         single: render_stage::SingleMesh,
     },
@@ -139,18 +147,25 @@ fn execute(cli: &Cli) -> Result<()> {
     let cfg = Config::load(&c.config)?;
     let ctx = Ctx::new(&cfg, c.scene.as_deref(), &c.out, rep)?;
     plan(&ctx, &cli.command)?;
-    let _lock = match &cli.command {
+    let selection = |frames: &Option<FrameRange>, shard: &Option<Shard>| Selection { frames: frames.clone(), shard: *shard };
+    let taken = match &cli.command {
         // These write nothing into the scene's folder.
         Command::Bench(_) | Command::Validate(_) | Command::Stability(_) => None,
         Command::Render { single, .. } if single.mesh.is_some() => None,
-        _ => {
-            let (lock, stale) = Lock::acquire(&ctx.layout.root)?;
-            if let Some(owner) = stale {
-                rep.line(None, &format!("note: took over the stale lock of {owner}"));
-            }
-            Some(lock)
+        // A range of frames locks only those frames of its stage.
+        Command::Mesh { frames, shard } | Command::Render { frames, shard, .. } if frames.is_some() || shard.is_some() => {
+            let stage = if matches!(cli.command, Command::Mesh { .. }) { "mesh" } else { "render" };
+            let range = ctx.select(&selection(frames, shard), ctx.frames_available()?)?;
+            (!range.is_empty()).then(|| Lock::acquire_frames(&ctx.layout.root, stage, range)).transpose()?
         }
+        _ => Some(Lock::acquire(&ctx.layout.root)?),
     };
+    let _lock = taken.map(|(lock, stale)| {
+        if let Some(owner) = stale {
+            rep.line(None, &format!("note: took over the stale lock of {owner}"));
+        }
+        lock
+    });
     match &cli.command {
         Command::All => {
             if sim_stage::up_to_date(&ctx)? {
@@ -158,14 +173,14 @@ fn execute(cli: &Cli) -> Result<()> {
             } else {
                 rep.line(None, &sim_stage::run(&ctx, None, false)?);
             }
-            rep.line(None, &mesh_stage::run(&ctx, None, true)?);
-            rep.line(None, &render_stage::run(&ctx, None, true)?);
+            rep.line(None, &mesh_stage::run(&ctx, &Selection::default(), true)?);
+            rep.line(None, &render_stage::run(&ctx, &Selection::default(), true)?);
         }
         Command::Sim { until, resume } => rep.line(None, &sim_stage::run(&ctx, *until, *resume)?),
-        Command::Mesh { frames } => rep.line(None, &mesh_stage::run(&ctx, frames.as_ref(), false)?),
-        Command::Render { frames, single } => match &single.mesh {
+        Command::Mesh { frames, shard } => rep.line(None, &mesh_stage::run(&ctx, &selection(frames, shard), false)?),
+        Command::Render { frames, shard, single } => match &single.mesh {
             Some(_) => rep.line(None, &render_stage::render_single(&ctx, single)?),
-            None => rep.line(None, &render_stage::run(&ctx, frames.as_ref(), false)?),
+            None => rep.line(None, &render_stage::run(&ctx, &selection(frames, shard), false)?),
         },
         Command::Compare(args) => rep.line(None, &compare::run(&ctx, args)?),
         Command::Bench(args) => bench::run(&ctx, args)?,

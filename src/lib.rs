@@ -27,4 +27,5 @@ pub mod render_stage;
 pub mod sim_stage;
 pub mod stages;
 pub mod text;
+pub mod video;
 pub mod xdmf;

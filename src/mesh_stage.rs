@@ -10,7 +10,7 @@ use sim::Kind;
 
 use crate::budget;
 use crate::cache::lookup;
-use crate::stages::{summary, Ctx, FrameRange};
+use crate::stages::{summary, Ctx, Selection};
 
 /// The mesher's weight of a particle of frame code `code`, or `None` to leave it out:
 /// interior, free-surface and film water; air and walls only when the config asks for them
@@ -72,10 +72,10 @@ fn bounds(points: &[Vec3]) -> Option<([f64; 3], [f64; 3])> {
     Some((lo.as_dvec3().to_array(), hi.as_dvec3().to_array()))
 }
 
-/// Meshes the frames in `range` (all written frames by default). With `skip_current`,
+/// Meshes the frames of `sel` (all written frames by default). With `skip_current`,
 /// frames whose mesh is up to date are left alone.
-pub fn run(ctx: &Ctx, range: Option<&FrameRange>, skip_current: bool) -> Result<String> {
-    let frames = ctx.select(range, ctx.frames_available()?)?;
+pub fn run(ctx: &Ctx, sel: &Selection, skip_current: bool) -> Result<String> {
+    let frames = ctx.select(sel, ctx.frames_available()?)?;
     let dir = ctx.layout.meshes_dir();
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create the output folder {}", dir.display()))?;
     let bar = ctx.rep.bar("mesh", frames.len() as u64, "frames");

@@ -11,7 +11,7 @@ use mesher::ply;
 
 use crate::budget;
 use crate::cache::lookup;
-use crate::stages::{summary, Ctx, FrameRange};
+use crate::stages::{summary, Ctx, Selection};
 
 /// Whether the PNG of frame `k` for `camera` is written under the current config.
 pub fn up_to_date(ctx: &Ctx, camera: &str, k: usize) -> bool {
@@ -20,9 +20,9 @@ pub fn up_to_date(ctx: &Ctx, camera: &str, k: usize) -> bool {
         && render::read_png_text(&path).ok().and_then(|t| lookup(&t, "input_hash").map(|h| h == ctx.hashes.render(k, cam))).unwrap_or(false)
 }
 
-/// Renders the frames in `range` (all written frames by default) for every camera.
-pub fn run(ctx: &Ctx, range: Option<&FrameRange>, skip_current: bool) -> Result<String> {
-    let frames = ctx.select(range, ctx.frames_available()?)?;
+/// Renders the frames of `sel` (all written frames by default) for every camera.
+pub fn run(ctx: &Ctx, sel: &Selection, skip_current: bool) -> Result<String> {
+    let frames = ctx.select(sel, ctx.frames_available()?)?;
     for cam in ctx.scene.cameras.keys() {
         let dir = ctx.layout.png_dir(cam);
         std::fs::create_dir_all(&dir).with_context(|| format!("cannot create the output folder {}", dir.display()))?;

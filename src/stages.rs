@@ -49,11 +49,12 @@ impl<'a> Ctx<'a> {
         Ok(m.frames.len())
     }
 
-    /// `range` (or all frames) checked against the `available` ones.
-    pub fn select(&self, range: Option<&FrameRange>, available: usize) -> Result<Range<usize>> {
-        let r = match range {
-            None => 0..available,
-            Some(r) => r.start..r.end.unwrap_or(available),
+    /// The frames of `sel` (all frames by default) checked against the `available` ones.
+    pub fn select(&self, sel: &Selection, available: usize) -> Result<Range<usize>> {
+        let r = match (&sel.frames, &sel.shard) {
+            (_, Some(shard)) => return Ok(shard.frames(available)),
+            (None, None) => 0..available,
+            (Some(r), None) => r.start..r.end.unwrap_or(available),
         };
         if r.end > available {
             bail!(
@@ -96,6 +97,45 @@ impl FromStr for FrameRange {
     }
 }
 
+/// Part `index` of `count` equal parts of the written frames, from `--shard INDEX/COUNT`
+/// (a cluster's array task: `--shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT`).
+/// Of `n` frames, part `i` is frames `i n / count .. (i + 1) n / count`: the parts cover
+/// every frame once, and differ in size by at most one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// The frames of this part of `0..available`; empty where there are fewer frames than
+    /// parts.
+    pub fn frames(&self, available: usize) -> Range<usize> {
+        let at = |i: usize| (i as u128 * available as u128 / self.count as u128) as usize;
+        at(self.index)..at(self.index + 1)
+    }
+}
+
+impl FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("`{s}` is not a shard: INDEX/COUNT with 0 <= INDEX < COUNT is expected, e.g. 0/8");
+        let (a, b) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (a.trim().parse::<usize>().map_err(|_| bad())?, b.trim().parse::<usize>().map_err(|_| bad())?);
+        if index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+/// The frames a stage is asked for: a `--frames` range, a `--shard`, or all.
+#[derive(Debug, Clone, Default)]
+pub struct Selection {
+    pub frames: Option<FrameRange>,
+    pub shard: Option<Shard>,
+}
+
 /// One line per stage at the end of a run.
 /// `unit` names what was counted (frames, images).
 pub fn summary(stage: &str, count: usize, unit: &str, skipped: usize, wall_s: f64, detail: &str) -> String {
@@ -118,5 +158,23 @@ mod tests {
         assert!("5..2".parse::<FrameRange>().is_err());
         assert!("x..2".parse::<FrameRange>().is_err());
         assert!(format!("0..={}", usize::MAX).parse::<FrameRange>().unwrap_err().contains("past the last frame"));
+    }
+
+    #[test]
+    fn shards_cover_every_frame_once() {
+        assert_eq!("2/8".parse::<Shard>().unwrap(), Shard { index: 2, count: 8 });
+        for bad in ["8/8", "1", "a/2", "0/0", "-1/3"] {
+            assert!(bad.parse::<Shard>().is_err(), "{bad}");
+        }
+        for (n, count) in [(18, 4), (3, 5), (0, 2), (100, 7)] {
+            let mut next = 0;
+            for index in 0..count {
+                let r = Shard { index, count }.frames(n);
+                assert_eq!(r.start, next, "{n} frames, shard {index}/{count}");
+                assert!(r.len() <= n.div_ceil(count));
+                next = r.end;
+            }
+            assert_eq!(next, n);
+        }
     }
 }
