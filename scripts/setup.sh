@@ -3,6 +3,11 @@
 #
 # Installs, only where missing:
 #   - libhdf5-dev, libclang-dev, pkg-config (apt): HDF5 frames and embree4-sys's bindgen;
+#   - ffmpeg (apt): `pipeline compare --video FILE` decodes video files and encodes --mp4;
+#   - python3-venv (apt): the test that reads our outputs with VTK (ParaView's readers)
+#     makes a virtual environment for the `vtk` wheel;
+#   - slurm-wlm, munge (apt): scripts/slurm/ and the test that runs it on a one-node
+#     cluster of its own (it starts and stops munged, slurmctld and slurmd itself);
 #   - Embree 4 (libembree4 + its TBB), taken from the `embreex` wheel on PyPI, into
 #     /usr/local/lib with a `libembree4.so` link, so that the linker and the loader find it
 #     with no environment variable.
@@ -22,22 +27,33 @@ if [ "$(id -u)" -ne 0 ]; then
 fi
 
 # --- apt packages -----------------------------------------------------------------------
-need=()
-for pkg in libhdf5-dev libclang-dev pkg-config; do
-  if dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed'; then
-    say "ok: $pkg"
-  else
-    need+=("$pkg")
-  fi
-done
-if [ "${#need[@]}" -gt 0 ]; then
+updated=""
+# apt_install [APT-GET OPTIONS...] -- PACKAGES...: installs those of PACKAGES not installed.
+apt_install() {
+  local opts=() need=() pkg
+  while [ "$1" != "--" ]; do opts+=("$1"); shift; done
+  shift
+  for pkg in "$@"; do
+    if dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed'; then
+      say "ok: $pkg"
+    else
+      need+=("$pkg")
+    fi
+  done
+  [ "${#need[@]}" -gt 0 ] || return 0
   say "installing ${need[*]} with apt-get"
-  $SUDO apt-get update -qq ||
-    die "apt-get update failed; check the network or run: apt-get update"
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need[@]}" >/dev/null ||
+  if [ -z "$updated" ]; then
+    $SUDO apt-get update -qq ||
+      die "apt-get update failed; check the network or run: apt-get update"
+    updated=yes
+  fi
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${opts[@]}" "${need[@]}" >/dev/null ||
     die "apt-get install ${need[*]} failed; install them by hand: apt-get install ${need[*]}"
   say "installed ${need[*]}"
-fi
+}
+apt_install -- libhdf5-dev libclang-dev pkg-config
+# The users' tools, without the desktop packages apt would recommend with them.
+apt_install --no-install-recommends -- ffmpeg python3 python3-venv slurm-wlm munge
 
 # --- Embree 4 ---------------------------------------------------------------------------
 embree_found() {

@@ -82,7 +82,9 @@ fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     // over), counted apart from the timed steps.
     let re = ctx.scene.numerics.re();
     let pairs = sim::grid::Neighbours::build(&sim.particles.position, re, |_| true).index.len();
-    let fluid = sim.particles.kind.iter().filter(|k| **k != sim::Kind::Wall).count();
+    // Fluid (water, film, air) against boundary particles (walls and their dummy layers):
+    // the first grow as l0^-3, the second as l0^-2.
+    let fluid = sim.particles.kind.iter().filter(|k| !matches!(k, sim::Kind::Wall | sim::Kind::Dummy)).count();
     let mut out = json!({
         "stage": "sim",
         "scene": ctx.name,
