@@ -173,7 +173,7 @@ pub fn run(ctx: &Ctx, args: &CompareArgs) -> Result<String> {
     let read = video.for_each(&wanted, |n, frame| {
         for u in &uses[&n] {
             match *u {
-                Use::Tile(i) => tile_video[i] = Some(labelled(&frame, &format!("video t = {:.1} ms (frame {n})", args.times_ms[i]))),
+                Use::Tile(i) => tile_video[i] = Some(labelled(&frame, &format!("video t = {:.1} ms", args.times_ms[i]))),
                 Use::Sequence(k) => {
                     let t = k as f64 / ctx.scene.frame_rate;
                     let pair = side_by_side(&labelled(&frame, &format!("video t = {:.1} ms", t * 1e3)), &labelled(&png(k)?, &format!("sim t = {:.1} ms", t * 1e3)));
@@ -187,12 +187,15 @@ pub fn run(ctx: &Ctx, args: &CompareArgs) -> Result<String> {
     })?;
 
     // The contact sheet: video | sim per time, two to a row.
+    // A time before or after the video gets a blank tile of the video's size.
+    let video_size = tile_video.iter().flatten().next().map(|v| v.dimensions());
     let mut tiles = Vec::new();
     for (i, &ms) in args.times_ms.iter().enumerate() {
         let sim = sim_tile(ms)?;
         let left = tile_video[i].take().unwrap_or_else(|| {
-            let mut blank = RgbImage::from_pixel(sim.width(), sim.height(), image::Rgb([20, 20, 20]));
-            label::draw(&mut blank, 6, 5, 2, [255, 255, 255], &format!("video: no frame at {ms:.1} ms"));
+            let (w, h) = video_size.unwrap_or(sim.dimensions());
+            let mut blank = RgbImage::from_pixel(w, h, image::Rgb([20, 20, 20]));
+            label::draw(&mut blank, 6, 5, 2, [255, 255, 255], &format!("no video at {ms:.1} ms"));
             blank
         });
         tiles.push(side_by_side(&left, &sim));

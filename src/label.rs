@@ -1,5 +1,5 @@
 //! A 5 x 7 pixel bitmap font for the labels of contact sheets: digits and the few letters
-//! the labels use ("t = 2.0 ms", "video", "sim").
+//! the labels use ("t = 2.0 ms", "video", "sim", "no video at").
 
 /// Rows of a glyph, top first; bit 4 is the leftmost pixel.
 fn glyph(c: char) -> Option<[u8; 7]> {
@@ -26,6 +26,8 @@ fn glyph(c: char) -> Option<[u8; 7]> {
         'd' => [0x01, 0x01, 0x0d, 0x13, 0x11, 0x11, 0x0f],
         'e' => [0x00, 0x00, 0x0e, 0x11, 0x1f, 0x10, 0x0e],
         'o' => [0x00, 0x00, 0x0e, 0x11, 0x11, 0x11, 0x0e],
+        'n' => [0x00, 0x00, 0x16, 0x19, 0x11, 0x11, 0x11],
+        'a' => [0x00, 0x00, 0x0e, 0x01, 0x0f, 0x11, 0x0f],
         _ => return None,
     })
 }
