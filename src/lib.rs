@@ -7,7 +7,9 @@
 //! hashes ([`cache`]), progress ([`progress`]), the estimate of each stage's work and
 //! memory that refuses what the machine or the config's `[limits]` cannot take before
 //! anything is written ([`budget`]), and the validation and stability cases read from
-//! `validation.toml` ([`cases`], plotted by [`plot`]). The stage crates read and write
+//! `validation.toml` ([`cases`], plotted by [`plot`]), and `compare`'s high-speed video,
+read from a folder of frames or through the ffmpeg program ([`video`]). The stage crates
+read and write
 //! only the files they are handed.
 
 pub mod bench;
