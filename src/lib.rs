@@ -8,9 +8,8 @@
 //! memory that refuses what the machine or the config's `[limits]` cannot take before
 //! anything is written ([`budget`]), and the validation and stability cases read from
 //! `validation.toml` ([`cases`], plotted by [`plot`]), and `compare`'s high-speed video,
-read from a folder of frames or through the ffmpeg program ([`video`]). The stage crates
-read and write
-//! only the files they are handed.
+//! read from a folder of frames or through the ffmpeg program ([`video`]). The stage
+//! crates read and write only the files they are handed.
 
 pub mod bench;
 pub mod budget;
