@@ -250,8 +250,8 @@ fn paraview_reads_the_frame_series_and_vtk_the_meshes() {
         check("pressure", "double", 1, h5.pressure.clone().unwrap());
         check("kind", "unsigned char", 1, h5.kind.iter().map(|&c| c as f64).collect());
         check("id", "unsigned int", 1, h5.id.iter().map(|&c| c as f64).collect());
-        // Water, walls and pressures that differ: the values are not all one default.
-        assert!(h5.kind.iter().any(|&c| c == 4) && h5.kind.iter().any(|&c| c <= 2), "frame {k}: kinds");
+        // Water and walls: the kinds are not all one default.
+        assert!(h5.kind.contains(&4) && h5.kind.iter().any(|&c| c <= 2), "frame {k}: kinds");
     }
     assert!(nums(&xdmf["frames"][TINY_FRAMES - 1]["arrays"]["pressure"]["values"]).iter().any(|&p| p > 0.0));
 
