@@ -34,7 +34,7 @@
 //!   its shape): its velocity is kept in the tangent plane and it takes the centripetal
 //!   acceleration `|v|^2 / r` of its path;
 //! - a rim particle that comes within `sweep_distance` of the water has reached it: it is
-//!   removed and its momentum passes to the nearest water particle. The mass it carried,
+//!   removed and its momentum is shared by the water within that distance. The mass it carried,
 //!   `rho h` times the area it swept (12 mm^3 for a whole 20 um cap of R = 10 mm), is not
 //!   added to the water's particles, so the water's volume is kept.
 //!
@@ -419,27 +419,31 @@ impl Rim {
     }
 
     /// Rim particles within `sweep_distance` of water have reached it: removed, their
-    /// momentum to the nearest water particle. Returns how many.
+    /// momentum shared equally by the water particles within that distance (the rim lands
+    /// along a line of the surface, not on one particle). Returns how many.
     fn reach_water(&self, sim: &mut Simulation, nb: &Neighbours) -> usize {
         let ds = self.params.sweep_distance * self.l0;
         let p = &sim.particles;
-        let landed: Vec<Option<usize>> = (0..p.len())
+        let landed: Vec<Vec<usize>> = (0..p.len())
             .into_par_iter()
             .map(|i| {
                 if !is_rim(sim, i) {
-                    return None;
+                    return Vec::new();
                 }
                 let (idx, dist) = nb.of(i);
-                let (j, _) = idx.iter().zip(dist).filter(|(&j, &d)| d < ds && matches!(p.kind[j as usize], Kind::Water | Kind::Surface)).min_by(|a, b| a.1.total_cmp(b.1))?;
-                Some(*j as usize)
+                idx.iter().zip(dist).filter(|(&j, &d)| d < ds && matches!(p.kind[j as usize], Kind::Water | Kind::Surface)).map(|(&j, _)| j as usize).collect()
             })
             .collect();
         let water_mass = self.mechanics.water_mass;
         let mut remove = vec![false; p.len()];
-        for (i, t) in landed.iter().enumerate() {
-            let Some(j) = *t else { continue };
-            let gift = sim.particles.velocity[i] * (sim.bonds.mass[i] / water_mass);
-            sim.particles.velocity[j] += gift;
+        for (i, water) in landed.iter().enumerate() {
+            if water.is_empty() {
+                continue;
+            }
+            let gift = sim.particles.velocity[i] * (sim.bonds.mass[i] / (water_mass * water.len() as f64));
+            for &j in water {
+                sim.particles.velocity[j] += gift;
+            }
             remove[i] = true;
             sim.counters.film_absorbed += 1;
         }
