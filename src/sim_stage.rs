@@ -230,7 +230,7 @@ fn write_events(ctx: &Ctx, sim: &Simulation) -> Result<Option<String>> {
         return Ok(None);
     }
     let e = &sim.events;
-    let ours = [e.hole_opened, e.hole_at_water_line, e.film_gone, e.highest_surface_time];
+    let ours = [e.hole_opened, e.hole_at_water_line, e.film_gone, e.axis_rise];
     let json = serde_json::json!({
         "scene": ctx.name,
         "simulated_until_s": sim.time,
@@ -245,6 +245,9 @@ fn write_events(ctx: &Ctx, sim: &Simulation) -> Result<Option<String>> {
     text += &format!("\n         first bond broken     {:>9}", ms(e.first_bond_broken));
     for ((name, video), t) in VIDEO.iter().zip(ours) {
         text += &format!("\n         {name:<21} {:>9}   video {:.1} ms", ms(t), video * 1e3);
+    }
+    if let (Some(h), Some(t)) = (e.axis_peak, e.axis_peak_time) {
+        text += &format!("\n         surface on the axis: highest {:.2} mm above the still level, at {:.1} ms", h * 1e3, t * 1e3);
     }
     if let Some(h) = e.highest_surface {
         text += &format!("\n         highest water surface {:.2} mm", h * 1e3);

@@ -20,7 +20,10 @@
 //! recorded from its opening to the water line, and its slope is the edge's arc speed.
 //!
 //! **The rise.** After the hole opens, the highest water (film left out) within `R` of the
-//! axis: how high, when, and how far from the axis.
+//! axis: how high, when, and how far from the axis; and the surface on the axis itself
+//! (half a spacing above the highest water particle within `1.5 l0` of it): when it first
+//! rises `0.25 l0` above the still level, and its peak above the level. The video's rise at
+//! 41 ms is the latter.
 
 use std::collections::VecDeque;
 
@@ -66,15 +69,27 @@ pub struct Events {
     /// the opening to the water line; empty for a film model without a rim.
     #[serde(default)]
     pub rim_growth: Vec<[f64; 2]>,
+    /// The surface on the bubble's axis after the hole opened: when it first rose a
+    /// quarter spacing above the still level (s), and the highest it rose above the level
+    /// (m) and when (s). The surface is half a spacing above the highest water particle
+    /// within `1.5 l0` of the axis.
+    #[serde(default)]
+    pub axis_rise: Option<f64>,
+    #[serde(default)]
+    pub axis_peak: Option<f64>,
+    #[serde(default)]
+    pub axis_peak_time: Option<f64>,
 }
 
-/// The dome the events are measured on: its sphere's centre and radius (m), and the polar
-/// angle (rad) of the water line about that centre.
+/// The dome the events are measured on: its sphere's centre and radius (m), the polar
+/// angle (rad) of the water line about that centre, and the height (m) of the still water's
+/// surface far from the bubble. The bubble's axis is the vertical through the centre.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dome {
     pub centre: DVec3,
     pub radius: f64,
     pub water_line: f64,
+    pub level: f64,
 }
 
 impl Events {
@@ -143,6 +158,22 @@ impl Events {
             }
         }
         if self.hole_opened.is_some() {
+            let axis = p
+                .position
+                .iter()
+                .zip(&p.kind)
+                .filter(|(r, k)| matches!(k, Kind::Water | Kind::Surface) && (r.x - c.x).hypot(r.y - c.y) < 1.5 * l0)
+                .map(|(r, _)| r.z + 0.5 * l0 - dome.level)
+                .fold(f64::NEG_INFINITY, f64::max);
+            if axis.is_finite() {
+                if self.axis_rise.is_none() && axis > 0.25 * l0 {
+                    self.axis_rise = Some(t);
+                }
+                if self.axis_peak.is_none_or(|h| axis > h) {
+                    self.axis_peak = Some(axis);
+                    self.axis_peak_time = Some(t);
+                }
+            }
             let top = p
                 .position
                 .iter()
@@ -296,7 +327,7 @@ mod tests {
     }
 
     fn hemisphere(radius: f64) -> Dome {
-        Dome { centre: DVec3::ZERO, radius, water_line: std::f64::consts::FRAC_PI_2 }
+        Dome { centre: DVec3::ZERO, radius, water_line: std::f64::consts::FRAC_PI_2, level: 0.0 }
     }
 
     #[test]
@@ -366,5 +397,32 @@ mod tests {
         let v = e.edge_arc_speed(l0).unwrap();
         assert!((v - 2.5).abs() < 0.25, "arc speed {v} m/s against 2.5");
         assert_eq!(e.most_holes, 1);
+    }
+
+    #[test]
+    fn the_surface_on_the_axis_rises_when_its_water_passes_the_level() {
+        // Still water with its top layer half a spacing below the level (0), and on the
+        // axis a column whose top particle is at `top`.
+        let l0 = 1e-3;
+        let water = |top: f64| {
+            let mut p = Particles::default();
+            for j in -10..=10 {
+                for i in -10..=10 {
+                    let (x, y) = (i as f64 * l0, j as f64 * l0);
+                    let z = if i == 0 && j == 0 { top } else { -0.5 * l0 };
+                    p.push(DVec3::new(x, y, z), Kind::Surface);
+                }
+            }
+            p
+        };
+        let dome = Dome { centre: DVec3::ZERO, radius: 0.01, water_line: std::f64::consts::FRAC_PI_2, level: 0.0 };
+        let mut e = Events { hole_opened: Some(0.0), ..Events::new(0) };
+        // A cavity on the axis, then the level, then 2 mm above it, then back.
+        for (t, top) in [(0.01, -2.5e-3), (0.02, -0.5e-3), (0.03, 1.5e-3), (0.04, -0.5e-3)] {
+            e.observe(&water(top), &[], dome, l0, t);
+        }
+        assert_eq!(e.axis_rise, Some(0.03), "{e:?}");
+        assert!((e.axis_peak.unwrap() - 2e-3).abs() < 1e-12, "{e:?}");
+        assert_eq!(e.axis_peak_time, Some(0.03));
     }
 }

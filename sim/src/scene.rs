@@ -68,7 +68,7 @@ impl Geometry {
             BubbleShape::Hemisphere => std::f64::consts::FRAC_PI_2,
             BubbleShape::Floating => b.profile().map_or(std::f64::consts::FRAC_PI_2, |p| p.foot_angle),
         };
-        Some(crate::events::Dome { centre, radius, water_line })
+        Some(crate::events::Dome { centre, radius, water_line, level: b.water_depth })
     }
 
     /// The radius `R` (m) of the film's spring coefficient `2 R sigma / n0` (eq. 4): the
