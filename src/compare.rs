@@ -2,9 +2,9 @@
 //!
 //! A contact sheet of the rendered frames at given times, each labelled with its time;
 //! with `--video FILE` (any video the `ffmpeg` program reads, see [`crate::video`]) or
-//! `--video DIR` (image files, sorted by name, one per video frame), video and simulation
-//! side by side on the sheet and as a PNG sequence of every simulated frame, optionally
-//! encoded to MP4 by ffmpeg.
+//! `--video DIR` (image files, sorted by name, one per video frame), the video's frame under
+//! each simulated one on the sheet, and video and simulation side by side as a PNG
+//! sequence of every simulated frame, optionally encoded to MP4 by ffmpeg.
 //!
 //! Simulated time `t` is shown next to video frame `round((t + offset) fps)`, where `fps`
 //! is `--video-fps` or, for a file, the rate the file records, and `offset` is
@@ -90,6 +90,19 @@ fn side_by_side(a: &RgbImage, b: &RgbImage) -> RgbImage {
     let mut out = RgbImage::new(a.width() + b.width(), a.height());
     imageops::replace(&mut out, a, 0, 0);
     imageops::replace(&mut out, &b, a.width() as i64, 0);
+    out
+}
+
+/// `a` over `b`, `b` scaled to `a`'s width.
+fn stacked(a: &RgbImage, b: &RgbImage) -> RgbImage {
+    let b = if b.width() != a.width() {
+        imageops::resize(b, a.width(), b.height() * a.width() / b.width().max(1), imageops::FilterType::Triangle)
+    } else {
+        b.clone()
+    };
+    let mut out = RgbImage::new(a.width(), a.height() + b.height());
+    imageops::replace(&mut out, a, 0, 0);
+    imageops::replace(&mut out, &b, 0, a.height() as i64);
     out
 }
 
@@ -186,7 +199,8 @@ pub fn run(ctx: &Ctx, args: &CompareArgs) -> Result<String> {
         Ok(())
     })?;
 
-    // The contact sheet: video | sim per time, two to a row.
+    // The contact sheet: per time the simulated frame with the video's under it, three to
+    // a row.
     // A time before or after the video gets a blank tile of the video's size.
     let video_size = tile_video.iter().flatten().next().map(|v| v.dimensions());
     let mut tiles = Vec::new();
@@ -198,9 +212,9 @@ pub fn run(ctx: &Ctx, args: &CompareArgs) -> Result<String> {
             label::draw(&mut blank, 6, 5, 2, [255, 255, 255], &format!("no video at {ms:.1} ms"));
             blank
         });
-        tiles.push(side_by_side(&left, &sim));
+        tiles.push(stacked(&sim, &left));
     }
-    let sheet_path = write_sheet(ctx, &dir, &camera, &tiles, 2)?;
+    let sheet_path = write_sheet(ctx, &dir, &camera, &tiles, 3)?;
     let mut said = format!(
         "compare: video {} at {fps} fps (from {fps_from}), {read} video frames read; contact sheet {}, {written} side-by-side frames in {}",
         video.describe(),

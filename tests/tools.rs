@@ -136,10 +136,11 @@ fn compare_puts_the_right_frame_of_a_video_file_beside_each_simulated_one() {
         let text = render::read_png_text(path).unwrap();
         assert!(text.contains(&("video_frame".to_string(), n.to_string())), "{text:?}");
     }
-    // The contact sheet: video | sim for 0, 25 and 50 ms, two to a row.
+    // The contact sheet: the simulated frame at 0, 25 and 50 ms with the video's under
+    // each, in one row.
     let sheet = image::open(cmp.join("contact_side.png")).unwrap().to_rgb8();
-    assert_eq!((sheet.width(), sheet.height()), (2 * 128, 2 * 72));
-    assert_eq!([video_frame_shown(&sheet, 0, 24), video_frame_shown(&sheet, 128, 24), video_frame_shown(&sheet, 0, 72 + 24)], [1, 4, 6]);
+    assert_eq!((sheet.width(), sheet.height()), (3 * 64, 2 * 72));
+    assert_eq!([video_frame_shown(&sheet, 0, 72 + 24), video_frame_shown(&sheet, 64, 72 + 24), video_frame_shown(&sheet, 128, 72 + 24)], [1, 4, 6]);
     // The MP4 holds the six side-by-side frames.
     let mp4 = cmp.join("side.mp4");
     let frames = tool_ok("ffprobe", &["-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries", "stream=nb_read_frames", "-of", "csv=p=0", mp4.to_str().unwrap()], FFMPEG);
