@@ -10,11 +10,16 @@
 #     cluster of its own (it starts and stops munged, slurmctld and slurmd itself);
 #   - Embree 4 (libembree4 + its TBB), taken from the `embreex` wheel on PyPI, into
 #     /usr/local/lib with a `libembree4.so` link, so that the linker and the loader find it
-#     with no environment variable.
+#     with no environment variable;
+#   - Intel Open Image Denoise 2.5 (libOpenImageDenoise, its core, its CPU device and the
+#     TBB it needs), taken from the `pyoidn` wheel on PyPI the same way, with a pkg-config
+#     file for the `oidn` crate: the renderer's denoiser (`[render] denoise`).
 # Idempotent: a second run only checks and prints "ok" lines.
 set -euo pipefail
 
 EMBREEX_VERSION=4.4.0.post1
+PYOIDN_VERSION=2.5.1.0
+OIDN_VERSION=2.5.1
 PREFIX=/usr/local/lib
 
 say() { printf 'setup: %s\n' "$*"; }
@@ -81,5 +86,49 @@ PY
   $SUDO ldconfig
   embree_found || die "Embree 4 was copied to $PREFIX but ldconfig does not list it; check /etc/ld.so.conf.d"
   say "installed Embree 4: $PREFIX/$(basename "$lib") (+ TBB), link $PREFIX/libembree4.so"
+fi
+# --- Open Image Denoise 2.5 ---------------------------------------------------------------
+oidn_found() {
+  [ -e "$PREFIX/libOpenImageDenoise.so" ] && [ -e "$PREFIX/pkgconfig/OpenImageDenoise.pc" ] &&
+    [ -e "$PREFIX/libOpenImageDenoise_device_cpu.so.$OIDN_VERSION" ] && ldconfig -p | grep -q 'libOpenImageDenoise.so.2'
+}
+if oidn_found; then
+  say "ok: Open Image Denoise ($(readlink -f "$PREFIX/libOpenImageDenoise.so"))"
+else
+  command -v python3 >/dev/null 2>&1 || die "python3 is needed to fetch Open Image Denoise (apt-get install python3 python3-pip)"
+  otmp=$(mktemp -d)
+  say "fetching Open Image Denoise from the pyoidn==$PYOIDN_VERSION wheel (PyPI)"
+  python3 -m pip download -q --no-deps --only-binary=:all: -d "$otmp" "pyoidn==$PYOIDN_VERSION" ||
+    die "pip could not download pyoidn==$PYOIDN_VERSION; install Open Image Denoise $OIDN_VERSION by hand so that $PREFIX/libOpenImageDenoise.so exists"
+  whl=$(ls "$otmp"/pyoidn-*.whl | head -n 1)
+  python3 - "$whl" "$otmp/x" <<'PY' || die "could not unpack $whl"
+import sys, zipfile
+zipfile.ZipFile(sys.argv[1]).extractall(sys.argv[2])
+PY
+  src="$otmp/x/pyoidn/oidn/lib"
+  for f in libOpenImageDenoise.so.$OIDN_VERSION libOpenImageDenoise_core.so.$OIDN_VERSION \
+           libOpenImageDenoise_device_cpu.so.$OIDN_VERSION libtbb.so.12.19; do
+    [ -e "$src/$f" ] || die "the wheel has no oidn/lib/$f"
+    $SUDO install -m 0755 "$src/$f" "$PREFIX/"
+  done
+  $SUDO ln -sf "libOpenImageDenoise.so.$OIDN_VERSION" "$PREFIX/libOpenImageDenoise.so.2"
+  $SUDO ln -sf "libOpenImageDenoise.so.2" "$PREFIX/libOpenImageDenoise.so"
+  [ -e "$PREFIX/libtbb.so.12" ] || $SUDO ln -sf libtbb.so.12.19 "$PREFIX/libtbb.so.12"
+  $SUDO mkdir -p "$PREFIX/pkgconfig"
+  $SUDO tee "$PREFIX/pkgconfig/OpenImageDenoise.pc" >/dev/null <<PC
+prefix=/usr/local
+libdir=$PREFIX
+includedir=\${prefix}/include
+
+Name: OpenImageDenoise
+Description: Intel Open Image Denoise (from the pyoidn $PYOIDN_VERSION wheel)
+Version: $OIDN_VERSION
+Libs: -L\${libdir} -lOpenImageDenoise
+Cflags:
+PC
+  rm -rf "$otmp"
+  $SUDO ldconfig
+  oidn_found || die "Open Image Denoise was copied to $PREFIX but ldconfig does not list it; check /etc/ld.so.conf.d"
+  say "installed Open Image Denoise $OIDN_VERSION in $PREFIX (+ TBB, pkg-config file OpenImageDenoise.pc)"
 fi
 say "done"

@@ -1,5 +1,7 @@
-//! `pipeline bench sim|mesh|render`: times one stage on a scene and prints a table, or one
-//! JSON object on stdout with `--json`, so that scripts can track the figures.
+//! `pipeline bench sim|mesh|render|all`: times one stage on a scene (or all three, as the
+//! seconds each video frame costs) and prints a table, or one JSON object on stdout with
+//! `--json`, so that scripts can track the figures. `bench render --error` adds the
+//! renderer's image error against its run time ([`crate::render_error`]).
 
 use std::time::Instant;
 
@@ -10,7 +12,7 @@ use mesher::Mesh;
 use serde_json::json;
 use sim::Simulation;
 
-use crate::mesh_stage;
+use crate::{mesh_stage, render_error};
 use crate::stages::Ctx;
 
 #[derive(Args, Debug)]
@@ -30,6 +32,16 @@ pub struct BenchArgs {
     /// does).
     #[arg(long)]
     pub all_spp: bool,
+    /// render: also measure the image error against a reference at 4 to 64 spp, with and
+    /// without the denoiser, and write the table and plot to OUT/<scene>/bench/.
+    #[arg(long)]
+    pub error: bool,
+    /// Samples per pixel of the reference image of --error, at least 64.
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(64..))]
+    pub reference_spp: u32,
+    /// With --error, also write render_error.md and its plot into this folder (e.g. docs).
+    #[arg(long)]
+    pub results: Option<std::path::PathBuf>,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug)]
@@ -37,6 +49,8 @@ pub enum BenchStage {
     Sim,
     Mesh,
     Render,
+    /// Sim steps, a mesh and a render per camera: seconds per video frame per camera.
+    All,
 }
 
 /// Peak resident memory of this process (MB), from /proc (Linux).
@@ -56,6 +70,7 @@ pub fn run(ctx: &Ctx, args: &BenchArgs) -> Result<()> {
         BenchStage::Sim => bench_sim(ctx, args)?,
         BenchStage::Mesh => bench_mesh(ctx, args)?,
         BenchStage::Render => bench_render(ctx, args)?,
+        BenchStage::All => bench_all(ctx, args)?,
     };
     if args.json {
         println!("{out}");
@@ -96,6 +111,7 @@ fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
         "steps": args.steps,
         "s_per_step": wall / steps,
         "ppe_iterations_per_step": sim.total_iterations as f64 / steps,
+        "neighbour_searches": sim.neighbour_searches(),
         "ppe_last_residual": sim.last_solve.residual,
         "peak_rss_mb": peak_rss_mb(),
         "threads": rayon::current_num_threads(),
@@ -159,6 +175,14 @@ fn bench_mesh(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
 fn bench_render(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     let (pts, w, l0) = first_frame_points(ctx)?;
     let mesh: Mesh = mesher::reconstruct(&pts, &w, l0, &ctx.cfg.mesh);
+    let error = if args.error {
+        let (rows, written) = render_error::run(ctx, &mesh, args.reference_spp, args.results.as_deref())?;
+        let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
+        ctx.rep.line(None, &format!("bench render --error: wrote {}", names.join(", ")));
+        Some(render_error::to_json(&rows))
+    } else {
+        None
+    };
     let (cam_name, camera) = ctx.scene.cameras.iter().next().ok_or_else(|| anyhow::anyhow!("the scene has no camera"))?;
     let stage = ctx.scene.stage_for_render();
     let p = &ctx.cfg.render;
@@ -183,7 +207,47 @@ fn bench_render(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
         "spp": p.spp,
         "s_per_frame": s,
         "mrays_per_s": img.rays as f64 / s / 1e6,
+        "denoise": p.denoise,
         "by_spp": by_spp,
+        "error": error,
+        "threads": rayon::current_num_threads(),
+    }))
+}
+
+/// Seconds per video frame per camera: the sim steps of one output frame (the scene's
+/// `frame_rate`; 5,000 fps for the bubble scenes, as the video), one mesh and one render.
+fn bench_all(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
+    let sim = bench_sim(ctx, args)?;
+    let mesh = bench_mesh(ctx, args)?;
+    let (pts, w, l0) = first_frame_points(ctx)?;
+    let m: Mesh = mesher::reconstruct(&pts, &w, l0, &ctx.cfg.mesh);
+    let stage = ctx.scene.stage_for_render();
+    let p = &ctx.cfg.render;
+    let env = p.environment()?;
+    let steps_per_frame = (1.0 / ctx.scene.frame_rate / ctx.scene.numerics.dt).round().max(1.0);
+    let s_step = sim["s_per_step"].as_f64().unwrap_or(f64::NAN);
+    let s_mesh = mesh["s_per_frame"].as_f64().unwrap_or(f64::NAN);
+    let mut cameras = serde_json::Map::new();
+    let mut worst: f64 = 0.0;
+    for (name, camera) in &ctx.scene.cameras {
+        let (_, s_render) = best_of(args.repeat, || Ok(render::render_frame(&m, camera, &stage, p, &env)?))?;
+        let total = steps_per_frame * s_step + s_mesh + s_render;
+        worst = worst.max(total);
+        cameras.insert(name.clone(), json!({"render_s_per_frame": s_render, "s_per_video_frame": total}));
+    }
+    let frames = (ctx.scene.end_time * ctx.scene.frame_rate).round() + 1.0;
+    let steps = (ctx.scene.end_time / ctx.scene.numerics.dt).round();
+    let renders: f64 = cameras.values().filter_map(|c| c["render_s_per_frame"].as_f64()).sum();
+    Ok(json!({
+        "stage": "all",
+        "scene": ctx.name,
+        "steps_per_video_frame": steps_per_frame,
+        "sim_s_per_step": s_step,
+        "mesh_s_per_frame": s_mesh,
+        "cameras": cameras,
+        "s_per_video_frame_per_camera": worst,
+        "pipeline_all_estimate_s": steps * s_step + frames * (s_mesh + renders),
+        "sim": sim,
         "threads": rayon::current_num_threads(),
     }))
 }

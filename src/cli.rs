@@ -211,6 +211,7 @@ fn plan(ctx: &Ctx, command: &Command) -> Result<()> {
             bench::BenchStage::Sim => sim(b.steps as f64 * scene.numerics.dt),
             bench::BenchStage::Mesh => sim(0.0).and_then(|_| mesh()),
             bench::BenchStage::Render => sim(0.0).and_then(|_| mesh()).and_then(|_| render()),
+            bench::BenchStage::All => sim(b.steps as f64 * scene.numerics.dt).and_then(|_| mesh()).and_then(|_| render()),
         },
         Command::Compare(_) | Command::Validate { .. } | Command::Stability { .. } => Ok(()),
     }

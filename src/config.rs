@@ -568,7 +568,7 @@ mod tests {
     #[test]
     fn settings_that_would_run_for_ever_are_refused() {
         let text = shipped()
-            .replacen("split_depth = 2 ", "split_depth = 40 ", 1)
+            .replacen("split_depth = 0 ", "split_depth = 40 ", 1)
             .replacen("smoothing_iterations = 10 ", "smoothing_iterations = 4000000000 ", 1)
             .replacen("tolerance = 1.0e-8 ", "tolerance = 1.0e-300 ", 1);
         let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();

@@ -24,6 +24,7 @@ pub mod lock;
 pub mod plot;
 pub mod mesh_stage;
 pub mod progress;
+pub mod render_error;
 pub mod render_stage;
 pub mod sim_stage;
 pub mod stages;

@@ -426,7 +426,7 @@ fn slurm_job_chain_shards_mesh_and_render_into_the_single_run_s_bytes() {
     // The shipped dam_break scene to 0.1 s (6 frames at 50 1/s), drawn small.
     let shipped = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml")).unwrap();
     let mut config = shipped.clone();
-    for (from, to) in [("width = 512 ", "width = 96 "), ("height = 384 ", "height = 72 "), ("spp = 16 ", "spp = 2 ")] {
+    for (from, to) in [("width = 512 ", "width = 96 "), ("height = 384 ", "height = 72 "), ("spp = 8 ", "spp = 2 ")] {
         assert!(config.contains(from), "pipeline.toml has no `{from}` line in [render] any more: update this test");
         config = config.replacen(from, to, 1);
     }

@@ -51,33 +51,65 @@ fn scatter(scene: &RenderScene, params: &RenderParams, dir: Vec3, t: f32, point:
     Scatter { reflected, refracted, fresnel: if refracted.is_some() { fresnel } else { 1.0 }, attenuation }
 }
 
-/// Radiance (linear RGB) arriving at `origin` from direction `dir`, and the number of rays
-/// traced for it. At the first `split_depth` water hits both the reflected and the
-/// refracted ray are followed, weighted by the Fresnel reflectance (the main source of
-/// noise in a water render is the choice between them); deeper, one is chosen at random
-/// with that probability.
-pub fn radiance(scene: &RenderScene, params: &RenderParams, origin: Vec3, dir: Vec3, rng: &mut PixelSampler) -> (Vec3, u32) {
+/// What one camera ray brings back: the radiance (linear RGB), the denoiser's albedo guide,
+/// the first hit's shading normal, and the rays traced.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct PathSample {
+    pub radiance: Vec3,
+    /// The denoiser's albedo guide ([`crate::denoise`]) at the first hit: white on the
+    /// water (a delta dielectric), the checker's albedo on the floor, the backlight's and
+    /// the sky's radiance clamped to [0, 1].
+    pub albedo: Vec3,
+    /// Shading normal at the first hit (zero for the sky).
+    pub normal: Vec3,
+    pub rays: u32,
+}
+
+/// Radiance (linear RGB) arriving at `origin` from direction `dir`, with the denoiser's
+/// guides. At the first `split_depth` water hits both the reflected and the refracted ray
+/// are followed, weighted by the Fresnel reflectance (the main source of noise in a water
+/// render is the choice between them); deeper, one is chosen at random with that
+/// probability. The guides are the first hit's: they cost no ray of their own.
+pub fn radiance(scene: &RenderScene, params: &RenderParams, origin: Vec3, dir: Vec3, rng: &mut PixelSampler) -> PathSample {
     trace(scene, params, origin, dir, rng, 0)
 }
 
-fn trace(scene: &RenderScene, params: &RenderParams, mut origin: Vec3, mut dir: Vec3, rng: &mut PixelSampler, start: u32) -> (Vec3, u32) {
+fn trace(scene: &RenderScene, params: &RenderParams, mut origin: Vec3, mut dir: Vec3, rng: &mut PixelSampler, start: u32) -> PathSample {
     let mut throughput = Vec3::ONE;
     let mut depth = start;
     let mut rays = 0u32;
+    // The first hit's guides: (albedo, normal).
+    let mut guide = None;
+    let end = |throughput: Vec3, l: Vec3, first: (Vec3, Vec3), guide: Option<(Vec3, Vec3)>, rays: u32| {
+        let (albedo, normal) = guide.unwrap_or(first);
+        PathSample { radiance: throughput * l, albedo: albedo.clamp(Vec3::ZERO, Vec3::ONE), normal, rays }
+    };
     loop {
         rays += 1;
         match scene.intersect(origin, dir) {
-            Hit::Sky => return (throughput * scene.sky(dir), rays),
-            Hit::Floor { point } => return (throughput * scene.floor(point), rays),
-            Hit::Backdrop { point } => return (throughput * scene.backdrop(point), rays),
+            Hit::Sky => {
+                let l = scene.sky(dir);
+                return end(throughput, l, (l, Vec3::ZERO), guide, rays);
+            }
+            Hit::Floor { point } => return end(throughput, scene.floor(point), (scene.floor_albedo(point), Vec3::Z), guide, rays),
+            Hit::Backdrop { point } => {
+                let l = scene.backdrop(point);
+                return end(throughput, l, (scene.backdrop_albedo(point), Vec3::NEG_Y), guide, rays);
+            }
             Hit::Water { t, point, geometric, shading } => {
+                let (albedo, normal) = *guide.get_or_insert((Vec3::ONE, shading));
                 let s = scatter(scene, params, dir, t, point, geometric, shading);
                 throughput *= s.attenuation;
                 if depth < params.split_depth {
                     if let Some((o_t, d_t)) = s.refracted {
-                        let (lr, nr) = trace(scene, params, s.reflected.0, s.reflected.1, rng, depth + 1);
-                        let (lt, nt) = trace(scene, params, o_t, d_t, rng, depth + 1);
-                        return (throughput * (lr * s.fresnel + lt * (1.0 - s.fresnel)), rays + nr + nt);
+                        let r = trace(scene, params, s.reflected.0, s.reflected.1, rng, depth + 1);
+                        let t = trace(scene, params, o_t, d_t, rng, depth + 1);
+                        return PathSample {
+                            radiance: throughput * (r.radiance * s.fresnel + t.radiance * (1.0 - s.fresnel)),
+                            albedo,
+                            normal,
+                            rays: rays + r.rays + t.rays,
+                        };
                     }
                 }
                 (origin, dir) = match s.refracted {
@@ -87,15 +119,19 @@ fn trace(scene: &RenderScene, params: &RenderParams, mut origin: Vec3, mut dir: 
             }
         }
         depth += 1;
+        let dead = |guide: Option<(Vec3, Vec3)>| {
+            let (albedo, normal) = guide.unwrap_or((Vec3::ZERO, Vec3::ZERO));
+            PathSample { radiance: Vec3::ZERO, albedo, normal, rays }
+        };
         if depth >= params.max_depth {
             let q = throughput.max_element().min(0.95);
             if rng.uniform() >= q {
-                return (Vec3::ZERO, rays);
+                return dead(guide);
             }
             throughput /= q;
         }
         if depth >= 4 * params.max_depth + 64 {
-            return (Vec3::ZERO, rays);
+            return dead(guide);
         }
     }
 }

@@ -16,6 +16,7 @@
 //! encoded as sRGB.
 
 pub mod camera;
+pub mod denoise;
 pub mod environment;
 pub mod integrator;
 pub mod sampling;
@@ -42,6 +43,8 @@ pub enum RenderError {
     Write { path: PathBuf, what: String },
     #[error("cannot read image {path}: {what}")]
     Read { path: PathBuf, what: String },
+    #[error("denoiser (Open Image Denoise): {0}")]
+    Denoise(String),
     #[error("an image of {0} x {1} px is empty or has more pixels than 32-bit indices count")]
     Size(u32, u32),
 }
@@ -54,12 +57,14 @@ pub struct RenderParams {
     pub width: u32,
     /// Image height (px). Default 384.
     pub height: u32,
-    /// Samples per pixel, stratified. Default 16.
+    /// Samples per pixel, stratified. Default 8 (denoised; `pipeline bench render --error`
+    /// gives the error and time of each choice).
     pub spp: u32,
     /// Bounces before Russian roulette may end a path. Default 8.
     pub max_depth: u32,
     /// Water hits at which both the reflected and the refracted ray are traced (weighted by
-    /// Fresnel) instead of one chosen at random: less noise for more rays. Default 2.
+    /// Fresnel) instead of one chosen at random: less noise for more rays. Default 0: with
+    /// the denoiser, more samples of single paths lower the error more in the same time.
     pub split_depth: u32,
     /// Index of refraction of water (dimensionless). Default 1.333.
     pub ior: f32,
@@ -86,6 +91,9 @@ pub struct RenderParams {
     pub exposure: f32,
     /// Seed of the sample hash. Default 0.
     pub seed: u64,
+    /// Denoise each image with Open Image Denoise, guided by albedo and normal images
+    /// ([`denoise`]). Default true.
+    pub denoise: bool,
 }
 
 impl Default for RenderParams {
@@ -93,9 +101,9 @@ impl Default for RenderParams {
         Self {
             width: 512,
             height: 384,
-            spp: 16,
+            spp: 8,
             max_depth: 8,
-            split_depth: 2,
+            split_depth: 0,
             ior: 1.333,
             absorption: [0.45, 0.07, 0.02],
             environment: EnvironmentKind::Studio,
@@ -107,6 +115,7 @@ impl Default for RenderParams {
             floor_light: [1.0, 1.0, 1.0],
             exposure: 1.0,
             seed: 0,
+            denoise: true,
         }
     }
 }
@@ -156,9 +165,20 @@ impl RenderParams {
     }
 }
 
+/// One pixel's mean radiance, albedo and normal over its samples, and its ray count.
+#[derive(Default)]
+struct Traced {
+    color: Vec3,
+    albedo: Vec3,
+    normal: Vec3,
+    rays: u32,
+}
+
 /// Renders `mesh` seen by `camera`, lit by `environment` (see
 /// [`RenderParams::environment`]). Tiles of 16 x 16 pixels are traced in parallel; each
-/// pixel's samples depend only on its coordinates, the sample index and the seed.
+/// pixel's samples depend only on its coordinates, the sample index and the seed. With
+/// `denoise`, the image is denoised ([`denoise`]), guided by the albedo and normal that
+/// the same paths gather ([`integrator::PathSample`]).
 pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &RenderParams, environment: &Environment) -> Result<LinearImage, RenderError> {
     let (w, h) = (params.width, params.height);
     if w == 0 || h == 0 || w.checked_mul(h).is_none() {
@@ -177,30 +197,38 @@ pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &Render
             (y0..(y0 + TILE).min(h)).flat_map(move |y| (x0..(x0 + TILE).min(w)).map(move |x| x + w * y))
         })
         .collect();
-    let tiled: Vec<(Vec3, u32)> = order
+    let tiled: Vec<Traced> = order
         .par_iter()
         .with_min_len((TILE * TILE) as usize)
         .map(|&p| {
             let (x, y) = (p % w, p / w);
-            let mut sum = Vec3::ZERO;
-            let mut rays = 0u32;
+            let mut t = Traced::default();
             for s in 0..spp {
                 let mut rng = sampling::PixelSampler::new(p as u64, s as u64, params.seed);
                 let (sx, sy) = (s % strata, s / strata % strata);
                 let jx = (sx as f32 + rng.uniform()) / strata as f32;
                 let jy = (sy as f32 + rng.uniform()) / strata as f32;
                 let d = proj.direction(x as f32 + jx, y as f32 + jy);
-                let (l, n) = integrator::radiance(&scene, params, proj.origin, d, &mut rng);
-                sum += l;
-                rays += n;
+                let ps = integrator::radiance(&scene, params, proj.origin, d, &mut rng);
+                t.color += ps.radiance;
+                t.albedo += ps.albedo;
+                t.normal += ps.normal;
+                t.rays += ps.rays;
             }
-            (sum / spp as f32, rays)
+            let inv = 1.0 / spp as f32;
+            Traced { color: t.color * inv, albedo: t.albedo * inv, normal: t.normal * inv, rays: t.rays }
         })
         .collect();
-    let rays = tiled.iter().map(|t| t.1 as u64).sum();
+    let rays = tiled.iter().map(|t| t.rays as u64).sum();
     let mut pixels = vec![Vec3::ZERO; (w * h) as usize];
+    let (mut albedo, mut normal) = (vec![Vec3::ZERO; pixels.len()], vec![Vec3::ZERO; pixels.len()]);
     for (&p, t) in order.iter().zip(&tiled) {
-        pixels[p as usize] = t.0;
+        pixels[p as usize] = t.color;
+        albedo[p as usize] = t.albedo;
+        normal[p as usize] = t.normal;
+    }
+    if params.denoise {
+        denoise::denoise(&mut pixels, &albedo, &normal, w, h)?;
     }
     Ok(LinearImage { width: w, height: h, pixels, rays })
 }
@@ -249,7 +277,7 @@ mod tests {
     fn setup() -> (Mesh, Camera, Stage, RenderParams) {
         let mesh = Mesh::uv_sphere(Vec3::new(0.0, 0.0, 0.02), 0.015, 32, 16);
         let cam = Camera { position: [0.0, -0.15, 0.08], target: [0.0, 0.0, 0.015], fov_deg: 30.0 };
-        let params = RenderParams { width: 64, height: 48, spp: 4, ..Default::default() };
+        let params = RenderParams { width: 64, height: 48, spp: 4, denoise: false, ..Default::default() };
         (mesh, cam, Stage::default(), params)
     }
 

@@ -173,11 +173,7 @@ impl<'a> RenderScene<'a> {
     /// Radiance leaving the floor at `p`: the checker over the tank's bottom, plain
     /// outside, times the uniform light on it.
     pub fn floor(&self, p: Vec3) -> Vec3 {
-        let (lo, hi) = (self.stage.tank.0, self.stage.tank.1);
-        if p.x < lo[0] || p.x > hi[0] || p.y < lo[1] || p.y > hi[1] {
-            return Vec3::from(self.stage.floor_albedo) * self.floor_light;
-        }
-        self.checker(p.x - lo[0], p.y - lo[1]) * self.floor_light
+        self.floor_albedo(p) * self.floor_light
     }
 
     /// Radiance leaving the backdrop at `p`: the backlight with its grid, or a checker in x
@@ -196,6 +192,25 @@ impl<'a> RenderScene<'a> {
                 let l = Vec3::from(self.stage.backlight_radiance);
                 if on_line(u) || on_line(v) { l * 0.55 } else { l }
             }
+        }
+    }
+
+    /// Albedo of the floor at `p` (linear RGB): the checker over the tank's bottom, plain
+    /// outside; [`Self::floor`] without the light.
+    pub fn floor_albedo(&self, p: Vec3) -> Vec3 {
+        let (lo, hi) = (self.stage.tank.0, self.stage.tank.1);
+        if p.x < lo[0] || p.x > hi[0] || p.y < lo[1] || p.y > hi[1] {
+            return Vec3::from(self.stage.floor_albedo);
+        }
+        self.checker(p.x - lo[0], p.y - lo[1])
+    }
+
+    /// The backdrop's albedo guide at `p` for the denoiser: the checker's albedo, or the
+    /// backlight's radiance (an emitter has none of its own).
+    pub fn backdrop_albedo(&self, p: Vec3) -> Vec3 {
+        match self.stage.backdrop {
+            Backdrop::Checker => self.checker(p.x - self.stage.tank.0[0], p.z - self.stage.tank.0[2]),
+            _ => self.backdrop(p),
         }
     }
 

@@ -7,6 +7,12 @@
 //! cells of size `re` (27 cells) this checks about 40% fewer candidates. Lists are built in
 //! fixed-size chunks in parallel and concatenated in particle order, so the result is the
 //! same at any thread count.
+//!
+//! [`SkinLists`] keeps, between steps, the candidates within `re + skin` of each particle
+//! (Verlet 1967's neighbour list with a skin), sorted by index; while no particle has moved
+//! more than `skin / 2` since they were found, the lists at `re` are filtered out of them
+//! without a grid search. The filtered lists hold exactly the particles within `re`, in
+//! index order, so they do not depend on when the candidates were found.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -71,6 +77,11 @@ impl Neighbours {
                 (counts, index, dist)
             })
             .collect();
+        Self::concat(n, parts)
+    }
+
+    /// Joins per-chunk (counts, indices, distances) in chunk order.
+    fn concat(n: usize, parts: Vec<(Vec<u32>, Vec<u32>, Vec<f64>)>) -> Self {
         let total: usize = parts.iter().map(|p| p.1.len()).sum();
         let mut start = Vec::with_capacity(n + 1);
         let mut index = Vec::with_capacity(total);
@@ -85,6 +96,99 @@ impl Neighbours {
             dist.extend_from_slice(&d);
         }
         Self { start, index, dist }
+    }
+}
+
+/// Candidate lists within `re + skin` (m) of each wanted particle, kept while the
+/// particles stay within `skin / 2` of where they were when the lists were made.
+#[derive(Debug, Default, Clone)]
+pub struct SkinLists {
+    re: f64,
+    skin: f64,
+    /// Positions (m) and the wanted mask when the candidates were found.
+    at: Vec<DVec3>,
+    wanted: Vec<bool>,
+    start: Vec<u32>,
+    index: Vec<u32>,
+    /// Candidate searches made (for the benchmarks).
+    pub rebuilds: u64,
+}
+
+impl SkinLists {
+    /// Lists with cut-off `re` (m) and skin `skin` (m); the first call of
+    /// [`SkinLists::neighbours`] finds the candidates.
+    pub fn new(re: f64, skin: f64) -> Self {
+        Self { re, skin, ..Default::default() }
+    }
+
+    /// Whether the candidates still hold every pair within `re` at `positions`.
+    fn valid(&self, positions: &[DVec3], wanted: &[bool]) -> bool {
+        if self.at.len() != positions.len() || self.wanted != wanted {
+            return false;
+        }
+        let half2 = 0.25 * self.skin * self.skin;
+        let moved = positions
+            .par_chunks(CHUNK)
+            .zip(self.at.par_chunks(CHUNK))
+            .map(|(a, b)| a.iter().zip(b).map(|(p, q)| p.distance_squared(*q)).fold(0.0, f64::max))
+            .reduce(|| 0.0, f64::max);
+        moved < half2
+    }
+
+    fn rebuild(&mut self, positions: &[DVec3], wanted: &[bool]) {
+        let nb = Neighbours::build(positions, self.re + self.skin, |i| wanted[i]);
+        let (start, mut index) = (nb.start, nb.index);
+        // Each particle's candidates in index order.
+        let mut lists: Vec<&mut [u32]> = Vec::with_capacity(positions.len());
+        let mut rest: &mut [u32] = &mut index;
+        for w in start.windows(2) {
+            let (head, tail) = rest.split_at_mut((w[1] - w[0]) as usize);
+            lists.push(head);
+            rest = tail;
+        }
+        lists.into_par_iter().with_min_len(256).for_each(|l| l.sort_unstable());
+        self.at = positions.to_vec();
+        self.wanted = wanted.to_vec();
+        self.start = start;
+        self.index = index;
+        self.rebuilds += 1;
+    }
+
+    /// Neighbours within `re` of every wanted particle at `positions`, as
+    /// [`Neighbours::build`] finds them but in index order; the candidates are found again
+    /// first if a particle moved more than `skin / 2`, or the particles or the wanted set
+    /// changed.
+    pub fn neighbours(&mut self, positions: &[DVec3], wanted: &[bool]) -> Neighbours {
+        if !self.valid(positions, wanted) {
+            self.rebuild(positions, wanted);
+        }
+        let n = positions.len();
+        let re2 = self.re * self.re;
+        let (start, index) = (&self.start, &self.index);
+        let parts: Vec<(Vec<u32>, Vec<u32>, Vec<f64>)> = (0..n)
+            .step_by(CHUNK)
+            .collect::<Vec<_>>()
+            .par_iter()
+            .map(|&a| {
+                let b = (a + CHUNK).min(n);
+                let cap = (start[b] - start[a]) as usize;
+                let (mut counts, mut idx, mut dist) = (Vec::with_capacity(b - a), Vec::with_capacity(cap), Vec::with_capacity(cap));
+                for i in a..b {
+                    let before = idx.len();
+                    let pi = positions[i];
+                    for &j in &index[start[i] as usize..start[i + 1] as usize] {
+                        let d2 = positions[j as usize].distance_squared(pi);
+                        if d2 < re2 {
+                            idx.push(j);
+                            dist.push(d2.sqrt());
+                        }
+                    }
+                    counts.push((idx.len() - before) as u32);
+                }
+                (counts, idx, dist)
+            })
+            .collect();
+        Neighbours::concat(n, parts)
     }
 }
 
@@ -193,5 +297,35 @@ mod tests {
             got.sort();
             assert_eq!(got, brute, "particle {i}");
         }
+    }
+
+    /// Skin lists give the grid's neighbours (in index order) while particles drift
+    /// within the skin, and after a drift past it (a new search).
+    #[test]
+    fn skin_lists_match_a_fresh_search() {
+        let mut s = 99u64;
+        let mut r = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut pts: Vec<DVec3> = (0..3000).map(|_| DVec3::new(r(), r() * 0.5, r() * 0.3)).collect();
+        let (re, skin) = (0.06, 0.01);
+        let wanted: Vec<bool> = (0..pts.len()).map(|i| i % 7 != 0).collect();
+        let mut lists = SkinLists::new(re, skin);
+        for step in 0..6 {
+            let got = lists.neighbours(&pts, &wanted);
+            let fresh = Neighbours::build(&pts, re, |i| wanted[i]);
+            for i in 0..pts.len() {
+                let mut want: Vec<(u32, f64)> = fresh.of(i).0.iter().copied().zip(fresh.of(i).1.iter().copied()).collect();
+                want.sort_by_key(|p| p.0);
+                let have: Vec<(u32, f64)> = got.of(i).0.iter().copied().zip(got.of(i).1.iter().copied()).collect();
+                assert_eq!(have, want, "step {step}, particle {i}");
+            }
+            // Drift by 0.3 skin per step: a new search every second step.
+            for p in pts.iter_mut() {
+                *p += DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5).normalize() * 0.3 * skin;
+            }
+        }
+        assert!(lists.rebuilds >= 2 && lists.rebuilds <= 4, "{} searches", lists.rebuilds);
     }
 }

@@ -7,14 +7,15 @@
 //! pressure solve (`numerics.pressure_solve`). A scene leaves out what it does not need: no
 //! film table, no springs; no air table, no air solve; no surface-tension table, none.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use glam::DVec3;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::events::Events;
 use crate::film::{self, Bonds, FilmModel, FilmNormal, FilmScene, FilmSpec};
-use crate::grid::Neighbours;
+use crate::grid::{Neighbours, SkinLists};
 use crate::kernel::{lattice_constants_for, weight};
 use crate::limits::{self, Limits};
 use crate::operators::Operators;
@@ -153,7 +154,14 @@ pub struct Simulation {
     pub(crate) warned: Vec<Warning>,
     /// Particles may not leave this box (m): the tank grown by its walls, and upwards.
     pub(crate) domain: (DVec3, DVec3),
+    /// The step's neighbour lists, kept with a skin between builds ([`SkinLists`]).
+    pub(crate) skin: Mutex<SkinLists>,
 }
+
+/// The skin of the kept neighbour lists, in units of `l0`: 0.3 l0 lets a particle move
+/// 0.15 l0 before the candidates are searched again (about 5 steps at the CFL limit of
+/// 0.2 l0 / dt per step, many more in still water). The lists found do not depend on it.
+const SKIN_L0: f64 = 0.3;
 
 impl Simulation {
     /// Builds the scene's initial particles, the operator constants and the initial bonds.
@@ -211,6 +219,7 @@ impl Simulation {
             warnings: Vec::new(),
             warned: Vec::new(),
             domain: (lo - margin, hi + margin + up),
+            skin: Mutex::new(SkinLists::new(re, SKIN_L0 * nu.l0)),
             spec,
         })
     }
@@ -320,10 +329,17 @@ impl Simulation {
     }
 
     /// Neighbour lists of every particle but the dummy wall layers, which need none: the
-    /// one way the step builds them.
+    /// one way the step builds them. Each list is in index order; the candidates are kept
+    /// between calls with a skin of 0.3 l0 ([`SkinLists`]).
     pub fn neighbours(&self) -> Neighbours {
-        let kind = &self.particles.kind;
-        Neighbours::build(&self.particles.position, self.ops.re, |i| kind[i] != Kind::Dummy)
+        let wanted: Vec<bool> = self.particles.kind.par_iter().map(|k| *k != Kind::Dummy).collect();
+        let mut skin = self.skin.lock().unwrap_or_else(|e| e.into_inner());
+        skin.neighbours(&self.particles.position, &wanted)
+    }
+
+    /// Candidate searches of the kept neighbour lists so far (for the benchmarks).
+    pub fn neighbour_searches(&self) -> u64 {
+        self.skin.lock().map_or(0, |s| s.rebuilds)
     }
 
     /// `n / n0` averaged over the air particles (the air's density over `rho0`).

@@ -1,0 +1,58 @@
+//! The denoiser: Intel Open Image Denoise 2.5 (Áfra et al., "Intel Open Image Denoise",
+//! <https://www.openimagedenoise.org>), its `RT` filter for Monte Carlo path-traced images,
+//! on the CPU, guided by an albedo and a normal image.
+//!
+//! The guides are the first hit's ([`crate::integrator::PathSample`]), averaged over the
+//! pixel's samples like the colour: the normal is the shading normal, so the water's
+//! outline and its curvature stay sharp; the albedo is the checker's on the floor and the
+//! backlight's radiance on the backdrop, and white on the water. The water is a delta
+//! dielectric, for which OIDN's documentation suggests a constant albedo: the albedo of the
+//! surface seen through it would, in this set where every surface is lit uniformly, carry
+//! the colour's own noise and keep the filter from removing it.
+
+use glam::Vec3;
+
+use crate::RenderError;
+
+/// Denoises `color` (linear HDR radiance, `w x h`, row-major) in place, guided by `albedo`
+/// and `normal` of the same size.
+pub fn denoise(color: &mut [Vec3], albedo: &[Vec3], normal: &[Vec3], w: u32, h: u32) -> Result<(), RenderError> {
+    let err = |what: String| RenderError::Denoise(what);
+    let flat = |v: &[Vec3]| -> Vec<f32> { v.iter().flat_map(|p| p.to_array()).collect() };
+    let device = oidn::Device::cpu().map_err(|e| err(format!("no CPU device: {e}; run scripts/setup.sh to install Open Image Denoise")))?;
+    let mut filter = oidn::RayTracing::try_new(&device).map_err(|e| err(e.to_string()))?;
+    let (a, n) = (flat(albedo), flat(normal));
+    filter.image_dimensions(w as usize, h as usize).hdr(true).clean_aux(true).albedo_normal(&a, &n);
+    let mut c = flat(color);
+    filter.filter_in_place(&mut c).map_err(|e| err(e.to_string()))?;
+    device.get_error().map_err(|e| err(e.to_string()))?;
+    for (p, v) in color.iter_mut().zip(c.chunks_exact(3)) {
+        *p = Vec3::new(v[0], v[1], v[2]);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A flat grey image with white noise, a flat albedo and one normal: the denoiser must
+    /// bring it much closer to the grey than the noise was.
+    #[test]
+    fn removes_white_noise_on_a_flat_image() {
+        let (w, h) = (64u32, 48u32);
+        let mut s = 7u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f32 / (1u64 << 53) as f32
+        };
+        let mut img: Vec<Vec3> = (0..w * h).map(|_| Vec3::splat(0.5) + (Vec3::new(rnd(), rnd(), rnd()) - 0.5) * 0.4).collect();
+        let rms = |v: &[Vec3]| (v.iter().map(|p| (*p - Vec3::splat(0.5)).length_squared()).sum::<f32>() / v.len() as f32).sqrt();
+        let before = rms(&img);
+        let albedo = vec![Vec3::splat(0.5); img.len()];
+        let normal = vec![Vec3::Z; img.len()];
+        denoise(&mut img, &albedo, &normal, w, h).unwrap();
+        let after = rms(&img);
+        assert!(after < 0.25 * before, "rms {before} -> {after}");
+    }
+}
