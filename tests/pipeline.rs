@@ -223,6 +223,7 @@ fn bench_json_reports_the_stage_figures() {
         ("sim", &["particles", "s_per_step", "ppe_solve_s_per_step"][..]),
         ("mesh", &["particles", "triangles", "s_per_frame"][..]),
         ("render", &["triangles", "width", "height", "spp", "s_per_frame", "mrays_per_s"][..]),
+        ("all", &["sim_s_per_step", "mesh_s_per_frame", "s_per_video_frame_per_camera", "pipeline_all_estimate_s"][..]),
     ] {
         let o = run.pipeline(&["bench", stage, "--json", "--steps", "3", "--repeat", "1"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -233,6 +234,58 @@ fn bench_json_reports_the_stage_figures() {
             assert!(v[k].as_f64().is_some_and(|x| x > 0.0), "{stage}: {k} = {}", v[k]);
         }
     }
+}
+
+/// `bench all`: each camera's seconds per video frame are the frame's sim steps, the mesh
+/// and that camera's render.
+#[test]
+fn bench_all_adds_up_the_stages_per_camera() {
+    let run = Run::new(TINY);
+    let o = run.pipeline(&["bench", "all", "--json", "--steps", "2", "--repeat", "1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // 40 frames per second at dt = 1.5 ms: 17 steps a frame.
+    assert_eq!(v["steps_per_video_frame"], 17.0);
+    let (step, mesh) = (v["sim_s_per_step"].as_f64().unwrap(), v["mesh_s_per_frame"].as_f64().unwrap());
+    let cams = v["cameras"].as_object().unwrap();
+    assert_eq!(cams.len(), 2);
+    let mut worst: f64 = 0.0;
+    for (name, c) in cams {
+        let total = 17.0 * step + mesh + c["render_s_per_frame"].as_f64().unwrap();
+        assert!((c["s_per_video_frame"].as_f64().unwrap() - total).abs() < 1e-9 * total, "{name}: {c}");
+        worst = worst.max(total);
+    }
+    assert!((v["s_per_video_frame_per_camera"].as_f64().unwrap() - worst).abs() < 1e-9 * worst);
+}
+
+/// `bench render --error`: the path tracer's error against the reference falls with the
+/// samples between Monte Carlo's rates (the reference's own noise added in quadrature),
+/// the files are written, and a second study keeps the reference.
+#[test]
+fn render_error_study_falls_with_samples_and_keeps_its_reference() {
+    let run = Run::new(TINY);
+    let args = ["bench", "render", "--json", "--repeat", "1", "--error", "--reference-spp", "256"];
+    let o = run.pipeline(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = v["error"].as_array().unwrap();
+    assert_eq!(rows.len(), 10);
+    let rmse = |spp: u64, dn: bool| rows.iter().find(|r| r["spp"] == spp && r["denoise"] == dn).unwrap()["rel_rmse"].as_f64().unwrap();
+    // From 4 to 64 stratified samples the RMSE falls by sqrt(16) = 4 for path noise
+    // (variance ~ 1/N), by 16^(3/4) = 8 at edges in a pixel (~ N^(-3/2)) and at most 16 for
+    // a smooth pixel (~ N^(-2)); the 256 spp reference's own noise lowers the ratio toward
+    // sqrt((1/4 + 1/256) / (1/64 + 1/256)) = 3.6 for path noise.
+    let ratio = rmse(4, false) / rmse(64, false);
+    assert!(ratio > 2.5 && ratio < 16.0, "rmse 4 spp / 64 spp = {ratio}");
+    assert!(rmse(4, false) > rmse(16, false) && rmse(16, false) > rmse(64, false));
+    for f in ["render_error.md", "render_error.csv", "render_error.png"] {
+        assert!(run.out().join("bench").join(f).exists(), "{f}");
+    }
+    let md = std::fs::read_to_string(run.out().join("bench/render_error.md")).unwrap();
+    assert_eq!(md.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| spp")).count(), 10, "{md}");
+    let o = run.pipeline(&args);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("the reference is"), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 #[test]
