@@ -44,7 +44,9 @@ fn glass_sphere_inverts_the_checkerboard() {
     };
     let back_y = stage.tank.1[1] + stage.backdrop_distance;
     let cam = Camera { position: [0.0, -0.3, 0.05], target: [0.0, 0.0, 0.05], fov_deg: 6.0 };
-    let params = RenderParams { width: 96, height: 96, spp: 16, absorption: [0.0; 3], ior: eta, ..Default::default() };
+    // The path tracer's own image, split at the first two hits (no denoiser: this checks
+    // the transport, pixel by pixel).
+    let params = RenderParams { width: 96, height: 96, spp: 16, split_depth: 2, denoise: false, absorption: [0.0; 3], ior: eta, ..Default::default() };
     let img = render_frame(&mesh, &cam, &stage, &params, &params.environment().unwrap()).unwrap();
     let proj = render::Projection::new(&cam, params.width, params.height);
     let parity = |x: f32, z: f32| {

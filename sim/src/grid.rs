@@ -11,7 +11,8 @@
 //! [`SkinLists`] keeps, between steps, the candidates within `re + skin` of each particle
 //! (Verlet 1967's neighbour list with a skin), sorted by index; while no particle has moved
 //! more than `skin / 2` since they were found, the lists at `re` are filtered out of them
-//! without a grid search. The filtered lists hold exactly the particles within `re`, in
+//! without a grid search, and while only a few have, those few are searched for on a grid
+//! of their own (the air inside a bubble moves much faster than the water around it). The filtered lists hold exactly the particles within `re`, in
 //! index order, so they do not depend on when the candidates were found.
 
 use glam::DVec3;
@@ -99,12 +100,23 @@ impl Neighbours {
     }
 }
 
+/// At most one particle in this many may have crossed the skin for the candidates to be
+/// kept; those that have are searched for on their own.
+const MOVERS_PER: usize = 10;
+
 /// Candidate lists within `re + skin` (m) of each wanted particle, kept while the
-/// particles stay within `skin / 2` of where they were when the lists were made.
+/// particles stay within `skin / 2` of where they were when the lists were made; the few
+/// that have moved farther (at most one in [`MOVERS_PER`]) are searched for on a grid of
+/// their own.
 #[derive(Debug, Default, Clone)]
 pub struct SkinLists {
     re: f64,
+    /// The skin (m) asked for, and the one in use: doubled (up to four times the first)
+    /// when the lists last only one call, halved back when they last eight.
+    base_skin: f64,
     skin: f64,
+    /// Calls served since the candidates were found.
+    calls: u32,
     /// Positions (m) and the wanted mask when the candidates were found.
     at: Vec<DVec3>,
     wanted: Vec<bool>,
@@ -118,21 +130,14 @@ impl SkinLists {
     /// Lists with cut-off `re` (m) and skin `skin` (m); the first call of
     /// [`SkinLists::neighbours`] finds the candidates.
     pub fn new(re: f64, skin: f64) -> Self {
-        Self { re, skin, ..Default::default() }
+        Self { re, base_skin: skin, skin, ..Default::default() }
     }
 
-    /// Whether the candidates still hold every pair within `re` at `positions`.
-    fn valid(&self, positions: &[DVec3], wanted: &[bool]) -> bool {
-        if self.at.len() != positions.len() || self.wanted != wanted {
-            return false;
-        }
+    /// The particles that moved `skin / 2` or more since the candidates were found, in
+    /// index order: their candidates no longer hold.
+    fn movers(&self, positions: &[DVec3]) -> Vec<usize> {
         let half2 = 0.25 * self.skin * self.skin;
-        let moved = positions
-            .par_chunks(CHUNK)
-            .zip(self.at.par_chunks(CHUNK))
-            .map(|(a, b)| a.iter().zip(b).map(|(p, q)| p.distance_squared(*q)).fold(0.0, f64::max))
-            .reduce(|| 0.0, f64::max);
-        moved < half2
+        positions.par_iter().zip(&self.at).enumerate().filter(|(_, (p, q))| p.distance_squared(**q) >= half2).map(|(i, _)| i).collect()
     }
 
     fn rebuild(&mut self, positions: &[DVec3], wanted: &[bool]) {
@@ -159,12 +164,45 @@ impl SkinLists {
     /// first if a particle moved more than `skin / 2`, or the particles or the wanted set
     /// changed.
     pub fn neighbours(&mut self, positions: &[DVec3], wanted: &[bool]) -> Neighbours {
-        if !self.valid(positions, wanted) {
-            self.rebuild(positions, wanted);
+        if self.wanted != wanted {
+            // The particles changed (a film removed some, say): one search at `re`, sorted;
+            // the candidates are found at the next call.
+            self.wanted = wanted.to_vec();
+            self.at.clear();
+            return sorted(Neighbours::build(positions, self.re, |i| wanted[i]));
         }
+        let movers = if self.at.is_empty() { None } else { Some(self.movers(positions)) };
+        let movers = match movers {
+            // A few fast particles (the air in a bubble, say) are searched for on their own.
+            Some(m) if m.len() * MOVERS_PER <= positions.len() => {
+                self.calls += 1;
+                m
+            }
+            _ => {
+                // A skin that most particles cross at every call buys nothing: widen it.
+                // The lists found do not depend on it.
+                if self.rebuilds > 0 && self.calls <= 1 {
+                    self.skin = (2.0 * self.skin).min(4.0 * self.base_skin);
+                } else if self.calls >= 8 {
+                    self.skin = (0.5 * self.skin).max(self.base_skin);
+                }
+                self.rebuild(positions, wanted);
+                self.calls = 1;
+                Vec::new()
+            }
+        };
         let n = positions.len();
-        let re2 = self.re * self.re;
+        let re = self.re;
+        let re2 = re * re;
         let (start, index) = (&self.start, &self.index);
+        let mut is_mover = vec![false; n];
+        movers.iter().for_each(|&m| is_mover[m] = true);
+        // The movers on a grid of their own (what the others may have come near), and every
+        // particle on one for the movers' own lists: only when there are movers.
+        let grids = (!movers.is_empty()).then(|| {
+            let at: Vec<DVec3> = movers.iter().map(|&m| positions[m]).collect();
+            (CellGrid::new(&at, 0.5 * re), CellGrid::new(positions, 0.5 * re))
+        });
         let parts: Vec<(Vec<u32>, Vec<u32>, Vec<f64>)> = (0..n)
             .step_by(CHUNK)
             .collect::<Vec<_>>()
@@ -173,23 +211,66 @@ impl SkinLists {
                 let b = (a + CHUNK).min(n);
                 let cap = (start[b] - start[a]) as usize;
                 let (mut counts, mut idx, mut dist) = (Vec::with_capacity(b - a), Vec::with_capacity(cap), Vec::with_capacity(cap));
+                let mut list: Vec<(u32, f64)> = Vec::new();
                 for i in a..b {
-                    let before = idx.len();
+                    list.clear();
                     let pi = positions[i];
-                    for &j in &index[start[i] as usize..start[i + 1] as usize] {
-                        let d2 = positions[j as usize].distance_squared(pi);
-                        if d2 < re2 {
-                            idx.push(j);
-                            dist.push(d2.sqrt());
+                    let near = |j: usize, list: &mut Vec<(u32, f64)>| {
+                        let d2 = positions[j].distance_squared(pi);
+                        if j != i && d2 < re2 {
+                            list.push((j as u32, d2.sqrt()));
+                        }
+                    };
+                    if !wanted[i] {
+                    } else if is_mover[i] {
+                        let (_, all) = grids.as_ref().expect("grids exist when there are movers");
+                        all.for_each_candidate(pi, re, |j| near(j, &mut list));
+                        list.sort_unstable_by_key(|p| p.0);
+                    } else {
+                        for &j in &index[start[i] as usize..start[i + 1] as usize] {
+                            if !is_mover[j as usize] {
+                                near(j as usize, &mut list);
+                            }
+                        }
+                        if let Some((fast, _)) = &grids {
+                            let kept = list.len();
+                            fast.for_each_candidate(pi, re, |k| near(movers[k], &mut list));
+                            if list.len() > kept {
+                                list.sort_unstable_by_key(|p| p.0);
+                            }
                         }
                     }
-                    counts.push((idx.len() - before) as u32);
+                    counts.push(list.len() as u32);
+                    idx.extend(list.iter().map(|p| p.0));
+                    dist.extend(list.iter().map(|p| p.1));
                 }
                 (counts, idx, dist)
             })
             .collect();
         Neighbours::concat(n, parts)
     }
+}
+
+/// `nb` with each particle's list in index order.
+fn sorted(mut nb: Neighbours) -> Neighbours {
+    let mut lists: Vec<(&mut [u32], &mut [f64])> = Vec::with_capacity(nb.start.len());
+    let (mut idx, mut dist): (&mut [u32], &mut [f64]) = (&mut nb.index, &mut nb.dist);
+    for w in nb.start.windows(2) {
+        let len = (w[1] - w[0]) as usize;
+        let (hi, ti) = idx.split_at_mut(len);
+        let (hd, td) = dist.split_at_mut(len);
+        lists.push((hi, hd));
+        (idx, dist) = (ti, td);
+    }
+    lists.into_par_iter().with_min_len(256).for_each(|(i, d)| {
+        let mut pairs: Vec<(u32, f64)> = i.iter().copied().zip(d.iter().copied()).collect();
+        pairs.sort_unstable_by_key(|p| p.0);
+        for (k, (j, r)) in pairs.into_iter().enumerate() {
+            i[k] = j;
+            d[k] = r;
+        }
+    });
+    nb
 }
 
 /// Particles bucketed by cell; cells ordered x fastest, then y, then z.
@@ -236,7 +317,7 @@ impl CellGrid {
     }
 
     /// Calls `f(j)` for every particle in the cells that may hold a particle within
-    /// `reach` (m) of `p`, in a fixed order. Rows of cells along x whose nearest point is
+    /// `reach` (m) of `p` (anywhere, on the grid or off it), in a fixed order. Rows of cells along x whose nearest point is
     /// farther than `reach` are skipped.
     #[inline]
     pub fn for_each_candidate(&self, p: DVec3, reach: f64, mut f: impl FnMut(usize)) {
@@ -251,6 +332,10 @@ impl CellGrid {
             let d = if v < i as f64 { i as f64 - v } else if v > (i + 1) as f64 { v - (i + 1) as f64 } else { 0.0 };
             d * d
         };
+        // `p` may lie off the grid (a grid of a few particles): no cells in reach along x.
+        if cx + k < 0 || cx - k > nx - 1 {
+            return;
+        }
         for z in (cz - k).max(0)..=(cz + k).min(nz - 1) {
             let gz = gap(q.z, z);
             for y in (cy - k).max(0)..=(cy + k).min(ny - 1) {
@@ -327,5 +412,36 @@ mod tests {
             }
         }
         assert!(lists.rebuilds >= 2 && lists.rebuilds <= 4, "{} searches", lists.rebuilds);
+        // Drift past the skin at every call: the skin widens until the lists last.
+        let before = lists.rebuilds;
+        for _ in 0..12 {
+            for p in pts.iter_mut() {
+                *p += DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5).normalize() * 0.6 * skin;
+            }
+            let got = lists.neighbours(&pts, &wanted);
+            let fresh = Neighbours::build(&pts, re, |i| wanted[i]);
+            assert_eq!(got.index.len(), fresh.index.len());
+        }
+        assert!(lists.skin > skin && lists.rebuilds - before < 10, "skin {} m, {} searches in 12 calls", lists.skin, lists.rebuilds - before);
+        // A few fast particles (one in 25, two skins a call; then those in one corner, so
+        // that most particles lie off their grid) are searched for on their own: the lists
+        // stay exact and the candidates are kept.
+        let mut lists = SkinLists::new(re, skin);
+        lists.neighbours(&pts, &wanted);
+        for step in 0..6 {
+            let corner = step >= 3;
+            for p in pts.iter_mut().step_by(if corner { 1 } else { 25 }).filter(|p| !corner || (p.x < 0.2 && p.y < 0.1)) {
+                *p += DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5).normalize() * 2.0 * skin;
+            }
+            let got = lists.neighbours(&pts, &wanted);
+            let fresh = Neighbours::build(&pts, re, |i| wanted[i]);
+            for i in 0..pts.len() {
+                let mut want: Vec<(u32, f64)> = fresh.of(i).0.iter().copied().zip(fresh.of(i).1.iter().copied()).collect();
+                want.sort_by_key(|p| p.0);
+                let have: Vec<(u32, f64)> = got.of(i).0.iter().copied().zip(got.of(i).1.iter().copied()).collect();
+                assert_eq!(have, want, "fast particles, step {step}, particle {i}");
+            }
+        }
+        assert_eq!(lists.rebuilds, 1, "the candidates were searched again");
     }
 }
