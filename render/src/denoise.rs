@@ -10,19 +10,48 @@
 //! surface seen through it would, in this set where every surface is lit uniformly, carry
 //! the colour's own noise and keep the filter from removing it.
 
+use std::sync::{Mutex, OnceLock};
+
 use glam::Vec3;
+use serde::{Deserialize, Serialize};
 
 use crate::RenderError;
 
+/// The CPU device, made once per process (it loads its module and starts its threads).
+static DEVICE: OnceLock<Result<Mutex<oidn::Device>, String>> = OnceLock::new();
+
+/// The filter's quality (OIDN's `quality` parameter).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Quality {
+    High,
+    Balanced,
+    Fast,
+}
+
+impl Quality {
+    fn oidn(self) -> oidn::Quality {
+        match self {
+            Quality::High => oidn::Quality::High,
+            Quality::Balanced => oidn::Quality::Balanced,
+            Quality::Fast => oidn::Quality::Fast,
+        }
+    }
+}
+
 /// Denoises `color` (linear HDR radiance, `w x h`, row-major) in place, guided by `albedo`
 /// and `normal` of the same size.
-pub fn denoise(color: &mut [Vec3], albedo: &[Vec3], normal: &[Vec3], w: u32, h: u32) -> Result<(), RenderError> {
+pub fn denoise(color: &mut [Vec3], albedo: &[Vec3], normal: &[Vec3], w: u32, h: u32, quality: Quality) -> Result<(), RenderError> {
     let err = |what: String| RenderError::Denoise(what);
     let flat = |v: &[Vec3]| -> Vec<f32> { v.iter().flat_map(|p| p.to_array()).collect() };
-    let device = oidn::Device::cpu().map_err(|e| err(format!("no CPU device: {e}; run scripts/setup.sh to install Open Image Denoise")))?;
+    let device = DEVICE
+        .get_or_init(|| oidn::Device::cpu().map(Mutex::new).map_err(|e| format!("no CPU device: {e}; run scripts/setup.sh to install Open Image Denoise")))
+        .as_ref()
+        .map_err(|e| err(e.clone()))?;
+    let device = device.lock().unwrap_or_else(|e| e.into_inner());
     let mut filter = oidn::RayTracing::try_new(&device).map_err(|e| err(e.to_string()))?;
     let (a, n) = (flat(albedo), flat(normal));
-    filter.image_dimensions(w as usize, h as usize).hdr(true).clean_aux(true).albedo_normal(&a, &n);
+    filter.filter_quality(quality.oidn()).image_dimensions(w as usize, h as usize).hdr(true).clean_aux(true).albedo_normal(&a, &n);
     let mut c = flat(color);
     filter.filter_in_place(&mut c).map_err(|e| err(e.to_string()))?;
     device.get_error().map_err(|e| err(e.to_string()))?;
@@ -51,7 +80,7 @@ mod tests {
         let before = rms(&img);
         let albedo = vec![Vec3::splat(0.5); img.len()];
         let normal = vec![Vec3::Z; img.len()];
-        denoise(&mut img, &albedo, &normal, w, h).unwrap();
+        denoise(&mut img, &albedo, &normal, w, h, Quality::High).unwrap();
         let after = rms(&img);
         assert!(after < 0.25 * before, "rms {before} -> {after}");
     }

@@ -97,6 +97,9 @@ pub struct RenderParams {
     /// Denoise each image with Open Image Denoise, guided by albedo and normal images
     /// ([`denoise`]). Default true.
     pub denoise: bool,
+    /// The denoiser's quality: `high`, `balanced` or `fast` (OIDN's filter qualities; on
+    /// the CPU `fast` takes about half the time of the others). Default `high`.
+    pub denoise_quality: denoise::Quality,
 }
 
 impl Default for RenderParams {
@@ -119,6 +122,7 @@ impl Default for RenderParams {
             exposure: 1.0,
             seed: 0,
             denoise: true,
+            denoise_quality: denoise::Quality::High,
         }
     }
 }
@@ -231,7 +235,7 @@ pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &Render
         normal[p as usize] = t.normal;
     }
     if params.denoise {
-        denoise::denoise(&mut pixels, &albedo, &normal, w, h)?;
+        denoise::denoise(&mut pixels, &albedo, &normal, w, h, params.denoise_quality)?;
     }
     Ok(LinearImage { width: w, height: h, pixels, rays })
 }
