@@ -262,10 +262,11 @@ fn sorted(mut nb: Neighbours) -> Neighbours {
         lists.push((hi, hd));
         (idx, dist) = (ti, td);
     }
-    lists.into_par_iter().with_min_len(256).for_each(|(i, d)| {
-        let mut pairs: Vec<(u32, f64)> = i.iter().copied().zip(d.iter().copied()).collect();
+    lists.into_par_iter().with_min_len(256).for_each_init(Vec::new, |pairs: &mut Vec<(u32, f64)>, (i, d)| {
+        pairs.clear();
+        pairs.extend(i.iter().copied().zip(d.iter().copied()));
         pairs.sort_unstable_by_key(|p| p.0);
-        for (k, (j, r)) in pairs.into_iter().enumerate() {
+        for (k, &(j, r)) in pairs.iter().enumerate() {
             i[k] = j;
             d[k] = r;
         }
