@@ -385,6 +385,17 @@ mod tests {
         }
     }
 
+    /// `got` holds, for each particle, exactly a fresh search's neighbours, in index order.
+    fn assert_exact(got: &Neighbours, pts: &[DVec3], re: f64, wanted: &[bool], what: &str) {
+        let fresh = Neighbours::build(pts, re, |i| wanted[i]);
+        let pairs = |nb: &Neighbours, i: usize| -> Vec<(u32, f64)> { nb.of(i).0.iter().copied().zip(nb.of(i).1.iter().copied()).collect() };
+        for i in 0..pts.len() {
+            let mut want = pairs(&fresh, i);
+            want.sort_by_key(|p| p.0);
+            assert_eq!(pairs(got, i), want, "{what}, particle {i}");
+        }
+    }
+
     /// Skin lists give the grid's neighbours (in index order) while particles drift
     /// within the skin, and after a drift past it (a new search).
     #[test]
@@ -399,14 +410,7 @@ mod tests {
         let wanted: Vec<bool> = (0..pts.len()).map(|i| i % 7 != 0).collect();
         let mut lists = SkinLists::new(re, skin);
         for step in 0..6 {
-            let got = lists.neighbours(&pts, &wanted);
-            let fresh = Neighbours::build(&pts, re, |i| wanted[i]);
-            for i in 0..pts.len() {
-                let mut want: Vec<(u32, f64)> = fresh.of(i).0.iter().copied().zip(fresh.of(i).1.iter().copied()).collect();
-                want.sort_by_key(|p| p.0);
-                let have: Vec<(u32, f64)> = got.of(i).0.iter().copied().zip(got.of(i).1.iter().copied()).collect();
-                assert_eq!(have, want, "step {step}, particle {i}");
-            }
+            assert_exact(&lists.neighbours(&pts, &wanted), &pts, re, &wanted, &format!("step {step}"));
             // Drift by 0.3 skin per step: a new search every second step.
             for p in pts.iter_mut() {
                 *p += DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5).normalize() * 0.3 * skin;
@@ -434,14 +438,7 @@ mod tests {
             for p in pts.iter_mut().step_by(if corner { 1 } else { 25 }).filter(|p| !corner || (p.x < 0.2 && p.y < 0.1)) {
                 *p += DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5).normalize() * 2.0 * skin;
             }
-            let got = lists.neighbours(&pts, &wanted);
-            let fresh = Neighbours::build(&pts, re, |i| wanted[i]);
-            for i in 0..pts.len() {
-                let mut want: Vec<(u32, f64)> = fresh.of(i).0.iter().copied().zip(fresh.of(i).1.iter().copied()).collect();
-                want.sort_by_key(|p| p.0);
-                let have: Vec<(u32, f64)> = got.of(i).0.iter().copied().zip(got.of(i).1.iter().copied()).collect();
-                assert_eq!(have, want, "fast particles, step {step}, particle {i}");
-            }
+            assert_exact(&lists.neighbours(&pts, &wanted), &pts, re, &wanted, &format!("fast particles, step {step}"));
         }
         assert_eq!(lists.rebuilds, 1, "the candidates were searched again");
     }
