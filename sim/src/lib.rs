@@ -51,6 +51,7 @@ pub mod step;
 pub mod surface_tension;
 pub mod system;
 pub mod viscosity;
+pub mod wall_pressure;
 pub mod young_laplace;
 
 pub use film::FilmSpec;

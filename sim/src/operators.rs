@@ -2,7 +2,7 @@
 //! Every function computes one value per particle from its neighbour list and is
 //! parallel over particles, with no shared writes.
 
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
 use crate::grid::Neighbours;
@@ -75,6 +75,12 @@ impl Operators {
     /// particle. Dummy wall layers and air are left out of the sum (this is the water's
     /// divergence).
     pub fn divergence(&self, nb: &Neighbours, kind: &[Kind], r: &[DVec3], u: &[DVec3]) -> Vec<f64> {
+        self.divergence_over(nb, kind, r, u, |k| matches!(k, Kind::Dummy | Kind::Air))
+    }
+
+    /// [`Operators::divergence`] with the neighbours left out chosen by `skip` (the
+    /// mirrored walls leave every wall layer out: [`crate::wall_pressure`]).
+    pub fn divergence_over(&self, nb: &Neighbours, kind: &[Kind], r: &[DVec3], u: &[DVec3], skip: impl Fn(Kind) -> bool + Sync) -> Vec<f64> {
         let c = self.dim as f64 / self.n0;
         (0..u.len())
             .into_par_iter()
@@ -83,7 +89,7 @@ impl Operators {
                 let mut s = 0.0;
                 for (&j, &d) in idx.iter().zip(dist) {
                     let j = j as usize;
-                    if matches!(kind[j], Kind::Dummy | Kind::Air) || d == 0.0 {
+                    if skip(kind[j]) || d == 0.0 {
                         continue;
                     }
                     s += (u[j] - u[i]).dot(r[j] - r[i]) / (d * d) * self.kernel.w(d, self.re);
@@ -120,6 +126,22 @@ impl Operators {
         active: impl Fn(Kind) -> bool + Sync,
         skip: impl Fn(Kind) -> bool + Sync,
     ) -> Vec<DVec3> {
+        self.pressure_gradient_seen(nb, kind, r, active, |i, j| (!skip(kind[j])).then(|| p[j]).map(|pj| (p[i], pj)), |_| false)
+    }
+
+    /// The pressure gradient with the pressures a particle sees given pair by pair:
+    /// `seen(i, j)` is `(P_i, P_j)` as particle `i` sees itself and its neighbour `j`, or
+    /// `None` for a neighbour left out (the mirrored walls give each pair its own wall
+    /// pressure: [`crate::wall_pressure`]).
+    pub fn pressure_gradient_seen(
+        &self,
+        nb: &Neighbours,
+        kind: &[Kind],
+        r: &[DVec3],
+        active: impl Fn(Kind) -> bool + Sync,
+        seen: impl Fn(usize, usize) -> Option<(f64, f64)> + Sync,
+        corrected: impl Fn(usize) -> bool + Sync,
+    ) -> Vec<DVec3> {
         let c = self.dim as f64 / self.n0;
         (0..r.len())
             .into_par_iter()
@@ -128,15 +150,37 @@ impl Operators {
                     return DVec3::ZERO;
                 }
                 let (idx, dist) = nb.of(i);
-                let skip = |j: usize| skip(kind[j]);
-                let p_min = idx.iter().filter(|&&j| !skip(j as usize)).fold(p[i], |m, &j| m.min(p[j as usize]));
+                let mut p_min = f64::INFINITY;
+                for &j in idx {
+                    if let Some((pi, pj)) = seen(i, j as usize) {
+                        p_min = p_min.min(pi).min(pj);
+                    }
+                }
                 let mut g = DVec3::ZERO;
+                let mut m = DMat3::ZERO;
+                let correct = corrected(i);
                 for (&j, &d) in idx.iter().zip(dist) {
                     let j = j as usize;
-                    if skip(j) || d == 0.0 {
+                    if d == 0.0 {
                         continue;
                     }
-                    g += (r[j] - r[i]) * ((p[j] - p_min) / (d * d) * self.kernel.w(d, self.re));
+                    if let Some((pi, pj)) = seen(i, j) {
+                        let rij = r[j] - r[i];
+                        let w = self.kernel.w(d, self.re) / (d * d);
+                        // The corrected gradient takes the particle's own pressure as its
+                        // reference: a one-sided neighbourhood pushes nothing out.
+                        g += rij * ((pj - if correct { pi } else { p_min }) * w);
+                        if correct {
+                            m += DMat3::from_cols(rij * (rij.x * w), rij * (rij.y * w), rij * (rij.z * w));
+                        }
+                    }
+                }
+                let trace = m.x_axis.x + m.y_axis.y + m.z_axis.z;
+                if correct && trace > 0.0 && m.determinant() > 1e-3 * trace.powi(3) {
+                    // The corrective matrix of Khayyer & Gotoh (2011), J. Comput. Phys.
+                    // 230:3093, doi 10.1016/j.jcp.2011.01.009: exact for a linear field in
+                    // a one-sided neighbourhood.
+                    return m.inverse() * g;
                 }
                 g * c
             })

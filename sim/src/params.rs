@@ -7,7 +7,9 @@ use serde::{Deserialize, Serialize};
 
 pub use crate::film::FilmSpec;
 pub use crate::pressure::PressureSolve;
+pub use crate::free_surface::FreeSurface;
 pub use crate::viscosity::ViscositySolve;
+pub use crate::wall_pressure::WallPressure;
 
 /// Fluid properties.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -119,6 +121,22 @@ pub struct Numerics {
     /// How the viscous term of eq. (2) is integrated. Default `explicit` (the paper).
     #[serde(default, skip_serializing_if = "is_explicit")]
     pub viscosity_solve: ViscositySolve,
+    /// How the walls carry pressure in the water's PPE ([`crate::wall_pressure`]):
+    /// `solved` (the paper's, the default) or `mirrored`.
+    #[serde(default, skip_serializing_if = "is_solved")]
+    pub wall_pressure: WallPressure,
+    /// Free-surface detection and its pressure ([`crate::free_surface`]): `{ model =
+    /// "number_density" }` (eq. 3, the default) or `{ model = "centroid", offset = 0.25 }`.
+    #[serde(default, skip_serializing_if = "is_number_density")]
+    pub free_surface: FreeSurface,
+}
+
+fn is_solved(w: &WallPressure) -> bool {
+    *w == WallPressure::Solved
+}
+
+fn is_number_density(f: &FreeSurface) -> bool {
+    *f == FreeSurface::NumberDensity
 }
 
 fn is_paper_kernel(k: &crate::kernel::Kernel) -> bool {
@@ -189,6 +207,8 @@ impl Numerics {
             kernel: Default::default(),
             pressure_solve: PressureSolve::TwoStage,
             viscosity_solve: ViscositySolve::Explicit,
+            wall_pressure: WallPressure::Solved,
+            free_surface: FreeSurface::NumberDensity,
         }
     }
 

@@ -82,8 +82,7 @@ impl Simulation {
                 }
             });
         }
-        if let Some(st) = &self.surface_tension {
-            let a_st = st.accelerations(p, nb);
+        if let Some(a_st) = self.surface_tension.as_ref().and_then(|st| st.accelerations(p, nb)) {
             acc.par_iter_mut().zip(&a_st).for_each(|(a, b)| *a += *b);
         }
         acc

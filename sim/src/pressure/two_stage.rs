@@ -6,12 +6,13 @@
 
 use std::time::Instant;
 
+use glam::DVec3;
 use rayon::prelude::*;
 
 use super::PressureSolver;
 use crate::air::{self, AirSolve};
 use crate::film::Coupling;
-use crate::free_surface::{self, water_sees};
+use crate::free_surface::{water_sees, FreeSurface};
 use crate::grid::Neighbours;
 use crate::params::PpeSource;
 use crate::particles::Kind;
@@ -19,6 +20,7 @@ use crate::ppe::{self, Csr};
 use crate::simulation::Simulation;
 use crate::stage::Stage;
 use crate::system::{Laplacian, Rows};
+use crate::wall_pressure::{mirrored_increment, wall_normal, WallPressure};
 
 /// The two-stage solve.
 #[derive(Debug, Clone, Copy)]
@@ -52,11 +54,20 @@ fn water_stage(sim: &mut Simulation, nb: &Neighbours) {
     let ops = sim.ops;
     let beta_n0 = sim.spec.numerics.beta * ops.n0;
     let n_star = ops.number_density(nb, &sim.particles.kind, water_sees);
+    let num = &sim.spec.numerics;
+    let (surface, l0) = (num.free_surface, num.l0);
+    let mirrored = num.wall_pressure == WallPressure::Mirrored;
     let p = &mut sim.particles;
-    free_surface::classify(&mut p.kind, &n_star, beta_n0);
-    let unknown: Vec<bool> = p.kind.par_iter().zip(&n_star).map(|(k, &n)| matches!(k, Kind::Water) || (*k == Kind::Wall && n >= beta_n0)).collect();
+    surface.classify(&mut p.kind, &n_star, beta_n0, &p.position, nb, ops.kernel, ops.re, l0);
+    let solved_wall = |k: Kind, n: f64| !mirrored && k == Kind::Wall && n >= beta_n0;
+    let unknown: Vec<bool> = p.kind.par_iter().zip(&n_star).map(|(k, &n)| matches!(k, Kind::Water) || solved_wall(*k, n)).collect();
     let rows = Rows::new(&unknown);
-    let dirichlet = dirichlet_pressures(sim, nb, &unknown);
+    let outside = dirichlet_pressures(sim, nb, &unknown);
+    let p = &sim.particles;
+    let mut dirichlet = surface.dirichlet(outside, &p.kind, &p.position, &p.pressure, nb, ops.kernel, ops.re, l0);
+    if let Some(jump) = sim.surface_tension.as_ref().and_then(|st| st.surface_pressure(p, nb)) {
+        dirichlet.par_iter_mut().zip(&jump).for_each(|(d, j)| *d += j);
+    }
     let (matrix, rhs) = assemble_water_ppe(sim, nb, &n_star, &rows, &dirichlet);
     let t0 = sim.timings.add(Stage::PpeAssembly, t0);
 
@@ -83,7 +94,20 @@ fn water_stage(sim: &mut Simulation, nb: &Neighbours) {
     let moved = |k: Kind| k.is_water() && !(membrane && k == Kind::Film);
     let (dt, rho) = (sim.dt, sim.spec.physics.density);
     let p = &mut sim.particles;
-    let grad = ops.pressure_gradient(nb, &p.kind, &p.position, &p.pressure, moved);
+    let corrected_surface = surface != FreeSurface::NumberDensity;
+    let (tank, g) = (sim.spec.geometry.tank(), DVec3::from_array(sim.spec.physics.gravity));
+    let (r, u, pr, kind) = (&p.position, &p.velocity, &p.pressure, &p.kind);
+    let seen = |i: usize, j: usize| match kind[j] {
+        Kind::Air => None,
+        Kind::Dummy if !mirrored => None,
+        // No tension: a wall does not pull a particle that leaves it.
+        k if mirrored && WallPressure::is_wall(k) => Some((pr[i], (pr[i] + mirrored_increment(rho, dt, g, r[i], u[i], r[j], u[j], wall_normal(r[j], tank))).max(0.0))),
+        _ => Some((pr[i], pr[j])),
+    };
+    let grad = ops.pressure_gradient_seen(nb, kind, r, moved, seen, |i| corrected_surface && kind[i] == Kind::Surface);
+    if mirrored {
+        mirror_onto_walls(p, nb, ops.kernel, ops.re, rho, dt, g, tank);
+    }
     p.velocity.par_iter_mut().zip(&mut p.position).zip(&p.kind).zip(&grad).for_each(|(((u, r), k), gp)| {
         if moved(*k) {
             let du = *gp * (-dt / rho);
@@ -121,27 +145,74 @@ fn assemble_water_ppe(sim: &Simulation, nb: &Neighbours, n_star: &[f64], rows: &
     let ops = sim.ops;
     let cfg = &sim.spec.numerics.ppe;
     let (rho, dt) = (sim.spec.physics.density, sim.dt);
-    let div = match cfg.source {
-        PpeSource::Mixed => Some(ops.divergence(nb, &p.kind, &p.position, &p.velocity)),
-        PpeSource::NumberDensity => None,
+    let mirrored = sim.spec.numerics.wall_pressure == WallPressure::Mirrored;
+    let div = match (cfg.source, mirrored) {
+        (PpeSource::Mixed, false) => Some(ops.divergence(nb, &p.kind, &p.position, &p.velocity)),
+        (PpeSource::Mixed, true) => Some(ops.divergence_over(nb, &p.kind, &p.position, &p.velocity, |k| k == Kind::Air || WallPressure::is_wall(k))),
+        (PpeSource::NumberDensity, _) => None,
     };
     let c = 2.0 * ops.dim as f64 / (ops.lambda * ops.n0);
     let diag_extra = rho * cfg.compressibility / (dt * dt);
+    let counted = |k: Kind| !(k == Kind::Air || k == Kind::Dummy || (mirrored && k == Kind::Wall));
+    // The mirrored walls' pairs, `c w_ij (P_j - P_i)`, known from the Neumann condition.
+    let (tank, g) = (sim.spec.geometry.tank(), DVec3::from_array(sim.spec.physics.gravity));
+    let walls = |i: usize| -> f64 {
+        if !mirrored {
+            return 0.0;
+        }
+        let (idx, dist) = nb.of(i);
+        let (r, u) = (&p.position, &p.velocity);
+        idx.iter()
+            .zip(dist)
+            .filter(|(&j, _)| WallPressure::is_wall(p.kind[j as usize]))
+            .map(|(&j, &d)| {
+                let j = j as usize;
+                c * ops.kernel.w(d, ops.re) * mirrored_increment(rho, dt, g, r[i], u[i], r[j], u[j], wall_normal(r[j], tank))
+            })
+            .sum()
+    };
     let system = Laplacian {
         rows,
-        pair: |_, j: usize, d: f64| (!matches!(p.kind[j], Kind::Dummy | Kind::Air)).then(|| c * ops.kernel.w(d, ops.re)),
+        pair: |_, j: usize, d: f64| counted(p.kind[j]).then(|| c * ops.kernel.w(d, ops.re)),
         own: |_| diag_extra,
         rhs: |_, i: usize| {
             // eq. (9)
             let density = rho / (dt * dt) * (n_star[i] - ops.n0) / ops.n0;
-            match &div {
+            let source = match &div {
                 Some(div) => -(1.0 - cfg.gamma) * rho / dt * div[i] + cfg.gamma * density,
                 None => density,
-            }
+            };
+            source + walls(i)
         },
         known: Some(dirichlet),
     };
     system.assemble(nb)
+}
+
+/// The pressure (Pa) a mirrored wall particle shows in the frames: the weighted mean of
+/// what its water neighbours see in it (the walls take no part in the step's pressure).
+fn mirror_onto_walls(p: &mut crate::particles::Particles, nb: &Neighbours, kernel: crate::kernel::Kernel, re: f64, rho: f64, dt: f64, g: DVec3, tank: (DVec3, DVec3)) {
+    let (r, u, kind, pr) = (&p.position, &p.velocity, &p.kind, &p.pressure);
+    let wall: Vec<f64> = (0..kind.len())
+        .into_par_iter()
+        .map(|j| {
+            if kind[j] != Kind::Wall {
+                return pr[j];
+            }
+            let (idx, dist) = nb.of(j);
+            let (mut s, mut ws) = (0.0, 0.0);
+            for (&i, &d) in idx.iter().zip(dist) {
+                let i = i as usize;
+                if kind[i].is_water() {
+                    let w = kernel.w(d, re);
+                    s += w * (pr[i] + mirrored_increment(rho, dt, g, r[i], u[i], r[j], u[j], wall_normal(r[j], tank)));
+                    ws += w;
+                }
+            }
+            if ws > 0.0 { (s / ws).max(0.0) } else { 0.0 }
+        })
+        .collect();
+    p.pressure = wall;
 }
 
 /// Stage 2: the air, with the water frozen as walls (eq. 10); escaped air leaves.

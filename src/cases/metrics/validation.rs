@@ -33,11 +33,15 @@ pub fn lattice_constants(_: &Input) -> Result<Option<Outcome>> {
 pub fn hydrostatic_pressure(input: &Input) -> Result<Option<Outcome>> {
     let spec = input.scene()?;
     let duration = input.end_time()?;
-    let Geometry::DamBreak(d) = &spec.geometry else { bail!("hydrostatic_pressure needs a dam_break geometry (its column is the still water)") };
-    let (depth, l0, dt) = (d.column_height, spec.numerics.l0, spec.numerics.dt);
+    let Geometry::DamBreak(_) = &spec.geometry else { bail!("hydrostatic_pressure needs a dam_break geometry (its column is the still water)") };
+    let (l0, dt) = (spec.numerics.l0, spec.numerics.dt);
     // Gravity (m/s^2) along -z.
     let g = -spec.physics.gravity[2];
     let mut s = Simulation::new(spec)?;
+    // The water's depth H (m) as built: its top layer's centres lie l0/2 below the top of
+    // the particles' volume, whose height is a whole number of spacings (0.039 m for the
+    // 0.04 m column at l0 = 3 mm), not the column_height asked for.
+    let depth = s.particles.position.iter().zip(&s.particles.kind).filter(|(_, k)| k.is_water()).map(|(r, _)| r.z).fold(f64::MIN, f64::max) + 0.5 * l0;
     let n = s.particles.len();
     let (mut sum, mut count, mut umax) = (vec![0.0; n], 0usize, 0.0f64);
     let steps = (duration / dt).ceil() as usize;
@@ -175,15 +179,23 @@ pub fn laplace_pressure(input: &Input) -> Result<Option<Outcome>> {
     }
     let laplace = 2.0 * sigma / radius;
     let mean = p_sum / p_n.max(1) as f64;
+    // Intact: every particle within R + 3 l0 of the water's centre of mass at the end.
+    let p = &s.particles;
+    let centre = p.position.iter().fold(glam::DVec3::ZERO, |a, r| a + *r) / p.len() as f64;
+    let farthest = p.position.iter().map(|r| (*r - centre).length()).fold(0.0, f64::max);
+    let intact = farthest < radius + 3.0 * l0;
     Ok(Some(Outcome {
         figures: vec![
             Figure::error("error", "relative error of the inner mean pressure against 2 sigma / R", (mean / laplace - 1.0).abs()),
             Figure::value("max_spurious_speed", "m/s", "largest speed over the averaging", umax),
+            Figure::flag("intact", "every particle within R + 3 l0 of the centre of mass at the end", intact),
         ],
         detail: format!(
-            "R = {:.0} l0; mean {mean:.2} Pa against {laplace:.2} Pa, largest spurious speed {umax:.4} m/s, {} particles, dt = {dt:.1e} s",
+            "R = {:.0} l0; mean {mean:.2} Pa against {laplace:.2} Pa, largest spurious speed {umax:.4} m/s, farthest particle {:.2} R from the centre at {:.3} s, {} particles, dt = {dt:.1e} s",
             radius / l0,
-            s.particles.len()
+            farthest / radius,
+            s.time,
+            p.len()
         ),
         timed: true,
     }))

@@ -1,8 +1,8 @@
-//! Surface tension on free-surface water (eq. 2, fourth term: `sigma kappa delta N / rho`),
-//! by the model `surface_tension.model` names. `"particle_count"` (the default, the only
-//! one so far): the curvature from a particle count after Nomura et al. (2001), "Numerical analysis
-//! of droplet breakup behavior using particle method", J. Nucl. Sci. Technol. 38(12):1057,
-//! doi 10.1080/18811248.2001.9715136, carried to 3D.
+//! `"particle_count"` (the default): surface tension as the force of eq. (2)'s fourth
+//! term, `sigma kappa delta N / rho`, on free-surface water, the curvature from a particle
+//! count after Nomura et al. (2001), "Numerical analysis of droplet breakup behavior using
+//! particle method", J. Nucl. Sci. Technol. 38(12):1057, doi 10.1080/18811248.2001.9715136,
+//! carried to 3D.
 //!
 //! A sphere of radius `r` centred on the surface of a liquid sphere of radius `R` holds the
 //! fraction `f = 1/2 - (3/16) r/R` of its volume in the liquid (the lens volume of two
@@ -23,15 +23,14 @@
 //! mean height rising from 14.6 to 17.9 mm and its meshed volume by 17% over 60 ms; with
 //! the guard (as with no surface tension at all) the mean height stays at 14.6 mm.
 
-use std::sync::Arc;
-
 use glam::DVec3;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 use crate::grid::Neighbours;
 use crate::kernel::weight;
 use crate::particles::{Kind, Particles};
+
+use super::SurfaceTensionModel;
 
 /// Lattice site counts within radius `r` (in units of l0): the whole ball, the particle
 /// included, and the half-space `z <= 0` (the flat surface).
@@ -76,25 +75,6 @@ impl Curvature {
     }
 }
 
-/// A surface-tension model, by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SurfaceTensionMethod {
-    /// Curvature from the liquid share of a particle count (Nomura et al. 2001), the
-    /// module doc's model.
-    #[default]
-    ParticleCount,
-}
-
-/// A surface-tension model: the accelerations of eq. (2)'s fourth term.
-pub trait SurfaceTensionModel: Send + Sync + std::fmt::Debug {
-    fn name(&self) -> &'static str;
-    /// The surface-tension coefficient `sigma` (N/m).
-    fn sigma(&self) -> f64;
-    /// Accelerations (m/s^2) of every particle.
-    fn accelerations(&self, p: &Particles, nb: &Neighbours) -> Vec<DVec3>;
-}
-
 /// The particle-count model at one resolution.
 #[derive(Debug, Clone, Copy)]
 pub struct ParticleCount {
@@ -115,18 +95,8 @@ impl SurfaceTensionModel for ParticleCount {
         self.sigma
     }
 
-    fn accelerations(&self, p: &Particles, nb: &Neighbours) -> Vec<DVec3> {
-        accelerations(p, nb, &self.curvature, self.re, self.sigma, self.rho, self.l0)
-    }
-}
-
-/// The model `spec` names, for water of density `rho` (kg/m^3) at spacing `l0` and
-/// influence radius `re` (m).
-pub fn build(spec: &crate::params::SurfaceTension, rho: f64, l0: f64, re: f64) -> Arc<dyn SurfaceTensionModel> {
-    match spec.model {
-        SurfaceTensionMethod::ParticleCount => {
-            Arc::new(ParticleCount { curvature: Curvature::new(spec.curvature_radius, l0), sigma: spec.sigma, rho, re, l0 })
-        }
+    fn accelerations(&self, p: &Particles, nb: &Neighbours) -> Option<Vec<DVec3>> {
+        Some(accelerations(p, nb, &self.curvature, self.re, self.sigma, self.rho, self.l0))
     }
 }
 
