@@ -16,10 +16,12 @@
 //!   for the second; default offset 0.25). Interior particles that the number density
 //!   alone would mark (a fluctuation, the second layer) keep their unknown pressure.
 //!   The Dirichlet value is the pressure extrapolated from the particle's centre to the
-//!   surface half a spacing out along its normal, `P_s = P_out + (l0/2) max(0, -N . grad
-//!   P)`, with `grad P` the least-squares gradient of the last step's pressure over its
+//!   surface half a spacing out along its normal, `P_s = P_out + (l0/2) (-N . grad P)`, with `grad P` the least-squares gradient of the last step's pressure over its
 //!   water neighbours and `N` the outward normal of the number density: the atmosphere's
-//!   pressure sits on the surface, not on the outermost particles' centres.
+//!   pressure sits on the surface, not on the outermost particles' centres. (A plane
+//!   fitted to the interior neighbours alone, leaving the surface's own values out, is
+//!   extrapolated from one side and amplifies their noise: it set a drop at rest
+//!   oscillating.)
 
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;

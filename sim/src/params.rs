@@ -232,6 +232,15 @@ pub struct SurfaceTension {
     /// of `l0` (dimensionless). Default 3.1 (= re).
     #[serde(default = "default_curvature_radius")]
     pub curvature_radius: f64,
+    /// The `pressure_jump` model's depth of the outer particles' centres below the
+    /// surface, in units of `l0` (dimensionless): the fitted curvature is carried out by
+    /// it. Default 0.8 (a settled surface; a lattice's top layer is at 0.5).
+    #[serde(default = "default_surface_depth")]
+    pub surface_depth: f64,
+}
+
+fn default_surface_depth() -> f64 {
+    0.8
 }
 
 fn default_curvature_radius() -> f64 {

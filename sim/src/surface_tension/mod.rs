@@ -60,6 +60,6 @@ pub fn build(spec: &crate::params::SurfaceTension, rho: f64, l0: f64, re: f64) -
         SurfaceTensionMethod::ParticleCount => {
             Arc::new(ParticleCount { curvature: Curvature::new(spec.curvature_radius, l0), sigma: spec.sigma, rho, re, l0 })
         }
-        SurfaceTensionMethod::PressureJump => Arc::new(PressureJump { sigma: spec.sigma, re, l0 }),
+        SurfaceTensionMethod::PressureJump => Arc::new(PressureJump { sigma: spec.sigma, re, l0, depth: spec.surface_depth }),
     }
 }

@@ -11,11 +11,15 @@
 //! + f` is fitted, weighted by `w(r)` (eq. 7), to the surface particles within `re` in the
 //! frame of the particle's outward normal (that of the number density); its principal
 //! curvatures, from the shape operator of the graph, are those of the particles' centres,
-//! half a spacing inside the surface, and are carried out to it, `k_s = k_c / (1 + k_c
-//! l0/2)` (exact for a sphere or a cylinder). `kappa = k_1 + k_2` (positive where the water
-//! is convex), then averaged once over the surface neighbours (weights `w`). Where fewer
-//! than eight surface particles lie within `re`, or they do not span a surface (spray, a
-//! thread), the jump is zero.
+//! which lie a depth `delta` inside the surface, and are carried out to it, `k_s = k_c /
+//! (1 + delta k_c)` (exact for a sphere or a cylinder). `kappa = k_1 + k_2` (positive
+//! where the water is convex), then averaged once over the surface neighbours (weights
+//! `w`). `delta` is `surface_tension.surface_depth` (default 0.8 l0): a lattice's top
+//! layer lies half a spacing under its surface, but a surface that has settled packs its
+//! outer layer deeper (a drop of 4,224 particles at rest: the outer layer at a mean radius
+//! of 4.61 mm, the sphere of its volume 5.01 mm, at l0 = 0.5 mm).
+//! Where fewer than eight surface particles lie within `re`, or they do not span a surface
+//! (spray, a thread), the jump is zero.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -32,6 +36,9 @@ pub struct PressureJump {
     pub sigma: f64,
     pub re: f64,
     pub l0: f64,
+    /// The depth of the outer particles' centres below the surface, in units of `l0`
+    /// (`surface_tension.surface_depth`).
+    pub depth: f64,
 }
 
 impl SurfaceTensionModel for PressureJump {
@@ -48,15 +55,30 @@ impl SurfaceTensionModel for PressureJump {
     }
 
     fn surface_pressure(&self, p: &Particles, nb: &Neighbours) -> Option<Vec<f64>> {
-        let kappa = curvatures(p, nb, self.re, self.l0);
+        let kappa = curvatures(p, nb, self.re, self.l0, self.depth);
         Some(kappa.into_iter().map(|k| self.sigma * k).collect())
     }
 }
 
-/// The smoothed mean curvature `kappa` (1/m) at every `Surface` particle (zero elsewhere).
-pub fn curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64) -> Vec<f64> {
-    let raw: Vec<Option<f64>> = (0..p.len()).into_par_iter().map(|i| fitted_curvature(p, nb, i, re, l0)).collect();
-    (0..p.len())
+/// Times the fitted curvatures are averaged over the surface neighbours. More passes
+/// quiet a drop at rest but slow its oscillation: at R = 10 l0, two passes lengthened the
+/// mode-2 period by a fifth.
+const SMOOTHING_PASSES: usize = 1;
+
+/// The smoothed mean curvature `kappa` (1/m) at every `Surface` particle (zero elsewhere),
+/// the centres lying `depth` (in units of `l0`) inside the surface.
+pub fn curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64) -> Vec<f64> {
+    let mut raw: Vec<Option<f64>> = (0..p.len()).into_par_iter().map(|i| fitted_curvature(p, nb, i, re, l0, depth)).collect();
+    for _ in 1..SMOOTHING_PASSES {
+        let k = smooth(&raw, nb, re);
+        raw = raw.iter().zip(k).map(|(r, k)| r.map(|_| k)).collect();
+    }
+    smooth(&raw, nb, re)
+}
+
+/// One weighted average of the curvatures over the surface neighbours.
+fn smooth(raw: &[Option<f64>], nb: &Neighbours, re: f64) -> Vec<f64> {
+    (0..raw.len())
         .into_par_iter()
         .map(|i| {
             if raw[i].is_none() {
@@ -91,7 +113,7 @@ fn normal(p: &Particles, nb: &Neighbours, i: usize, re: f64) -> Option<DVec3> {
 
 /// The curvature (1/m) of the quadric fitted at surface particle `i`, carried out to the
 /// surface; `None` where there is no surface to fit.
-fn fitted_curvature(p: &Particles, nb: &Neighbours, i: usize, re: f64, l0: f64) -> Option<f64> {
+fn fitted_curvature(p: &Particles, nb: &Neighbours, i: usize, re: f64, l0: f64, depth: f64) -> Option<f64> {
     if p.kind[i] != Kind::Surface {
         return None;
     }
@@ -138,7 +160,7 @@ fn fitted_curvature(p: &Particles, nb: &Neighbours, i: usize, re: f64, l0: f64) 
     let disc = (0.25 * tr * tr - det).max(0.0).sqrt();
     let (k1, k2) = (0.5 * tr + disc, 0.5 * tr - disc);
     // Half a spacing out, to the surface; a curvature tighter than the spacing is not resolved.
-    let out = |k: f64| k / (1.0 + 0.5 * k).max(0.5);
+    let out = |k: f64| k / (1.0 + depth * k).max(0.5);
     Some((out(k1) + out(k2)) / l0)
 }
 
@@ -206,7 +228,7 @@ mod tests {
             p.position[i] = p.position[i].normalize() * (big_r - 0.5) * l0;
         }
         let nb = Neighbours::build(&p.position, re, |_| true);
-        let kappa = curvatures(&p, &nb, re, l0);
+        let kappa = curvatures(&p, &nb, re, l0, 0.5);
         let on: Vec<f64> = (0..p.len()).filter(|&i| surface[i]).map(|i| kappa[i]).collect();
         let mean = on.iter().sum::<f64>() / on.len() as f64;
         let want = 2.0 / (big_r * l0);
@@ -230,7 +252,7 @@ mod tests {
         let re = 3.1 * l0;
         let nb = Neighbours::build(&p.position, re, |_| true);
         let centre = p.position.iter().position(|r| r.length() < 1e-12).unwrap();
-        let k = curvatures(&p, &nb, re, l0)[centre];
+        let k = curvatures(&p, &nb, re, l0, 0.5)[centre];
         assert!(k.abs() < 1e-6, "kappa {k}");
     }
 }
