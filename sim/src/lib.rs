@@ -8,14 +8,18 @@
 //! - the weight function of eq. (7), finite at r = 0, and the number density of eq. (8)
 //!   ([`kernel`]);
 //! - the MPS gradient, divergence and Laplacian ([`operators`]);
-//! - free-surface detection `n_i < beta n0` (eq. 3);
+//! - free-surface detection `n_i < beta n0` (eq. 3), or with the neighbours' centroid and
+//!   the pressure extrapolated to the surface ([`free_surface`]);
+//! - the walls in the pressure step: the paper's solved wall layer, or mirrored pressures
+//!   that carry the Neumann condition to every wall and dummy particle ([`wall_pressure`]);
 //! - the semi-implicit step ([`step`], the paper's Fig. 4 as named stages): explicit
 //!   viscosity and gravity (eq. 2), a collision model ([`collision`]), the pressure Poisson
 //!   equation for incompressibility (eq. 9) assembled by [`system`] and solved by
 //!   preconditioned conjugate gradients ([`ppe`]), and the pressure gradient correction;
 //! - the paper's additions as models chosen by name in the scene ([`simulation::Models`]):
 //!   the film ([`film`]: the paper's springs, eq. 4-6, or the effective thin film), surface
-//!   tension ([`surface_tension`]), the viscosity solve ([`viscosity`]) and the two-stage
+//!   tension ([`surface_tension`]: the force of eq. 2, or the Young-Laplace jump as the
+//!   surface's pressure), the viscosity solve ([`viscosity`]) and the two-stage
 //!   pressure solve with compressible air ([`pressure`], [`air`], eq. 10);
 //! - scene builders ([`scene`]) and HDF5 frames ([`frame`]).
 //!

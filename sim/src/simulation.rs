@@ -191,6 +191,14 @@ impl Simulation {
         if spec.film.is_some() && spec.geometry.film_radius().is_none() {
             return Err(SimError::Invalid("a film needs a bubble radius R (eq. 4): use a bubble or flat_film geometry".into()));
         }
+        let single = nu.pressure_solve == crate::pressure::PressureSolve::Single && spec.air.is_some();
+        let jump = spec.surface_tension.as_ref().is_some_and(|s| s.model == surface_tension::SurfaceTensionMethod::PressureJump);
+        let mirrored = nu.wall_pressure == crate::wall_pressure::WallPressure::Mirrored;
+        if single && (jump || mirrored) {
+            return Err(SimError::Invalid(
+                "numerics.pressure_solve = \"single\" has no free-surface Dirichlet pressure and no mirrored walls: use surface_tension.model = \"particle_count\" and numerics.wall_pressure = \"solved\" with it, or the two_stage solve".into(),
+            ));
+        }
         let (n0, lambda) = lattice_constants_for(nu.kernel, nu.l0, re, 3);
         let ops = Operators { dim: 3, re, n0, lambda, kernel: nu.kernel };
         let models = Models::build(&spec, &ops);
