@@ -185,7 +185,7 @@ fn report(cases: &Cases, suite: Suite, records: &[Record], missing: &[String], h
         Suite::Stability => format!("# Stability: stiff and extreme cases\n\n{header} A bound is what CI asserts on the quick runs (tests/stability.rs).\n"),
     };
     if suite == Suite::Validation {
-        let _ = writeln!(md, "\n![error against wall time]({pics}error_vs_time.png)\n\nLog-log: the relative error of each timed run against its wall time, a line per case and figure over its knob; untimed cases (a lattice sum, events read from earlier runs) are in the tables only.");
+        let _ = writeln!(md, "\n![error against wall time]({pics}error_vs_time.png)\n\nLog-log: the relative error of each timed run against its wall time, a line per case, figure and setting of its other knobs (a method) over its first (a resolution); untimed cases (a lattice sum, events read from earlier runs) are in the tables only.");
     }
     for case in cases.of(suite) {
         let rs: Vec<&Record> = records.iter().filter(|r| r.case == case.name).collect();
@@ -291,11 +291,16 @@ fn draw_plots(cases: &Cases, suite: Suite, records: &[Record]) -> Result<Vec<(St
             for case in cases.of(suite) {
                 let rs: Vec<&Record> = records.iter().filter(|r| r.case == case.name && r.outcome.timed).collect();
                 let Some(first) = rs.first() else { continue };
-                let over = case.knobs.iter().map(|k| k.label.as_str()).collect::<Vec<_>>().join(", ");
-                for (n, f) in first.outcome.figures.iter().filter(|f| f.is_error).enumerate() {
-                    let points = rs.iter().filter_map(|r| r.outcome.figure(f.name).map(|g| point(r, r.wall_s, g.value.max(1e-6)))).collect();
-                    let label = if over.is_empty() { format!("{}: {}", case.name, f.name) } else { format!("{}: {}, over {over}", case.name, f.name) };
-                    series.push(plot::Series { label, points, secondary: n > 0 });
+                // A line per setting of the knobs after the first (a method), over the first
+                // (a resolution).
+                let over = case.knobs.first().map(|k| format!(", over {}", k.label)).unwrap_or_default();
+                for (rest, of) in by_rest(&rs) {
+                    for (n, f) in first.outcome.figures.iter().filter(|f| f.is_error).enumerate() {
+                        let points = of.iter().filter_map(|r| r.outcome.figure(f.name).map(|g| point(r, r.wall_s, g.value.max(1e-6)))).collect();
+                        let rest = if rest.is_empty() { String::new() } else { format!(" ({rest})") };
+                        let label = format!("{}: {}{rest}{over}", case.name, f.name);
+                        series.push(plot::Series { label, points, secondary: n > 0 });
+                    }
                 }
             }
             let chart = plot::Chart {
