@@ -16,8 +16,9 @@
 //!   for the second; default offset 0.25). Interior particles that the number density
 //!   alone would mark (a fluctuation, the second layer) keep their unknown pressure.
 //!   The Dirichlet value is the pressure extrapolated from the particle's centre to the
-//!   surface half a spacing out along its normal, `P_s = P_out + (l0/2) (-N . grad P)`, with `grad P` the least-squares gradient of the last step's pressure over its
-//!   water neighbours and `N` the outward normal of the number density: the atmosphere's
+//!   surface half a spacing out along its normal, `P_s = P_out + (l0/2) (-N . grad P)`,
+//!   with `grad P` the corrected gradient of the last step's pressure over its water
+//!   neighbours and `N` the outward normal of the number density: the atmosphere's
 //!   pressure sits on the surface, not on the outermost particles' centres. (A plane
 //!   fitted to the interior neighbours alone, leaving the surface's own values out, is
 //!   extrapolated from one side and amplifies their noise: it set a drop at rest
@@ -29,6 +30,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::grid::Neighbours;
 use crate::kernel::Kernel;
+use crate::operators::{corrected, outer, Operators};
 use crate::particles::Kind;
 
 /// The free-surface model, by name.
@@ -85,14 +87,15 @@ fn centroid(i: usize, kind: &[Kind], r: &[DVec3], nb: &Neighbours, kernel: Kerne
 
 impl FreeSurface {
     /// Marks the water's free surface at number densities `n` (neighbours but air).
-    pub fn classify(&self, kind: &mut [Kind], n: &[f64], beta_n0: f64, r: &[DVec3], nb: &Neighbours, kernel: Kernel, re: f64, l0: f64) {
+    #[allow(clippy::too_many_arguments)]
+    pub fn classify(&self, kind: &mut [Kind], n: &[f64], beta_n0: f64, r: &[DVec3], nb: &Neighbours, ops: &Operators, l0: f64) {
         match *self {
             FreeSurface::NumberDensity => classify(kind, n, beta_n0),
             FreeSurface::Centroid { offset } => {
-                let before: &[Kind] = &kind.to_vec();
+                let before = kind.to_vec();
                 kind.par_iter_mut().enumerate().for_each(|(i, k)| {
                     if matches!(*k, Kind::Water | Kind::Surface) {
-                        let open = n[i] < beta_n0 && centroid(i, before, r, nb, kernel, re).is_none_or(|c| c.length() > offset * l0);
+                        let open = n[i] < beta_n0 && centroid(i, &before, r, nb, ops.kernel, ops.re).is_none_or(|c| c.length() > offset * l0);
                         *k = if open { Kind::Surface } else { Kind::Water };
                     }
                 });
@@ -104,7 +107,9 @@ impl FreeSurface {
     /// the air's at each particle) for `number_density`; for `centroid`, on the surface
     /// particles, `outside` plus the last step's pressure `p` extrapolated half a spacing
     /// out (the module doc).
-    pub fn dirichlet(&self, outside: Vec<f64>, kind: &[Kind], r: &[DVec3], p: &[f64], nb: &Neighbours, kernel: Kernel, re: f64, l0: f64) -> Vec<f64> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn dirichlet(&self, outside: Vec<f64>, kind: &[Kind], r: &[DVec3], p: &[f64], nb: &Neighbours, ops: &Operators, l0: f64) -> Vec<f64> {
+        let (kernel, re) = (ops.kernel, ops.re);
         if *self == FreeSurface::NumberDensity {
             return outside;
         }
@@ -126,9 +131,8 @@ impl FreeSurface {
     }
 }
 
-/// The least-squares gradient of `p` at water particle `i` over its water neighbours,
-/// `M^-1 sum_j w_ij (p_j - p_i) r_ij / |r_ij|^2` with `M = sum_j w_ij r_ij r_ij^T /
-/// |r_ij|^2`; `None` where `M` is singular (neighbours on a plane or a line).
+/// The corrected gradient ([`crate::operators::corrected`]) of `p` at water particle `i`
+/// over its water neighbours; `None` where they do not span a volume.
 pub fn least_squares_gradient(i: usize, kind: &[Kind], r: &[DVec3], p: &[f64], nb: &Neighbours, kernel: Kernel, re: f64) -> Option<DVec3> {
     let (idx, dist) = nb.of(i);
     let (mut g, mut m) = (DVec3::ZERO, DMat3::ZERO);
@@ -140,8 +144,7 @@ pub fn least_squares_gradient(i: usize, kind: &[Kind], r: &[DVec3], p: &[f64], n
         let rij = r[j] - r[i];
         let w = kernel.w(d, re) / (d * d);
         g += rij * ((p[j] - p[i]) * w);
-        m += DMat3::from_cols(rij * (rij.x * w), rij * (rij.y * w), rij * (rij.z * w));
+        m += outer(rij, w);
     }
-    let scale = m.x_axis.x + m.y_axis.y + m.z_axis.z;
-    (scale > 0.0 && m.determinant() > 1e-3 * scale.powi(3)).then(|| m.inverse() * g)
+    corrected(m, g)
 }

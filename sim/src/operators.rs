@@ -126,21 +126,24 @@ impl Operators {
         active: impl Fn(Kind) -> bool + Sync,
         skip: impl Fn(Kind) -> bool + Sync,
     ) -> Vec<DVec3> {
-        self.pressure_gradient_seen(nb, kind, r, active, |i, j| (!skip(kind[j])).then(|| p[j]).map(|pj| (p[i], pj)), |_| false)
+        self.pressure_gradient_seen(nb, kind, r, p, active, |_, j| (!skip(kind[j])).then(|| p[j]), |_| false)
     }
 
-    /// The pressure gradient with the pressures a particle sees given pair by pair:
-    /// `seen(i, j)` is `(P_i, P_j)` as particle `i` sees itself and its neighbour `j`, or
-    /// `None` for a neighbour left out (the mirrored walls give each pair its own wall
-    /// pressure: [`crate::wall_pressure`]).
+    /// The pressure gradient with the neighbours' pressures given pair by pair: `seen(i, j)`
+    /// is `P_j` as particle `i` sees its neighbour `j`, or `None` for a neighbour left out
+    /// (the mirrored walls give each pair its own wall pressure: [`crate::wall_pressure`]).
+    /// Where `correct_at(i)` holds, the gradient is the corrected one ([`corrected`]) on
+    /// `P_i` itself.
+    #[allow(clippy::too_many_arguments)]
     pub fn pressure_gradient_seen(
         &self,
         nb: &Neighbours,
         kind: &[Kind],
         r: &[DVec3],
+        p: &[f64],
         active: impl Fn(Kind) -> bool + Sync,
-        seen: impl Fn(usize, usize) -> Option<(f64, f64)> + Sync,
-        corrected: impl Fn(usize) -> bool + Sync,
+        seen: impl Fn(usize, usize) -> Option<f64> + Sync,
+        correct_at: impl Fn(usize) -> bool + Sync,
     ) -> Vec<DVec3> {
         let c = self.dim as f64 / self.n0;
         (0..r.len())
@@ -150,42 +153,47 @@ impl Operators {
                     return DVec3::ZERO;
                 }
                 let (idx, dist) = nb.of(i);
-                let mut p_min = f64::INFINITY;
-                for &j in idx {
-                    if let Some((pi, pj)) = seen(i, j as usize) {
-                        p_min = p_min.min(pi).min(pj);
-                    }
-                }
+                let correct = correct_at(i);
+                // The corrected gradient takes the particle's own pressure as its reference:
+                // a one-sided neighbourhood pushes nothing out.
+                let reference = if correct { p[i] } else { idx.iter().filter_map(|&j| seen(i, j as usize)).fold(p[i], f64::min) };
                 let mut g = DVec3::ZERO;
                 let mut m = DMat3::ZERO;
-                let correct = corrected(i);
                 for (&j, &d) in idx.iter().zip(dist) {
                     let j = j as usize;
                     if d == 0.0 {
                         continue;
                     }
-                    if let Some((pi, pj)) = seen(i, j) {
+                    if let Some(pj) = seen(i, j) {
                         let rij = r[j] - r[i];
                         let w = self.kernel.w(d, self.re) / (d * d);
-                        // The corrected gradient takes the particle's own pressure as its
-                        // reference: a one-sided neighbourhood pushes nothing out.
-                        g += rij * ((pj - if correct { pi } else { p_min }) * w);
+                        g += rij * ((pj - reference) * w);
                         if correct {
-                            m += DMat3::from_cols(rij * (rij.x * w), rij * (rij.y * w), rij * (rij.z * w));
+                            m += outer(rij, w);
                         }
                     }
                 }
-                let trace = m.x_axis.x + m.y_axis.y + m.z_axis.z;
-                if correct && trace > 0.0 && m.determinant() > 1e-3 * trace.powi(3) {
-                    // The corrective matrix of Khayyer & Gotoh (2011), J. Comput. Phys.
-                    // 230:3093, doi 10.1016/j.jcp.2011.01.009: exact for a linear field in
-                    // a one-sided neighbourhood.
-                    return m.inverse() * g;
+                match correct.then(|| corrected(m, g)).flatten() {
+                    Some(gc) => gc,
+                    None => g * c,
                 }
-                g * c
             })
             .collect()
     }
+}
+
+/// `w r r^T`, a term of the corrective matrix.
+pub fn outer(r: DVec3, w: f64) -> DMat3 {
+    DMat3::from_cols(r * (r.x * w), r * (r.y * w), r * (r.z * w))
+}
+
+/// The corrected gradient `M^-1 g` of Khayyer & Gotoh (2011), J. Comput. Phys. 230:3093,
+/// doi 10.1016/j.jcp.2011.01.009, from `M = sum_j w_ij r_ij r_ij^T / |r_ij|^2` and `g = sum_j
+/// w_ij (P_j - P_i) r_ij / |r_ij|^2`: exact for a linear field in a one-sided
+/// neighbourhood; `None` where `M` is near singular (neighbours on a plane or a line).
+pub fn corrected(m: DMat3, g: DVec3) -> Option<DVec3> {
+    let trace = m.x_axis.x + m.y_axis.y + m.z_axis.z;
+    (trace > 0.0 && m.determinant() > 1e-3 * trace.powi(3)).then(|| m.inverse() * g)
 }
 
 #[cfg(test)]

@@ -50,13 +50,29 @@ impl WallPressure {
     }
 }
 
-/// The pressure increment `P_j - P_i` (Pa) that the mirrored condition gives wall particle
-/// `j` (at `rj`, moving at `uj`, wall normal `n` into the tank) as seen by water particle
-/// `i` (at `ri`, provisional velocity `ui`), for water of density `rho` (kg/m^3), time
-/// step `dt` (s) and gravity `g` (m/s^2).
-pub fn mirrored_increment(rho: f64, dt: f64, g: DVec3, ri: DVec3, ui: DVec3, rj: DVec3, uj: DVec3, n: DVec3) -> f64 {
-    let rij = rj - ri;
-    rho * (g.dot(rij) + (ui - g * dt - uj).dot(n) * n.dot(rij) / dt)
+/// The mirrored condition of one step: water's density `rho` (kg/m^3), the step `dt` (s),
+/// gravity `g` (m/s^2) and the box tank (m) whose walls give the normals.
+#[derive(Debug, Clone, Copy)]
+pub struct Mirror {
+    pub rho: f64,
+    pub dt: f64,
+    pub g: DVec3,
+    pub tank: (DVec3, DVec3),
+}
+
+impl Mirror {
+    /// `P_j - P_i` (Pa) for wall particle `j` as water particle `i` sees it, at positions
+    /// `r` and (provisional) velocities `u`.
+    pub fn increment(&self, r: &[DVec3], u: &[DVec3], i: usize, j: usize) -> f64 {
+        self.increment_at(r[i], u[i], r[j], u[j])
+    }
+
+    /// The increment for water at `ri` with provisional velocity `ui` and a wall particle
+    /// at `rj` moving at `uj` (the module doc's formula).
+    pub fn increment_at(&self, ri: DVec3, ui: DVec3, rj: DVec3, uj: DVec3) -> f64 {
+        let (n, rij) = (wall_normal(rj, self.tank), rj - ri);
+        self.rho * (self.g.dot(rij) + (ui - self.g * self.dt - uj).dot(n) * n.dot(rij) / self.dt)
+    }
 }
 
 /// The normal (unit, into the tank) of the wall that the wall particle at `r` belongs to,
@@ -74,23 +90,23 @@ mod tests {
     /// particle 2 mm below carries 19.62 Pa more, on the floor and at its edge.
     #[test]
     fn resting_water_sees_the_hydrostatic_increment() {
-        let (rho, dt, g) = (1000.0, 1e-4, DVec3::new(0.0, 0.0, -9.81));
+        let (dt, g) = (1e-4, DVec3::new(0.0, 0.0, -9.81));
         let tank = (DVec3::new(-1.0, -1.0, 0.0), DVec3::ONE);
+        let m = Mirror { rho: 1000.0, dt, g, tank };
         let wall = DVec3::new(0.001, 0.0, -0.001);
-        let n = wall_normal(wall, tank);
-        assert_eq!(n, DVec3::Z);
+        assert_eq!(wall_normal(wall, tank), DVec3::Z);
         let ri = DVec3::new(0.0, 0.0, 0.001);
-        let dp = mirrored_increment(rho, dt, g, ri, g * dt, wall, DVec3::ZERO, n);
+        let dp = m.increment_at(ri, g * dt, wall, DVec3::ZERO);
         assert!((dp - 19.62).abs() < 1e-9, "{dp}");
         // Sliding along the floor at 1 m/s adds nothing; falling onto it at 1 m/s adds
         // rho u dz / dt.
-        let dp = mirrored_increment(rho, dt, g, ri, g * dt + DVec3::X, wall, DVec3::ZERO, n);
+        let dp = m.increment_at(ri, g * dt + DVec3::X, wall, DVec3::ZERO);
         assert!((dp - 19.62).abs() < 1e-9, "{dp}");
-        let dp = mirrored_increment(rho, dt, g, ri, g * dt - DVec3::Z, wall, DVec3::ZERO, n);
+        let dp = m.increment_at(ri, g * dt - DVec3::Z, wall, DVec3::ZERO);
         assert!((dp - 19.62 - 1000.0 * 0.002 / dt).abs() < 1e-6, "{dp}");
         // An edge dummy (floor and side wall) at rest: still the hydrostatic rho g dz.
         let edge = DVec3::new(-0.001, 0.0, -0.001);
-        let dp = mirrored_increment(rho, dt, g, ri, g * dt, edge, DVec3::ZERO, wall_normal(edge, tank));
+        let dp = m.increment_at(ri, g * dt, edge, DVec3::ZERO);
         assert!((dp - 19.62).abs() < 1e-9, "{dp}");
     }
 }

@@ -20,7 +20,7 @@ use crate::ppe::{self, Csr};
 use crate::simulation::Simulation;
 use crate::stage::Stage;
 use crate::system::{Laplacian, Rows};
-use crate::wall_pressure::{mirrored_increment, wall_normal, WallPressure};
+use crate::wall_pressure::{Mirror, WallPressure};
 
 /// The two-stage solve.
 #[derive(Debug, Clone, Copy)]
@@ -56,15 +56,16 @@ fn water_stage(sim: &mut Simulation, nb: &Neighbours) {
     let n_star = ops.number_density(nb, &sim.particles.kind, water_sees);
     let num = &sim.spec.numerics;
     let (surface, l0) = (num.free_surface, num.l0);
-    let mirrored = num.wall_pressure == WallPressure::Mirrored;
+    let mirror = mirror(sim);
+    let mirrored = mirror.is_some();
     let p = &mut sim.particles;
-    surface.classify(&mut p.kind, &n_star, beta_n0, &p.position, nb, ops.kernel, ops.re, l0);
+    surface.classify(&mut p.kind, &n_star, beta_n0, &p.position, nb, &ops, l0);
     let solved_wall = |k: Kind, n: f64| !mirrored && k == Kind::Wall && n >= beta_n0;
     let unknown: Vec<bool> = p.kind.par_iter().zip(&n_star).map(|(k, &n)| matches!(k, Kind::Water) || solved_wall(*k, n)).collect();
     let rows = Rows::new(&unknown);
     let outside = dirichlet_pressures(sim, nb, &unknown);
     let p = &sim.particles;
-    let mut dirichlet = surface.dirichlet(outside, &p.kind, &p.position, &p.pressure, nb, ops.kernel, ops.re, l0);
+    let mut dirichlet = surface.dirichlet(outside, &p.kind, &p.position, &p.pressure, nb, &ops, l0);
     if let Some(jump) = sim.surface_tension.as_ref().and_then(|st| st.surface_pressure(p, nb)) {
         dirichlet.par_iter_mut().zip(&jump).for_each(|(d, j)| *d += j);
     }
@@ -95,18 +96,16 @@ fn water_stage(sim: &mut Simulation, nb: &Neighbours) {
     let (dt, rho) = (sim.dt, sim.spec.physics.density);
     let p = &mut sim.particles;
     let corrected_surface = surface != FreeSurface::NumberDensity;
-    let (tank, g) = (sim.spec.geometry.tank(), DVec3::from_array(sim.spec.physics.gravity));
     let (r, u, pr, kind) = (&p.position, &p.velocity, &p.pressure, &p.kind);
-    let seen = |i: usize, j: usize| match kind[j] {
-        Kind::Air => None,
-        Kind::Dummy if !mirrored => None,
+    let seen = |i: usize, j: usize| match (kind[j], &mirror) {
+        (Kind::Air, _) | (Kind::Dummy, None) => None,
         // No tension: a wall does not pull a particle that leaves it.
-        k if mirrored && WallPressure::is_wall(k) => Some((pr[i], (pr[i] + mirrored_increment(rho, dt, g, r[i], u[i], r[j], u[j], wall_normal(r[j], tank))).max(0.0))),
-        _ => Some((pr[i], pr[j])),
+        (k, Some(m)) if WallPressure::is_wall(k) => Some((pr[i] + m.increment(r, u, i, j)).max(0.0)),
+        _ => Some(pr[j]),
     };
-    let grad = ops.pressure_gradient_seen(nb, kind, r, moved, seen, |i| corrected_surface && kind[i] == Kind::Surface);
-    if mirrored {
-        mirror_onto_walls(p, nb, ops.kernel, ops.re, rho, dt, g, tank);
+    let grad = ops.pressure_gradient_seen(nb, kind, r, pr, moved, seen, |i| corrected_surface && kind[i] == Kind::Surface);
+    if let Some(m) = &mirror {
+        mirror_onto_walls(p, nb, ops.kernel, ops.re, m);
     }
     p.velocity.par_iter_mut().zip(&mut p.position).zip(&p.kind).zip(&grad).for_each(|(((u, r), k), gp)| {
         if moved(*k) {
@@ -145,7 +144,8 @@ fn assemble_water_ppe(sim: &Simulation, nb: &Neighbours, n_star: &[f64], rows: &
     let ops = sim.ops;
     let cfg = &sim.spec.numerics.ppe;
     let (rho, dt) = (sim.spec.physics.density, sim.dt);
-    let mirrored = sim.spec.numerics.wall_pressure == WallPressure::Mirrored;
+    let mirror = mirror(sim);
+    let mirrored = mirror.is_some();
     let div = match (cfg.source, mirrored) {
         (PpeSource::Mixed, false) => Some(ops.divergence(nb, &p.kind, &p.position, &p.velocity)),
         (PpeSource::Mixed, true) => Some(ops.divergence_over(nb, &p.kind, &p.position, &p.velocity, |k| k == Kind::Air || WallPressure::is_wall(k))),
@@ -155,20 +155,13 @@ fn assemble_water_ppe(sim: &Simulation, nb: &Neighbours, n_star: &[f64], rows: &
     let diag_extra = rho * cfg.compressibility / (dt * dt);
     let counted = |k: Kind| !(k == Kind::Air || k == Kind::Dummy || (mirrored && k == Kind::Wall));
     // The mirrored walls' pairs, `c w_ij (P_j - P_i)`, known from the Neumann condition.
-    let (tank, g) = (sim.spec.geometry.tank(), DVec3::from_array(sim.spec.physics.gravity));
     let walls = |i: usize| -> f64 {
-        if !mirrored {
-            return 0.0;
-        }
+        let Some(m) = &mirror else { return 0.0 };
         let (idx, dist) = nb.of(i);
-        let (r, u) = (&p.position, &p.velocity);
         idx.iter()
             .zip(dist)
             .filter(|(&j, _)| WallPressure::is_wall(p.kind[j as usize]))
-            .map(|(&j, &d)| {
-                let j = j as usize;
-                c * ops.kernel.w(d, ops.re) * mirrored_increment(rho, dt, g, r[i], u[i], r[j], u[j], wall_normal(r[j], tank))
-            })
+            .map(|(&j, &d)| c * ops.kernel.w(d, ops.re) * m.increment(&p.position, &p.velocity, i, j as usize))
             .sum()
     };
     let system = Laplacian {
@@ -189,9 +182,19 @@ fn assemble_water_ppe(sim: &Simulation, nb: &Neighbours, n_star: &[f64], rows: &
     system.assemble(nb)
 }
 
+/// The step's mirrored-wall condition, where the scene asks for it.
+fn mirror(sim: &Simulation) -> Option<Mirror> {
+    (sim.spec.numerics.wall_pressure == WallPressure::Mirrored).then(|| Mirror {
+        rho: sim.spec.physics.density,
+        dt: sim.dt,
+        g: DVec3::from_array(sim.spec.physics.gravity),
+        tank: sim.spec.geometry.tank(),
+    })
+}
+
 /// The pressure (Pa) a mirrored wall particle shows in the frames: the weighted mean of
 /// what its water neighbours see in it (the walls take no part in the step's pressure).
-fn mirror_onto_walls(p: &mut crate::particles::Particles, nb: &Neighbours, kernel: crate::kernel::Kernel, re: f64, rho: f64, dt: f64, g: DVec3, tank: (DVec3, DVec3)) {
+fn mirror_onto_walls(p: &mut crate::particles::Particles, nb: &Neighbours, kernel: crate::kernel::Kernel, re: f64, m: &Mirror) {
     let (r, u, kind, pr) = (&p.position, &p.velocity, &p.kind, &p.pressure);
     let wall: Vec<f64> = (0..kind.len())
         .into_par_iter()
@@ -205,7 +208,7 @@ fn mirror_onto_walls(p: &mut crate::particles::Particles, nb: &Neighbours, kerne
                 let i = i as usize;
                 if kind[i].is_water() {
                     let w = kernel.w(d, re);
-                    s += w * (pr[i] + mirrored_increment(rho, dt, g, r[i], u[i], r[j], u[j], wall_normal(r[j], tank)));
+                    s += w * (pr[i] + m.increment(r, u, i, j));
                     ws += w;
                 }
             }

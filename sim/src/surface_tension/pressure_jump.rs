@@ -7,8 +7,8 @@
 //! nothing stirs it, and a deformed one is driven by the pressure differences along its
 //! surface (the capillary waves of Rayleigh and Lamb).
 //!
-//! The curvature at each surface particle: a quadric `h = a x^2 + b xy + c y^2 + d x + e y
-//! + f` is fitted, weighted by `w(r)` (eq. 7), to the surface particles within `re` in the
+//! The curvature at each surface particle: a quadric
+//! `h = a x^2 + b xy + c y^2 + d x + e y + f` is fitted, weighted by `w(r)` (eq. 7), to the surface particles within `re` in the
 //! frame of the particle's outward normal (that of the number density); its principal
 //! curvatures, from the shape operator of the graph, are those of the particles' centres,
 //! which lie a depth `delta` inside the surface, and are carried out to it, `k_s = k_c /
@@ -60,23 +60,16 @@ impl SurfaceTensionModel for PressureJump {
     }
 }
 
-/// Times the fitted curvatures are averaged over the surface neighbours. More passes
-/// quiet a drop at rest but slow its oscillation: at R = 10 l0, two passes lengthened the
-/// mode-2 period by a fifth.
-const SMOOTHING_PASSES: usize = 1;
-
 /// The smoothed mean curvature `kappa` (1/m) at every `Surface` particle (zero elsewhere),
 /// the centres lying `depth` (in units of `l0`) inside the surface.
 pub fn curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64) -> Vec<f64> {
-    let mut raw: Vec<Option<f64>> = (0..p.len()).into_par_iter().map(|i| fitted_curvature(p, nb, i, re, l0, depth)).collect();
-    for _ in 1..SMOOTHING_PASSES {
-        let k = smooth(&raw, nb, re);
-        raw = raw.iter().zip(k).map(|(r, k)| r.map(|_| k)).collect();
-    }
+    let raw: Vec<Option<f64>> = (0..p.len()).into_par_iter().map(|i| fitted_curvature(p, nb, i, re, l0, depth)).collect();
     smooth(&raw, nb, re)
 }
 
-/// One weighted average of the curvatures over the surface neighbours.
+/// One weighted average of the curvatures over the surface neighbours. One pass: more
+/// quiet a drop at rest but slow its oscillation (two passes lengthened the mode-2 period
+/// at R = 10 l0 by a fifth).
 fn smooth(raw: &[Option<f64>], nb: &Neighbours, re: f64) -> Vec<f64> {
     (0..raw.len())
         .into_par_iter()
@@ -149,9 +142,8 @@ fn fitted_curvature(p: &Particles, nb: &Neighbours, i: usize, re: f64, l0: f64, 
     // Shape operator of the graph h(x, y) at the origin (units of 1/l0): -G^-1 H / sqrt(1 +
     // |grad h|^2), G = I + grad h grad h^T; its eigenvalues are the principal curvatures.
     let (hxx, hxy, hyy) = (2.0 * a, b, 2.0 * c);
-    let q = 1.0 + hx * hx + hy * hy;
-    let det_g = q;
-    let gi = [[(1.0 + hy * hy) / det_g, -hx * hy / det_g], [-hx * hy / det_g, (1.0 + hx * hx) / det_g]];
+    let q = 1.0 + hx * hx + hy * hy; // det G
+    let gi = [[(1.0 + hy * hy) / q, -hx * hy / q], [-hx * hy / q, (1.0 + hx * hx) / q]];
     let s = |r: usize, c: usize| -> f64 {
         let hess = [[hxx, hxy], [hxy, hyy]];
         -(gi[r][0] * hess[0][c] + gi[r][1] * hess[1][c]) / q.sqrt()
@@ -159,7 +151,7 @@ fn fitted_curvature(p: &Particles, nb: &Neighbours, i: usize, re: f64, l0: f64, 
     let (tr, det) = (s(0, 0) + s(1, 1), s(0, 0) * s(1, 1) - s(0, 1) * s(1, 0));
     let disc = (0.25 * tr * tr - det).max(0.0).sqrt();
     let (k1, k2) = (0.5 * tr + disc, 0.5 * tr - disc);
-    // Half a spacing out, to the surface; a curvature tighter than the spacing is not resolved.
+    // Out by `depth`, to the surface; a curvature tighter than that is not resolved.
     let out = |k: f64| k / (1.0 + depth * k).max(0.5);
     Some((out(k1) + out(k2)) / l0)
 }
@@ -219,7 +211,8 @@ mod tests {
         let n: Vec<f64> = (0..p.len()).map(|i| nb.of(i).1.iter().map(|&d| weight(d, re)).sum()).collect();
         let n0 = crate::kernel::lattice_constants(l0, re, 3).0;
         let surface = crate::free_surface::FreeSurface::Centroid { offset: 0.25 };
-        surface.classify(&mut p.kind, &n, 0.97 * n0, &p.position, &nb, crate::kernel::Kernel::Paper, re, l0);
+        let ops = crate::operators::Operators { dim: 3, re, n0, lambda: 0.0, kernel: crate::kernel::Kernel::Paper };
+        surface.classify(&mut p.kind, &n, 0.97 * n0, &p.position, &nb, &ops, l0);
         let surface: Vec<bool> = p.kind.iter().map(|k| *k == Kind::Surface).collect();
         // The lattice's terraces are flat over the fit's reach (the pole's spans 3.1 l0):
         // the fit is checked on the sphere they approximate, the shell's centres moved onto
