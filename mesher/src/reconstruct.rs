@@ -24,6 +24,11 @@
 //! `(B+1)^3` nodes (no shared writes: the same result at any thread count) and owns the
 //! vertices on the grid edges that start inside it; triangles look vertices up in the
 //! owning block, so the mesh is welded (one vertex per crossed grid edge) and closed.
+//! `B = 16`: a block's halo of `h` is then a smaller share of the particles it visits
+//! than at 8 (half the splatting time), and its field (17^3 nodes) still fits in L1.
+//! A particle is splatted row by row over a fixed run of nodes, without branches, so that
+//! the loop vectorises; a block whose nodes are all on one side of the iso level makes no
+//! triangles and is skipped.
 //! Normals are minus the field's gradient, evaluated exactly at each vertex.
 
 use glam::Vec3;
@@ -33,8 +38,8 @@ use serde::{Deserialize, Serialize};
 use crate::marching_cubes::{case_triangles, EDGE_CORNER};
 use crate::mesh::Mesh;
 
-/// Cells per block edge.
-const B: i64 = 8;
+/// Cells per block edge (see the module doc).
+const B: i64 = 16;
 
 /// Surface reconstruction parameters; lengths in units of the particle spacing `l0`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -75,14 +80,19 @@ impl Default for MeshParams {
     }
 }
 
+/// `floor(x)` as an integer, without the library call that `f32::floor` is on a baseline
+/// x86-64 target (exact for |x| < 2^23, far beyond any grid here).
 #[inline]
-fn kernel(q2: f32) -> f32 {
-    if q2 >= 1.0 {
-        0.0
-    } else {
-        let s = 1.0 - q2;
-        s * s * s
-    }
+fn floor_i(x: f32) -> i64 {
+    let t = x as i64;
+    if (t as f32) > x { t - 1 } else { t }
+}
+
+/// `ceil(x)` as an integer (see [`floor_i`]).
+#[inline]
+fn ceil_i(x: f32) -> i64 {
+    let t = x as i64;
+    if (t as f32) < x { t + 1 } else { t }
 }
 
 /// Mean of the field over space for a lattice of spacing 1 and kernel radius `h`:
@@ -175,6 +185,8 @@ struct Block {
     /// Local vertex index of each owned edge (`3 * cell + axis`), `u32::MAX` if uncrossed.
     edge_vertex: Vec<u32>,
     vertices: Vec<Vec3>,
+    /// Every node on the same side of the iso level (deep inside or outside the water).
+    uniform: bool,
 }
 
 const NB1: i64 = B + 1;
@@ -182,6 +194,23 @@ const NB1: i64 = B + 1;
 #[inline]
 fn node_index(i: i64, j: i64, k: i64) -> usize {
     (i + NB1 * (j + NB1 * k)) as usize
+}
+
+/// Nodes of a row splatted at once where the kernel's reach fits in them (`2 h / dx + 1`
+/// nodes: 9 at the default `h = 2 l0`, `dx = l0 / 2`).
+const WINDOW: usize = 9;
+
+/// Adds a particle's kernel `w (1 - q^2)^3` to the `N` nodes of `row`, the first at node
+/// `start` of its block's row; `qx` is the particle's x in cells from the row's first node,
+/// `r2` its squared distance (m^2) from the row's line.
+#[inline(always)]
+fn splat_row<const N: usize>(row: &mut [f32], start: usize, qx: f32, dx: f32, r2: f32, inv_h2: f32, w: f32) {
+    let row: &mut [f32; N] = row.try_into().expect("a row of N nodes");
+    for (n, v) in row.iter_mut().enumerate() {
+        let ddx = ((start + n) as f32 - qx) * dx;
+        let s = (1.0 - (r2 + ddx * ddx) * inv_h2).max(0.0);
+        *v += w * (s * s * s);
+    }
 }
 
 /// What [`reconstruct`] would need, worked out before it runs: upper estimates of its grid
@@ -242,12 +271,10 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
         .par_iter()
         .flat_map_iter(|p| {
             let q = (*p - origin) / dx;
-            let a = ((q - Vec3::splat(reach)) / B as f32).floor();
-            let b = ((q + Vec3::splat(reach)) / B as f32).floor();
+            let a = ((q - Vec3::splat(reach)) / B as f32).to_array().map(floor_i);
+            let b = ((q + Vec3::splat(reach)) / B as f32).to_array().map(floor_i);
             let grid = &grid;
-            (a.z as i64..=b.z as i64).flat_map(move |z| {
-                (a.y as i64..=b.y as i64).flat_map(move |y| (a.x as i64..=b.x as i64).map(move |x| grid.block_key([x, y, z])))
-            })
+            (a[2]..=b[2]).flat_map(move |z| (a[1]..=b[1]).flat_map(move |y| (a[0]..=b[0]).map(move |x| grid.block_key([x, y, z]))))
         })
         .collect();
     keys.par_sort_unstable();
@@ -264,19 +291,30 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
             let ext = Vec3::splat(B as f32 * dx);
             buckets.in_box(p0 - Vec3::splat(h), p0 + ext + Vec3::splat(h), |p, w| {
                 let q = (p - p0) / dx;
-                let lo = (q - Vec3::splat(reach)).ceil().max(Vec3::ZERO);
-                let hi = (q + Vec3::splat(reach)).floor().min(Vec3::splat(B as f32));
-                for k in lo.z as i64..=hi.z as i64 {
+                let lo = (q - Vec3::splat(reach)).to_array().map(|v| ceil_i(v).max(0));
+                let hi = (q + Vec3::splat(reach)).to_array().map(|v| floor_i(v).min(B));
+                if lo[0] > hi[0] {
+                    return;
+                }
+                for k in lo[2]..=hi[2] {
                     let dz = (k as f32 - q.z) * dx;
-                    for j in lo.y as i64..=hi.y as i64 {
+                    for j in lo[1]..=hi[1] {
                         let dy = (j as f32 - q.y) * dx;
                         let r2 = dz * dz + dy * dy;
                         if r2 >= h * h {
                             continue;
                         }
-                        for i in lo.x as i64..=hi.x as i64 {
-                            let ddx = (i as f32 - q.x) * dx;
-                            field[node_index(i, j, k)] += w * kernel((r2 + ddx * ddx) * inv_h2);
+                        // A run of nodes of a length known at compile time, without
+                        // branches, so that the compiler vectorises it (faster than the
+                        // exact nodes within reach with their bounds): WINDOW nodes from
+                        // the first within reach where the reach fits in them, else the
+                        // block's whole row. Nodes outside the support add zero.
+                        let base = node_index(0, j, k);
+                        if hi[0] - lo[0] < WINDOW as i64 {
+                            let start = (lo[0] as usize).min(NB1 as usize - WINDOW);
+                            splat_row::<WINDOW>(&mut field[base + start..base + start + WINDOW], start, q.x, dx, r2, inv_h2, w);
+                        } else {
+                            splat_row::<{ NB1 as usize }>(&mut field[base..base + NB1 as usize], 0, q.x, dx, r2, inv_h2, w);
                         }
                     }
                 }
@@ -301,7 +339,9 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
                     }
                 }
             }
-            Block { field, edge_vertex, vertices }
+            // All nodes on one side of the iso level: no cell of the block is crossed.
+            let uniform = field.iter().all(|&v| v >= iso) || field.iter().all(|&v| v < iso);
+            Block { field, edge_vertex, vertices, uniform }
         })
         .collect();
     let mut offset = Vec::with_capacity(blocks.len() + 1);
@@ -319,6 +359,9 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
         .map(|(bi, blk)| {
             let b = grid.block_of_key(keys[bi]);
             let mut out = Vec::new();
+            if blk.uniform {
+                return out;
+            }
             for k in 0..B {
                 for j in 0..B {
                     for i in 0..B {
