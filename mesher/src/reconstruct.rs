@@ -25,7 +25,8 @@
 //! vertices on the grid edges that start inside it; triangles look vertices up in the
 //! owning block, so the mesh is welded (one vertex per crossed grid edge) and closed.
 //! `B = 16`: a block's halo of `h` is then a smaller share of the particles it visits
-//! than at 8 (half the splatting time), and its field (17^3 nodes) still fits in L1.
+//! than at 8, so fewer particles are visited twice, and its field (17^3 nodes) still fits
+//! in L1.
 //! A particle is splatted row by row over a fixed run of nodes, without branches, so that
 //! the loop vectorises; a block whose nodes are all on one side of the iso level makes no
 //! triangles and is skipped.
@@ -296,6 +297,12 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
                 if lo[0] > hi[0] {
                     return;
                 }
+                // A run of nodes of a length known at compile time, without branches, so
+                // that the compiler vectorises it (faster than the exact nodes within reach
+                // with their bounds): WINDOW nodes from the first within reach where the
+                // reach fits in them, else the block's whole row. Nodes outside the
+                // support add zero.
+                let window = (hi[0] - lo[0] < WINDOW as i64).then(|| (lo[0] as usize).min(NB1 as usize - WINDOW));
                 for k in lo[2]..=hi[2] {
                     let dz = (k as f32 - q.z) * dx;
                     for j in lo[1]..=hi[1] {
@@ -304,17 +311,10 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
                         if r2 >= h * h {
                             continue;
                         }
-                        // A run of nodes of a length known at compile time, without
-                        // branches, so that the compiler vectorises it (faster than the
-                        // exact nodes within reach with their bounds): WINDOW nodes from
-                        // the first within reach where the reach fits in them, else the
-                        // block's whole row. Nodes outside the support add zero.
                         let base = node_index(0, j, k);
-                        if hi[0] - lo[0] < WINDOW as i64 {
-                            let start = (lo[0] as usize).min(NB1 as usize - WINDOW);
-                            splat_row::<WINDOW>(&mut field[base + start..base + start + WINDOW], start, q.x, dx, r2, inv_h2, w);
-                        } else {
-                            splat_row::<{ NB1 as usize }>(&mut field[base..base + NB1 as usize], 0, q.x, dx, r2, inv_h2, w);
+                        match window {
+                            Some(start) => splat_row::<WINDOW>(&mut field[base + start..base + start + WINDOW], start, q.x, dx, r2, inv_h2, w),
+                            None => splat_row::<{ NB1 as usize }>(&mut field[base..base + NB1 as usize], 0, q.x, dx, r2, inv_h2, w),
                         }
                     }
                 }
