@@ -19,7 +19,7 @@ use crate::stages::Ctx;
 pub struct BenchArgs {
     /// The stage to time.
     pub stage: BenchStage,
-    /// Simulation steps to time (sim), at least 1.
+    /// Simulation steps to time (sim), at least 1, after a first step timed apart.
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: u64,
     /// Repetitions, at least 1; the fastest is reported (mesh, render).
@@ -87,11 +87,18 @@ pub fn run(ctx: &Ctx, args: &BenchArgs) -> Result<()> {
 
 fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     let mut sim = Simulation::new(ctx.scene.spec())?;
+    // The first step finds the neighbour candidates and touches every array for the first
+    // time: timed apart, so that `s_per_step` is the steady step a long run repeats.
+    let t0 = Instant::now();
+    sim.step()?;
+    let first_step = t0.elapsed().as_secs_f64();
+    let (warm, warm_iterations) = (sim.timings, sim.total_iterations);
     let t0 = Instant::now();
     for _ in 0..args.steps {
         sim.step()?;
     }
     let wall = t0.elapsed().as_secs_f64();
+    let timings = sim.timings.since(&warm);
     let steps = args.steps.max(1) as f64;
     // Neighbours within re of each particle at the end (the pairs every operator sums
     // over), counted apart from the timed steps.
@@ -110,7 +117,8 @@ fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
         "neighbours_per_particle": pairs as f64 / sim.particles.len().max(1) as f64,
         "steps": args.steps,
         "s_per_step": wall / steps,
-        "ppe_iterations_per_step": sim.total_iterations as f64 / steps,
+        "first_step_s": first_step,
+        "ppe_iterations_per_step": (sim.total_iterations - warm_iterations) as f64 / steps,
         "neighbour_searches": sim.neighbour_searches(),
         "ppe_last_residual": sim.last_solve.residual,
         "peak_rss_mb": peak_rss_mb(),
@@ -118,7 +126,7 @@ fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     });
     // One key per stage of the step (sim::Stage), `<stage>_s_per_step`.
     if let Some(map) = out.as_object_mut() {
-        for (stage, secs) in sim.timings.iter() {
+        for (stage, secs) in timings.iter() {
             map.insert(format!("{}_s_per_step", stage.name()), json!(secs / steps));
         }
     }
@@ -207,6 +215,10 @@ fn bench_render(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
         "spp": p.spp,
         "s_per_frame": s,
         "mrays_per_s": img.rays as f64 / s / 1e6,
+        "build_s": img.timings.build_s,
+        "trace_s": img.timings.trace_s,
+        "denoise_s": img.timings.denoise_s,
+        "trace_mrays_per_s": img.rays as f64 / img.timings.trace_s / 1e6,
         "denoise": p.denoise,
         "by_spp": by_spp,
         "error": error,

@@ -134,6 +134,19 @@ pub struct LinearImage {
     pub pixels: Vec<Vec3>,
     /// Rays traced for the image.
     pub rays: u64,
+    /// Where the time went (s): building the ray-tracing scene, tracing, denoising.
+    pub timings: RenderTimings,
+}
+
+/// Wall time of each part of [`render_frame`] (s).
+#[derive(Debug, Default, Clone, Copy, PartialEq, Serialize)]
+pub struct RenderTimings {
+    /// The Embree scene over the mesh (its BVH).
+    pub build_s: f64,
+    /// The path tracer over every pixel.
+    pub trace_s: f64,
+    /// Open Image Denoise (0 with the denoiser off).
+    pub denoise_s: f64,
 }
 
 /// Linear to sRGB-encoded 8 bit.
@@ -191,7 +204,9 @@ pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &Render
     if w == 0 || h == 0 || w.checked_mul(h).is_none() {
         return Err(RenderError::Size(w, h));
     }
+    let clock = std::time::Instant::now();
     let scene = RenderScene::new(mesh, stage, params, environment)?;
+    let build_s = clock.elapsed().as_secs_f64();
     let proj = Projection::new(camera, w, h);
     let spp = params.spp.max(1);
     let strata = (spp as f32).sqrt().ceil() as u32;
@@ -234,10 +249,12 @@ pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &Render
         albedo[p as usize] = t.albedo;
         normal[p as usize] = t.normal;
     }
+    let trace_s = clock.elapsed().as_secs_f64() - build_s;
     if params.denoise {
         denoise::denoise(&mut pixels, &albedo, &normal, w, h, params.denoise_quality)?;
     }
-    Ok(LinearImage { width: w, height: h, pixels, rays })
+    let denoise_s = clock.elapsed().as_secs_f64() - build_s - trace_s;
+    Ok(LinearImage { width: w, height: h, pixels, rays, timings: RenderTimings { build_s, trace_s, denoise_s } })
 }
 
 /// Writes an 8-bit RGB PNG with `text` as tEXt chunks, via a temporary file that no error

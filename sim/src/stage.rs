@@ -83,6 +83,11 @@ impl Timings {
         self.seconds.iter().sum()
     }
 
+    /// The seconds spent since `earlier` was taken of the same clock.
+    pub fn since(&self, earlier: &Timings) -> Timings {
+        Timings { seconds: std::array::from_fn(|k| self.seconds[k] - earlier.seconds[k]) }
+    }
+
     /// Each stage with its seconds, in step order.
     pub fn iter(&self) -> impl Iterator<Item = (Stage, f64)> + '_ {
         Stage::ALL.iter().map(|&s| (s, self.get(s)))
