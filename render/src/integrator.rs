@@ -69,12 +69,22 @@ pub struct PathSample {
 /// guides. At the first `split_depth` water hits both the reflected and the refracted ray
 /// are followed, weighted by the Fresnel reflectance (the main source of noise in a water
 /// render is the choice between them); deeper, one is chosen at random with that
-/// probability. The guides are the first hit's: they cost no ray of their own.
-pub fn radiance(scene: &RenderScene, params: &RenderParams, origin: Vec3, dir: Vec3, rng: &mut PixelSampler) -> PathSample {
-    trace(scene, params, origin, dir, rng, 0)
+/// probability: `first_choice` for the first hit (a stratified number over the pixel's
+/// samples, [`crate::sampling::PixelPattern`]), `rng` deeper. The guides are the first
+/// hit's: they cost no ray of their own.
+pub fn radiance(scene: &RenderScene, params: &RenderParams, origin: Vec3, dir: Vec3, first_choice: f32, rng: &mut PixelSampler) -> PathSample {
+    trace(scene, params, origin, dir, Some(first_choice), rng, 0)
 }
 
-fn trace(scene: &RenderScene, params: &RenderParams, mut origin: Vec3, mut dir: Vec3, rng: &mut PixelSampler, start: u32) -> PathSample {
+fn trace(
+    scene: &RenderScene,
+    params: &RenderParams,
+    mut origin: Vec3,
+    mut dir: Vec3,
+    mut first_choice: Option<f32>,
+    rng: &mut PixelSampler,
+    start: u32,
+) -> PathSample {
     let mut throughput = Vec3::ONE;
     let mut depth = start;
     let mut rays = 0u32;
@@ -102,8 +112,8 @@ fn trace(scene: &RenderScene, params: &RenderParams, mut origin: Vec3, mut dir: 
                 throughput *= s.attenuation;
                 if depth < params.split_depth {
                     if let Some((o_t, d_t)) = s.refracted {
-                        let r = trace(scene, params, s.reflected.0, s.reflected.1, rng, depth + 1);
-                        let t = trace(scene, params, o_t, d_t, rng, depth + 1);
+                        let r = trace(scene, params, s.reflected.0, s.reflected.1, None, rng, depth + 1);
+                        let t = trace(scene, params, o_t, d_t, None, rng, depth + 1);
                         return PathSample {
                             radiance: throughput * (r.radiance * s.fresnel + t.radiance * (1.0 - s.fresnel)),
                             albedo,
@@ -112,8 +122,9 @@ fn trace(scene: &RenderScene, params: &RenderParams, mut origin: Vec3, mut dir: 
                         };
                     }
                 }
+                let u = first_choice.take().unwrap_or_else(|| rng.uniform());
                 (origin, dir) = match s.refracted {
-                    Some(r) if rng.uniform() >= s.fresnel => r,
+                    Some(r) if u >= s.fresnel => r,
                     _ => s.reflected,
                 };
             }

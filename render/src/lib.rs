@@ -10,7 +10,8 @@
 //! pbrt-v4's `Refract`/`FrDielectric`), Beer-Lambert absorption inside
 //! ([`integrator`]). A checker floor under the water makes refraction visible.
 //!
-//! Antialiasing uses stratified samples per pixel; random numbers come from a hash of
+//! Each pixel's positions and first reflect-or-refract choices are stratified (an
+//! Owen-scrambled Sobol sequence); the other random numbers come from a hash of
 //! (pixel, sample, seed) ([`sampling`]), so the path tracer's image is the same, bit for
 //! bit, at any thread count. With `denoise` (the default) Intel Open Image Denoise then
 //! filters it, guided by the first hit's albedo and normal ([`denoise`]): at 8 samples per
@@ -209,7 +210,6 @@ pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &Render
     let build_s = clock.elapsed().as_secs_f64();
     let proj = Projection::new(camera, w, h);
     let spp = params.spp.max(1);
-    let strata = (spp as f32).sqrt().ceil() as u32;
     const TILE: u32 = 16;
     let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
     // Pixels in tile order: tile by tile, rows within a tile.
@@ -225,13 +225,12 @@ pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &Render
         .map(|&p| {
             let (x, y) = (p % w, p / w);
             let mut t = Traced::default();
+            let pattern = sampling::PixelPattern::new(p as u64, params.seed);
             for s in 0..spp {
                 let mut rng = sampling::PixelSampler::new(p as u64, s as u64, params.seed);
-                let (sx, sy) = (s % strata, s / strata % strata);
-                let jx = (sx as f32 + rng.uniform()) / strata as f32;
-                let jy = (sy as f32 + rng.uniform()) / strata as f32;
+                let (jx, jy) = pattern.position(s);
                 let d = proj.direction(x as f32 + jx, y as f32 + jy);
-                let ps = integrator::radiance(&scene, params, proj.origin, d, &mut rng);
+                let ps = integrator::radiance(&scene, params, proj.origin, d, pattern.first_choice(s), &mut rng);
                 t.color += ps.radiance;
                 t.albedo += ps.albedo;
                 t.normal += ps.normal;
