@@ -15,7 +15,8 @@
 //! - the semi-implicit step ([`step`], the paper's Fig. 4 as named stages): explicit
 //!   viscosity and gravity (eq. 2), a collision model ([`collision`]), the pressure Poisson
 //!   equation for incompressibility (eq. 9) assembled by [`system`] and solved by
-//!   preconditioned conjugate gradients ([`ppe`]), and the pressure gradient correction;
+//!   preconditioned conjugate gradients ([`ppe`]; Jacobi, or the two-level preconditioner
+//!   of [`deflation`]), and the pressure gradient correction;
 //! - the paper's additions as models chosen by name in the scene ([`simulation::Models`]):
 //!   the film ([`film`]: the paper's springs, eq. 4-6, or the effective thin film), surface
 //!   tension ([`surface_tension`]: the force of eq. 2, or the Young-Laplace jump as the
@@ -34,6 +35,7 @@ pub mod air;
 pub mod checkpoint;
 mod collision;
 mod compaction;
+pub mod deflation;
 pub mod events;
 pub mod film;
 pub mod frame;

@@ -59,6 +59,35 @@ pub struct Ppe {
     /// a pocket of water with no free surface solvable. Default 1e-9 (MPS practice,
     /// e.g. 0.45e-9 in MPS-Basic).
     pub compressibility: f64,
+    /// The preconditioner of the water's PPE (the two-stage solve's stage 1). Default
+    /// `two_level` with aggregates of 4 l0.
+    pub preconditioner: Preconditioner,
+}
+
+/// The preconditioner of the water's conjugate-gradient solve, by name. Both reach the
+/// same tolerance; they differ in iterations and time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Preconditioner {
+    /// The diagonal ([`crate::ppe::Jacobi`]).
+    Jacobi,
+    /// The diagonal plus an exact solve on aggregates of particles, the balancing
+    /// Neumann-Neumann preconditioner ([`crate::deflation`]).
+    TwoLevel {
+        /// Side of an aggregate's cube, in units of l0 (dimensionless, >= 1). Default 4.
+        #[serde(default = "default_aggregate")]
+        aggregate: f64,
+    },
+}
+
+fn default_aggregate() -> f64 {
+    4.0
+}
+
+impl Default for Preconditioner {
+    fn default() -> Self {
+        Preconditioner::TwoLevel { aggregate: default_aggregate() }
+    }
 }
 
 impl Default for Ppe {
@@ -69,6 +98,7 @@ impl Default for Ppe {
             tolerance: 1e-8,
             max_iterations: 1000,
             compressibility: 1e-9,
+            preconditioner: Preconditioner::default(),
         }
     }
 }

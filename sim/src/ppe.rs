@@ -12,7 +12,8 @@
 //! Neighbours on the free surface (Dirichlet, P = 0) drop out of the sum's `P_j` part but
 //! keep their `w_ij P_i` part; dummy wall layers are not in the system at all. The matrix is
 //! symmetric positive definite. Dot products are summed over fixed-size chunks in a fixed
-//! order, so the solve gives the same bits at any thread count.
+//! order, so the solve gives the same bits at any thread count. The preconditioner is
+//! Jacobi or, for the water's PPE, the two-level one of [`crate::deflation`].
 
 use rayon::prelude::*;
 
@@ -107,19 +108,46 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     partial.iter().sum()
 }
 
+/// A preconditioner `z = M^-1 r` of conjugate gradients (symmetric positive definite).
+pub trait Precondition: Sync {
+    fn apply(&self, r: &[f64], z: &mut [f64]);
+}
+
+/// The Jacobi (diagonal) preconditioner.
+pub struct Jacobi {
+    inv_diag: Vec<f64>,
+}
+
+impl Jacobi {
+    pub fn new(a: &Csr) -> Self {
+        Self { inv_diag: a.diagonal().into_par_iter().map(|d| if d > 0.0 { 1.0 / d } else { 1.0 }).collect() }
+    }
+}
+
+impl Precondition for Jacobi {
+    fn apply(&self, r: &[f64], z: &mut [f64]) {
+        z.par_iter_mut().zip(r).zip(&self.inv_diag).for_each(|((zi, ri), d)| *zi = ri * d);
+    }
+}
+
 /// Solves `A x = b` by Jacobi-preconditioned conjugate gradients, starting from `x`.
 pub fn pcg(a: &Csr, b: &[f64], x: &mut [f64], tolerance: f64, max_iterations: usize) -> SolveStats {
+    pcg_with(a, b, x, tolerance, max_iterations, &Jacobi::new(a))
+}
+
+/// Solves `A x = b` by conjugate gradients preconditioned with `m`, starting from `x`.
+pub fn pcg_with(a: &Csr, b: &[f64], x: &mut [f64], tolerance: f64, max_iterations: usize, m: &impl Precondition) -> SolveStats {
     let n = b.len();
     let b_norm = dot(b, b).sqrt();
     if b_norm == 0.0 {
         x.fill(0.0);
         return SolveStats { iterations: 0, residual: 0.0, converged: true };
     }
-    let inv_diag: Vec<f64> = a.diagonal().into_par_iter().map(|d| if d > 0.0 { 1.0 / d } else { 1.0 }).collect();
     let mut r = vec![0.0; n];
     a.mul(x, &mut r);
     r.par_iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
-    let mut z: Vec<f64> = r.par_iter().zip(&inv_diag).map(|(ri, d)| ri * d).collect();
+    let mut z = vec![0.0; n];
+    m.apply(&r, &mut z);
     let mut p = z.clone();
     let mut q = vec![0.0; n];
     let mut rz = dot(&r, &z);
@@ -130,7 +158,7 @@ pub fn pcg(a: &Csr, b: &[f64], x: &mut [f64], tolerance: f64, max_iterations: us
         let alpha = rz / dot(&p, &q);
         x.par_iter_mut().zip(&p).for_each(|(xi, pi)| *xi += alpha * pi);
         r.par_iter_mut().zip(&q).for_each(|(ri, qi)| *ri -= alpha * qi);
-        z.par_iter_mut().zip(&r).zip(&inv_diag).for_each(|((zi, ri), d)| *zi = ri * d);
+        m.apply(&r, &mut z);
         let rz_new = dot(&r, &z);
         let beta = rz_new / rz;
         rz = rz_new;

@@ -14,7 +14,8 @@ use crate::air::{self, AirSolve};
 use crate::film::Coupling;
 use crate::free_surface::{water_sees, FreeSurface};
 use crate::grid::Neighbours;
-use crate::params::PpeSource;
+use crate::deflation::TwoLevel;
+use crate::params::{Preconditioner, PpeSource};
 use crate::particles::Kind;
 use crate::ppe::{self, Csr};
 use crate::simulation::Simulation;
@@ -74,7 +75,14 @@ fn water_stage(sim: &mut Simulation, nb: &Neighbours) {
 
     let mut x = rows.gather(&sim.particles.pressure);
     let cfg = &sim.spec.numerics.ppe;
-    sim.last_solve = ppe::pcg(&matrix, &rhs, &mut x, cfg.tolerance, cfg.max_iterations);
+    sim.last_solve = match cfg.preconditioner {
+        Preconditioner::Jacobi => ppe::pcg(&matrix, &rhs, &mut x, cfg.tolerance, cfg.max_iterations),
+        Preconditioner::TwoLevel { aggregate } => {
+            let at: Vec<DVec3> = rows.of.iter().map(|&i| sim.particles.position[i as usize]).collect();
+            let m = TwoLevel::new(&matrix, &at, aggregate * l0);
+            ppe::pcg_with(&matrix, &rhs, &mut x, cfg.tolerance, cfg.max_iterations, &m)
+        }
+    };
     sim.total_iterations += sim.last_solve.iterations as u64;
     sim.guard_solve("water", sim.last_solve);
     let p = &mut sim.particles;
