@@ -222,6 +222,18 @@ impl SkinLists {
                         }
                     };
                     if !wanted[i] {
+                    } else if grids.is_none() {
+                        // No movers: the kept candidates, filtered straight into the lists.
+                        let before = idx.len();
+                        for &j in &index[start[i] as usize..start[i + 1] as usize] {
+                            let d2 = positions[j as usize].distance_squared(pi);
+                            if d2 < re2 && j as usize != i {
+                                idx.push(j);
+                                dist.push(d2.sqrt());
+                            }
+                        }
+                        counts.push((idx.len() - before) as u32);
+                        continue;
                     } else if is_mover[i] {
                         let (_, all) = grids.as_ref().expect("grids exist when there are movers");
                         all.for_each_candidate(pi, re, |j| near(j, &mut list));
