@@ -113,7 +113,8 @@ pub fn run(ctx: &Ctx, mesh: &mesher::Mesh, reference_spp: u32, results: Option<&
 }
 
 /// The key of a reference image: a 64-bit FNV-1a hash of the mesh, the camera and the
-/// settings but `split_depth` (which changes the noise, not the image it converges to).
+/// settings but those that change the noise, not the image it converges to (`split_depth`,
+/// the denoiser's quality).
 fn reference_key(mesh: &mesher::Mesh, camera: &render::Camera, params: &RenderParams) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |bytes: &[u8]| {
@@ -131,7 +132,9 @@ fn reference_key(mesh: &mesher::Mesh, camera: &render::Camera, params: &RenderPa
         t.iter().for_each(|i| eat(&i.to_le_bytes()));
     }
     eat(serde_json::to_string(camera).unwrap_or_default().as_bytes());
-    eat(serde_json::to_string(&RenderParams { split_depth: 0, ..params.clone() }).unwrap_or_default().as_bytes());
+    let d = RenderParams::default();
+    let converged = RenderParams { split_depth: 0, denoise_quality: d.denoise_quality, ..params.clone() };
+    eat(serde_json::to_string(&converged).unwrap_or_default().as_bytes());
     eat(env!("CARGO_PKG_VERSION").as_bytes());
     format!("{h:016x}")
 }
