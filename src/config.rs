@@ -225,7 +225,7 @@ impl Config {
             need(n.ppe.gamma > 0.0 && n.ppe.gamma <= 1.0, k("numerics.ppe.gamma"), "must lie in (0, 1]");
             need(n.ppe.tolerance > 0.0 && n.ppe.tolerance < 1.0, k("numerics.ppe.tolerance"), "must lie in (0, 1)");
             need(n.ppe.max_iterations >= 1, k("numerics.ppe.max_iterations"), "must be >= 1");
-            if let sim::params::Preconditioner::TwoLevel { aggregate } = n.ppe.preconditioner {
+            if let sim::params::Preconditioner::TwoLevel { aggregate, .. } = n.ppe.preconditioner {
                 need(aggregate >= 1.0, k("numerics.ppe.preconditioner.aggregate"), "must be >= 1 (units of l0)");
             }
             if let Some(a) = &n.adaptive {

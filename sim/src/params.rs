@@ -77,7 +77,16 @@ pub enum Preconditioner {
         /// Side of an aggregate's cube, in units of l0 (dimensionless, >= 1). Default 4.
         #[serde(default = "default_aggregate")]
         aggregate: f64,
+        /// Systems of fewer rows are solved with Jacobi alone: there the coarse solve costs
+        /// more than the iterations it saves (a static drop of 4,000 particles runs slower
+        /// with it). Default 20,000.
+        #[serde(default = "default_min_rows")]
+        min_rows: usize,
     },
+}
+
+fn default_min_rows() -> usize {
+    20_000
 }
 
 fn default_aggregate() -> f64 {
@@ -86,7 +95,7 @@ fn default_aggregate() -> f64 {
 
 impl Default for Preconditioner {
     fn default() -> Self {
-        Preconditioner::TwoLevel { aggregate: default_aggregate() }
+        Preconditioner::TwoLevel { aggregate: default_aggregate(), min_rows: default_min_rows() }
     }
 }
 

@@ -26,7 +26,7 @@ fn dam_break(preconditioner: Preconditioner) -> Simulation {
 #[test]
 fn two_level_gives_jacobis_flow_in_fewer_iterations() {
     let mut jacobi = dam_break(Preconditioner::Jacobi);
-    let mut two_level = dam_break(Preconditioner::TwoLevel { aggregate: 4.0 });
+    let mut two_level = dam_break(Preconditioner::TwoLevel { aggregate: 4.0, min_rows: 0 });
     for _ in 0..40 {
         jacobi.step().unwrap();
         two_level.step().unwrap();

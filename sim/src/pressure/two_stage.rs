@@ -76,12 +76,12 @@ fn water_stage(sim: &mut Simulation, nb: &Neighbours) {
     let mut x = rows.gather(&sim.particles.pressure);
     let cfg = &sim.spec.numerics.ppe;
     sim.last_solve = match cfg.preconditioner {
-        Preconditioner::Jacobi => ppe::pcg(&matrix, &rhs, &mut x, cfg.tolerance, cfg.max_iterations),
-        Preconditioner::TwoLevel { aggregate } => {
+        Preconditioner::TwoLevel { aggregate, min_rows } if rows.len() >= min_rows => {
             let at: Vec<DVec3> = rows.of.iter().map(|&i| sim.particles.position[i as usize]).collect();
             let m = TwoLevel::new(&matrix, &at, aggregate * l0);
             ppe::pcg_with(&matrix, &rhs, &mut x, cfg.tolerance, cfg.max_iterations, &m)
         }
+        _ => ppe::pcg(&matrix, &rhs, &mut x, cfg.tolerance, cfg.max_iterations),
     };
     sim.total_iterations += sim.last_solve.iterations as u64;
     sim.guard_solve("water", sim.last_solve);
