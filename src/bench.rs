@@ -259,6 +259,8 @@ fn bench_all(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
         "cameras": cameras,
         "s_per_video_frame_per_camera": worst,
         "pipeline_all_estimate_s": steps * s_step + frames * (s_mesh + renders),
+        // The process's peak over the three stages (the sim's own is in `sim`).
+        "peak_rss_mb": peak_rss_mb(),
         "sim": sim,
         "threads": rayon::current_num_threads(),
     }))
