@@ -3,6 +3,7 @@
 //! the meniscus outward to the far level (the equations are in the parent module's doc).
 
 use std::f64::consts::PI;
+
 use super::FloatingProfile;
 
 /// One classical Runge-Kutta step of `y' = f(y)`.
