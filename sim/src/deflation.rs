@@ -29,11 +29,11 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::ppe::{Csr, Precondition};
+use crate::ppe::{Csr, Jacobi, Precondition};
 
 /// The two-level preconditioner of one matrix.
 pub struct TwoLevel {
-    inv_diag: Vec<f64>,
+    jacobi: Jacobi,
     /// The aggregate of each row.
     aggregate: Vec<u32>,
     /// `A Z` in compressed rows: row `i`'s entries `(aggregate, value)`.
@@ -52,7 +52,7 @@ impl TwoLevel {
     pub fn new(a: &Csr, positions: &[DVec3], h: f64) -> Self {
         let n = a.rows();
         assert_eq!(positions.len(), n, "one position per row");
-        let inv_diag = a.diagonal().into_par_iter().map(|d| if d > 0.0 { 1.0 / d } else { 1.0 }).collect();
+        let jacobi = Jacobi::new(a);
         let aggregate = aggregates(positions, h);
         let na = aggregate.iter().map(|&g| g as usize + 1).max().unwrap_or(0);
         // A Z: each row's entries summed per aggregate (in the row's order), sorted by
@@ -113,7 +113,7 @@ impl TwoLevel {
             }
         }
         let factor = cholesky_band(e, na, band);
-        Self { inv_diag, aggregate, az_start, az_col, az_val, factor, band }
+        Self { jacobi, aggregate, az_start, az_col, az_val, factor, band }
     }
 
     /// Aggregates (the coarse problem's size).
@@ -160,24 +160,9 @@ impl TwoLevel {
         out
     }
 
-    /// `E^-1 y` in place, by the banded factor: `L L^T x = y`.
+    /// `E^-1 y` in place.
     fn coarse_solve(&self, y: &mut [f64]) {
-        let (w, b) = (self.band + 1, self.band);
-        let l = &self.factor;
-        for i in 0..y.len() {
-            let mut s = y[i];
-            for j in i.saturating_sub(b)..i {
-                s -= l[i * w + (i - j)] * y[j];
-            }
-            y[i] = s / l[i * w];
-        }
-        for i in (0..y.len()).rev() {
-            let mut s = y[i];
-            for j in i + 1..(i + w).min(y.len()) {
-                s -= l[j * w + (j - i)] * y[j];
-            }
-            y[i] = s / l[i * w];
-        }
+        band_solve(&self.factor, self.band, y);
     }
 }
 
@@ -187,10 +172,11 @@ impl Precondition for TwoLevel {
         let mut y = self.restrict(r);
         let zr = y.clone();
         self.coarse_solve(&mut y);
+        let inv_diag = self.jacobi.inverse_diagonal();
         z.par_iter_mut().enumerate().for_each(|(i, zi)| {
             let (s, e) = (self.az_start[i] as usize, self.az_start[i + 1] as usize);
             let az_y: f64 = self.az_col[s..e].iter().zip(&self.az_val[s..e]).map(|(&g, &a)| a * y[g as usize]).sum();
-            *zi = (r[i] - az_y) * self.inv_diag[i];
+            *zi = (r[i] - az_y) * inv_diag[i];
         });
         // z = t + Z E^-1 (Z^T r - (A Z)^T t)
         let mut c = self.restrict_az(z);
@@ -231,6 +217,26 @@ fn aggregates(positions: &[DVec3], h: f64) -> Vec<u32> {
         next += 1;
     }
     cells.iter().map(|&c| number[c]).collect()
+}
+
+/// Solves `L L^T x = y` in place for the banded Cholesky factor `l` of half-width `band`
+/// (lower band storage, as [`cholesky_band`] returns it).
+fn band_solve(l: &[f64], band: usize, y: &mut [f64]) {
+    let w = band + 1;
+    for i in 0..y.len() {
+        let mut s = y[i];
+        for j in i.saturating_sub(band)..i {
+            s -= l[i * w + (i - j)] * y[j];
+        }
+        y[i] = s / l[i * w];
+    }
+    for i in (0..y.len()).rev() {
+        let mut s = y[i];
+        for j in i + 1..(i + w).min(y.len()) {
+            s -= l[j * w + (j - i)] * y[j];
+        }
+        y[i] = s / l[i * w];
+    }
 }
 
 /// Cholesky factor of a symmetric positive definite band matrix of `n` rows and half-width
@@ -290,10 +296,10 @@ mod tests {
                 m[i * 2 + 1] = -1.0;
             }
         }
-        let tl = TwoLevel { inv_diag: vec![], aggregate: vec![], az_start: vec![], az_col: vec![], az_val: vec![], factor: cholesky_band(m, n, 1), band: 1 };
+        let l = cholesky_band(m, n, 1);
         let x: Vec<f64> = (0..n).map(|i| i as f64 - 2.0).collect();
         let mut y: Vec<f64> = (0..n).map(|i| 4.0 * x[i] - if i > 0 { x[i - 1] } else { 0.0 } - if i + 1 < n { x[i + 1] } else { 0.0 }).collect();
-        tl.coarse_solve(&mut y);
+        band_solve(&l, 1, &mut y);
         for i in 0..n {
             assert!((y[i] - x[i]).abs() < 1e-12, "{i}: {} against {}", y[i], x[i]);
         }

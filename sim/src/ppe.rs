@@ -122,6 +122,11 @@ impl Jacobi {
     pub fn new(a: &Csr) -> Self {
         Self { inv_diag: a.diagonal().into_par_iter().map(|d| if d > 0.0 { 1.0 / d } else { 1.0 }).collect() }
     }
+
+    /// `1 / A_ii` of each row (1 where the diagonal is not positive).
+    pub fn inverse_diagonal(&self) -> &[f64] {
+        &self.inv_diag
+    }
 }
 
 impl Precondition for Jacobi {
