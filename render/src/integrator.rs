@@ -27,11 +27,27 @@ struct Scatter {
     attenuation: Vec3,
 }
 
-fn scatter(scene: &RenderScene, params: &RenderParams, dir: Vec3, t: f32, point: Vec3, geometric: Vec3, shading: Vec3) -> Scatter {
+fn scatter(
+    scene: &RenderScene,
+    params: &RenderParams,
+    dir: Vec3,
+    t: f32,
+    point: Vec3,
+    geometric: Vec3,
+    shading: Vec3,
+) -> Scatter {
     // The ray meets the surface from inside when it runs along the outward normal.
     let inside = dir.dot(geometric) > 0.0;
-    let attenuation = if inside { (-Vec3::from(params.absorption) * t).exp() } else { Vec3::ONE };
-    let (ng, mut ns) = if inside { (-geometric, -shading) } else { (geometric, shading) };
+    let attenuation = if inside {
+        (-Vec3::from(params.absorption) * t).exp()
+    } else {
+        Vec3::ONE
+    };
+    let (ng, mut ns) = if inside {
+        (-geometric, -shading)
+    } else {
+        (geometric, shading)
+    };
     if ns.dot(ng) <= 0.0 {
         ns = ng;
     }
@@ -48,7 +64,12 @@ fn scatter(scene: &RenderScene, params: &RenderParams, dir: Vec3, t: f32, point:
     };
     let reflected = on_side(reflect(wo, ns), ng);
     let refracted = refract(wo, ns, eta).map(|wt| on_side(wt, -ng));
-    Scatter { reflected, refracted, fresnel: if refracted.is_some() { fresnel } else { 1.0 }, attenuation }
+    Scatter {
+        reflected,
+        refracted,
+        fresnel: if refracted.is_some() { fresnel } else { 1.0 },
+        attenuation,
+    }
 }
 
 /// What one camera ray brings back: the radiance (linear RGB), the denoiser's albedo guide,
@@ -56,9 +77,10 @@ fn scatter(scene: &RenderScene, params: &RenderParams, dir: Vec3, t: f32, point:
 #[derive(Debug, Default, Clone, Copy)]
 pub struct PathSample {
     pub radiance: Vec3,
-    /// The denoiser's albedo guide ([`crate::denoise`]) at the first hit: white on the
-    /// water (a delta dielectric), the checker's albedo on the floor, the backlight's and
-    /// the sky's radiance clamped to [0, 1].
+    /// The denoiser's albedo guide ([`crate::denoise`]): the albedo of the first diffuse
+    /// surface seen through the water, times the water's transmittance on the way (see
+    /// [`radiance`]); the backlight's and the sky's radiance clamped to [0, 1] where the
+    /// guide ends there.
     pub albedo: Vec3,
     /// Shading normal at the first hit (zero for the sky).
     pub normal: Vec3,
@@ -70,10 +92,77 @@ pub struct PathSample {
 /// are followed, weighted by the Fresnel reflectance (the main source of noise in a water
 /// render is the choice between them); deeper, one is chosen at random with that
 /// probability: `first_choice` for the first hit (a stratified number over the pixel's
-/// samples, [`crate::sampling::PixelPattern`]), `rng` deeper. The guides are the first
-/// hit's: they cost no ray of their own.
-pub fn radiance(scene: &RenderScene, params: &RenderParams, origin: Vec3, dir: Vec3, first_choice: f32, rng: &mut PixelSampler) -> PathSample {
+/// samples, [`crate::sampling::PixelPattern`]), `rng` deeper.
+///
+/// The guides follow the recommendation for delta surfaces (OIDN's documentation: the
+/// albedo and normal of the first diffuse bounce): the albedo is that of the first floor,
+/// backdrop or sky reached by always taking the transmitted branch (the reflected one under
+/// total internal reflection), so the refracted checker's edges guide the filter; the
+/// normal is the first water hit's, which carries the surface's shape. The guide path is
+/// the sampled one while that took the transmitted branch at every hit, and costs no ray;
+/// where the sample reflects instead, the guide path is finished on its own, so the guide
+/// does not depend on the random choices (a noisy guide would be kept as detail).
+pub fn radiance(
+    scene: &RenderScene,
+    params: &RenderParams,
+    origin: Vec3,
+    dir: Vec3,
+    first_choice: f32,
+    rng: &mut PixelSampler,
+) -> PathSample {
     trace(scene, params, origin, dir, Some(first_choice), rng, 0)
+}
+
+/// What a path ends on: its radiance, and its albedo and normal as a guide.
+fn terminal(scene: &RenderScene, dir: Vec3, hit: &Hit) -> Option<(Vec3, Vec3, Vec3)> {
+    match *hit {
+        Hit::Sky => {
+            let l = scene.sky(dir);
+            Some((l, l, Vec3::ZERO))
+        }
+        Hit::Floor { point } => Some((scene.floor(point), scene.floor_albedo(point), Vec3::Z)),
+        Hit::Backdrop { point } => Some((
+            scene.backdrop(point),
+            scene.backdrop_albedo(point),
+            Vec3::NEG_Y,
+        )),
+        Hit::Water { .. } => None,
+    }
+}
+
+/// The albedo guide of the path from `origin` along `dir` that takes the transmitted branch
+/// at every water hit (the reflected one under total internal reflection): the first
+/// diffuse albedo times the transmittance, zero after `max_depth` hits. `rays` counts the
+/// rays it traces.
+fn guide_albedo(
+    scene: &RenderScene,
+    params: &RenderParams,
+    mut origin: Vec3,
+    mut dir: Vec3,
+    depth: u32,
+    rays: &mut u32,
+) -> Vec3 {
+    let mut transmittance = Vec3::ONE;
+    for _ in depth..params.max_depth.max(depth + 1) {
+        *rays += 1;
+        let hit = scene.intersect(origin, dir);
+        if let Some((_, albedo, _)) = terminal(scene, dir, &hit) {
+            return transmittance * albedo;
+        }
+        let Hit::Water {
+            t,
+            point,
+            geometric,
+            shading,
+        } = hit
+        else {
+            unreachable!()
+        };
+        let s = scatter(scene, params, dir, t, point, geometric, shading);
+        transmittance *= s.attenuation;
+        (origin, dir) = s.refracted.unwrap_or(s.reflected);
+    }
+    Vec3::ZERO
 }
 
 fn trace(
@@ -88,61 +177,148 @@ fn trace(
     let mut throughput = Vec3::ONE;
     let mut depth = start;
     let mut rays = 0u32;
-    // The first hit's guides: (albedo, normal).
-    let mut guide = None;
-    let end = |throughput: Vec3, l: Vec3, first: (Vec3, Vec3), guide: Option<(Vec3, Vec3)>, rays: u32| {
-        let (albedo, normal) = guide.unwrap_or(first);
-        PathSample { radiance: throughput * l, albedo: albedo.clamp(Vec3::ZERO, Vec3::ONE), normal, rays }
-    };
+    // The first water hit's shading normal; the albedo guide once the path has left the
+    // guide path, and the transmittance along the guide path while it has not.
+    let mut normal = None;
+    let mut albedo = None;
+    let mut transmittance = Vec3::ONE;
     loop {
         rays += 1;
-        match scene.intersect(origin, dir) {
-            Hit::Sky => {
-                let l = scene.sky(dir);
-                return end(throughput, l, (l, Vec3::ZERO), guide, rays);
-            }
-            Hit::Floor { point } => return end(throughput, scene.floor(point), (scene.floor_albedo(point), Vec3::Z), guide, rays),
-            Hit::Backdrop { point } => {
-                let l = scene.backdrop(point);
-                return end(throughput, l, (scene.backdrop_albedo(point), Vec3::NEG_Y), guide, rays);
-            }
-            Hit::Water { t, point, geometric, shading } => {
-                let (albedo, normal) = *guide.get_or_insert((Vec3::ONE, shading));
-                let s = scatter(scene, params, dir, t, point, geometric, shading);
-                throughput *= s.attenuation;
-                if depth < params.split_depth {
-                    if let Some((o_t, d_t)) = s.refracted {
-                        let r = trace(scene, params, s.reflected.0, s.reflected.1, None, rng, depth + 1);
-                        let t = trace(scene, params, o_t, d_t, None, rng, depth + 1);
-                        return PathSample {
-                            radiance: throughput * (r.radiance * s.fresnel + t.radiance * (1.0 - s.fresnel)),
-                            albedo,
-                            normal,
-                            rays: rays + r.rays + t.rays,
-                        };
-                    }
-                }
-                let u = first_choice.take().unwrap_or_else(|| rng.uniform());
-                (origin, dir) = match s.refracted {
-                    Some(r) if u >= s.fresnel => r,
-                    _ => s.reflected,
+        let hit = scene.intersect(origin, dir);
+        if let Some((l, a, n)) = terminal(scene, dir, &hit) {
+            let albedo = albedo
+                .unwrap_or(transmittance * a)
+                .clamp(Vec3::ZERO, Vec3::ONE);
+            return PathSample {
+                radiance: throughput * l,
+                albedo,
+                normal: normal.unwrap_or(n),
+                rays,
+            };
+        }
+        let Hit::Water {
+            t,
+            point,
+            geometric,
+            shading,
+        } = hit
+        else {
+            unreachable!()
+        };
+        let normal = *normal.get_or_insert(shading);
+        let s = scatter(scene, params, dir, t, point, geometric, shading);
+        throughput *= s.attenuation;
+        transmittance *= s.attenuation;
+        if depth < params.split_depth {
+            if let Some((o_t, d_t)) = s.refracted {
+                let r = trace(
+                    scene,
+                    params,
+                    s.reflected.0,
+                    s.reflected.1,
+                    None,
+                    rng,
+                    depth + 1,
+                );
+                let t = trace(scene, params, o_t, d_t, None, rng, depth + 1);
+                return PathSample {
+                    radiance: throughput
+                        * (r.radiance * s.fresnel + t.radiance * (1.0 - s.fresnel)),
+                    albedo: albedo
+                        .unwrap_or(transmittance * t.albedo)
+                        .clamp(Vec3::ZERO, Vec3::ONE),
+                    normal,
+                    rays: rays + r.rays + t.rays,
                 };
             }
         }
-        depth += 1;
-        let dead = |guide: Option<(Vec3, Vec3)>| {
-            let (albedo, normal) = guide.unwrap_or((Vec3::ZERO, Vec3::ZERO));
-            PathSample { radiance: Vec3::ZERO, albedo, normal, rays }
+        let u = first_choice.take().unwrap_or_else(|| rng.uniform());
+        (origin, dir) = match s.refracted {
+            Some(r) if u >= s.fresnel => r,
+            Some((o_t, d_t)) => {
+                if albedo.is_none() {
+                    albedo = Some(
+                        transmittance * guide_albedo(scene, params, o_t, d_t, depth + 1, &mut rays),
+                    );
+                }
+                s.reflected
+            }
+            None => s.reflected,
         };
+        depth += 1;
         if depth >= params.max_depth {
             let q = throughput.max_element().min(0.95);
             if rng.uniform() >= q {
-                return dead(guide);
+                return dead(albedo.unwrap_or(Vec3::ZERO), normal, rays);
             }
             throughput /= q;
         }
         if depth >= 4 * params.max_depth + 64 {
-            return dead(guide);
+            return dead(albedo.unwrap_or(Vec3::ZERO), normal, rays);
         }
+    }
+}
+
+/// A path ended without light: its guides are what it had gathered.
+fn dead(albedo: Vec3, normal: Vec3, rays: u32) -> PathSample {
+    PathSample {
+        radiance: Vec3::ZERO,
+        albedo: albedo.clamp(Vec3::ZERO, Vec3::ONE),
+        normal,
+        rays,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Stage;
+
+    /// The albedo guide is the floor's seen through the water, whichever branch the sample
+    /// takes at the surface: a reflected and a refracted sample of one ray share it.
+    #[test]
+    fn albedo_guide_is_the_refracted_floor_for_either_branch() {
+        let (z, a) = (0.03, 0.05);
+        let mesh = mesher::Mesh {
+            positions: vec![
+                Vec3::new(-a, -a, z),
+                Vec3::new(a, -a, z),
+                Vec3::new(a, a, z),
+                Vec3::new(-a, a, z),
+            ],
+            normals: vec![Vec3::Z; 4],
+            triangles: vec![[0, 1, 2], [0, 2, 3]],
+        };
+        let params = RenderParams::default();
+        let env = params.environment().unwrap();
+        let stage = Stage::default();
+        let scene = RenderScene::new(&mesh, &stage, &params, &env).unwrap();
+        let (origin, dir) = (Vec3::new(0.013, 0.007, 0.08), Vec3::NEG_Z);
+        // Embree's geometric normal has the winding's orientation: (b - a) x (c - a).
+        let Hit::Water { geometric, .. } = scene.intersect(origin, dir) else {
+            panic!("missed the water")
+        };
+        assert!(geometric.distance(Vec3::Z) < 1e-6, "{geometric}");
+        let mut rng = PixelSampler::new(0, 0, 0);
+        let reflected = radiance(&scene, &params, origin, dir, 0.0, &mut rng);
+        let refracted = radiance(&scene, &params, origin, dir, 0.999, &mut rng);
+        let floor = scene.floor_albedo(Vec3::new(origin.x, origin.y, 0.0));
+        assert!(
+            (reflected.radiance - refracted.radiance).length() > 0.1,
+            "the two samples took the same branch"
+        );
+        assert!(floor.distance(Vec3::ONE) > 0.1);
+        assert!(
+            refracted.albedo.distance(floor) < 1e-5,
+            "{} against {floor}",
+            refracted.albedo
+        );
+        assert!(
+            reflected.albedo.distance(floor) < 1e-5,
+            "{} against {floor}",
+            reflected.albedo
+        );
+        assert_eq!((reflected.normal, refracted.normal), (Vec3::Z, Vec3::Z));
+        assert_eq!((reflected.rays, refracted.rays), (3, 2));
     }
 }

@@ -14,9 +14,10 @@
 //! Owen-scrambled Sobol sequence); the other random numbers come from a hash of
 //! (pixel, sample, seed) ([`sampling`]), so the path tracer's image is the same, bit for
 //! bit, at any thread count. With `denoise` (the default) Intel Open Image Denoise then
-//! filters it, guided by the first hit's albedo and normal ([`denoise`]): at 8 samples per
-//! pixel the error against a converged image is below that of 16 undenoised samples, in
-//! two thirds of the time (`pipeline bench render --error` measures it on a scene's frame).
+//! filters it, guided by the albedo of the first diffuse surface seen through the water and
+//! the water's normal ([`denoise`], [`integrator::radiance`]): at 6 samples per pixel the
+//! error against a converged image is below that of 16 undenoised samples, in about half
+//! the time (`pipeline bench render --error` measures it on a scene's frame).
 //! Radiance is linear; the PNG holds it scaled by `exposure`, clamped and encoded as sRGB.
 
 pub mod camera;
@@ -61,7 +62,7 @@ pub struct RenderParams {
     pub width: u32,
     /// Image height (px). Default 384.
     pub height: u32,
-    /// Samples per pixel, stratified. Default 8 (denoised; `pipeline bench render --error`
+    /// Samples per pixel, stratified. Default 6 (denoised; `pipeline bench render --error`
     /// gives the error and time of each choice).
     pub spp: u32,
     /// Bounces before Russian roulette may end a path. Default 8.
@@ -108,7 +109,7 @@ impl Default for RenderParams {
         Self {
             width: 512,
             height: 384,
-            spp: 8,
+            spp: 6,
             max_depth: 8,
             split_depth: 0,
             ior: 1.333,
@@ -153,7 +154,11 @@ pub struct RenderTimings {
 /// Linear to sRGB-encoded 8 bit.
 fn srgb8(v: f32) -> u8 {
     let v = v.clamp(0.0, 1.0);
-    let s = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+    let s = if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    };
     (s * 255.0 + 0.5) as u8
 }
 
@@ -200,7 +205,13 @@ struct Traced {
 /// pixel's samples depend only on its coordinates, the sample index and the seed. With
 /// `denoise`, the image is denoised ([`denoise`]), guided by the albedo and normal that
 /// the same paths gather ([`integrator::PathSample`]).
-pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &RenderParams, environment: &Environment) -> Result<LinearImage, RenderError> {
+pub fn render_frame(
+    mesh: &Mesh,
+    camera: &Camera,
+    stage: &Stage,
+    params: &RenderParams,
+    environment: &Environment,
+) -> Result<LinearImage, RenderError> {
     let (w, h) = (params.width, params.height);
     if w == 0 || h == 0 || w.checked_mul(h).is_none() {
         return Err(RenderError::Size(w, h));
@@ -216,7 +227,8 @@ pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &Render
     let order: Vec<u32> = (0..tx * ty)
         .flat_map(|t| {
             let (x0, y0) = ((t % tx) * TILE, (t / tx) * TILE);
-            (y0..(y0 + TILE).min(h)).flat_map(move |y| (x0..(x0 + TILE).min(w)).map(move |x| x + w * y))
+            (y0..(y0 + TILE).min(h))
+                .flat_map(move |y| (x0..(x0 + TILE).min(w)).map(move |x| x + w * y))
         })
         .collect();
     let tiled: Vec<Traced> = order
@@ -230,19 +242,34 @@ pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &Render
                 let mut rng = sampling::PixelSampler::new(p as u64, s as u64, params.seed);
                 let (jx, jy) = pattern.position(s);
                 let d = proj.direction(x as f32 + jx, y as f32 + jy);
-                let ps = integrator::radiance(&scene, params, proj.origin, d, pattern.first_choice(s), &mut rng);
+                let ps = integrator::radiance(
+                    &scene,
+                    params,
+                    proj.origin,
+                    d,
+                    pattern.first_choice(s),
+                    &mut rng,
+                );
                 t.color += ps.radiance;
                 t.albedo += ps.albedo;
                 t.normal += ps.normal;
                 t.rays += ps.rays;
             }
             let inv = 1.0 / spp as f32;
-            Traced { color: t.color * inv, albedo: t.albedo * inv, normal: t.normal * inv, rays: t.rays }
+            Traced {
+                color: t.color * inv,
+                albedo: t.albedo * inv,
+                normal: t.normal * inv,
+                rays: t.rays,
+            }
         })
         .collect();
     let rays = tiled.iter().map(|t| t.rays as u64).sum();
     let mut pixels = vec![Vec3::ZERO; (w * h) as usize];
-    let (mut albedo, mut normal) = (vec![Vec3::ZERO; pixels.len()], vec![Vec3::ZERO; pixels.len()]);
+    let (mut albedo, mut normal) = (
+        vec![Vec3::ZERO; pixels.len()],
+        vec![Vec3::ZERO; pixels.len()],
+    );
     for (&p, t) in order.iter().zip(&tiled) {
         pixels[p as usize] = t.color;
         albedo[p as usize] = t.albedo;
@@ -253,12 +280,26 @@ pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &Render
         denoise::denoise(&mut pixels, &albedo, &normal, w, h, params.denoise_quality)?;
     }
     let denoise_s = clock.elapsed().as_secs_f64() - build_s - trace_s;
-    Ok(LinearImage { width: w, height: h, pixels, rays, timings: RenderTimings { build_s, trace_s, denoise_s } })
+    Ok(LinearImage {
+        width: w,
+        height: h,
+        pixels,
+        rays,
+        timings: RenderTimings {
+            build_s,
+            trace_s,
+            denoise_s,
+        },
+    })
 }
 
 /// Writes an 8-bit RGB PNG with `text` as tEXt chunks, via a temporary file that no error
 /// leaves behind and a rename.
-pub fn write_png(path: &Path, img: &image::RgbImage, text: &[(&str, String)]) -> Result<(), RenderError> {
+pub fn write_png(
+    path: &Path,
+    img: &image::RgbImage,
+    text: &[(&str, String)],
+) -> Result<(), RenderError> {
     let tmp = path.with_extension("png.tmp");
     let written = write_png_through(&tmp, path, img, text);
     if written.is_err() {
@@ -267,18 +308,28 @@ pub fn write_png(path: &Path, img: &image::RgbImage, text: &[(&str, String)]) ->
     written
 }
 
-fn write_png_through(tmp: &Path, path: &Path, img: &image::RgbImage, text: &[(&str, String)]) -> Result<(), RenderError> {
-    let err = |what: String| RenderError::Write { path: path.to_path_buf(), what };
+fn write_png_through(
+    tmp: &Path,
+    path: &Path,
+    img: &image::RgbImage,
+    text: &[(&str, String)],
+) -> Result<(), RenderError> {
+    let err = |what: String| RenderError::Write {
+        path: path.to_path_buf(),
+        what,
+    };
     {
         let f = std::fs::File::create(tmp).map_err(|e| err(e.to_string()))?;
         let mut enc = png::Encoder::new(std::io::BufWriter::new(f), img.width(), img.height());
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         for (k, v) in text {
-            enc.add_text_chunk(k.to_string(), v.clone()).map_err(|e| err(e.to_string()))?;
+            enc.add_text_chunk(k.to_string(), v.clone())
+                .map_err(|e| err(e.to_string()))?;
         }
         let mut w = enc.write_header().map_err(|e| err(e.to_string()))?;
-        w.write_image_data(img.as_raw()).map_err(|e| err(e.to_string()))?;
+        w.write_image_data(img.as_raw())
+            .map_err(|e| err(e.to_string()))?;
         w.finish().map_err(|e| err(e.to_string()))?;
     }
     std::fs::rename(tmp, path).map_err(|e| err(e.to_string()))
@@ -286,11 +337,19 @@ fn write_png_through(tmp: &Path, path: &Path, img: &image::RgbImage, text: &[(&s
 
 /// The tEXt chunks of a PNG (without decoding the image).
 pub fn read_png_text(path: &Path) -> Result<Vec<(String, String)>, RenderError> {
-    let err = |what: String| RenderError::Read { path: path.to_path_buf(), what };
+    let err = |what: String| RenderError::Read {
+        path: path.to_path_buf(),
+        what,
+    };
     let f = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
     let dec = png::Decoder::new(std::io::BufReader::new(f));
     let reader = dec.read_info().map_err(|e| err(e.to_string()))?;
-    Ok(reader.info().uncompressed_latin1_text.iter().map(|t| (t.keyword.clone(), t.text.clone())).collect())
+    Ok(reader
+        .info()
+        .uncompressed_latin1_text
+        .iter()
+        .map(|t| (t.keyword.clone(), t.text.clone()))
+        .collect())
 }
 
 #[cfg(test)]
@@ -299,30 +358,57 @@ mod tests {
 
     fn setup() -> (Mesh, Camera, Stage, RenderParams) {
         let mesh = Mesh::uv_sphere(Vec3::new(0.0, 0.0, 0.02), 0.015, 32, 16);
-        let cam = Camera { position: [0.0, -0.15, 0.08], target: [0.0, 0.0, 0.015], fov_deg: 30.0 };
-        let params = RenderParams { width: 64, height: 48, spp: 4, denoise: false, ..Default::default() };
+        let cam = Camera {
+            position: [0.0, -0.15, 0.08],
+            target: [0.0, 0.0, 0.015],
+            fov_deg: 30.0,
+        };
+        let params = RenderParams {
+            width: 64,
+            height: 48,
+            spp: 4,
+            denoise: false,
+            ..Default::default()
+        };
         (mesh, cam, Stage::default(), params)
     }
 
     #[test]
     fn same_image_at_any_thread_count() {
         let (mesh, cam, stage, params) = setup();
-        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let two = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
         let env = params.environment().unwrap();
-        let a = one.install(|| render_frame(&mesh, &cam, &stage, &params, &env)).unwrap();
-        let b = two.install(|| render_frame(&mesh, &cam, &stage, &params, &env)).unwrap();
+        let a = one
+            .install(|| render_frame(&mesh, &cam, &stage, &params, &env))
+            .unwrap();
+        let b = two
+            .install(|| render_frame(&mesh, &cam, &stage, &params, &env))
+            .unwrap();
         assert_eq!(a.pixels, b.pixels);
     }
 
     #[test]
     fn png_text_round_trip() {
         let (mesh, cam, stage, params) = setup();
-        let img = render_frame(&mesh, &cam, &stage, &params, &params.environment().unwrap()).unwrap().to_rgb8(1.0);
+        let img = render_frame(&mesh, &cam, &stage, &params, &params.environment().unwrap())
+            .unwrap()
+            .to_rgb8(1.0);
         let dir = std::env::temp_dir().join(format!("render_test_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("f.png");
-        write_png(&path, &img, &[("time", "0.002".into()), ("input_hash", "abc".into())]).unwrap();
+        write_png(
+            &path,
+            &img,
+            &[("time", "0.002".into()), ("input_hash", "abc".into())],
+        )
+        .unwrap();
         let text = read_png_text(&path).unwrap();
         assert!(text.contains(&("time".into(), "0.002".into())));
         assert!(text.contains(&("input_hash".into(), "abc".into())));

@@ -67,8 +67,12 @@ impl Default for Stage {
 /// What a ray meets first.
 pub enum Hit {
     Sky,
-    Floor { point: Vec3 },
-    Backdrop { point: Vec3 },
+    Floor {
+        point: Vec3,
+    },
+    Backdrop {
+        point: Vec3,
+    },
     Water {
         t: f32,
         point: Vec3,
@@ -81,7 +85,9 @@ pub enum Hit {
 
 pub struct RenderScene<'a> {
     embree: Option<CommittedScene>,
-    mesh: &'a Mesh,
+    /// The vertex normals of each triangle's corners, side by side: a hit reads one
+    /// triangle's 36 bytes instead of its indices and three scattered vertices.
+    corner_normals: Vec<[Vec3; 3]>,
     stage: Stage,
     environment: &'a Environment,
     floor_light: Vec3,
@@ -90,27 +96,53 @@ pub struct RenderScene<'a> {
 }
 
 impl<'a> RenderScene<'a> {
-    pub fn new(mesh: &'a Mesh, stage: &Stage, params: &RenderParams, environment: &'a Environment) -> Result<Self, RenderError> {
+    pub fn new(
+        mesh: &'a Mesh,
+        stage: &Stage,
+        params: &RenderParams,
+        environment: &'a Environment,
+    ) -> Result<Self, RenderError> {
         let embree = if mesh.triangles.is_empty() {
             None
         } else {
             let device = Device::try_new(None).map_err(|e| RenderError::Embree(e.to_string()))?;
             let scene = Scene::try_new(
                 device,
-                SceneOptions { build_quality: RTCBuildQuality::HIGH, flags: RTCSceneFlags::ROBUST },
+                SceneOptions {
+                    build_quality: RTCBuildQuality::HIGH,
+                    flags: RTCSceneFlags::ROBUST,
+                },
             )
             .map_err(|e| RenderError::Embree(e.to_string()))?;
-            let vertices: Vec<(f32, f32, f32)> = mesh.positions.iter().map(|p| (p.x, p.y, p.z)).collect();
-            let indices: Vec<(u32, u32, u32)> = mesh.triangles.iter().map(|t| (t[0], t[1], t[2])).collect();
+            let vertices: Vec<(f32, f32, f32)> =
+                mesh.positions.iter().map(|p| (p.x, p.y, p.z)).collect();
+            let indices: Vec<(u32, u32, u32)> =
+                mesh.triangles.iter().map(|t| (t[0], t[1], t[2])).collect();
             let geometry = TriangleMeshGeometry::try_new(&scene.device, &vertices, &indices)
                 .map_err(|e| RenderError::Embree(e.to_string()))?;
-            scene.attach_geometry(&geometry).map_err(|e| RenderError::Embree(e.to_string()))?;
-            Some(scene.commit().map_err(|e| RenderError::Embree(e.to_string()))?)
+            scene
+                .attach_geometry(&geometry)
+                .map_err(|e| RenderError::Embree(e.to_string()))?;
+            Some(
+                scene
+                    .commit()
+                    .map_err(|e| RenderError::Embree(e.to_string()))?,
+            )
         };
-        let extent = mesh.bounds().map_or(1.0, |(lo, hi)| (hi - lo).max_element().max(1e-3));
+        let extent = mesh
+            .bounds()
+            .map_or(1.0, |(lo, hi)| (hi - lo).max_element().max(1e-3));
+        let corner_normals = if mesh.normals.len() == mesh.positions.len() {
+            mesh.triangles
+                .iter()
+                .map(|t| t.map(|i| mesh.normals[i as usize]))
+                .collect()
+        } else {
+            Vec::new()
+        };
         Ok(Self {
             embree,
-            mesh,
+            corner_normals,
             stage: stage.clone(),
             environment,
             floor_light: Vec3::from(params.floor_light),
@@ -121,7 +153,11 @@ impl<'a> RenderScene<'a> {
     /// First hit along the ray from `o` in direction `d` (unit).
     pub fn intersect(&self, o: Vec3, d: Vec3) -> Hit {
         let (lo, hi) = (Vec3::from(self.stage.tank.0), Vec3::from(self.stage.tank.1));
-        let t_floor = if d.z < 0.0 && o.z > lo.z { (lo.z - o.z) / d.z } else { f32::INFINITY };
+        let t_floor = if d.z < 0.0 && o.z > lo.z {
+            (lo.z - o.z) / d.z
+        } else {
+            f32::INFINITY
+        };
         let back_y = hi.y + self.stage.backdrop_distance;
         let t_back = if self.stage.backdrop != Backdrop::None && d.y > 0.0 && o.y < back_y {
             (back_y - o.y) / d.y
@@ -129,9 +165,19 @@ impl<'a> RenderScene<'a> {
             f32::INFINITY
         };
         let (t_set, set_hit) = if t_back < t_floor {
-            (t_back, Hit::Backdrop { point: o + d * t_back })
+            (
+                t_back,
+                Hit::Backdrop {
+                    point: o + d * t_back,
+                },
+            )
         } else if t_floor.is_finite() {
-            (t_floor, Hit::Floor { point: o + d * t_floor })
+            (
+                t_floor,
+                Hit::Floor {
+                    point: o + d * t_floor,
+                },
+            )
         } else {
             (f32::INFINITY, Hit::Sky)
         };
@@ -148,18 +194,23 @@ impl<'a> RenderScene<'a> {
                 ..Default::default()
             };
             if let Ok(Some(rh)) = scene.intersect_1(ray, None) {
-                let tri = self.mesh.triangles[rh.hit.primID as usize];
-                let [a, b, c] = tri.map(|i| self.mesh.positions[i as usize]);
-                let geometric = (b - a).cross(c - a).normalize_or_zero();
+                // Embree's geometric normal is (b - a) x (c - a) of the triangle (a, b, c).
+                let geometric =
+                    Vec3::new(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z).normalize_or_zero();
                 let (u, v) = (rh.hit.u, rh.hit.v);
-                let shading = if self.mesh.normals.len() == self.mesh.positions.len() {
-                    let [na, nb, nc] = tri.map(|i| self.mesh.normals[i as usize]);
-                    (na * (1.0 - u - v) + nb * u + nc * v).normalize_or(geometric)
-                } else {
-                    geometric
+                let shading = match self.corner_normals.get(rh.hit.primID as usize) {
+                    Some([na, nb, nc]) => {
+                        (*na * (1.0 - u - v) + *nb * u + *nc * v).normalize_or(geometric)
+                    }
+                    None => geometric,
                 };
                 let t = rh.ray.tfar;
-                return Hit::Water { t, point: o + d * t, geometric, shading };
+                return Hit::Water {
+                    t,
+                    point: o + d * t,
+                    geometric,
+                    shading,
+                };
             }
         }
         set_hit
@@ -190,7 +241,11 @@ impl<'a> RenderScene<'a> {
                     f < half || f > 1.0 - half
                 };
                 let l = Vec3::from(self.stage.backlight_radiance);
-                if on_line(u) || on_line(v) { l * 0.55 } else { l }
+                if on_line(u) || on_line(v) {
+                    l * 0.55
+                } else {
+                    l
+                }
             }
         }
     }
@@ -209,7 +264,9 @@ impl<'a> RenderScene<'a> {
     /// backlight's radiance (an emitter has none of its own).
     pub fn backdrop_albedo(&self, p: Vec3) -> Vec3 {
         match self.stage.backdrop {
-            Backdrop::Checker => self.checker(p.x - self.stage.tank.0[0], p.z - self.stage.tank.0[2]),
+            Backdrop::Checker => {
+                self.checker(p.x - self.stage.tank.0[0], p.z - self.stage.tank.0[2])
+            }
             _ => self.backdrop(p),
         }
     }

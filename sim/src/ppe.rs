@@ -39,7 +39,11 @@ impl Csr {
     pub fn mul(&self, x: &[f64], y: &mut [f64]) {
         y.par_iter_mut().enumerate().for_each(|(r, yr)| {
             let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
-            *yr = self.col[a..b].iter().zip(&self.val[a..b]).map(|(&c, &v)| v as f64 * x[c as usize]).sum();
+            *yr = self.col[a..b]
+                .iter()
+                .zip(&self.val[a..b])
+                .map(|(&c, &v)| v as f64 * x[c as usize])
+                .sum();
         });
     }
 
@@ -48,7 +52,9 @@ impl Csr {
             .into_par_iter()
             .map(|r| {
                 let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
-                (a..b).find(|&k| self.col[k] as usize == r).map_or(0.0, |k| self.val[k] as f64)
+                (a..b)
+                    .find(|&k| self.col[k] as usize == r)
+                    .map_or(0.0, |k| self.val[k] as f64)
             })
             .collect()
     }
@@ -56,7 +62,10 @@ impl Csr {
 
 /// Assembles `rows` rows in parallel chunks: `row(r, cols, vals)` appends row `r`'s
 /// entries and returns its right-hand side. Returns the matrix and the right-hand side.
-pub fn assemble(rows: usize, row: impl Fn(usize, &mut Vec<u32>, &mut Vec<f32>) -> f64 + Sync) -> (Csr, Vec<f64>) {
+pub fn assemble(
+    rows: usize,
+    row: impl Fn(usize, &mut Vec<u32>, &mut Vec<f32>) -> f64 + Sync,
+) -> (Csr, Vec<f64>) {
     let starts: Vec<usize> = (0..rows).step_by(CHUNK).collect();
     // Per chunk: row lengths, columns, values, right-hand sides.
     type Chunk = (Vec<u32>, Vec<u32>, Vec<f32>, Vec<f64>);
@@ -64,7 +73,12 @@ pub fn assemble(rows: usize, row: impl Fn(usize, &mut Vec<u32>, &mut Vec<f32>) -
         .par_iter()
         .map(|&a| {
             let b = (a + CHUNK).min(rows);
-            let (mut len, mut cols, mut vals, mut rhs) = (Vec::with_capacity(b - a), Vec::new(), Vec::new(), Vec::with_capacity(b - a));
+            let (mut len, mut cols, mut vals, mut rhs) = (
+                Vec::with_capacity(b - a),
+                Vec::new(),
+                Vec::new(),
+                Vec::with_capacity(b - a),
+            );
             for r in a..b {
                 let before = cols.len();
                 rhs.push(row(r, &mut cols, &mut vals));
@@ -74,7 +88,11 @@ pub fn assemble(rows: usize, row: impl Fn(usize, &mut Vec<u32>, &mut Vec<f32>) -
         })
         .collect();
     let nnz = parts.iter().map(|p| p.1.len()).sum();
-    let mut m = Csr { row_start: Vec::with_capacity(rows + 1), col: Vec::with_capacity(nnz), val: Vec::with_capacity(nnz) };
+    let mut m = Csr {
+        row_start: Vec::with_capacity(rows + 1),
+        col: Vec::with_capacity(nnz),
+        val: Vec::with_capacity(nnz),
+    };
     let mut b = Vec::with_capacity(rows);
     m.row_start.push(0);
     for (len, cols, vals, rhs) in parts {
@@ -120,7 +138,13 @@ pub struct Jacobi {
 
 impl Jacobi {
     pub fn new(a: &Csr) -> Self {
-        Self { inv_diag: a.diagonal().into_par_iter().map(|d| if d > 0.0 { 1.0 / d } else { 1.0 }).collect() }
+        Self {
+            inv_diag: a
+                .diagonal()
+                .into_par_iter()
+                .map(|d| if d > 0.0 { 1.0 / d } else { 1.0 })
+                .collect(),
+        }
     }
 
     /// `1 / A_ii` of each row (1 where the diagonal is not positive).
@@ -131,7 +155,10 @@ impl Jacobi {
 
 impl Precondition for Jacobi {
     fn apply(&self, r: &[f64], z: &mut [f64]) {
-        z.par_iter_mut().zip(r).zip(&self.inv_diag).for_each(|((zi, ri), d)| *zi = ri * d);
+        z.par_iter_mut()
+            .zip(r)
+            .zip(&self.inv_diag)
+            .for_each(|((zi, ri), d)| *zi = ri * d);
     }
 }
 
@@ -141,12 +168,23 @@ pub fn pcg(a: &Csr, b: &[f64], x: &mut [f64], tolerance: f64, max_iterations: us
 }
 
 /// Solves `A x = b` by conjugate gradients preconditioned with `m`, starting from `x`.
-pub fn pcg_with(a: &Csr, b: &[f64], x: &mut [f64], tolerance: f64, max_iterations: usize, m: &impl Precondition) -> SolveStats {
+pub fn pcg_with(
+    a: &Csr,
+    b: &[f64],
+    x: &mut [f64],
+    tolerance: f64,
+    max_iterations: usize,
+    m: &impl Precondition,
+) -> SolveStats {
     let n = b.len();
     let b_norm = dot(b, b).sqrt();
     if b_norm == 0.0 {
         x.fill(0.0);
-        return SolveStats { iterations: 0, residual: 0.0, converged: true };
+        return SolveStats {
+            iterations: 0,
+            residual: 0.0,
+            converged: true,
+        };
     }
     let mut r = vec![0.0; n];
     a.mul(x, &mut r);
@@ -161,17 +199,27 @@ pub fn pcg_with(a: &Csr, b: &[f64], x: &mut [f64], tolerance: f64, max_iteration
     while res > tolerance && it < max_iterations {
         a.mul(&p, &mut q);
         let alpha = rz / dot(&p, &q);
-        x.par_iter_mut().zip(&p).for_each(|(xi, pi)| *xi += alpha * pi);
-        r.par_iter_mut().zip(&q).for_each(|(ri, qi)| *ri -= alpha * qi);
+        x.par_iter_mut()
+            .zip(&p)
+            .for_each(|(xi, pi)| *xi += alpha * pi);
+        r.par_iter_mut()
+            .zip(&q)
+            .for_each(|(ri, qi)| *ri -= alpha * qi);
         m.apply(&r, &mut z);
         let rz_new = dot(&r, &z);
         let beta = rz_new / rz;
         rz = rz_new;
-        p.par_iter_mut().zip(&z).for_each(|(pi, zi)| *pi = zi + beta * *pi);
+        p.par_iter_mut()
+            .zip(&z)
+            .for_each(|(pi, zi)| *pi = zi + beta * *pi);
         res = dot(&r, &r).sqrt() / b_norm;
         it += 1;
     }
-    SolveStats { iterations: it, residual: res, converged: res <= tolerance }
+    SolveStats {
+        iterations: it,
+        residual: res,
+        converged: res <= tolerance,
+    }
 }
 
 #[cfg(test)]
@@ -197,7 +245,11 @@ mod tests {
         let mut x = vec![0.0; n];
         let s = pcg(&m, &b, &mut x, 1e-12, 1000);
         assert!(s.converged, "{s:?}");
-        let err = x.iter().zip(&exact).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let err = x
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         assert!(err < 1e-8, "max error {err}");
     }
 }
