@@ -25,6 +25,10 @@ impl Simulation {
         }
         self.particles.retain(&keep);
         self.bonds.compact(&keep, &new_index);
+        self.skin
+            .get_mut()
+            .unwrap_or_else(|e| e.into_inner())
+            .compact(&keep, &new_index);
         removed
     }
 

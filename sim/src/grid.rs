@@ -176,6 +176,73 @@ impl SkinLists {
         self.rebuilds += 1;
     }
 
+    /// Follows a compaction of the particles (the kept ones in order, `new_index[i]` the new
+    /// index of kept particle `i`): the candidates of the removed particles go, and so do
+    /// the removed ones from every list; the others are renumbered and stay in index order.
+    /// A film or escaped air that takes particles out then costs one pass over the
+    /// candidates instead of a new search.
+    pub fn compact(&mut self, keep: &[bool], new_index: &[u32]) {
+        let retain = |v: &[bool]| {
+            v.iter()
+                .zip(keep)
+                .filter(|(_, &k)| k)
+                .map(|(&w, _)| w)
+                .collect::<Vec<bool>>()
+        };
+        if self.at.len() != keep.len() {
+            // No candidates to keep (none found yet, or for another set of particles).
+            self.at.clear();
+            if self.wanted.len() == keep.len() {
+                self.wanted = retain(&self.wanted);
+            }
+            return;
+        }
+        let n = keep.len();
+        let (start, index) = (&self.start, &self.index);
+        let parts: Vec<(Vec<u32>, Vec<u32>)> = (0..n)
+            .step_by(CHUNK)
+            .collect::<Vec<_>>()
+            .par_iter()
+            .map(|&a| {
+                let b = (a + CHUNK).min(n);
+                let (mut counts, mut idx) = (
+                    Vec::with_capacity(b - a),
+                    Vec::with_capacity((start[b] - start[a]) as usize),
+                );
+                for i in (a..b).filter(|&i| keep[i]) {
+                    let before = idx.len();
+                    let list = &index[start[i] as usize..start[i + 1] as usize];
+                    idx.extend(
+                        list.iter()
+                            .filter(|&&j| keep[j as usize])
+                            .map(|&j| new_index[j as usize]),
+                    );
+                    counts.push((idx.len() - before) as u32);
+                }
+                (counts, idx)
+            })
+            .collect();
+        let total = parts.iter().map(|p| p.1.len()).sum();
+        let (mut start, mut index) = (Vec::with_capacity(n + 1), Vec::with_capacity(total));
+        start.push(0u32);
+        for (counts, idx) in parts {
+            for c in counts {
+                start.push(start[start.len() - 1] + c);
+            }
+            index.extend_from_slice(&idx);
+        }
+        self.start = start;
+        self.index = index;
+        self.at = self
+            .at
+            .iter()
+            .zip(keep)
+            .filter(|(_, &k)| k)
+            .map(|(&p, _)| p)
+            .collect();
+        self.wanted = retain(&self.wanted);
+    }
+
     /// Neighbours within `re` of every wanted particle at `positions`, as
     /// [`Neighbours::build`] finds them but in index order; the candidates are found again
     /// first if a particle moved more than `skin / 2`, or the particles or the wanted set
@@ -188,7 +255,10 @@ impl SkinLists {
             self.at.clear();
             return sorted(Neighbours::build(positions, self.re, |i| wanted[i]));
         }
-        let movers = if self.at.is_empty() {
+        // Without candidates (the first call, or after the particles changed) the search
+        // says nothing of the skin.
+        let fresh = self.at.is_empty();
+        let movers = if fresh {
             None
         } else {
             Some(self.movers(positions))
@@ -202,7 +272,8 @@ impl SkinLists {
             _ => {
                 // A skin that most particles cross at every call buys nothing: widen it.
                 // The lists found do not depend on it.
-                if self.rebuilds > 0 && self.calls <= 1 {
+                if fresh {
+                } else if self.calls <= 1 {
                     self.skin = (2.0 * self.skin).min(4.0 * self.base_skin);
                 } else if self.calls >= 8 {
                     self.skin = (0.5 * self.skin).max(self.base_skin);
@@ -462,6 +533,63 @@ mod tests {
 
     /// Skin lists give the grid's neighbours (in index order) while particles drift
     /// within the skin, and after a drift past it (a new search).
+    /// Removing particles renumbers the kept candidates: the lists stay exact, and no new
+    /// search is made nor the skin widened.
+    #[test]
+    fn skin_lists_follow_a_compaction_without_a_search() {
+        let mut s = 7u64;
+        let mut r = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut pts: Vec<DVec3> = (0..3000)
+            .map(|_| DVec3::new(r(), r() * 0.5, r() * 0.3))
+            .collect();
+        let (re, skin) = (0.06, 0.01);
+        let mut wanted: Vec<bool> = (0..pts.len()).map(|i| i % 7 != 0).collect();
+        let mut lists = SkinLists::new(re, skin);
+        lists.neighbours(&pts, &wanted);
+        for round in 0..3 {
+            // Remove every 5th particle (shifted each round), the last one included once.
+            let keep: Vec<bool> = (0..pts.len())
+                .map(|i| (i + round) % 5 != 0 && i + 1 != pts.len())
+                .collect();
+            let mut new_index = vec![u32::MAX; keep.len()];
+            let mut w = 0;
+            for (i, &k) in keep.iter().enumerate() {
+                if k {
+                    new_index[i] = w;
+                    w += 1;
+                }
+            }
+            lists.compact(&keep, &new_index);
+            let retain = |v: &[DVec3]| {
+                v.iter()
+                    .zip(&keep)
+                    .filter(|(_, &k)| k)
+                    .map(|(&p, _)| p)
+                    .collect::<Vec<_>>()
+            };
+            pts = retain(&pts);
+            wanted = wanted
+                .iter()
+                .zip(&keep)
+                .filter(|(_, &k)| k)
+                .map(|(&w, _)| w)
+                .collect();
+            assert_exact(
+                &lists.neighbours(&pts, &wanted),
+                &pts,
+                re,
+                &wanted,
+                &format!("round {round}"),
+            );
+        }
+        assert_eq!((lists.rebuilds, lists.skin), (1, skin));
+    }
+
     #[test]
     fn skin_lists_match_a_fresh_search() {
         let mut s = 99u64;
