@@ -108,9 +108,7 @@ fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     // Neighbours within re of each particle at the end (the pairs every operator sums
     // over), counted apart from the timed steps.
     let re = ctx.scene.numerics.re();
-    let pairs = sim::grid::Neighbours::build(&sim.particles.position, re, |_| true)
-        .index
-        .len();
+    let pairs = sim::grid::Neighbours::build(&sim.particles.position, re, |_| true).pairs();
     // Fluid (water, film, air) against boundary particles (walls and their dummy layers):
     // the first grow as l0^-3, the second as l0^-2.
     let fluid = sim

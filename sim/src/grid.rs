@@ -5,8 +5,9 @@
 //! atomics); each particle's list is then gathered from the rows of cells within `re` of
 //! it: 5 x 5 rows of 5 cells, less the corner rows that lie wholly beyond `re`. Against
 //! cells of size `re` (27 cells) this checks about 40% fewer candidates. Lists are built in
-//! fixed-size chunks in parallel and concatenated in particle order, so the result is the
-//! same at any thread count.
+//! fixed-size chunks of particles in parallel and kept as those chunks (a step's lists are
+//! the largest arrays of the simulation; joining them would copy them once more and hold
+//! them twice), so the result is the same at any thread count.
 //!
 //! [`SkinLists`] keeps, between steps, the candidates within `re + skin` of each particle
 //! (Verlet 1967's neighbour list with a skin), sorted by index; while no particle has moved
@@ -22,22 +23,63 @@ use rayon::prelude::*;
 const CHUNK: usize = 2048;
 
 /// Neighbours within `re` of every particle (the particle itself excluded), with the
-/// distance to each, in compressed-row form: particle `i`'s neighbours are
-/// `index[start[i]..start[i + 1]]`.
+/// distance to each, in compressed-row form by chunks of [`CHUNK`] particles: particle
+/// `i`'s neighbours are those of [`Neighbours::of`].
 #[derive(Debug, Default, Clone)]
 pub struct Neighbours {
-    pub start: Vec<u32>,
-    pub index: Vec<u32>,
+    particles: usize,
+    chunks: Vec<ListChunk>,
+}
+
+/// The lists of one chunk of particles: the `k`-th particle's neighbours are
+/// `index[start[k]..start[k + 1]]`.
+#[derive(Debug, Default, Clone)]
+struct ListChunk {
+    start: Vec<u32>,
+    index: Vec<u32>,
     /// Distance `|r_j - r_i|` (m) for each entry of `index`.
-    pub dist: Vec<f64>,
+    dist: Vec<f64>,
+}
+
+impl ListChunk {
+    fn with_capacity(particles: usize, pairs: usize) -> Self {
+        let mut start = Vec::with_capacity(particles + 1);
+        start.push(0);
+        Self {
+            start,
+            index: Vec::with_capacity(pairs),
+            dist: Vec::with_capacity(pairs),
+        }
+    }
+
+    /// Closes the list of the chunk's next particle.
+    fn close(&mut self) {
+        self.start.push(self.index.len() as u32);
+    }
 }
 
 impl Neighbours {
     /// The neighbours of particle `i` and their distances.
     #[inline]
     pub fn of(&self, i: usize) -> (&[u32], &[f64]) {
-        let (a, b) = (self.start[i] as usize, self.start[i + 1] as usize);
-        (&self.index[a..b], &self.dist[a..b])
+        let c = &self.chunks[i / CHUNK];
+        let k = i % CHUNK;
+        let (a, b) = (c.start[k] as usize, c.start[k + 1] as usize);
+        (&c.index[a..b], &c.dist[a..b])
+    }
+
+    /// Particles (those without a list included).
+    pub fn len(&self) -> usize {
+        self.particles
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.particles == 0
+    }
+
+    /// Entries of all lists (each pair counted from both sides).
+    pub fn pairs(&self) -> usize {
+        self.chunks.iter().map(|c| c.index.len()).sum()
     }
 
     /// Finds, for every particle with `wanted[i]`, the particles closer than `re` (m); the
@@ -46,60 +88,38 @@ impl Neighbours {
     pub fn build(positions: &[DVec3], re: f64, wanted: impl Fn(usize) -> bool + Sync) -> Self {
         let n = positions.len();
         if n == 0 {
-            return Self {
-                start: vec![0],
-                ..Default::default()
-            };
+            return Self::default();
         }
         let grid = CellGrid::new(positions, 0.5 * re);
         let re2 = re * re;
-        let parts: Vec<(Vec<u32>, Vec<u32>, Vec<f64>)> = (0..n)
+        let chunks = (0..n)
+            .step_by(CHUNK)
             .collect::<Vec<_>>()
-            .par_chunks(CHUNK)
-            .map(|chunk| {
-                let mut counts = Vec::with_capacity(chunk.len());
-                let mut index = Vec::new();
-                let mut dist = Vec::new();
-                for &i in chunk {
-                    let before = index.len();
-                    if !wanted(i) {
-                        counts.push(0);
-                        continue;
-                    }
-                    let pi = positions[i];
-                    grid.for_each_candidate(pi, re, |j| {
-                        if j != i {
-                            let d2 = positions[j].distance_squared(pi);
-                            if d2 < re2 {
-                                index.push(j as u32);
-                                dist.push(d2.sqrt());
+            .par_iter()
+            .map(|&a| {
+                let mut out = ListChunk::with_capacity(CHUNK.min(n - a), 0);
+                for i in a..(a + CHUNK).min(n) {
+                    if wanted(i) {
+                        let pi = positions[i];
+                        grid.for_each_candidate(pi, re, |j| {
+                            if j != i {
+                                let d2 = positions[j].distance_squared(pi);
+                                if d2 < re2 {
+                                    out.index.push(j as u32);
+                                    out.dist.push(d2.sqrt());
+                                }
                             }
-                        }
-                    });
-                    counts.push((index.len() - before) as u32);
+                        });
+                    }
+                    out.close();
                 }
-                (counts, index, dist)
+                out
             })
             .collect();
-        Self::concat(n, parts)
-    }
-
-    /// Joins per-chunk (counts, indices, distances) in chunk order.
-    fn concat(n: usize, parts: Vec<(Vec<u32>, Vec<u32>, Vec<f64>)>) -> Self {
-        let total: usize = parts.iter().map(|p| p.1.len()).sum();
-        let mut start = Vec::with_capacity(n + 1);
-        let mut index = Vec::with_capacity(total);
-        let mut dist = Vec::with_capacity(total);
-        start.push(0u32);
-        for (counts, idx, d) in parts {
-            for c in counts {
-                let last = *start.last().unwrap_or(&0);
-                start.push(last + c);
-            }
-            index.extend_from_slice(&idx);
-            dist.extend_from_slice(&d);
+        Self {
+            particles: n,
+            chunks,
         }
-        Self { start, index, dist }
     }
 }
 
@@ -154,21 +174,44 @@ impl SkinLists {
             .collect()
     }
 
+    /// Finds the candidates within `re + skin` of every wanted particle, each particle's in
+    /// index order, in one contiguous list (a removal of particles renumbers it in place).
     fn rebuild(&mut self, positions: &[DVec3], wanted: &[bool]) {
-        let nb = Neighbours::build(positions, self.re + self.skin, |i| wanted[i]);
-        let (start, mut index) = (nb.start, nb.index);
-        // Each particle's candidates in index order.
-        let mut lists: Vec<&mut [u32]> = Vec::with_capacity(positions.len());
-        let mut rest: &mut [u32] = &mut index;
-        for w in start.windows(2) {
-            let (head, tail) = rest.split_at_mut((w[1] - w[0]) as usize);
-            lists.push(head);
-            rest = tail;
+        let n = positions.len();
+        let reach = self.re + self.skin;
+        let grid = CellGrid::new(positions, 0.5 * reach);
+        let reach2 = reach * reach;
+        let parts: Vec<(Vec<u32>, Vec<u32>)> = (0..n)
+            .step_by(CHUNK)
+            .collect::<Vec<_>>()
+            .par_iter()
+            .map(|&a| {
+                let (mut counts, mut index) = (Vec::with_capacity(CHUNK), Vec::new());
+                for i in a..(a + CHUNK).min(n) {
+                    let before = index.len();
+                    if wanted[i] {
+                        let pi = positions[i];
+                        grid.for_each_candidate(pi, reach, |j| {
+                            if j != i && positions[j].distance_squared(pi) < reach2 {
+                                index.push(j as u32);
+                            }
+                        });
+                        index[before..].sort_unstable();
+                    }
+                    counts.push((index.len() - before) as u32);
+                }
+                (counts, index)
+            })
+            .collect();
+        let total = parts.iter().map(|p| p.1.len()).sum();
+        let (mut start, mut index) = (Vec::with_capacity(n + 1), Vec::with_capacity(total));
+        start.push(0u32);
+        for (counts, idx) in parts {
+            for c in counts {
+                start.push(start[start.len() - 1] + c);
+            }
+            index.extend_from_slice(&idx);
         }
-        lists
-            .into_par_iter()
-            .with_min_len(256)
-            .for_each(|l| l.sort_unstable());
         self.at = positions.to_vec();
         self.wanted = wanted.to_vec();
         self.start = start;
@@ -197,42 +240,27 @@ impl SkinLists {
             }
             return;
         }
-        let n = keep.len();
-        let (start, index) = (&self.start, &self.index);
-        let parts: Vec<(Vec<u32>, Vec<u32>)> = (0..n)
-            .step_by(CHUNK)
-            .collect::<Vec<_>>()
-            .par_iter()
-            .map(|&a| {
-                let b = (a + CHUNK).min(n);
-                let (mut counts, mut idx) = (
-                    Vec::with_capacity(b - a),
-                    Vec::with_capacity((start[b] - start[a]) as usize),
-                );
-                for i in (a..b).filter(|&i| keep[i]) {
-                    let before = idx.len();
-                    let list = &index[start[i] as usize..start[i + 1] as usize];
-                    idx.extend(
-                        list.iter()
-                            .filter(|&&j| keep[j as usize])
-                            .map(|&j| new_index[j as usize]),
-                    );
-                    counts.push((idx.len() - before) as u32);
-                }
-                (counts, idx)
-            })
-            .collect();
-        let total = parts.iter().map(|p| p.1.len()).sum();
-        let (mut start, mut index) = (Vec::with_capacity(n + 1), Vec::with_capacity(total));
-        start.push(0u32);
-        for (counts, idx) in parts {
-            for c in counts {
-                start.push(start[start.len() - 1] + c);
+        // In place, in index order: a list never moves forward, so nothing is overwritten
+        // before it is read, and no second copy of the candidates is made.
+        let (mut w, mut kept) = (0usize, 0usize);
+        for i in 0..keep.len() {
+            let (a, b) = (self.start[i] as usize, self.start[i + 1] as usize);
+            if !keep[i] {
+                continue;
             }
-            index.extend_from_slice(&idx);
+            self.start[kept] = w as u32;
+            for k in a..b {
+                let j = self.index[k] as usize;
+                if keep[j] {
+                    self.index[w] = new_index[j];
+                    w += 1;
+                }
+            }
+            kept += 1;
         }
-        self.start = start;
-        self.index = index;
+        self.start[kept] = w as u32;
+        self.start.truncate(kept + 1);
+        self.index.truncate(w);
         self.at = self
             .at
             .iter()
@@ -298,18 +326,13 @@ impl SkinLists {
                 CellGrid::new(positions, 0.5 * re),
             )
         });
-        let parts: Vec<(Vec<u32>, Vec<u32>, Vec<f64>)> = (0..n)
+        let chunks = (0..n)
             .step_by(CHUNK)
             .collect::<Vec<_>>()
             .par_iter()
             .map(|&a| {
                 let b = (a + CHUNK).min(n);
-                let cap = (start[b] - start[a]) as usize;
-                let (mut counts, mut idx, mut dist) = (
-                    Vec::with_capacity(b - a),
-                    Vec::with_capacity(cap),
-                    Vec::with_capacity(cap),
-                );
+                let mut out = ListChunk::with_capacity(b - a, (start[b] - start[a]) as usize);
                 let mut list: Vec<(u32, f64)> = Vec::new();
                 for i in a..b {
                     list.clear();
@@ -323,16 +346,13 @@ impl SkinLists {
                     if !wanted[i] {
                     } else if grids.is_none() {
                         // No movers: the kept candidates, filtered straight into the lists.
-                        let before = idx.len();
                         for &j in &index[start[i] as usize..start[i + 1] as usize] {
                             let d2 = positions[j as usize].distance_squared(pi);
                             if d2 < re2 && j as usize != i {
-                                idx.push(j);
-                                dist.push(d2.sqrt());
+                                out.index.push(j);
+                                out.dist.push(d2.sqrt());
                             }
                         }
-                        counts.push((idx.len() - before) as u32);
-                        continue;
                     } else if is_mover[i] {
                         let (_, all) = grids.as_ref().expect("grids exist when there are movers");
                         all.for_each_candidate(pi, re, |j| near(j, &mut list));
@@ -351,40 +371,40 @@ impl SkinLists {
                             }
                         }
                     }
-                    counts.push(list.len() as u32);
-                    idx.extend(list.iter().map(|p| p.0));
-                    dist.extend(list.iter().map(|p| p.1));
+                    out.index.extend(list.iter().map(|p| p.0));
+                    out.dist.extend(list.iter().map(|p| p.1));
+                    out.close();
                 }
-                (counts, idx, dist)
+                out
             })
             .collect();
-        Neighbours::concat(n, parts)
+        Neighbours {
+            particles: n,
+            chunks,
+        }
     }
 }
 
 /// `nb` with each particle's list in index order.
 fn sorted(mut nb: Neighbours) -> Neighbours {
-    let mut lists: Vec<(&mut [u32], &mut [f64])> = Vec::with_capacity(nb.start.len());
-    let (mut idx, mut dist): (&mut [u32], &mut [f64]) = (&mut nb.index, &mut nb.dist);
-    for w in nb.start.windows(2) {
-        let len = (w[1] - w[0]) as usize;
-        let (hi, ti) = idx.split_at_mut(len);
-        let (hd, td) = dist.split_at_mut(len);
-        lists.push((hi, hd));
-        (idx, dist) = (ti, td);
-    }
-    lists.into_par_iter().with_min_len(256).for_each_init(
-        Vec::new,
-        |pairs: &mut Vec<(u32, f64)>, (i, d)| {
+    nb.chunks.par_iter_mut().for_each(|c| {
+        let mut pairs: Vec<(u32, f64)> = Vec::new();
+        for k in 0..c.start.len() - 1 {
+            let (a, b) = (c.start[k] as usize, c.start[k + 1] as usize);
             pairs.clear();
-            pairs.extend(i.iter().copied().zip(d.iter().copied()));
+            pairs.extend(
+                c.index[a..b]
+                    .iter()
+                    .copied()
+                    .zip(c.dist[a..b].iter().copied()),
+            );
             pairs.sort_unstable_by_key(|p| p.0);
-            for (k, &(j, r)) in pairs.iter().enumerate() {
-                i[k] = j;
-                d[k] = r;
+            for (m, &(j, r)) in pairs.iter().enumerate() {
+                c.index[a + m] = j;
+                c.dist[a + m] = r;
             }
-        },
-    );
+        }
+    });
     nb
 }
 
@@ -631,7 +651,7 @@ mod tests {
             }
             let got = lists.neighbours(&pts, &wanted);
             let fresh = Neighbours::build(&pts, re, |i| wanted[i]);
-            assert_eq!(got.index.len(), fresh.index.len());
+            assert_eq!(got.pairs(), fresh.pairs());
         }
         assert!(
             lists.skin > skin && lists.rebuilds - before < 10,

@@ -33,7 +33,7 @@ impl Operators {
         kind: &[Kind],
         counts: impl Fn(Kind, Kind) -> bool + Sync,
     ) -> Vec<f64> {
-        (0..nb.start.len() - 1)
+        (0..nb.len())
             .into_par_iter()
             .map(|i| {
                 let (idx, dist) = nb.of(i);

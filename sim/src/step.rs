@@ -32,6 +32,9 @@ impl Simulation {
         let (nb, a_film) = self.timed(Stage::Film, |s| s.film_stage(nb));
         let acc = self.timed(Stage::ExplicitForces, |s| s.explicit_forces(&nb));
         self.timed(Stage::Predict, |s| s.predict(&nb, &acc, &a_film))?;
+        // The lists at r^n are done with: gone before those at r* are made (the largest
+        // arrays of the step, never held twice).
+        drop(nb);
         let nb = self.timed(Stage::Neighbours, |s| s.neighbours());
         self.timed(Stage::Collisions, |s| s.collisions(&nb))?;
         let pressure = self.pressure.clone();

@@ -272,6 +272,13 @@ impl Rim {
     }
 }
 
+/// The neighbour lists after particles were removed: the old ones go first, so that the
+/// step never holds two sets.
+fn renewed(nb: Neighbours, sim: &Simulation) -> Neighbours {
+    drop(nb);
+    sim.neighbours()
+}
+
 /// A film particle's role in the rim model.
 fn is_rim(sim: &Simulation, i: usize) -> bool {
     sim.particles.kind[i] == Kind::Film && sim.bonds.of[i].is_empty()
@@ -325,20 +332,20 @@ impl FilmModel for Rim {
     fn stage(&self, sim: &mut Simulation, nb: Neighbours) -> (Neighbours, Vec<DVec3>) {
         let mut nb = nb;
         if self.nucleate(sim) {
-            nb = sim.neighbours();
+            nb = renewed(nb, sim);
         }
         // The film's own neighbour lists serve the join and the sweep: joining moves no
         // particle and changes no kind.
         let film_nb = self.film_reach(sim);
         self.join_edge(sim, &film_nb);
         if self.sweep(sim, &film_nb) > 0 {
-            nb = sim.neighbours();
+            nb = renewed(nb, sim);
         }
         if self.gather(sim, &nb) > 0 {
-            nb = sim.neighbours();
+            nb = renewed(nb, sim);
         }
         if self.reach_water(sim, &nb) > 0 {
-            nb = sim.neighbours();
+            nb = renewed(nb, sim);
         }
         let a = self.accelerations(sim);
         (nb, a)
