@@ -373,7 +373,9 @@ fn render_error_study_falls_with_samples_and_keeps_its_reference() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let rows = v["error"].as_array().unwrap();
-    assert_eq!(rows.len(), 10);
+    // 4, 8, 16, 32, 64 spp and the config's own 2, each with and without the denoiser.
+    assert_eq!(rows.len(), 12);
+    assert!(rows.iter().any(|r| r["spp"] == 2));
     let rmse = |spp: u64, dn: bool| {
         rows.iter()
             .find(|r| r["spp"] == spp && r["denoise"] == dn)
@@ -396,7 +398,7 @@ fn render_error_study_falls_with_samples_and_keeps_its_reference() {
         md.lines()
             .filter(|l| l.starts_with("| ") && !l.starts_with("| spp"))
             .count(),
-        10,
+        12,
         "{md}"
     );
     let o = run.pipeline(&args);

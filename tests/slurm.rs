@@ -225,7 +225,7 @@ fn slurm_job_chain_shards_mesh_and_render_into_the_single_run_s_bytes() {
     for (from, to) in [
         ("width = 512 ", "width = 96 "),
         ("height = 384 ", "height = 72 "),
-        ("spp = 8 ", "spp = 2 "),
+        ("spp = 6 ", "spp = 2 "),
     ] {
         assert!(
             config.contains(from),
