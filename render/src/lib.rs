@@ -100,7 +100,9 @@ pub struct RenderParams {
     /// ([`denoise`]). Default true.
     pub denoise: bool,
     /// The denoiser's quality: `high`, `balanced` or `fast` (OIDN's filter qualities; on
-    /// the CPU `fast` takes about half the time of the others). Default `high`.
+    /// the CPU `fast` takes about half the time of the others, and with the guides of
+    /// [`integrator::radiance`] its error at 4 to 8 spp is within 2% of `high`'s).
+    /// Default `fast`.
     pub denoise_quality: denoise::Quality,
 }
 
@@ -124,7 +126,7 @@ impl Default for RenderParams {
             exposure: 1.0,
             seed: 0,
             denoise: true,
-            denoise_quality: denoise::Quality::High,
+            denoise_quality: denoise::Quality::Fast,
         }
     }
 }
