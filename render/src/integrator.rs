@@ -97,7 +97,8 @@ pub struct PathSample {
 /// The guides follow the recommendation for delta surfaces (OIDN's documentation: the
 /// albedo and normal of the first diffuse bounce): the albedo is that of the first floor,
 /// backdrop or sky reached by always taking the transmitted branch (the reflected one under
-/// total internal reflection), so the refracted checker's edges guide the filter; the
+/// total internal reflection), so the refracted checker's edges guide the filter, through
+/// at most [`GUIDE_CROSSINGS`] water surfaces (white beyond, the water's own); the
 /// normal is the first water hit's, which carries the surface's shape. The guide path is
 /// the sampled one while that took the transmitted branch at every hit, and costs no ray;
 /// where the sample reflects instead, the guide path is finished on its own, so the guide
@@ -130,20 +131,29 @@ fn terminal(scene: &RenderScene, dir: Vec3, hit: &Hit) -> Option<(Vec3, Vec3, Ve
     }
 }
 
-/// The albedo guide of the path from `origin` along `dir` that takes the transmitted branch
-/// at every water hit (the reflected one under total internal reflection): the first
-/// diffuse albedo times the transmittance, zero after `max_depth` hits. `rays` counts the
-/// rays it traces.
+/// The water surfaces the albedo guide looks through: into one body of water and out of it
+/// (the floor seen through the pool). Beyond that the view is a tangle of refractions (the
+/// two faces of a thin film on either side of a cap, say) whose albedo changes within a
+/// pixel; a guide that noisy would be kept as detail, and the water's own guide, white, is
+/// used instead.
+const GUIDE_CROSSINGS: u32 = 2;
+
+/// The albedo guide of the path from `origin` along `dir`, after `crossed` water hits, that
+/// takes the transmitted branch at every water hit (the reflected one under total internal
+/// reflection): the first diffuse albedo times the transmittance (`transmittance` so far),
+/// or white beyond
+/// [`GUIDE_CROSSINGS`] hits. `rays` counts the rays it traces.
 fn guide_albedo(
     scene: &RenderScene,
     params: &RenderParams,
     mut origin: Vec3,
     mut dir: Vec3,
-    depth: u32,
+    mut crossed: u32,
+    mut transmittance: Vec3,
     rays: &mut u32,
 ) -> Vec3 {
-    let mut transmittance = Vec3::ONE;
-    for _ in depth..params.max_depth.max(depth + 1) {
+    while crossed <= GUIDE_CROSSINGS {
+        crossed += 1;
         *rays += 1;
         let hit = scene.intersect(origin, dir);
         if let Some((_, albedo, _)) = terminal(scene, dir, &hit) {
@@ -162,7 +172,7 @@ fn guide_albedo(
         transmittance *= s.attenuation;
         (origin, dir) = s.refracted.unwrap_or(s.reflected);
     }
-    Vec3::ZERO
+    Vec3::ONE
 }
 
 fn trace(
@@ -237,24 +247,33 @@ fn trace(
             Some(r) if u >= s.fresnel => r,
             Some((o_t, d_t)) => {
                 if albedo.is_none() {
-                    albedo = Some(
-                        transmittance * guide_albedo(scene, params, o_t, d_t, depth + 1, &mut rays),
-                    );
+                    albedo = Some(guide_albedo(
+                        scene,
+                        params,
+                        o_t,
+                        d_t,
+                        depth + 1,
+                        transmittance,
+                        &mut rays,
+                    ));
                 }
                 s.reflected
             }
             None => s.reflected,
         };
         depth += 1;
+        if depth > GUIDE_CROSSINGS && albedo.is_none() {
+            albedo = Some(Vec3::ONE);
+        }
         if depth >= params.max_depth {
             let q = throughput.max_element().min(0.95);
             if rng.uniform() >= q {
-                return dead(albedo.unwrap_or(Vec3::ZERO), normal, rays);
+                return dead(albedo.unwrap_or(Vec3::ONE), normal, rays);
             }
             throughput /= q;
         }
         if depth >= 4 * params.max_depth + 64 {
-            return dead(albedo.unwrap_or(Vec3::ZERO), normal, rays);
+            return dead(albedo.unwrap_or(Vec3::ONE), normal, rays);
         }
     }
 }
@@ -276,19 +295,48 @@ mod tests {
 
     /// The albedo guide is the floor's seen through the water, whichever branch the sample
     /// takes at the surface: a reflected and a refracted sample of one ray share it.
-    #[test]
-    fn albedo_guide_is_the_refracted_floor_for_either_branch() {
-        let (z, a) = (0.03, 0.05);
-        let mesh = mesher::Mesh {
-            positions: vec![
+    /// Horizontal squares of water surface (normal up) at heights `zs` (m), 0.1 m wide.
+    fn sheets(zs: &[f32]) -> mesher::Mesh {
+        let a = 0.05;
+        let mut mesh = mesher::Mesh {
+            positions: Vec::new(),
+            normals: Vec::new(),
+            triangles: Vec::new(),
+        };
+        for &z in zs {
+            let k = mesh.positions.len() as u32;
+            mesh.positions.extend([
                 Vec3::new(-a, -a, z),
                 Vec3::new(a, -a, z),
                 Vec3::new(a, a, z),
                 Vec3::new(-a, a, z),
-            ],
-            normals: vec![Vec3::Z; 4],
-            triangles: vec![[0, 1, 2], [0, 2, 3]],
-        };
+            ]);
+            mesh.normals.extend([Vec3::Z; 4]);
+            mesh.triangles
+                .extend([[k, k + 1, k + 2], [k, k + 2, k + 3]]);
+        }
+        mesh
+    }
+
+    /// Through more than [`GUIDE_CROSSINGS`] surfaces the albedo guide is white, for
+    /// either branch at the first surface.
+    #[test]
+    fn albedo_guide_is_white_through_many_surfaces() {
+        let mesh = sheets(&[0.03, 0.02, 0.01]);
+        let params = RenderParams::default();
+        let env = params.environment().unwrap();
+        let scene = RenderScene::new(&mesh, &Stage::default(), &params, &env).unwrap();
+        let (origin, dir) = (Vec3::new(0.013, 0.007, 0.08), Vec3::NEG_Z);
+        let mut rng = PixelSampler::new(0, 0, 0);
+        for choice in [0.0, 0.999] {
+            let s = radiance(&scene, &params, origin, dir, choice, &mut rng);
+            assert_eq!(s.albedo, Vec3::ONE, "first choice {choice}");
+        }
+    }
+
+    #[test]
+    fn albedo_guide_is_the_refracted_floor_for_either_branch() {
+        let mesh = sheets(&[0.03]);
         let params = RenderParams::default();
         let env = params.environment().unwrap();
         let stage = Stage::default();

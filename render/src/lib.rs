@@ -16,8 +16,8 @@
 //! bit, at any thread count. With `denoise` (the default) Intel Open Image Denoise then
 //! filters it, guided by the albedo of the first diffuse surface seen through the water and
 //! the water's normal ([`denoise`], [`integrator::radiance`]): at 6 samples per pixel the
-//! error against a converged image is below that of 16 undenoised samples, in about half
-//! the time (`pipeline bench render --error` measures it on a scene's frame).
+//! error against a converged image is that of 16 undenoised samples, in about half the
+//! time (`pipeline bench render --error` measures it on a scene's frame).
 //! Radiance is linear; the PNG holds it scaled by `exposure`, clamped and encoded as sRGB.
 
 pub mod camera;
@@ -100,9 +100,8 @@ pub struct RenderParams {
     /// ([`denoise`]). Default true.
     pub denoise: bool,
     /// The denoiser's quality: `high`, `balanced` or `fast` (OIDN's filter qualities; on
-    /// the CPU `fast` takes about half the time of the others, and with the guides of
-    /// [`integrator::radiance`] its error at 4 to 8 spp is within 2% of `high`'s).
-    /// Default `fast`.
+    /// the CPU `fast` takes about half the time of the others, at a few percent more error
+    /// and a grainier thin film). Default `high`.
     pub denoise_quality: denoise::Quality,
 }
 
@@ -126,7 +125,7 @@ impl Default for RenderParams {
             exposure: 1.0,
             seed: 0,
             denoise: true,
-            denoise_quality: denoise::Quality::Fast,
+            denoise_quality: denoise::Quality::High,
         }
     }
 }
