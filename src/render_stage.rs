@@ -68,16 +68,19 @@ pub fn run(ctx: &Ctx, sel: &Selection, skip_current: bool) -> Result<String> {
             );
         }
         let time = lookup(&file.comments, "time").unwrap_or("").to_string();
+        // One acceleration structure for every camera of the frame.
+        let scene =
+            render::RenderScene::new(&file.mesh, &stage, params, &env).with_context(|| {
+                format!("building the ray-tracing scene of {}", mesh_path.display())
+            })?;
         for cam in todo {
             let camera = &ctx.scene.cameras[cam];
-            let img = render::render_frame(&file.mesh, camera, &stage, params, &env).with_context(
-                || {
-                    format!(
-                        "rendering frame {k} with camera `{cam}`; reproduce with `{} --frames {k}`",
-                        ctx.command("render")
-                    )
-                },
-            )?;
+            let img = render::render_scene(&scene, camera, params).with_context(|| {
+                format!(
+                    "rendering frame {k} with camera `{cam}`; reproduce with `{} --frames {k}`",
+                    ctx.command("render")
+                )
+            })?;
             rays += img.rays;
             render::write_png(
                 &ctx.layout.png(cam, k),

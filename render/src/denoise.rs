@@ -2,13 +2,14 @@
 //! <https://www.openimagedenoise.org>), its `RT` filter for Monte Carlo path-traced images,
 //! on the CPU, guided by an albedo and a normal image.
 //!
-//! The guides are the first hit's ([`crate::integrator::PathSample`]), averaged over the
-//! pixel's samples like the colour: the normal is the shading normal, so the water's
-//! outline and its curvature stay sharp; the albedo is the checker's on the floor and the
-//! backlight's radiance on the backdrop, and white on the water. The water is a delta
-//! dielectric, for which OIDN's documentation suggests a constant albedo: the albedo of the
-//! surface seen through it would, in this set where every surface is lit uniformly, carry
-//! the colour's own noise and keep the filter from removing it.
+//! The guides ([`crate::integrator::radiance`]) are averaged over the pixel's samples like
+//! the colour. The normal is the first hit's shading normal, so the water's outline and its
+//! curvature stay sharp. The albedo follows OIDN's advice for delta surfaces, the albedo of
+//! the first diffuse surface seen through them: the checker of the floor or the backdrop
+//! (the backlight's radiance, the sky's) reached by the transmitted branch, times the
+//! water's transmittance, so the refracted checker's edges are kept; where that view
+//! crosses more than two water surfaces (a thin film's faces) it changes within a pixel,
+//! and the guide is white, the water's own, as it is for a delta surface seen on its own.
 
 use std::sync::{Mutex, OnceLock};
 

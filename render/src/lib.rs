@@ -213,13 +213,26 @@ pub fn render_frame(
     params: &RenderParams,
     environment: &Environment,
 ) -> Result<LinearImage, RenderError> {
+    let clock = std::time::Instant::now();
+    let scene = RenderScene::new(mesh, stage, params, environment)?;
+    let build_s = clock.elapsed().as_secs_f64();
+    let mut image = render_scene(&scene, camera, params)?;
+    image.timings.build_s = build_s;
+    Ok(image)
+}
+
+/// Renders a scene already built (see [`render_frame`]): the cameras of one frame share
+/// its acceleration structure. The timings' `build_s` is zero.
+pub fn render_scene(
+    scene: &RenderScene,
+    camera: &Camera,
+    params: &RenderParams,
+) -> Result<LinearImage, RenderError> {
     let (w, h) = (params.width, params.height);
     if w == 0 || h == 0 || w.checked_mul(h).is_none() {
         return Err(RenderError::Size(w, h));
     }
     let clock = std::time::Instant::now();
-    let scene = RenderScene::new(mesh, stage, params, environment)?;
-    let build_s = clock.elapsed().as_secs_f64();
     let proj = Projection::new(camera, w, h);
     let spp = params.spp.max(1);
     const TILE: u32 = 16;
@@ -276,18 +289,18 @@ pub fn render_frame(
         albedo[p as usize] = t.albedo;
         normal[p as usize] = t.normal;
     }
-    let trace_s = clock.elapsed().as_secs_f64() - build_s;
+    let trace_s = clock.elapsed().as_secs_f64();
     if params.denoise {
         denoise::denoise(&mut pixels, &albedo, &normal, w, h, params.denoise_quality)?;
     }
-    let denoise_s = clock.elapsed().as_secs_f64() - build_s - trace_s;
+    let denoise_s = clock.elapsed().as_secs_f64() - trace_s;
     Ok(LinearImage {
         width: w,
         height: h,
         pixels,
         rays,
         timings: RenderTimings {
-            build_s,
+            build_s: 0.0,
             trace_s,
             denoise_s,
         },
