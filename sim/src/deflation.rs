@@ -67,8 +67,8 @@ impl TwoLevel {
                 let mut row: Vec<(u32, f64)> = Vec::with_capacity(32);
                 for r in first..(first + CHUNK).min(n) {
                     row.clear();
-                    let (s, e) = (a.row_start[r] as usize, a.row_start[r + 1] as usize);
-                    for (&c, &v) in a.col[s..e].iter().zip(&a.val[s..e]) {
+                    let (cols, vals) = a.row(r);
+                    for (&c, &v) in cols.iter().zip(vals) {
                         let g = aggregate[c as usize];
                         match row.iter_mut().find(|e| e.0 == g) {
                             Some(e) => e.1 += v as f64,

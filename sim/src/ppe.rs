@@ -20,41 +20,64 @@ use rayon::prelude::*;
 /// Rows per chunk of every reduction: fixed so that results do not depend on thread count.
 const CHUNK: usize = 4096;
 
-/// A square sparse matrix in compressed-row form. Values are stored in single precision
-/// (the weights they come from are not known better than that) and every product and sum
-/// is taken in double precision; this halves the memory traffic of the solve.
+/// A square sparse matrix in compressed-row form, kept as the chunks of [`CHUNK`] rows it
+/// is assembled in (joining them would copy the step's largest array once more). Values are
+/// stored in single precision (the weights they come from are not known better than that)
+/// and every product and sum is taken in double precision; this halves the memory traffic
+/// of the solve.
 #[derive(Debug, Default, Clone)]
 pub struct Csr {
-    pub row_start: Vec<u32>,
-    pub col: Vec<u32>,
-    pub val: Vec<f32>,
+    rows: usize,
+    chunks: Vec<CsrChunk>,
+}
+
+/// Rows `k * CHUNK ..` of a matrix: row `k * CHUNK + i` holds `col[start[i]..start[i + 1]]`
+/// and the values beside them.
+#[derive(Debug, Default, Clone)]
+struct CsrChunk {
+    start: Vec<u32>,
+    col: Vec<u32>,
+    val: Vec<f32>,
 }
 
 impl Csr {
     pub fn rows(&self) -> usize {
-        self.row_start.len() - 1
+        self.rows
+    }
+
+    /// Row `r`: its columns and values.
+    #[inline]
+    pub fn row(&self, r: usize) -> (&[u32], &[f32]) {
+        let c = &self.chunks[r / CHUNK];
+        let k = r % CHUNK;
+        let (a, b) = (c.start[k] as usize, c.start[k + 1] as usize);
+        (&c.col[a..b], &c.val[a..b])
     }
 
     /// `y = A x`.
     pub fn mul(&self, x: &[f64], y: &mut [f64]) {
-        y.par_iter_mut().enumerate().for_each(|(r, yr)| {
-            let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
-            *yr = self.col[a..b]
-                .iter()
-                .zip(&self.val[a..b])
-                .map(|(&c, &v)| v as f64 * x[c as usize])
-                .sum();
-        });
+        y.par_chunks_mut(CHUNK)
+            .zip(&self.chunks)
+            .for_each(|(y, c)| {
+                for (k, yr) in y.iter_mut().enumerate() {
+                    let (a, b) = (c.start[k] as usize, c.start[k + 1] as usize);
+                    *yr = c.col[a..b]
+                        .iter()
+                        .zip(&c.val[a..b])
+                        .map(|(&j, &v)| v as f64 * x[j as usize])
+                        .sum();
+                }
+            });
     }
 
     pub fn diagonal(&self) -> Vec<f64> {
-        (0..self.rows())
+        (0..self.rows)
             .into_par_iter()
             .map(|r| {
-                let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
-                (a..b)
-                    .find(|&k| self.col[k] as usize == r)
-                    .map_or(0.0, |k| self.val[k] as f64)
+                let (cols, vals) = self.row(r);
+                cols.iter()
+                    .position(|&c| c as usize == r)
+                    .map_or(0.0, |k| vals[k] as f64)
             })
             .collect()
     }
@@ -67,44 +90,31 @@ pub fn assemble(
     row: impl Fn(usize, &mut Vec<u32>, &mut Vec<f32>) -> f64 + Sync,
 ) -> (Csr, Vec<f64>) {
     let starts: Vec<usize> = (0..rows).step_by(CHUNK).collect();
-    // Per chunk: row lengths, columns, values, right-hand sides.
-    type Chunk = (Vec<u32>, Vec<u32>, Vec<f32>, Vec<f64>);
-    let parts: Vec<Chunk> = starts
+    let parts: Vec<(CsrChunk, Vec<f64>)> = starts
         .par_iter()
         .map(|&a| {
             let b = (a + CHUNK).min(rows);
-            let (mut len, mut cols, mut vals, mut rhs) = (
-                Vec::with_capacity(b - a),
-                Vec::new(),
-                Vec::new(),
-                Vec::with_capacity(b - a),
-            );
+            let mut c = CsrChunk {
+                start: Vec::with_capacity(b - a + 1),
+                col: Vec::new(),
+                val: Vec::new(),
+            };
+            let mut rhs = Vec::with_capacity(b - a);
+            c.start.push(0);
             for r in a..b {
-                let before = cols.len();
-                rhs.push(row(r, &mut cols, &mut vals));
-                len.push((cols.len() - before) as u32);
+                rhs.push(row(r, &mut c.col, &mut c.val));
+                c.start.push(c.col.len() as u32);
             }
-            (len, cols, vals, rhs)
+            (c, rhs)
         })
         .collect();
-    let nnz = parts.iter().map(|p| p.1.len()).sum();
-    let mut m = Csr {
-        row_start: Vec::with_capacity(rows + 1),
-        col: Vec::with_capacity(nnz),
-        val: Vec::with_capacity(nnz),
-    };
     let mut b = Vec::with_capacity(rows);
-    m.row_start.push(0);
-    for (len, cols, vals, rhs) in parts {
-        for l in len {
-            let last = *m.row_start.last().unwrap_or(&0);
-            m.row_start.push(last + l);
-        }
-        m.col.extend_from_slice(&cols);
-        m.val.extend_from_slice(&vals);
+    let mut chunks = Vec::with_capacity(parts.len());
+    for (c, rhs) in parts {
         b.extend_from_slice(&rhs);
+        chunks.push(c);
     }
-    (m, b)
+    (Csr { rows, chunks }, b)
 }
 
 /// How a solve went.

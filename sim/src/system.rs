@@ -128,7 +128,7 @@ mod tests {
         };
         let (m, b) = sys.assemble(&nb);
         assert_eq!(m.rows(), 1);
-        assert_eq!(m.val, vec![5.0]);
+        assert_eq!(m.row(0), (&[0u32][..], &[5.0f32][..]));
         assert_eq!(b, vec![7.0 + 2.0 * 3.0 + 2.0 * 5.0]);
         let sys = Laplacian { known: None, ..sys };
         assert_eq!(sys.assemble(&nb).1, vec![7.0]);
