@@ -12,8 +12,8 @@ use mesher::Mesh;
 use serde_json::json;
 use sim::Simulation;
 
-use crate::stages::Ctx;
 use crate::{mesh_stage, render_error};
+use crate::stages::Ctx;
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -75,12 +75,7 @@ pub fn run(ctx: &Ctx, args: &BenchArgs) -> Result<()> {
     if args.json {
         println!("{out}");
     } else {
-        println!(
-            "bench {} on scene `{}` ({})",
-            out["stage"].as_str().unwrap_or(""),
-            ctx.name,
-            machine()
-        );
+        println!("bench {} on scene `{}` ({})", out["stage"].as_str().unwrap_or(""), ctx.name, machine());
         if let Some(map) = out.as_object() {
             for (k, v) in map {
                 println!("  {k:<22} {v}");
@@ -111,12 +106,7 @@ fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     let pairs = sim::grid::Neighbours::build(&sim.particles.position, re, |_| true).pairs();
     // Fluid (water, film, air) against boundary particles (walls and their dummy layers):
     // the first grow as l0^-3, the second as l0^-2.
-    let fluid = sim
-        .particles
-        .kind
-        .iter()
-        .filter(|k| !matches!(k, sim::Kind::Wall | sim::Kind::Dummy))
-        .count();
+    let fluid = sim.particles.kind.iter().filter(|k| !matches!(k, sim::Kind::Wall | sim::Kind::Dummy)).count();
     let mut out = json!({
         "stage": "sim",
         "scene": ctx.name,
@@ -159,9 +149,7 @@ fn first_frame_points(ctx: &Ctx) -> Result<(Vec<Vec3>, Vec<f32>, f64)> {
         .position
         .iter()
         .zip(&p.kind)
-        .filter_map(|(r, k)| {
-            mesh_stage::surface_weight(k.frame_code(), mp).map(|w| (r.as_vec3(), w))
-        })
+        .filter_map(|(r, k)| mesh_stage::surface_weight(k.frame_code(), mp).map(|w| (r.as_vec3(), w)))
         .unzip();
     Ok((pts, w, ctx.scene.numerics.l0))
 }
@@ -175,17 +163,12 @@ fn best_of<T>(repeat: u32, mut f: impl FnMut() -> Result<T>) -> Result<(T, f64)>
         best = best.min(t0.elapsed().as_secs_f64());
         out = Some(v);
     }
-    Ok((
-        out.ok_or_else(|| anyhow::anyhow!("no repetition ran"))?,
-        best,
-    ))
+    Ok((out.ok_or_else(|| anyhow::anyhow!("no repetition ran"))?, best))
 }
 
 fn bench_mesh(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     let (pts, w, l0) = first_frame_points(ctx)?;
-    let (mesh, s) = best_of(args.repeat, || {
-        Ok(mesher::reconstruct(&pts, &w, l0, &ctx.cfg.mesh))
-    })?;
+    let (mesh, s) = best_of(args.repeat, || Ok(mesher::reconstruct(&pts, &w, l0, &ctx.cfg.mesh)))?;
     Ok(json!({
         "stage": "mesh",
         "scene": ctx.name,
@@ -201,41 +184,25 @@ fn bench_render(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     let (pts, w, l0) = first_frame_points(ctx)?;
     let mesh: Mesh = mesher::reconstruct(&pts, &w, l0, &ctx.cfg.mesh);
     let error = if args.error {
-        let (rows, written) =
-            render_error::run(ctx, &mesh, args.reference_spp, args.results.as_deref())?;
+        let (rows, written) = render_error::run(ctx, &mesh, args.reference_spp, args.results.as_deref())?;
         let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
-        ctx.rep.line(
-            None,
-            &format!("bench render --error: wrote {}", names.join(", ")),
-        );
+        ctx.rep.line(None, &format!("bench render --error: wrote {}", names.join(", ")));
         Some(render_error::to_json(&rows))
     } else {
         None
     };
-    let (cam_name, camera) = ctx
-        .scene
-        .cameras
-        .iter()
-        .next()
-        .ok_or_else(|| anyhow::anyhow!("the scene has no camera"))?;
+    let (cam_name, camera) = ctx.scene.cameras.iter().next().ok_or_else(|| anyhow::anyhow!("the scene has no camera"))?;
     let stage = ctx.scene.stage_for_render();
     let p = &ctx.cfg.render;
     let env = p.environment()?;
-    let (img, s) = best_of(args.repeat, || {
-        Ok(render::render_frame(&mesh, camera, &stage, p, &env)?)
-    })?;
+    let (img, s) = best_of(args.repeat, || Ok(render::render_frame(&mesh, camera, &stage, p, &env)?))?;
     // The same mesh at 4, 16 and 64 samples per pixel, once each.
     let mut by_spp = serde_json::Map::new();
     if !args.json || args.all_spp {
         for spp in [4u32, 16, 64] {
             let q = render::RenderParams { spp, ..p.clone() };
-            let (im, t) = best_of(1, || {
-                Ok(render::render_frame(&mesh, camera, &stage, &q, &env)?)
-            })?;
-            by_spp.insert(
-                format!("spp_{spp}"),
-                json!({"s_per_frame": t, "mrays_per_s": im.rays as f64 / t / 1e6}),
-            );
+            let (im, t) = best_of(1, || Ok(render::render_frame(&mesh, camera, &stage, &q, &env)?))?;
+            by_spp.insert(format!("spp_{spp}"), json!({"s_per_frame": t, "mrays_per_s": im.rays as f64 / t / 1e6}));
         }
     }
     Ok(json!({
@@ -269,30 +236,20 @@ fn bench_all(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     let stage = ctx.scene.stage_for_render();
     let p = &ctx.cfg.render;
     let env = p.environment()?;
-    let steps_per_frame = (1.0 / ctx.scene.frame_rate / ctx.scene.numerics.dt)
-        .round()
-        .max(1.0);
+    let steps_per_frame = (1.0 / ctx.scene.frame_rate / ctx.scene.numerics.dt).round().max(1.0);
     let s_step = sim["s_per_step"].as_f64().unwrap_or(f64::NAN);
     let s_mesh = mesh["s_per_frame"].as_f64().unwrap_or(f64::NAN);
     let mut cameras = serde_json::Map::new();
     let mut worst: f64 = 0.0;
     for (name, camera) in &ctx.scene.cameras {
-        let (_, s_render) = best_of(args.repeat, || {
-            Ok(render::render_frame(&m, camera, &stage, p, &env)?)
-        })?;
+        let (_, s_render) = best_of(args.repeat, || Ok(render::render_frame(&m, camera, &stage, p, &env)?))?;
         let total = steps_per_frame * s_step + s_mesh + s_render;
         worst = worst.max(total);
-        cameras.insert(
-            name.clone(),
-            json!({"render_s_per_frame": s_render, "s_per_video_frame": total}),
-        );
+        cameras.insert(name.clone(), json!({"render_s_per_frame": s_render, "s_per_video_frame": total}));
     }
     let frames = (ctx.scene.end_time * ctx.scene.frame_rate).round() + 1.0;
     let steps = (ctx.scene.end_time / ctx.scene.numerics.dt).round();
-    let renders: f64 = cameras
-        .values()
-        .filter_map(|c| c["render_s_per_frame"].as_f64())
-        .sum();
+    let renders: f64 = cameras.values().filter_map(|c| c["render_s_per_frame"].as_f64()).sum();
     Ok(json!({
         "stage": "all",
         "scene": ctx.name,

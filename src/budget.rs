@@ -34,12 +34,7 @@ pub struct Limits {
 
 impl Default for Limits {
     fn default() -> Self {
-        Self {
-            memory_fraction: 0.8,
-            steps: 1e6,
-            frames: 1e6,
-            paths_per_image: 1e10,
-        }
+        Self { memory_fraction: 0.8, steps: 1e6, frames: 1e6, paths_per_image: 1e10 }
     }
 }
 
@@ -105,10 +100,7 @@ pub fn memory_budget(limits: &Limits) -> Option<(f64, String)> {
 pub fn check_memory(limits: &Limits, what: &str, need: f64, fix: &str) -> Result<()> {
     if let Some((budget, has)) = memory_budget(limits) {
         if need > budget {
-            bail!(
-                "{what} would need about {} of memory; {has}: {fix}",
-                bytes(need)
-            );
+            bail!("{what} would need about {} of memory; {has}: {fix}", bytes(need));
         }
     }
     Ok(())
@@ -140,33 +132,20 @@ pub fn sim_size(scene: &SceneConfig) -> SimSize {
     // A tank's walls and dummy layers, and the fluid in the lower `filled` cells of its
     // inside.
     let tank = |inside: [f64; 3], filled: f64| {
-        let walls = (inside[0] + 2.0 * layers) * (inside[1] + 2.0 * layers) * (inside[2] + layers)
-            - inside[0] * inside[1] * inside[2];
+        let walls = (inside[0] + 2.0 * layers) * (inside[1] + 2.0 * layers) * (inside[2] + layers) - inside[0] * inside[1] * inside[2];
         walls + inside[0] * inside[1] * filled.min(inside[2])
     };
     let particles = match &scene.geometry {
         Geometry::DamBreak(d) => {
-            let inside = [
-                cells(d.tank_length, l0),
-                cells(d.tank_depth, l0),
-                cells(d.tank_height, l0),
-            ];
-            tank(inside, 0.0)
-                + cells(d.column_width, l0).min(inside[0])
-                    * inside[1]
-                    * cells(d.column_height, l0).min(inside[2])
+            let inside = [cells(d.tank_length, l0), cells(d.tank_depth, l0), cells(d.tank_height, l0)];
+            tank(inside, 0.0) + cells(d.column_width, l0).min(inside[0]) * inside[1] * cells(d.column_height, l0).min(inside[2])
         }
         // Water, air and film below the dome's top.
         Geometry::Bubble(b) => {
             let w = cells(b.tank_width, l0);
-            tank(
-                [w, w, cells(b.tank_height, l0)],
-                ((b.water_depth + b.radius + b.film_thickness) / l0).ceil(),
-            )
+            tank([w, w, cells(b.tank_height, l0)], ((b.water_depth + b.radius + b.film_thickness) / l0).ceil())
         }
-        Geometry::Drop(d) => {
-            4.0 / 3.0 * std::f64::consts::PI * ((d.radius / l0).ceil() + 1.0).powi(3)
-        }
+        Geometry::Drop(d) => 4.0 / 3.0 * std::f64::consts::PI * ((d.radius / l0).ceil() + 1.0).powi(3),
         Geometry::FlatFilm(f) => {
             let side = 2.0 * (cells(f.width, l0) / 2.0).floor().max(1.0);
             side * side * f.layers.max(1) as f64
@@ -174,11 +153,7 @@ pub fn sim_size(scene: &SceneConfig) -> SimSize {
     };
     let per = 4.0 / 3.0 * std::f64::consts::PI * n.re_over_l0.powi(3);
     let pairs = particles * per;
-    SimSize {
-        particles,
-        pairs,
-        bytes: particles * SIM_BYTES_PER_PARTICLE + pairs * SIM_BYTES_PER_PAIR,
-    }
+    SimSize { particles, pairs, bytes: particles * SIM_BYTES_PER_PARTICLE + pairs * SIM_BYTES_PER_PAIR }
 }
 
 /// Checks a simulation of `scene` to `until` (s) against the machine and the limits.
@@ -216,10 +191,7 @@ pub fn check_sim(cfg: &Config, name: &str, scene: &SceneConfig, until: f64) -> R
     let fix = "raise numerics.l0, lower numerics.re_over_l0 or shrink the geometry";
     check_memory(lim, &what, s.bytes, fix)?;
     if s.pairs > MAX_PAIRS || s.particles > MAX_PAIRS {
-        bail!(
-            "{what} is beyond the solver's 32-bit indices ({} entries at most): {fix}",
-            count(MAX_PAIRS)
-        );
+        bail!("{what} is beyond the solver's 32-bit indices ({} entries at most): {fix}", count(MAX_PAIRS));
     }
     Ok(())
 }
@@ -228,13 +200,7 @@ pub fn check_sim(cfg: &Config, name: &str, scene: &SceneConfig, until: f64) -> R
 pub fn check_mesh(cfg: &Config, name: &str, scene: &SceneConfig) -> Result<()> {
     let s = sim_size(scene);
     let (lo, hi) = scene.geometry.tank();
-    let e = mesher::reconstruct::estimate(
-        s.particles,
-        lo.to_array(),
-        hi.to_array(),
-        scene.numerics.l0,
-        &cfg.mesh,
-    );
+    let e = mesher::reconstruct::estimate(s.particles, lo.to_array(), hi.to_array(), scene.numerics.l0, &cfg.mesh);
     let what = format!(
         "meshing a frame of scene `{name}` ({} grid cells at mesh.grid_spacing = {} l0, kernel radius {} l0, up to {} particles)",
         count(e.cells),
@@ -246,11 +212,7 @@ pub fn check_mesh(cfg: &Config, name: &str, scene: &SceneConfig) -> Result<()> {
 }
 
 /// Refuses a mesh whose estimate `e` exceeds the mesher's indices or the memory budget.
-pub fn check_mesh_estimate(
-    limits: &Limits,
-    what: &str,
-    e: &mesher::reconstruct::Estimate,
-) -> Result<()> {
+pub fn check_mesh_estimate(limits: &Limits, what: &str, e: &mesher::reconstruct::Estimate) -> Result<()> {
     let fix = "raise mesh.grid_spacing or lower mesh.kernel_radius";
     check_memory(limits, what, e.bytes, fix)?;
     if !e.fits_indices {
@@ -263,18 +225,8 @@ pub fn check_mesh_estimate(
 pub fn check_render(cfg: &Config, triangles: f64) -> Result<()> {
     let r = &cfg.render;
     let pixels = r.width as f64 * r.height as f64;
-    let what = format!(
-        "rendering an image of {} x {} px ({} triangles)",
-        r.width,
-        r.height,
-        count(triangles)
-    );
-    check_memory(
-        &cfg.limits,
-        &what,
-        pixels * RENDER_BYTES_PER_PIXEL + triangles * RENDER_BYTES_PER_TRIANGLE,
-        "lower render.width and render.height",
-    )?;
+    let what = format!("rendering an image of {} x {} px ({} triangles)", r.width, r.height, count(triangles));
+    check_memory(&cfg.limits, &what, pixels * RENDER_BYTES_PER_PIXEL + triangles * RENDER_BYTES_PER_TRIANGLE, "lower render.width and render.height")?;
     let paths = pixels * r.spp as f64 * 2f64.powi(r.split_depth.min(64) as i32);
     if paths > cfg.limits.paths_per_image {
         bail!(
@@ -308,8 +260,7 @@ mod tests {
     use std::path::Path;
 
     fn shipped() -> Config {
-        let text =
-            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml")).unwrap();
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml")).unwrap();
         Config::parse(&text, Path::new("pipeline.toml")).unwrap()
     }
 
@@ -317,17 +268,9 @@ mod tests {
     fn particle_estimates_bound_the_shipped_scenes() {
         let cfg = shipped();
         // Counts from the README: the estimate is an upper bound, within a quarter.
-        for (name, actual) in [
-            ("dam_break", 1_600.0 + 10_032.0),
-            ("bubble", 136_180.0),
-            ("bubble_coarse", 25_665.0),
-        ] {
+        for (name, actual) in [("dam_break", 1_600.0 + 10_032.0), ("bubble", 136_180.0), ("bubble_coarse", 25_665.0)] {
             let s = sim_size(&cfg.scenes[name]);
-            assert!(
-                s.particles >= actual && s.particles < 1.25 * actual,
-                "{name}: {} against {actual}",
-                s.particles
-            );
+            assert!(s.particles >= actual && s.particles < 1.25 * actual, "{name}: {} against {actual}", s.particles);
         }
     }
 

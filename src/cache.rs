@@ -42,12 +42,7 @@ pub struct Hashes {
 impl Hashes {
     pub fn new(cfg: &Config, scene: &SceneConfig) -> Self {
         Self {
-            sim: fnv1a(&[
-                "sim",
-                VERSION,
-                &json(&scene.spec()),
-                &scene.frame_rate.to_string(),
-            ]),
+            sim: fnv1a(&["sim", VERSION, &json(&scene.spec()), &scene.frame_rate.to_string()]),
             mesh_settings: json(&cfg.mesh),
             render_settings: json(&(&cfg.render, &scene.stage)),
         }
@@ -55,24 +50,12 @@ impl Hashes {
 
     /// Hash of the mesh of frame `k`.
     pub fn mesh(&self, k: usize) -> String {
-        fnv1a(&[
-            "mesh",
-            VERSION,
-            &self.mesh_settings,
-            &self.sim,
-            &k.to_string(),
-        ])
+        fnv1a(&["mesh", VERSION, &self.mesh_settings, &self.sim, &k.to_string()])
     }
 
     /// Hash of the PNG of frame `k` seen by `camera`.
     pub fn render(&self, k: usize, camera: &render::Camera) -> String {
-        fnv1a(&[
-            "render",
-            VERSION,
-            &self.render_settings,
-            &json(camera),
-            &self.mesh(k),
-        ])
+        fnv1a(&["render", VERSION, &self.render_settings, &json(camera), &self.mesh(k)])
     }
 }
 
@@ -83,9 +66,7 @@ pub struct Layout {
 
 impl Layout {
     pub fn new(out: &Path, scene: &str) -> Self {
-        Self {
-            root: out.join(scene),
-        }
+        Self { root: out.join(scene) }
     }
     pub fn frames_dir(&self) -> PathBuf {
         self.root.join("frames")
@@ -145,13 +126,9 @@ impl SimManifest {
         if !path.exists() {
             return Ok(None);
         }
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read {}", path.display()))?;
+        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
         let m = serde_json::from_str(&text).with_context(|| {
-            format!(
-                "{} is not a manifest this version wrote; delete it and run `pipeline sim`",
-                path.display()
-            )
+            format!("{} is not a manifest this version wrote; delete it and run `pipeline sim`", path.display())
         })?;
         Ok(Some(m))
     }
@@ -169,10 +146,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = PathBuf::from(tmp);
     let written = std::fs::write(&tmp, bytes)
         .with_context(|| format!("cannot write {}", tmp.display()))
-        .and_then(|_| {
-            std::fs::rename(&tmp, path)
-                .with_context(|| format!("cannot rename {} into place", path.display()))
-        });
+        .and_then(|_| std::fs::rename(&tmp, path).with_context(|| format!("cannot rename {} into place", path.display())));
     if written.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
@@ -181,10 +155,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// The value of `key` among `(key, value)` pairs.
 pub fn lookup<'a>(pairs: &'a [(String, String)], key: &str) -> Option<&'a str> {
-    pairs
-        .iter()
-        .find(|(k, _)| k == key)
-        .map(|(_, v)| v.as_str())
+    pairs.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
 }
 
 #[cfg(test)]

@@ -5,12 +5,12 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 
-use crate::cases::runner::{self, Dest};
-use crate::cases::{Cases, Suite};
 use crate::config::Config;
 use crate::lock::Lock;
 use crate::progress::Reporter;
 use crate::stages::{Ctx, FrameRange, Selection, Shard};
+use crate::cases::runner::{self, Dest};
+use crate::cases::{Cases, Suite};
 use crate::{bench, budget, compare, mesh_stage, render_stage, sim_stage};
 
 /// Bursting-bubble film: MPS particle simulation -> marching-cubes surface -> Embree
@@ -134,59 +134,29 @@ pub fn run() -> i32 {
 
 fn execute(cli: &Cli) -> Result<()> {
     let c = &cli.common;
-    let rep = Reporter {
-        quiet: c.quiet,
-        verbose: c.verbose,
-    };
+    let rep = Reporter { quiet: c.quiet, verbose: c.verbose };
     if let Command::Validate(a) | Command::Stability(a) = &cli.command {
-        let suite = if matches!(cli.command, Command::Validate(_)) {
-            Suite::Validation
-        } else {
-            Suite::Stability
-        };
+        let suite = if matches!(cli.command, Command::Validate(_)) { Suite::Validation } else { Suite::Stability };
         // The cases are the cases file's; the config only lends them its scenes.
         let cfg = Config::load(&c.config)?;
         let cases = Cases::load(&a.cases, &cfg)?.only(suite, &a.only)?;
         let results = a.only.is_empty().then_some(a.results.as_path());
-        println!(
-            "{}",
-            runner::run_suite(
-                &cases,
-                suite,
-                a.quick,
-                &Dest {
-                    out: &c.out,
-                    results
-                },
-                rep
-            )?
-        );
+        println!("{}", runner::run_suite(&cases, suite, a.quick, &Dest { out: &c.out, results }, rep)?);
         return Ok(());
     }
     let cfg = Config::load(&c.config)?;
     let ctx = Ctx::new(&cfg, c.scene.as_deref(), &c.out, rep)?;
     plan(&ctx, &cli.command)?;
-    let selection = |frames: &Option<FrameRange>, shard: &Option<Shard>| Selection {
-        frames: frames.clone(),
-        shard: *shard,
-    };
+    let selection = |frames: &Option<FrameRange>, shard: &Option<Shard>| Selection { frames: frames.clone(), shard: *shard };
     let taken = match &cli.command {
         // These write nothing into the scene's folder.
         Command::Bench(_) | Command::Validate(_) | Command::Stability(_) => None,
         Command::Render { single, .. } if single.mesh.is_some() => None,
         // A range of frames locks only those frames of its stage.
-        Command::Mesh { frames, shard } | Command::Render { frames, shard, .. }
-            if frames.is_some() || shard.is_some() =>
-        {
-            let stage = if matches!(cli.command, Command::Mesh { .. }) {
-                "mesh"
-            } else {
-                "render"
-            };
+        Command::Mesh { frames, shard } | Command::Render { frames, shard, .. } if frames.is_some() || shard.is_some() => {
+            let stage = if matches!(cli.command, Command::Mesh { .. }) { "mesh" } else { "render" };
             let range = ctx.select(&selection(frames, shard), ctx.frames_available()?)?;
-            (!range.is_empty())
-                .then(|| Lock::acquire_frames(&ctx.layout.root, stage, range))
-                .transpose()?
+            (!range.is_empty()).then(|| Lock::acquire_frames(&ctx.layout.root, stage, range)).transpose()?
         }
         _ => Some(Lock::acquire(&ctx.layout.root)?),
     };
@@ -199,13 +169,7 @@ fn execute(cli: &Cli) -> Result<()> {
     match &cli.command {
         Command::All => {
             if sim_stage::up_to_date(&ctx)? {
-                rep.line(
-                    None,
-                    &format!(
-                        "    sim: up to date ({}), skipped",
-                        ctx.layout.frames_dir().display()
-                    ),
-                );
+                rep.line(None, &format!("    sim: up to date ({}), skipped", ctx.layout.frames_dir().display()));
             } else {
                 rep.line(None, &sim_stage::run(&ctx, None, false)?);
             }
@@ -213,20 +177,10 @@ fn execute(cli: &Cli) -> Result<()> {
             rep.line(None, &render_stage::run(&ctx, &Selection::default(), true)?);
         }
         Command::Sim { until, resume } => rep.line(None, &sim_stage::run(&ctx, *until, *resume)?),
-        Command::Mesh { frames, shard } => rep.line(
-            None,
-            &mesh_stage::run(&ctx, &selection(frames, shard), false)?,
-        ),
-        Command::Render {
-            frames,
-            shard,
-            single,
-        } => match &single.mesh {
+        Command::Mesh { frames, shard } => rep.line(None, &mesh_stage::run(&ctx, &selection(frames, shard), false)?),
+        Command::Render { frames, shard, single } => match &single.mesh {
             Some(_) => rep.line(None, &render_stage::render_single(&ctx, single)?),
-            None => rep.line(
-                None,
-                &render_stage::run(&ctx, &selection(frames, shard), false)?,
-            ),
+            None => rep.line(None, &render_stage::run(&ctx, &selection(frames, shard), false)?),
         },
         Command::Compare(args) => rep.line(None, &compare::run(&ctx, args)?),
         Command::Bench(args) => bench::run(&ctx, args)?,
@@ -257,9 +211,7 @@ fn plan(ctx: &Ctx, command: &Command) -> Result<()> {
             bench::BenchStage::Sim => sim(b.steps as f64 * scene.numerics.dt),
             bench::BenchStage::Mesh => sim(0.0).and_then(|_| mesh()),
             bench::BenchStage::Render => sim(0.0).and_then(|_| mesh()).and_then(|_| render()),
-            bench::BenchStage::All => sim(b.steps as f64 * scene.numerics.dt)
-                .and_then(|_| mesh())
-                .and_then(|_| render()),
+            bench::BenchStage::All => sim(b.steps as f64 * scene.numerics.dt).and_then(|_| mesh()).and_then(|_| render()),
         },
         Command::Compare(_) | Command::Validate { .. } | Command::Stability { .. } => Ok(()),
     }

@@ -56,9 +56,7 @@ pub struct CompareArgs {
 fn rate(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!(
-            "`{s}` is not a frame rate: a finite number of frames per second > 0 is expected"
-        )),
+        _ => Err(format!("`{s}` is not a frame rate: a finite number of frames per second > 0 is expected")),
     }
 }
 
@@ -66,16 +64,12 @@ fn rate(s: &str) -> Result<f64, String> {
 fn offset(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        _ => Err(format!(
-            "`{s}` is not a time offset: a finite number of seconds is expected"
-        )),
+        _ => Err(format!("`{s}` is not a time offset: a finite number of seconds is expected")),
     }
 }
 
 fn load(path: &Path) -> Result<RgbImage> {
-    Ok(image::open(path)
-        .with_context(|| format!("cannot read image {}", path.display()))?
-        .to_rgb8())
+    Ok(image::open(path).with_context(|| format!("cannot read image {}", path.display()))?.to_rgb8())
 }
 
 /// Image `img` with a label bar of `text` above it.
@@ -89,12 +83,7 @@ fn labelled(img: &RgbImage, text: &str) -> RgbImage {
 
 fn side_by_side(a: &RgbImage, b: &RgbImage) -> RgbImage {
     let b = if b.height() != a.height() {
-        imageops::resize(
-            b,
-            b.width() * a.height() / b.height().max(1),
-            a.height(),
-            imageops::FilterType::Triangle,
-        )
+        imageops::resize(b, b.width() * a.height() / b.height().max(1), a.height(), imageops::FilterType::Triangle)
     } else {
         b.clone()
     };
@@ -107,12 +96,7 @@ fn side_by_side(a: &RgbImage, b: &RgbImage) -> RgbImage {
 /// `a` over `b`, `b` scaled to `a`'s width.
 fn stacked(a: &RgbImage, b: &RgbImage) -> RgbImage {
     let b = if b.width() != a.width() {
-        imageops::resize(
-            b,
-            a.width(),
-            b.height() * a.width() / b.width().max(1),
-            imageops::FilterType::Triangle,
-        )
+        imageops::resize(b, a.width(), b.height() * a.width() / b.width().max(1), imageops::FilterType::Triangle)
     } else {
         b.clone()
     };
@@ -134,52 +118,28 @@ pub fn run(ctx: &Ctx, args: &CompareArgs) -> Result<String> {
     let cams = &ctx.scene.cameras;
     let camera = match &args.camera {
         Some(c) if cams.contains_key(c) => c.clone(),
-        Some(c) => bail!(
-            "scene `{}` has no camera `{c}`; its cameras: {}",
-            ctx.name,
-            cams.keys().cloned().collect::<Vec<_>>().join(", ")
-        ),
-        None => {
-            if cams.contains_key("side") {
-                "side".into()
-            } else {
-                cams.keys().next().cloned().unwrap_or_default()
-            }
-        }
+        Some(c) => bail!("scene `{}` has no camera `{c}`; its cameras: {}", ctx.name, cams.keys().cloned().collect::<Vec<_>>().join(", ")),
+        None => if cams.contains_key("side") { "side".into() } else { cams.keys().next().cloned().unwrap_or_default() },
     };
     if args.mp4 && args.video.is_none() {
         bail!("--mp4 encodes the side-by-side sequence, which needs --video FILE or --video DIR");
     }
     let available = ctx.frames_available()?;
-    let frame_of =
-        |t: f64| ((t * ctx.scene.frame_rate).round() as usize).min(available.saturating_sub(1));
+    let frame_of = |t: f64| ((t * ctx.scene.frame_rate).round() as usize).min(available.saturating_sub(1));
     let png = |k: usize| -> Result<RgbImage> {
         let p = ctx.layout.png(&camera, k);
         if !p.exists() {
-            bail!(
-                "{} is missing: run `{}`",
-                p.display(),
-                ctx.command("render")
-            );
+            bail!("{} is missing: run `{}`", p.display(), ctx.command("render"));
         }
         load(&p)
     };
     let dir = ctx.layout.root.join("compare");
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let sim_tile = |ms: f64| -> Result<RgbImage> {
-        Ok(labelled(
-            &png(frame_of(ms * 1e-3))?,
-            &format!("sim t = {ms:.1} ms"),
-        ))
-    };
+    let sim_tile = |ms: f64| -> Result<RgbImage> { Ok(labelled(&png(frame_of(ms * 1e-3))?, &format!("sim t = {ms:.1} ms"))) };
 
     let Some(path) = &args.video else {
         // The contact sheet alone: one tile per time, three to a row.
-        let tiles = args
-            .times_ms
-            .iter()
-            .map(|&ms| sim_tile(ms))
-            .collect::<Result<Vec<_>>>()?;
+        let tiles = args.times_ms.iter().map(|&ms| sim_tile(ms)).collect::<Result<Vec<_>>>()?;
         let sheet_path = write_sheet(ctx, &dir, &camera, &tiles, 3)?;
         return Ok(format!("compare: contact sheet {}", sheet_path.display()));
     };
@@ -216,11 +176,8 @@ pub fn run(ctx: &Ctx, args: &CompareArgs) -> Result<String> {
     std::fs::create_dir_all(&seq).with_context(|| format!("cannot create {}", seq.display()))?;
     for e in std::fs::read_dir(&seq).with_context(|| format!("cannot read {}", seq.display()))? {
         let p = e?.path();
-        if p.file_name()
-            .is_some_and(|n| n.to_string_lossy().starts_with("frame_"))
-        {
-            std::fs::remove_file(&p)
-                .with_context(|| format!("cannot remove the old {}", p.display()))?;
+        if p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("frame_")) {
+            std::fs::remove_file(&p).with_context(|| format!("cannot remove the old {}", p.display()))?;
         }
     }
     let mut tile_video: Vec<Option<RgbImage>> = vec![None; args.times_ms.len()];
@@ -229,23 +186,11 @@ pub fn run(ctx: &Ctx, args: &CompareArgs) -> Result<String> {
     let read = video.for_each(&wanted, |n, frame| {
         for u in &uses[&n] {
             match *u {
-                Use::Tile(i) => {
-                    tile_video[i] = Some(labelled(
-                        &frame,
-                        &format!("video t = {:.1} ms", args.times_ms[i]),
-                    ))
-                }
+                Use::Tile(i) => tile_video[i] = Some(labelled(&frame, &format!("video t = {:.1} ms", args.times_ms[i]))),
                 Use::Sequence(k) => {
                     let t = k as f64 / ctx.scene.frame_rate;
-                    let pair = side_by_side(
-                        &labelled(&frame, &format!("video t = {:.1} ms", t * 1e3)),
-                        &labelled(&png(k)?, &format!("sim t = {:.1} ms", t * 1e3)),
-                    );
-                    let text = [
-                        ("time", format!("{t}")),
-                        ("sim_frame", k.to_string()),
-                        ("video_frame", n.to_string()),
-                    ];
+                    let pair = side_by_side(&labelled(&frame, &format!("video t = {:.1} ms", t * 1e3)), &labelled(&png(k)?, &format!("sim t = {:.1} ms", t * 1e3)));
+                    let text = [("time", format!("{t}")), ("sim_frame", k.to_string()), ("video_frame", n.to_string())];
                     render::write_png(&seq.join(format!("frame_{written:06}.png")), &pair, &text)?;
                     written += 1;
                 }
@@ -264,14 +209,7 @@ pub fn run(ctx: &Ctx, args: &CompareArgs) -> Result<String> {
         let left = tile_video[i].take().unwrap_or_else(|| {
             let (w, h) = video_size.unwrap_or(sim.dimensions());
             let mut blank = RgbImage::from_pixel(w, h, image::Rgb([20, 20, 20]));
-            label::draw(
-                &mut blank,
-                6,
-                5,
-                2,
-                [255, 255, 255],
-                &format!("no video at {ms:.1} ms"),
-            );
+            label::draw(&mut blank, 6, 5, 2, [255, 255, 255], &format!("no video at {ms:.1} ms"));
             blank
         });
         tiles.push(stacked(&sim, &left));
@@ -289,22 +227,9 @@ pub fn run(ctx: &Ctx, args: &CompareArgs) -> Result<String> {
     if args.mp4 && written > 0 {
         let mp4 = dir.join(format!("{camera}.mp4"));
         let status = std::process::Command::new("ffmpeg")
-            .args([
-                "-nostdin",
-                "-y",
-                "-loglevel",
-                "error",
-                "-framerate",
-                "30",
-                "-i",
-            ])
+            .args(["-nostdin", "-y", "-loglevel", "error", "-framerate", "30", "-i"])
             .arg(seq.join("frame_%06d.png"))
-            .args([
-                "-pix_fmt",
-                "yuv420p",
-                "-vf",
-                "pad=ceil(iw/2)*2:ceil(ih/2)*2",
-            ])
+            .args(["-pix_fmt", "yuv420p", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2"])
             .arg(&mp4)
             .status();
         match status {
@@ -317,17 +242,8 @@ pub fn run(ctx: &Ctx, args: &CompareArgs) -> Result<String> {
 }
 
 /// The contact sheet of `tiles`, `per_row` to a row, to `DIR/contact_<camera>.png`.
-fn write_sheet(
-    ctx: &Ctx,
-    dir: &Path,
-    camera: &str,
-    tiles: &[RgbImage],
-    per_row: usize,
-) -> Result<PathBuf> {
-    let (tw, th) = (
-        tiles.iter().map(|t| t.width()).max().unwrap_or(1),
-        tiles.iter().map(|t| t.height()).max().unwrap_or(1),
-    );
+fn write_sheet(ctx: &Ctx, dir: &Path, camera: &str, tiles: &[RgbImage], per_row: usize) -> Result<PathBuf> {
+    let (tw, th) = (tiles.iter().map(|t| t.width()).max().unwrap_or(1), tiles.iter().map(|t| t.height()).max().unwrap_or(1));
     let rows = tiles.len().div_ceil(per_row) as u32;
     let mut sheet = RgbImage::from_pixel(tw * per_row as u32, th * rows, image::Rgb([20, 20, 20]));
     for (n, tile) in tiles.iter().enumerate() {
@@ -335,13 +251,6 @@ fn write_sheet(
         imageops::replace(&mut sheet, tile, (c * tw) as i64, (r * th) as i64);
     }
     let path = dir.join(format!("contact_{camera}.png"));
-    render::write_png(
-        &path,
-        &sheet,
-        &[
-            ("scene", ctx.name.to_string()),
-            ("camera", camera.to_string()),
-        ],
-    )?;
+    render::write_png(&path, &sheet, &[("scene", ctx.name.to_string()), ("camera", camera.to_string())])?;
     Ok(path)
 }

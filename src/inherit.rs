@@ -32,21 +32,11 @@ pub const INHERITS: &str = "inherits";
 #[derive(Debug, Clone, PartialEq)]
 pub enum InheritError {
     /// `inherits` names no scene.
-    Unknown {
-        scene: String,
-        parent: String,
-        span: Option<Range<usize>>,
-    },
+    Unknown { scene: String, parent: String, span: Option<Range<usize>> },
     /// The chain of parents comes back to a scene already in it (`chain` in order).
-    Cycle {
-        chain: Vec<String>,
-        span: Option<Range<usize>>,
-    },
+    Cycle { chain: Vec<String>, span: Option<Range<usize>> },
     /// `inherits` is not a string, or the scene is not a table.
-    NotAName {
-        scene: String,
-        span: Option<Range<usize>>,
-    },
+    NotAName { scene: String, span: Option<Range<usize>> },
 }
 
 impl InheritError {
@@ -54,17 +44,10 @@ impl InheritError {
     pub fn message(&self, known: &[String]) -> String {
         match self {
             InheritError::Unknown { scene, parent, .. } => {
-                format!(
-                    "scenes.{scene}: inherits `{parent}`, which is not a scene; the scenes are: {}",
-                    known.join(", ")
-                )
+                format!("scenes.{scene}: inherits `{parent}`, which is not a scene; the scenes are: {}", known.join(", "))
             }
             InheritError::Cycle { chain, .. } => {
-                format!(
-                    "scenes.{}: the scenes inherit in a cycle: {}",
-                    chain[0],
-                    chain.join(" -> ")
-                )
+                format!("scenes.{}: the scenes inherit in a cycle: {}", chain[0], chain.join(" -> "))
             }
             InheritError::NotAName { scene, .. } => {
                 format!("scenes.{scene}: `{INHERITS}` must be the name of another scene, as a string, and the scene a table")
@@ -74,9 +57,7 @@ impl InheritError {
 
     pub fn span(&self) -> Option<Range<usize>> {
         match self {
-            InheritError::Unknown { span, .. }
-            | InheritError::Cycle { span, .. }
-            | InheritError::NotAName { span, .. } => span.clone(),
+            InheritError::Unknown { span, .. } | InheritError::Cycle { span, .. } | InheritError::NotAName { span, .. } => span.clone(),
         }
     }
 }
@@ -123,53 +104,30 @@ pub fn merge(base: &mut Table, over: &Table) {
 }
 
 /// The parents of `name`, nearest first, each looked up by `get`; `name` itself first.
-fn chain<'a>(
-    name: &str,
-    get: &dyn Fn(&str) -> Option<&'a Item>,
-) -> Result<Vec<(String, Table)>, InheritError> {
+fn chain<'a>(name: &str, get: &dyn Fn(&str) -> Option<&'a Item>) -> Result<Vec<(String, Table)>, InheritError> {
     let mut out: Vec<(String, Table)> = Vec::new();
     let mut at = name.to_string();
     loop {
-        let item = get(&at).ok_or_else(|| InheritError::NotAName {
-            scene: at.clone(),
-            span: None,
-        })?;
-        let table = table_of(item).ok_or_else(|| InheritError::NotAName {
-            scene: at.clone(),
-            span: item.span(),
-        })?;
-        let parent = table
-            .get(INHERITS)
-            .map(|p| (p.as_str().map(str::to_string), p.span()));
+        let item = get(&at).ok_or_else(|| InheritError::NotAName { scene: at.clone(), span: None })?;
+        let table = table_of(item).ok_or_else(|| InheritError::NotAName { scene: at.clone(), span: item.span() })?;
+        let parent = table.get(INHERITS).map(|p| (p.as_str().map(str::to_string), p.span()));
         out.push((at.clone(), table));
-        let Some((parent, span)) = parent else {
-            return Ok(out);
-        };
-        let parent = parent.ok_or_else(|| InheritError::NotAName {
-            scene: at.clone(),
-            span: span.clone(),
-        })?;
+        let Some((parent, span)) = parent else { return Ok(out) };
+        let parent = parent.ok_or_else(|| InheritError::NotAName { scene: at.clone(), span: span.clone() })?;
         if out.iter().any(|(n, _)| *n == parent) {
             let mut names: Vec<String> = out.into_iter().map(|(n, _)| n).collect();
             names.push(parent);
             return Err(InheritError::Cycle { chain: names, span });
         }
         if get(&parent).is_none() {
-            return Err(InheritError::Unknown {
-                scene: at,
-                parent,
-                span,
-            });
+            return Err(InheritError::Unknown { scene: at, parent, span });
         }
         at = parent;
     }
 }
 
 /// Scene `name` with its parents merged in, oldest first, without the `inherits` keys.
-pub fn resolve<'a>(
-    name: &str,
-    get: &dyn Fn(&str) -> Option<&'a Item>,
-) -> Result<Table, InheritError> {
+pub fn resolve<'a>(name: &str, get: &dyn Fn(&str) -> Option<&'a Item>) -> Result<Table, InheritError> {
     let mut parts = chain(name, get)?;
     let (_, mut merged) = parts.pop().expect("a chain holds its scene");
     while let Some((_, child)) = parts.pop() {
@@ -201,16 +159,8 @@ pub fn line_at(text: &str, offset: usize) -> usize {
 /// the file they came from.
 pub fn key_lines(t: &Table, prefix: &str, text: &str, out: &mut BTreeMap<String, usize>) {
     for (k, item) in t.iter() {
-        let path = if prefix.is_empty() {
-            k.to_string()
-        } else {
-            format!("{prefix}.{k}")
-        };
-        let span = t
-            .key(k)
-            .and_then(|key| key.span())
-            .or_else(|| item.span())
-            .or_else(|| item.as_table().and_then(Table::span));
+        let path = if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
+        let span = t.key(k).and_then(|key| key.span()).or_else(|| item.span()).or_else(|| item.as_table().and_then(Table::span));
         if let Some(s) = span {
             out.insert(path.clone(), line_at(text, s.start));
         }
@@ -227,16 +177,9 @@ pub fn snippet(text: &str, span: &Range<usize>) -> String {
     let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
     let line_text = text[line_start..].lines().next().unwrap_or("");
     let column = text[line_start..start].chars().count() + 1;
-    let width = text[start..span.end.min(text.len()).max(start)]
-        .lines()
-        .next()
-        .map_or(1, |s| s.chars().count().max(1));
+    let width = text[start..span.end.min(text.len()).max(start)].lines().next().map_or(1, |s| s.chars().count().max(1));
     let pad = " ".repeat(line.to_string().len());
-    format!(
-        "line {line}, column {column}\n{pad} |\n{line} | {line_text}\n{pad} | {}{}",
-        " ".repeat(column - 1),
-        "^".repeat(width)
-    )
+    format!("line {line}, column {column}\n{pad} |\n{line} | {line_text}\n{pad} | {}{}", " ".repeat(column - 1), "^".repeat(width))
 }
 
 #[cfg(test)]
@@ -255,15 +198,9 @@ mod tests {
         );
         let b = resolve("b", &|n| s.get(n)).unwrap();
         assert_eq!(b.get("x").and_then(Item::as_integer), Some(1));
-        assert_eq!(
-            b.get("v").and_then(Item::as_array).map(|a| a.len()),
-            Some(1)
-        );
+        assert_eq!(b.get("v").and_then(Item::as_array).map(|a| a.len()), Some(1));
         let t = b.get("t").and_then(Item::as_table).unwrap();
-        let got: Vec<(String, i64)> = t
-            .iter()
-            .map(|(k, v)| (k.to_string(), v.as_integer().unwrap()))
-            .collect();
+        let got: Vec<(String, i64)> = t.iter().map(|(k, v)| (k.to_string(), v.as_integer().unwrap())).collect();
         assert_eq!(got, vec![("p".into(), 1), ("q".into(), 5), ("r".into(), 6)]);
         assert!(b.get(INHERITS).is_none());
     }
@@ -272,13 +209,7 @@ mod tests {
     fn chains_resolve_oldest_first() {
         let s = scenes("[scenes.a]\nx = 1\ny = 1\n[scenes.b]\ninherits = \"a\"\ny = 2\n[scenes.c]\ninherits = \"b\"\nx = 3\n");
         let c = resolve("c", &|n| s.get(n)).unwrap();
-        assert_eq!(
-            (
-                c.get("x").and_then(Item::as_integer),
-                c.get("y").and_then(Item::as_integer)
-            ),
-            (Some(3), Some(2))
-        );
+        assert_eq!((c.get("x").and_then(Item::as_integer), c.get("y").and_then(Item::as_integer)), (Some(3), Some(2)));
     }
 
     #[test]
@@ -287,28 +218,16 @@ mod tests {
         let known = vec!["a".to_string(), "b".into(), "c".into()];
         let e = resolve("a", &|n| s.get(n)).unwrap_err();
         assert!(matches!(e, InheritError::Cycle { .. }), "{e:?}");
-        assert!(
-            e.message(&known).contains("a -> b -> a"),
-            "{}",
-            e.message(&known)
-        );
+        assert!(e.message(&known).contains("a -> b -> a"), "{}", e.message(&known));
         let e = resolve("c", &|n| s.get(n)).unwrap_err();
-        assert!(
-            e.message(&known).contains("scenes.c: inherits `nope`"),
-            "{}",
-            e.message(&known)
-        );
+        assert!(e.message(&known).contains("scenes.c: inherits `nope`"), "{}", e.message(&known));
         let s = scenes("[scenes.a]\ninherits = 3\n");
-        assert!(matches!(
-            resolve("a", &|n| s.get(n)).unwrap_err(),
-            InheritError::NotAName { .. }
-        ));
+        assert!(matches!(resolve("a", &|n| s.get(n)).unwrap_err(), InheritError::NotAName { .. }));
     }
 
     #[test]
     fn merged_keys_keep_the_line_they_were_written_on() {
-        let text =
-            "[scenes.a]\nx = 1\n[scenes.a.t]\np = 1\n[scenes.b]\ninherits = \"a\"\nt.q = 2\n";
+        let text = "[scenes.a]\nx = 1\n[scenes.a.t]\np = 1\n[scenes.b]\ninherits = \"a\"\nt.q = 2\n";
         let s = scenes(text);
         let all = resolve_all(&s).unwrap();
         let mut lines = BTreeMap::new();

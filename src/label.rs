@@ -67,12 +67,6 @@ mod tests {
         assert_eq!(img.get_pixel(3, 3).0, [255, 0, 0]);
         assert_eq!(img.get_pixel(1, 3).0, [0, 0, 0]);
         let lit = img.pixels().filter(|p| p.0[0] == 255).count();
-        assert_eq!(
-            lit,
-            [0x04u8, 0x0c, 0x04, 0x04, 0x04, 0x04, 0x0e]
-                .iter()
-                .map(|b| b.count_ones() as usize)
-                .sum::<usize>()
-        );
+        assert_eq!(lit, [0x04u8, 0x0c, 0x04, 0x04, 0x04, 0x04, 0x0e].iter().map(|b| b.count_ones() as usize).sum::<usize>());
     }
 }

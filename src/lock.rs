@@ -57,53 +57,26 @@ fn start_time(pid: u32) -> Option<u64> {
 /// The program that process `pid` runs, as far as it can be read.
 fn program_of(pid: u32) -> Option<String> {
     match std::fs::read_link(format!("/proc/{pid}/exe")) {
-        Ok(p) => Some(
-            p.to_string_lossy()
-                .trim_end_matches(" (deleted)")
-                .to_string(),
-        ),
-        Err(_) => std::fs::read_to_string(format!("/proc/{pid}/comm"))
-            .ok()
-            .map(|s| s.trim().to_string()),
+        Ok(p) => Some(p.to_string_lossy().trim_end_matches(" (deleted)").to_string()),
+        Err(_) => std::fs::read_to_string(format!("/proc/{pid}/comm")).ok().map(|s| s.trim().to_string()),
     }
 }
 
 impl Owner {
     fn me() -> Self {
         let pid = std::process::id();
-        let command = std::iter::once("pipeline".to_string())
-            .chain(std::env::args().skip(1))
-            .collect::<Vec<_>>()
-            .join(" ");
-        Owner {
-            pid,
-            started: start_time(pid),
-            program: program_of(pid),
-            command: Some(command),
-        }
+        let command = std::iter::once("pipeline".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
+        Owner { pid, started: start_time(pid), program: program_of(pid), command: Some(command) }
     }
 
     fn parse(text: &str) -> Option<Self> {
         let t = text.trim();
         // An older lock: the PID alone.
         if let Ok(pid) = t.parse() {
-            return Some(Owner {
-                pid,
-                started: None,
-                program: None,
-                command: None,
-            });
+            return Some(Owner { pid, started: None, program: None, command: None });
         }
-        let field = |key: &str| {
-            t.lines()
-                .find_map(|l| l.strip_prefix(key).map(|v| v.trim().to_string()))
-        };
-        Some(Owner {
-            pid: field("pid ")?.parse().ok()?,
-            started: field("started ")?.parse().ok(),
-            program: field("program "),
-            command: field("command "),
-        })
+        let field = |key: &str| t.lines().find_map(|l| l.strip_prefix(key).map(|v| v.trim().to_string()));
+        Some(Owner { pid: field("pid ")?.parse().ok()?, started: field("started ")?.parse().ok(), program: field("program "), command: field("command ") })
     }
 
     fn record(&self) -> String {
@@ -129,29 +102,14 @@ impl Owner {
 
     /// `None` while the recorded process still runs; else why the lock is stale.
     fn gone(&self) -> Option<String> {
-        let Some(now) = start_time(self.pid) else {
-            return Some(format!("{}, which is gone", self.describe()));
-        };
+        let Some(now) = start_time(self.pid) else { return Some(format!("{}, which is gone", self.describe())) };
         let running = program_of(self.pid).unwrap_or_else(|| "an unknown program".into());
         match self.started {
             Some(t) if t == now => None,
-            Some(_) => Some(format!(
-                "{}, which is gone: PID {} is now another process ({running})",
-                self.describe(),
-                self.pid
-            )),
+            Some(_) => Some(format!("{}, which is gone: PID {} is now another process ({running})", self.describe(), self.pid)),
             // An older lock names no start time: the owner is the same program or none.
-            None if Path::new(&running)
-                .file_name()
-                .is_some_and(|n| n == "pipeline") =>
-            {
-                None
-            }
-            None => Some(format!(
-                "{}, which is gone: PID {} is now {running}, not a pipeline run",
-                self.describe(),
-                self.pid
-            )),
+            None if Path::new(&running).file_name().is_some_and(|n| n == "pipeline") => None,
+            None => Some(format!("{}, which is gone: PID {} is now {running}, not a pipeline run", self.describe(), self.pid)),
         }
     }
 }
@@ -163,11 +121,7 @@ const RANGE_PREFIX: &str = ".lock-";
 fn parse_range_lock(name: &str) -> Option<(String, Range<usize>)> {
     let rest = name.strip_prefix(RANGE_PREFIX)?;
     let mut it = rest.rsplitn(3, '-');
-    let (end, start, stage) = (
-        it.next()?.parse().ok()?,
-        it.next()?.parse().ok()?,
-        it.next()?,
-    );
+    let (end, start, stage) = (it.next()?.parse().ok()?, it.next()?.parse().ok()?, it.next()?);
     Some((stage.to_string(), start..end))
 }
 
@@ -185,9 +139,7 @@ fn refused(root: &Path, path: &Path, o: &Owner) -> anyhow::Error {
          or delete {} if no such process is running",
         root.display(),
         o.pid,
-        o.command
-            .as_ref()
-            .map_or(String::new(), |c| format!(", `{c}`")),
+        o.command.as_ref().map_or(String::new(), |c| format!(", `{c}`")),
         path.display()
     )
 }
@@ -195,14 +147,9 @@ fn refused(root: &Path, path: &Path, o: &Owner) -> anyhow::Error {
 /// The range locks under `root`: path, stage and frames.
 fn range_locks(root: &Path) -> Result<Vec<(PathBuf, String, Range<usize>)>> {
     let mut v = Vec::new();
-    for e in std::fs::read_dir(root)
-        .with_context(|| format!("cannot read the output folder {}", root.display()))?
-    {
+    for e in std::fs::read_dir(root).with_context(|| format!("cannot read the output folder {}", root.display()))? {
         let p = e?.path();
-        if let Some((stage, r)) = p
-            .file_name()
-            .and_then(|n| parse_range_lock(&n.to_string_lossy()))
-        {
+        if let Some((stage, r)) = p.file_name().and_then(|n| parse_range_lock(&n.to_string_lossy())) {
             v.push((p, stage, r));
         }
     }
@@ -228,11 +175,7 @@ impl Lock {
 
     /// Takes the lock of frames `frames` of `stage` under `root`, which other stages and
     /// other ranges of the same stage leave free.
-    pub fn acquire_frames(
-        root: &Path,
-        stage: &str,
-        frames: Range<usize>,
-    ) -> Result<(Self, Option<String>)> {
+    pub fn acquire_frames(root: &Path, stage: &str, frames: Range<usize>) -> Result<(Self, Option<String>)> {
         let name = format!("{RANGE_PREFIX}{stage}-{}-{}", frames.start, frames.end);
         let (lock, stale) = Self::take(root, root.join(&name))?;
         let whole = root.join(".lock");
@@ -242,10 +185,7 @@ impl Lock {
         for (path, s, r) in range_locks(root)? {
             if path != lock.path && s == stage && r.start < frames.end && frames.start < r.end {
                 if let Some(o) = live_holder(&path) {
-                    return Err(refused(root, &path, &o).context(format!(
-                        "frames {}..{} of {stage} overlap {}..{}",
-                        frames.start, frames.end, r.start, r.end
-                    )));
+                    return Err(refused(root, &path, &o).context(format!("frames {}..{} of {stage} overlap {}..{}", frames.start, frames.end, r.start, r.end)));
                 }
             }
         }
@@ -254,34 +194,23 @@ impl Lock {
 
     /// Creates the lock file `path` exclusively, taking over a stale one.
     fn take(root: &Path, path: PathBuf) -> Result<(Self, Option<String>)> {
-        std::fs::create_dir_all(root)
-            .with_context(|| format!("cannot create the output folder {}", root.display()))?;
+        std::fs::create_dir_all(root).with_context(|| format!("cannot create the output folder {}", root.display()))?;
         let me = Owner::me();
         let mut stale = None;
         for _ in 0..3 {
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&path)
-            {
+            match std::fs::OpenOptions::new().write(true).create_new(true).open(&path) {
                 Ok(mut f) => {
-                    let written = f
-                        .write_all(me.record().as_bytes())
-                        .and_then(|_| f.sync_all());
+                    let written = f.write_all(me.record().as_bytes()).and_then(|_| f.sync_all());
                     if let Err(e) = written {
                         let _ = std::fs::remove_file(&path);
-                        return Err(e).with_context(|| {
-                            format!("cannot write the lock file {}", path.display())
-                        });
+                        return Err(e).with_context(|| format!("cannot write the lock file {}", path.display()));
                     }
                     return Ok((Self { path }, stale));
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                     let text = std::fs::read_to_string(&path).unwrap_or_default();
                     let why = match Owner::parse(&text) {
-                        Some(o) if o.pid == me.pid && o.started == me.started => {
-                            Some("this process".to_string())
-                        }
+                        Some(o) if o.pid == me.pid && o.started == me.started => Some("this process".to_string()),
                         Some(o) => match o.gone() {
                             None => return Err(refused(root, &path, &o)),
                             why => why,
@@ -289,21 +218,13 @@ impl Lock {
                         // Half written by a process killed while it wrote the lock.
                         None => Some("an unreadable lock".to_string()),
                     };
-                    std::fs::remove_file(&path).with_context(|| {
-                        format!("cannot remove the stale lock file {}", path.display())
-                    })?;
+                    std::fs::remove_file(&path).with_context(|| format!("cannot remove the stale lock file {}", path.display()))?;
                     stale = why.filter(|w| w != "this process");
                 }
-                Err(e) => {
-                    return Err(e)
-                        .with_context(|| format!("cannot write the lock file {}", path.display()))
-                }
+                Err(e) => return Err(e).with_context(|| format!("cannot write the lock file {}", path.display())),
             }
         }
-        bail!(
-            "cannot take the lock {}: other processes keep taking it",
-            path.display()
-        )
+        bail!("cannot take the lock {}: other processes keep taking it", path.display())
     }
 }
 
@@ -322,63 +243,33 @@ mod tests {
         let me = Owner::me();
         assert_eq!(Owner::parse(&me.record()), Some(me.clone()));
         assert_eq!(me.gone(), None, "this process is alive");
-        let reused = Owner {
-            started: me.started.map(|t| t + 1),
-            ..me.clone()
-        };
+        let reused = Owner { started: me.started.map(|t| t + 1), ..me.clone() };
         assert!(reused.gone().unwrap().contains("another process"));
         // An old PID-only lock held by a live process that is not a pipeline run.
         let old = Owner::parse(&format!("{}\n", me.pid)).unwrap();
-        assert!(
-            old.gone().unwrap().contains("not a pipeline run"),
-            "{:?}",
-            old.gone()
-        );
+        assert!(old.gone().unwrap().contains("not a pipeline run"), "{:?}", old.gone());
     }
 
     #[test]
     fn range_locks_share_the_folder_but_not_their_frames() {
-        assert_eq!(
-            parse_range_lock(".lock-mesh-3-10"),
-            Some(("mesh".to_string(), 3..10))
-        );
+        assert_eq!(parse_range_lock(".lock-mesh-3-10"), Some(("mesh".to_string(), 3..10)));
         assert_eq!(parse_range_lock(".lock"), None);
         let d = tempfile::tempdir().unwrap();
         let root = d.path().join("scene");
         // A live process (not this one) holding frames 0..5 of mesh.
-        let mut other = std::process::Command::new("sleep")
-            .arg("30")
-            .spawn()
-            .unwrap();
+        let mut other = std::process::Command::new("sleep").arg("30").spawn().unwrap();
         std::fs::create_dir_all(&root).unwrap();
-        let owner = Owner {
-            pid: other.id(),
-            started: start_time(other.id()),
-            program: program_of(other.id()),
-            command: Some("pipeline mesh --frames 0..5".into()),
-        };
+        let owner = Owner { pid: other.id(), started: start_time(other.id()), program: program_of(other.id()), command: Some("pipeline mesh --frames 0..5".into()) };
         std::fs::write(root.join(".lock-mesh-0-5"), owner.record()).unwrap();
         let disjoint = Lock::acquire_frames(&root, "mesh", 5..9);
         let other_stage = Lock::acquire_frames(&root, "render", 0..5);
-        let overlap = Lock::acquire_frames(&root, "mesh", 4..6)
-            .err()
-            .map(|e| format!("{e:#}"));
+        let overlap = Lock::acquire_frames(&root, "mesh", 4..6).err().map(|e| format!("{e:#}"));
         let whole = Lock::acquire(&root).err().map(|e| format!("{e:#}"));
         other.kill().unwrap();
         other.wait().unwrap();
         assert!(disjoint.is_ok() && other_stage.is_ok());
-        assert!(
-            overlap
-                .as_deref()
-                .is_some_and(|e| e.contains("overlap 0..5") && e.contains(".lock-mesh-0-5")),
-            "{overlap:?}"
-        );
-        assert!(
-            whole
-                .as_deref()
-                .is_some_and(|e| e.contains("another pipeline process")),
-            "{whole:?}"
-        );
+        assert!(overlap.as_deref().is_some_and(|e| e.contains("overlap 0..5") && e.contains(".lock-mesh-0-5")), "{overlap:?}");
+        assert!(whole.as_deref().is_some_and(|e| e.contains("another pipeline process")), "{whole:?}");
         drop((disjoint, other_stage));
         // Its owner gone, the range lock no longer holds the folder.
         assert!(Lock::acquire(&root).is_ok());

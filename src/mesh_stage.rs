@@ -34,9 +34,7 @@ pub fn surface_particles(f: &sim::frame::Frame, p: &MeshParams) -> (Vec<Vec3>, V
         .zip(&f.kind)
         .enumerate()
         .filter(|(i, _)| !rim(*i))
-        .filter_map(|(_, (x, &k))| {
-            surface_weight(k, p).map(|w| (Vec3::new(x[0] as f32, x[1] as f32, x[2] as f32), w))
-        })
+        .filter_map(|(_, (x, &k))| surface_weight(k, p).map(|w| (Vec3::new(x[0] as f32, x[1] as f32, x[2] as f32), w)))
         .unzip()
 }
 
@@ -46,17 +44,10 @@ const RIM_LINK: f64 = 4.0;
 /// The thread of a real film's rim (see [`mesher::thread`]), its particles' volumes their
 /// mass over the water's `density` (kg/m^3); empty without one.
 pub fn rim_thread(f: &sim::frame::Frame, density: f64) -> Mesh {
-    let Some(film) = &f.film else {
-        return Mesh::default();
-    };
+    let Some(film) = &f.film else { return Mesh::default() };
     let (points, volumes): (Vec<Vec3>, Vec<f64>) = (0..f.position.len())
         .filter(|&i| film.rim[i])
-        .map(|i| {
-            (
-                Vec3::from_array(f.position[i].map(|x| x as f32)),
-                film.mass[i] / density,
-            )
-        })
+        .map(|i| (Vec3::from_array(f.position[i].map(|x| x as f32)), film.mass[i] / density))
         .unzip();
     mesher::thread::thread(&points, &volumes, (RIM_LINK * f.meta.l0) as f32)
 }
@@ -65,10 +56,7 @@ pub fn rim_thread(f: &sim::frame::Frame, density: f64) -> Mesh {
 pub fn up_to_date(ctx: &Ctx, k: usize) -> bool {
     let path = ctx.layout.mesh(k);
     path.exists()
-        && ply::read_comments(&path)
-            .ok()
-            .and_then(|c| lookup(&c, "input_hash").map(|h| h == ctx.hashes.mesh(k)))
-            .unwrap_or(false)
+        && ply::read_comments(&path).ok().and_then(|c| lookup(&c, "input_hash").map(|h| h == ctx.hashes.mesh(k))).unwrap_or(false)
 }
 
 /// Reads frame `k` and reconstructs its water surface, once its needs are checked against
@@ -83,23 +71,13 @@ pub fn mesh_frame(ctx: &Ctx, k: usize) -> Result<(Mesh, f64, usize)> {
         )
     })?;
     if f.meta.config_hash != ctx.hashes.sim {
-        bail!(
-            "{} was simulated with other settings than the config's: run `{}`",
-            path.display(),
-            ctx.command("sim")
-        );
+        bail!("{} was simulated with other settings than the config's: run `{}`", path.display(), ctx.command("sim"));
     }
     let (points, weights) = surface_particles(&f, &ctx.cfg.mesh);
     let n = points.len();
     if let Some((lo, hi)) = bounds(&points) {
         let e = mesher::reconstruct::estimate(n as f64, lo, hi, f.meta.l0, &ctx.cfg.mesh);
-        let what = format!(
-            "meshing frame {k} ({n} particles over {:.3} x {:.3} x {:.3} m, {} grid cells)",
-            hi[0] - lo[0],
-            hi[1] - lo[1],
-            hi[2] - lo[2],
-            budget::count(e.cells)
-        );
+        let what = format!("meshing frame {k} ({n} particles over {:.3} x {:.3} x {:.3} m, {} grid cells)", hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], budget::count(e.cells));
         budget::check_mesh_estimate(&ctx.cfg.limits, &what, &e)?;
     }
     let mut mesh = mesher::reconstruct(&points, &weights, f.meta.l0, &ctx.cfg.mesh);
@@ -110,9 +88,7 @@ pub fn mesh_frame(ctx: &Ctx, k: usize) -> Result<(Mesh, f64, usize)> {
 /// The corners (m) of the box around `points`.
 fn bounds(points: &[Vec3]) -> Option<([f64; 3], [f64; 3])> {
     let first = *points.first()?;
-    let (lo, hi) = points
-        .iter()
-        .fold((first, first), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    let (lo, hi) = points.iter().fold((first, first), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
     Some((lo.as_dvec3().to_array(), hi.as_dvec3().to_array()))
 }
 
@@ -121,8 +97,7 @@ fn bounds(points: &[Vec3]) -> Option<([f64; 3], [f64; 3])> {
 pub fn run(ctx: &Ctx, sel: &Selection, skip_current: bool) -> Result<String> {
     let frames = ctx.select(sel, ctx.frames_available()?)?;
     let dir = ctx.layout.meshes_dir();
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("cannot create the output folder {}", dir.display()))?;
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create the output folder {}", dir.display()))?;
     let bar = ctx.rep.bar("mesh", frames.len() as u64, "frames");
     let t0 = Instant::now();
     let (mut done, mut skipped, mut triangles) = (0usize, 0usize, 0usize);
@@ -136,23 +111,13 @@ pub fn run(ctx: &Ctx, sel: &Selection, skip_current: bool) -> Result<String> {
         write_mesh(ctx, &ctx.layout.mesh(k), &mesh, k, time)?;
         triangles += mesh.triangles.len();
         done += 1;
-        bar.set_message(format!(
-            "{} triangles from {n} particles",
-            mesh.triangles.len()
-        ));
+        bar.set_message(format!("{} triangles from {n} particles", mesh.triangles.len()));
         bar.inc(1);
     }
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
     let mean = triangles.checked_div(done).unwrap_or(0);
-    Ok(summary(
-        "mesh",
-        done,
-        "frames",
-        skipped,
-        wall,
-        &format!("; {mean} triangles per frame on average"),
-    ))
+    Ok(summary("mesh", done, "frames", skipped, wall, &format!("; {mean} triangles per frame on average")))
 }
 
 fn write_mesh(ctx: &Ctx, path: &Path, mesh: &Mesh, k: usize, time: f64) -> Result<()> {

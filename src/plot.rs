@@ -145,8 +145,7 @@ pub fn draw(chart: &Chart, width: u32, chart_height: u32) -> Result<RgbImage> {
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
         frame
     };
-    let mut img =
-        RgbImage::from_raw(width, height, buf).ok_or_else(|| anyhow!("plot: buffer size"))?;
+    let mut img = RgbImage::from_raw(width, height, buf).ok_or_else(|| anyhow!("plot: buffer size"))?;
     labels(&mut img, chart, &frame);
     legend_text(&mut img, chart, chart_height as i32);
     Ok(img)
@@ -154,11 +153,7 @@ pub fn draw(chart: &Chart, width: u32, chart_height: u32) -> Result<RgbImage> {
 
 /// The range of `v`: whole decades about it (log), or padded by a tenth of its span.
 fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
-    let (lo, hi) = v
-        .filter(|x| x.is_finite() && (!log || *x > 0.0))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(x), b.max(x))
-        });
+    let (lo, hi) = v.filter(|x| x.is_finite() && (!log || *x > 0.0)).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
     if !lo.is_finite() {
         return if log { (0.1, 10.0) } else { (0.0, 1.0) };
     }
@@ -166,10 +161,7 @@ fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
         // Whole decades, so that both ends carry a labelled power of ten, and a point near
         // a decade is not drawn on the frame.
         let (l, h) = (lo.log10() - 0.02, hi.log10() + 0.02);
-        (
-            0.999 * 10f64.powf(l.floor()),
-            1.001 * 10f64.powf(h.ceil().max(l.floor() + 1.0)),
-        )
+        (0.999 * 10f64.powf(l.floor()), 1.001 * 10f64.powf(h.ceil().max(l.floor() + 1.0)))
     } else {
         let pad = ((hi - lo) * 0.08).max(1e-12 + lo.abs() * 0.1);
         (lo - pad, hi + pad)
@@ -181,15 +173,9 @@ fn plot_area(chart: &Chart, area: &DrawingArea<BitMapBackend, Shift>) -> Result<
     let (x0, x1) = range(pts().map(|p| p.x), chart.log_x);
     let (y0, y1) = range(pts().map(|p| p.y), chart.log_y);
     let mut b = ChartBuilder::on(area);
-    b.margin_top(TOP)
-        .margin_right(RIGHT)
-        .x_label_area_size(BOTTOM)
-        .y_label_area_size(LEFT);
+    b.margin_top(TOP).margin_right(RIGHT).x_label_area_size(BOTTOM).y_label_area_size(LEFT);
     match (chart.log_x, chart.log_y) {
-        (true, true) => lines(
-            chart,
-            b.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale()),
-        ),
+        (true, true) => lines(chart, b.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())),
         (true, false) => lines(chart, b.build_cartesian_2d((x0..x1).log_scale(), y0..y1)),
         (false, true) => lines(chart, b.build_cartesian_2d(x0..x1, (y0..y1).log_scale())),
         (false, false) => lines(chart, b.build_cartesian_2d(x0..x1, y0..y1)),
@@ -207,10 +193,7 @@ fn marker(kind: usize) -> Vec<(i32, i32)> {
 
 const FAILED: RGBColor = RGBColor(200, 0, 0);
 
-type Built<'a, X, Y> = Result<
-    ChartContext<'a, BitMapBackend<'a>, Cartesian2d<X, Y>>,
-    DrawingAreaErrorKind<<BitMapBackend<'a> as DrawingBackend>::ErrorType>,
->;
+type Built<'a, X, Y> = Result<ChartContext<'a, BitMapBackend<'a>, Cartesian2d<X, Y>>, DrawingAreaErrorKind<<BitMapBackend<'a> as DrawingBackend>::ErrorType>>;
 
 /// The grid (its tick values collected for the labels drawn later), then each line, its
 /// points and their markers.
@@ -247,37 +230,26 @@ where
         let xy: Vec<(f64, f64)> = p.iter().map(|p| (p.x, p.y)).collect();
         let style = colour.stroke_width(2);
         if s.secondary {
-            c.draw_series(DashedLineSeries::new(xy.clone(), 8, 5, style))
-                .map_err(|e| err(&e))?;
+            c.draw_series(DashedLineSeries::new(xy.clone(), 8, 5, style)).map_err(|e| err(&e))?;
         } else {
-            c.draw_series(LineSeries::new(xy.clone(), style))
-                .map_err(|e| err(&e))?;
+            c.draw_series(LineSeries::new(xy.clone(), style)).map_err(|e| err(&e))?;
         }
         let radius = if s.secondary { 2 } else { 5 };
-        c.draw_series(xy.iter().map(|&q| Circle::new(q, radius, colour.filled())))
-            .map_err(|e| err(&e))?;
+        c.draw_series(xy.iter().map(|&q| Circle::new(q, radius, colour.filled()))).map_err(|e| err(&e))?;
         for q in &p {
             let at = (q.x, q.y);
             for (on, kind) in [(q.default, 0), (q.paper, 1)] {
                 if on {
-                    c.draw_series(std::iter::once(
-                        EmptyElement::at(at)
-                            + PathElement::new(marker(kind), BLACK.stroke_width(2)),
-                    ))
-                    .map_err(|e| err(&e))?;
+                    c.draw_series(std::iter::once(EmptyElement::at(at) + PathElement::new(marker(kind), BLACK.stroke_width(2)))).map_err(|e| err(&e))?;
                 }
             }
             if q.failed {
-                c.draw_series(std::iter::once(Cross::new(at, 7, FAILED.stroke_width(3))))
-                    .map_err(|e| err(&e))?;
+                c.draw_series(std::iter::once(Cross::new(at, 7, FAILED.stroke_width(3)))).map_err(|e| err(&e))?;
             }
         }
     }
     let (px, py) = c.plotting_area().get_pixel_range();
-    let (ya, xa) = (
-        c.as_coord_spec().y_spec().range().start,
-        c.as_coord_spec().x_spec().range().start,
-    );
+    let (ya, xa) = (c.as_coord_spec().y_spec().range().start, c.as_coord_spec().x_spec().range().start);
     let dedup = |v: Vec<f64>| {
         let mut v = v;
         v.sort_by(f64::total_cmp);
@@ -286,57 +258,33 @@ where
     };
     Ok(Frame {
         area: (px.start, py.start, px.end, py.end),
-        x_ticks: dedup(xs.into_inner())
-            .into_iter()
-            .map(|x| (x, c.backend_coord(&(x, ya)).0))
-            .collect(),
-        y_ticks: dedup(ys.into_inner())
-            .into_iter()
-            .map(|y| (y, c.backend_coord(&(xa, y)).1))
-            .collect(),
+        x_ticks: dedup(xs.into_inner()).into_iter().map(|x| (x, c.backend_coord(&(x, ya)).0)).collect(),
+        y_ticks: dedup(ys.into_inner()).into_iter().map(|y| (y, c.backend_coord(&(xa, y)).1)).collect(),
     })
 }
 
 /// The values 2..9 times each power of ten within `lo..hi`.
 fn minor(lo: f64, hi: f64) -> Vec<f64> {
     let (a, b) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
-    (a..b)
-        .flat_map(|d| (2..10).map(move |m| m as f64 * 10f64.powi(d)))
-        .filter(|v| (lo..hi).contains(v))
-        .collect()
+    (a..b).flat_map(|d| (2..10).map(move |m| m as f64 * 10f64.powi(d))).filter(|v| (lo..hi).contains(v)).collect()
 }
 
 /// Light grid lines at 2..9 times each power of ten along a logarithmic axis.
-fn minor_lines<X, Y>(
-    c: &mut ChartContext<'_, BitMapBackend<'_>, Cartesian2d<X, Y>>,
-    chart: &Chart,
-) -> Result<()>
+fn minor_lines<X, Y>(c: &mut ChartContext<'_, BitMapBackend<'_>, Cartesian2d<X, Y>>, chart: &Chart) -> Result<()>
 where
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let (xr, yr) = (
-        c.as_coord_spec().x_spec().range(),
-        c.as_coord_spec().y_spec().range(),
-    );
+    let (xr, yr) = (c.as_coord_spec().x_spec().range(), c.as_coord_spec().y_spec().range());
     let light = RGBColor(238, 238, 238);
     let mut segs = Vec::new();
     if chart.log_x {
-        segs.extend(
-            minor(xr.start, xr.end)
-                .into_iter()
-                .map(|x| vec![(x, yr.start), (x, yr.end)]),
-        );
+        segs.extend(minor(xr.start, xr.end).into_iter().map(|x| vec![(x, yr.start), (x, yr.end)]));
     }
     if chart.log_y {
-        segs.extend(
-            minor(yr.start, yr.end)
-                .into_iter()
-                .map(|y| vec![(xr.start, y), (xr.end, y)]),
-        );
+        segs.extend(minor(yr.start, yr.end).into_iter().map(|y| vec![(xr.start, y), (xr.end, y)]));
     }
-    c.draw_series(segs.into_iter().map(|s| PathElement::new(s, light)))
-        .map_err(|e| anyhow!("plot: {e}"))?;
+    c.draw_series(segs.into_iter().map(|s| PathElement::new(s, light))).map_err(|e| anyhow!("plot: {e}"))?;
     Ok(())
 }
 
@@ -344,52 +292,16 @@ where
 fn labels(img: &mut RgbImage, chart: &Chart, f: &Frame) {
     let (l, t, r, b) = f.area;
     let black = [0, 0, 0];
-    text::draw(
-        img,
-        &chart.title,
-        TITLE,
-        ((l + r) / 2, t / 2),
-        Align::Centre,
-        black,
-        false,
-    );
+    text::draw(img, &chart.title, TITLE, ((l + r) / 2, t / 2), Align::Centre, black, false);
     for &(v, x) in &f.x_ticks {
-        text::draw(
-            img,
-            &tick(v),
-            LABEL,
-            (x, b + 14),
-            Align::Centre,
-            black,
-            false,
-        );
+        text::draw(img, &tick(v), LABEL, (x, b + 14), Align::Centre, black, false);
     }
     for &(v, y) in &f.y_ticks {
         text::draw(img, &tick(v), LABEL, (l - 8, y), Align::Right, black, false);
     }
-    text::draw(
-        img,
-        &chart.x_label,
-        AXIS,
-        ((l + r) / 2, b + 40),
-        Align::Centre,
-        black,
-        false,
-    );
-    let widest = f
-        .y_ticks
-        .iter()
-        .map(|(v, _)| text::width(&tick(*v), LABEL))
-        .fold(0.0, f32::max) as i32;
-    text::draw(
-        img,
-        &chart.y_label,
-        AXIS,
-        (l - 24 - widest, (t + b) / 2),
-        Align::Centre,
-        black,
-        true,
-    );
+    text::draw(img, &chart.x_label, AXIS, ((l + r) / 2, b + 40), Align::Centre, black, false);
+    let widest = f.y_ticks.iter().map(|(v, _)| text::width(&tick(*v), LABEL)).fold(0.0, f32::max) as i32;
+    text::draw(img, &chart.y_label, AXIS, (l - 24 - widest, (t + b) / 2), Align::Centre, black, true);
 }
 
 /// The line samples and marker keys of the legend (its text is drawn after).
@@ -400,29 +312,18 @@ fn legend_marks(chart: &Chart, area: &DrawingArea<BitMapBackend, Shift>) -> Resu
         let y = row_y(k);
         let line: Vec<(i32, i32)> = vec![(24, y), (64, y)];
         if s.secondary {
-            area.draw(&DashedPathElement::new(line, 8, 5, colour.stroke_width(2)))
-                .map_err(|e| err(&e))?;
+            area.draw(&DashedPathElement::new(line, 8, 5, colour.stroke_width(2))).map_err(|e| err(&e))?;
         } else {
-            area.draw(&PathElement::new(line, colour.stroke_width(2)))
-                .map_err(|e| err(&e))?;
+            area.draw(&PathElement::new(line, colour.stroke_width(2))).map_err(|e| err(&e))?;
         }
-        area.draw(&Circle::new(
-            (44, y),
-            if s.secondary { 2 } else { 5 },
-            colour.filled(),
-        ))
-        .map_err(|e| err(&e))?;
+        area.draw(&Circle::new((44, y), if s.secondary { 2 } else { 5 }, colour.filled())).map_err(|e| err(&e))?;
     }
     let y = row_y(chart.series.len());
     for (x, (_, kind, _)) in key_positions(chart) {
         if kind == 2 {
-            area.draw(&Cross::new((x, y), 7, FAILED.stroke_width(3)))
-                .map_err(|e| err(&e))?;
+            area.draw(&Cross::new((x, y), 7, FAILED.stroke_width(3))).map_err(|e| err(&e))?;
         } else {
-            area.draw(
-                &(EmptyElement::at((x, y)) + PathElement::new(marker(kind), BLACK.stroke_width(2))),
-            )
-            .map_err(|e| err(&e))?;
+            area.draw(&(EmptyElement::at((x, y)) + PathElement::new(marker(kind), BLACK.stroke_width(2)))).map_err(|e| err(&e))?;
         }
     }
     Ok(())
@@ -447,26 +348,10 @@ fn key_positions(chart: &Chart) -> Vec<(i32, (bool, usize, &str))> {
 /// The legend's text, beside its marks.
 fn legend_text(img: &mut RgbImage, chart: &Chart, top: i32) {
     for (k, s) in chart.series.iter().enumerate() {
-        text::draw(
-            img,
-            &s.label,
-            LABEL + 1.0,
-            (76, top + row_y(k)),
-            Align::Left,
-            [0, 0, 0],
-            false,
-        );
+        text::draw(img, &s.label, LABEL + 1.0, (76, top + row_y(k)), Align::Left, [0, 0, 0], false);
     }
     for (x, (_, _, what)) in key_positions(chart) {
-        text::draw(
-            img,
-            what,
-            LABEL + 1.0,
-            (x + 16, top + row_y(chart.series.len())),
-            Align::Left,
-            [0, 0, 0],
-            false,
-        );
+        text::draw(img, what, LABEL + 1.0, (x + 16, top + row_y(chart.series.len())), Align::Left, [0, 0, 0], false);
     }
 }
 
@@ -480,25 +365,12 @@ fn quantise(img: &RgbImage) -> (Vec<u8>, Vec<u8>) {
     let mut by_count: Vec<([u8; 3], usize)> = count.into_iter().collect();
     by_count.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
     let palette: Vec<[u8; 3]> = by_count.iter().take(256).map(|c| c.0).collect();
-    let mut index: std::collections::HashMap<[u8; 3], u8> = palette
-        .iter()
-        .enumerate()
-        .map(|(k, c)| (*c, k as u8))
-        .collect();
+    let mut index: std::collections::HashMap<[u8; 3], u8> = palette.iter().enumerate().map(|(k, c)| (*c, k as u8)).collect();
     let nearest = |c: [u8; 3]| {
-        let d = |q: &[u8; 3]| {
-            (0..3)
-                .map(|i| (c[i] as i32 - q[i] as i32).pow(2))
-                .sum::<i32>()
-        };
-        (0..palette.len())
-            .min_by_key(|&k| d(&palette[k]))
-            .unwrap_or(0) as u8
+        let d = |q: &[u8; 3]| (0..3).map(|i| (c[i] as i32 - q[i] as i32).pow(2)).sum::<i32>();
+        (0..palette.len()).min_by_key(|&k| d(&palette[k])).unwrap_or(0) as u8
     };
-    let indices = img
-        .pixels()
-        .map(|p| *index.entry(p.0).or_insert_with(|| nearest(p.0)))
-        .collect();
+    let indices = img.pixels().map(|p| *index.entry(p.0).or_insert_with(|| nearest(p.0))).collect();
     (palette.concat(), indices)
 }
 
@@ -514,11 +386,9 @@ pub fn png_bytes(img: &RgbImage, title: &str) -> Result<Vec<u8>> {
         enc.set_compression(png::Compression::Best);
         enc.set_color(png::ColorType::Indexed);
         enc.set_palette(palette);
-        enc.add_text_chunk("Title".into(), title.into())
-            .map_err(|e| anyhow!("png: {e}"))?;
+        enc.add_text_chunk("Title".into(), title.into()).map_err(|e| anyhow!("png: {e}"))?;
         let mut w = enc.write_header().map_err(|e| anyhow!("png: {e}"))?;
-        w.write_image_data(&indices)
-            .map_err(|e| anyhow!("png: {e}"))?;
+        w.write_image_data(&indices).map_err(|e| anyhow!("png: {e}"))?;
         w.finish().map_err(|e| anyhow!("png: {e}"))?;
     }
     Ok(out)
@@ -529,24 +399,14 @@ mod tests {
     use super::*;
 
     fn chart(log: bool) -> Chart {
-        let p = |x: f64, y: f64| Point {
-            x,
-            y,
-            default: x == 1.0,
-            paper: x == 10.0,
-            failed: x == 100.0,
-        };
+        let p = |x: f64, y: f64| Point { x, y, default: x == 1.0, paper: x == 10.0, failed: x == 100.0 };
         Chart {
             title: "t".into(),
             x_label: "x (s)".into(),
             y_label: "y".into(),
             log_x: log,
             log_y: log,
-            series: vec![Series {
-                label: "a".into(),
-                points: vec![p(1.0, 1.0), p(10.0, 0.1), p(100.0, 0.01)],
-                secondary: false,
-            }],
+            series: vec![Series { label: "a".into(), points: vec![p(1.0, 1.0), p(10.0, 0.1), p(100.0, 0.01)], secondary: false }],
             failed_label: "unstable".into(),
         }
     }
@@ -560,10 +420,7 @@ mod tests {
             let RGBColor(r, g, b) = PALETTE[0];
             assert!(has([r, g, b]), "the line's colour");
             assert!(has([200, 0, 0]), "the failed run's cross");
-            assert!(
-                img.pixels().filter(|p| p.0 == [0, 0, 0]).count() > 200,
-                "text and markers in black"
-            );
+            assert!(img.pixels().filter(|p| p.0 == [0, 0, 0]).count() > 200, "text and markers in black");
         }
     }
 
@@ -571,26 +428,14 @@ mod tests {
     fn a_chart_is_written_as_an_indexed_png_that_reads_back() {
         let img = draw(&chart(true), 400, 300).unwrap();
         let bytes = png_bytes(&img, "t").unwrap();
-        let mut r = png::Decoder::new(std::io::Cursor::new(bytes))
-            .read_info()
-            .unwrap();
+        let mut r = png::Decoder::new(std::io::Cursor::new(bytes)).read_info().unwrap();
         assert_eq!(r.info().color_type, png::ColorType::Indexed);
         let mut buf = vec![0; r.output_buffer_size()];
         r.next_frame(&mut buf).unwrap();
         let palette = r.info().palette.as_ref().unwrap().to_vec();
-        let back: Vec<u8> = buf[..(400 * img.height()) as usize]
-            .iter()
-            .flat_map(|&i| palette[3 * i as usize..3 * i as usize + 3].to_vec())
-            .collect();
-        let same = back
-            .chunks(3)
-            .zip(img.as_raw().chunks(3))
-            .filter(|(a, b)| a == b)
-            .count();
-        assert!(
-            same as f64 > 0.99 * (400 * img.height()) as f64,
-            "{same} pixels kept"
-        );
+        let back: Vec<u8> = buf[..(400 * img.height()) as usize].iter().flat_map(|&i| palette[3 * i as usize..3 * i as usize + 3].to_vec()).collect();
+        let same = back.chunks(3).zip(img.as_raw().chunks(3)).filter(|(a, b)| a == b).count();
+        assert!(same as f64 > 0.99 * (400 * img.height()) as f64, "{same} pixels kept");
     }
 
     #[test]

@@ -17,8 +17,7 @@ impl Reporter {
         if self.quiet {
             bar.set_draw_target(ProgressDrawTarget::hidden());
         }
-        let template =
-            format!("{{prefix:>7}} [{{bar:30}}] {{pos}}/{{len}} {unit} {{msg}} ETA {{eta}}");
+        let template = format!("{{prefix:>7}} [{{bar:30}}] {{pos}}/{{len}} {unit} {{msg}} ETA {{eta}}");
         if let Ok(style) = ProgressStyle::with_template(&template) {
             bar.set_style(style.progress_chars("=> "));
         }

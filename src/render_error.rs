@@ -41,11 +41,7 @@ pub struct Row {
 
 /// The error figures of `img` against `reference` (same size, linear radiance).
 pub fn error(img: &[Vec3], reference: &[Vec3]) -> (f64, f64, usize) {
-    let e: Vec<f64> = img
-        .iter()
-        .zip(reference)
-        .map(|(a, b)| (*a - *b).length() as f64)
-        .collect();
+    let e: Vec<f64> = img.iter().zip(reference).map(|(a, b)| (*a - *b).length() as f64).collect();
     let num: f64 = e.iter().map(|x| x * x).sum();
     let den: f64 = reference.iter().map(|r| r.length_squared() as f64).sum();
     let mean = e.iter().sum::<f64>() / e.len().max(1) as f64;
@@ -55,18 +51,8 @@ pub fn error(img: &[Vec3], reference: &[Vec3]) -> (f64, f64, usize) {
 }
 
 /// Runs the study and writes its files; returns the rows and the files written.
-pub fn run(
-    ctx: &Ctx,
-    mesh: &mesher::Mesh,
-    reference_spp: u32,
-    results: Option<&Path>,
-) -> Result<(Vec<Row>, Vec<PathBuf>)> {
-    let (cam_name, camera) = ctx
-        .scene
-        .cameras
-        .iter()
-        .next()
-        .ok_or_else(|| anyhow::anyhow!("scene `{}` has no camera", ctx.name))?;
+pub fn run(ctx: &Ctx, mesh: &mesher::Mesh, reference_spp: u32, results: Option<&Path>) -> Result<(Vec<Row>, Vec<PathBuf>)> {
+    let (cam_name, camera) = ctx.scene.cameras.iter().next().ok_or_else(|| anyhow::anyhow!("scene `{}` has no camera", ctx.name))?;
     let stage = ctx.scene.stage_for_render();
     let base = &ctx.cfg.render;
     let env = base.environment()?;
@@ -75,39 +61,19 @@ pub fn run(
         let img = render::render_frame(mesh, camera, &stage, q, &env)?;
         Ok((img.pixels, t0.elapsed().as_secs_f64()))
     };
-    let reference_params = RenderParams {
-        spp: reference_spp,
-        denoise: false,
-        seed: base.seed ^ 0x9e37_79b9_7f4a_7c15,
-        ..base.clone()
-    };
+    let reference_params = RenderParams { spp: reference_spp, denoise: false, seed: base.seed ^ 0x9e37_79b9_7f4a_7c15, ..base.clone() };
     let dir = ctx.layout.root.join("bench");
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let cached = dir.join(format!(
-        "reference_{}.f32",
-        reference_key(mesh, camera, &reference_params)
-    ));
+    let cached = dir.join(format!("reference_{}.f32", reference_key(mesh, camera, &reference_params)));
     let (reference, ref_s) = match read_reference(&cached, (base.width * base.height) as usize) {
         Some(r) => {
-            ctx.rep.line(
-                None,
-                &format!(
-                    "bench render --error: the reference is {}",
-                    cached.display()
-                ),
-            );
+            ctx.rep.line(None, &format!("bench render --error: the reference is {}", cached.display()));
             (r, f64::NAN)
         }
         None => {
             ctx.rep.line(None, &format!("bench render --error: the reference at {reference_spp} spp ({cam_name} camera), kept in {}", cached.display()));
             let (r, s) = render(&reference_params)?;
-            write_atomic(
-                &cached,
-                &r.iter()
-                    .flat_map(|p| p.to_array())
-                    .flat_map(f32::to_le_bytes)
-                    .collect::<Vec<u8>>(),
-            )?;
+            write_atomic(&cached, &r.iter().flat_map(|p| p.to_array()).flat_map(f32::to_le_bytes).collect::<Vec<u8>>())?;
             (r, s)
         }
     };
@@ -126,21 +92,10 @@ pub fn run(
             })?;
             let (rel_rmse, max_pixel_error, fireflies) = error(&img, &reference);
             ctx.rep.detail(None, &format!("  {spp:>3} spp, denoise {denoise}: {seconds:.3} s, relative RMSE {rel_rmse:.4}"));
-            rows.push(Row {
-                spp,
-                denoise,
-                seconds,
-                rel_rmse,
-                max_pixel_error,
-                fireflies,
-            });
+            rows.push(Row { spp, denoise, seconds, rel_rmse, max_pixel_error, fireflies });
         }
     }
-    let ref_time = if ref_s.is_nan() {
-        "kept from an earlier study".to_string()
-    } else {
-        format!("in {ref_s:.1} s")
-    };
+    let ref_time = if ref_s.is_nan() { "kept from an earlier study".to_string() } else { format!("in {ref_s:.1} s") };
     let header = format!(
         "Scene `{}`, frame 0, camera `{cam_name}`, {} x {} px, {} triangles, {} threads; reference {reference_spp} spp ({ref_time}). The shipped setting is {} spp{}.",
         ctx.name,
@@ -153,11 +108,7 @@ pub fn run(
     );
     let md = markdown(&rows, &header, base);
     let png = plot::png_bytes(&chart_image(&rows, base)?, "render error against time")?;
-    let mut written = vec![
-        dir.join("render_error.md"),
-        dir.join("render_error.csv"),
-        dir.join("render_error.png"),
-    ];
+    let mut written = vec![dir.join("render_error.md"), dir.join("render_error.csv"), dir.join("render_error.png")];
     write_atomic(&written[0], md.as_bytes())?;
     write_atomic(&written[1], csv(&rows).as_bytes())?;
     write_atomic(&written[2], &png)?;
@@ -191,14 +142,8 @@ fn reference_key(mesh: &mesher::Mesh, camera: &render::Camera, params: &RenderPa
     }
     eat(serde_json::to_string(camera).unwrap_or_default().as_bytes());
     let d = RenderParams::default();
-    let converged = RenderParams {
-        split_depth: 0,
-        denoise_quality: d.denoise_quality,
-        ..params.clone()
-    };
-    eat(serde_json::to_string(&converged)
-        .unwrap_or_default()
-        .as_bytes());
+    let converged = RenderParams { split_depth: 0, denoise_quality: d.denoise_quality, ..params.clone() };
+    eat(serde_json::to_string(&converged).unwrap_or_default().as_bytes());
     eat(env!("CARGO_PKG_VERSION").as_bytes());
     format!("{h:016x}")
 }
@@ -209,15 +154,8 @@ fn read_reference(path: &Path, pixels: usize) -> Option<Vec<Vec3>> {
     if bytes.len() != pixels * 12 {
         return None;
     }
-    let f: Vec<f32> = bytes
-        .chunks_exact(4)
-        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        .collect();
-    Some(
-        f.chunks_exact(3)
-            .map(|c| Vec3::new(c[0], c[1], c[2]))
-            .collect(),
-    )
+    let f: Vec<f32> = bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+    Some(f.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect())
 }
 
 fn markdown(rows: &[Row], header: &str, base: &RenderParams) -> String {
@@ -226,11 +164,7 @@ fn markdown(rows: &[Row], header: &str, base: &RenderParams) -> String {
     s += "\n\nRelative RMSE of the linear radiance against the reference; the largest per-pixel error (RGB length, radiance units); fireflies: pixels whose error is above 10 times the mean. Generated by `pipeline bench render --error`.\n\n";
     s += "| spp | denoiser | time (s) | relative RMSE | largest pixel error | fireflies |\n|---:|:---|---:|---:|---:|---:|\n";
     for r in rows {
-        let shipped = if r.spp == base.spp && r.denoise == base.denoise {
-            " (shipped)"
-        } else {
-            ""
-        };
+        let shipped = if r.spp == base.spp && r.denoise == base.denoise { " (shipped)" } else { "" };
         s += &format!(
             "| {}{shipped} | {} | {:.3} | {:.4} | {:.3} | {} |\n",
             r.spp,
@@ -248,10 +182,7 @@ fn markdown(rows: &[Row], header: &str, base: &RenderParams) -> String {
 fn csv(rows: &[Row]) -> String {
     let mut s = String::from("spp,denoise,seconds,rel_rmse,max_pixel_error,fireflies\n");
     for r in rows {
-        s += &format!(
-            "{},{},{},{},{},{}\n",
-            r.spp, r.denoise, r.seconds, r.rel_rmse, r.max_pixel_error, r.fireflies
-        );
+        s += &format!("{},{},{},{},{},{}\n", r.spp, r.denoise, r.seconds, r.rel_rmse, r.max_pixel_error, r.fireflies);
     }
     s
 }
@@ -260,21 +191,11 @@ fn chart_image(rows: &[Row], base: &RenderParams) -> Result<image::RgbImage> {
     let series = [false, true]
         .into_iter()
         .map(|d| plot::Series {
-            label: if d {
-                "path tracer + denoiser (4 to 64 spp)".into()
-            } else {
-                "path tracer (4 to 64 spp)".into()
-            },
+            label: if d { "path tracer + denoiser (4 to 64 spp)".into() } else { "path tracer (4 to 64 spp)".into() },
             points: rows
                 .iter()
                 .filter(|r| r.denoise == d)
-                .map(|r| plot::Point {
-                    x: r.seconds,
-                    y: r.rel_rmse,
-                    default: r.spp == base.spp && r.denoise == base.denoise,
-                    paper: false,
-                    failed: false,
-                })
+                .map(|r| plot::Point { x: r.seconds, y: r.rel_rmse, default: r.spp == base.spp && r.denoise == base.denoise, paper: false, failed: false })
                 .collect(),
             secondary: false,
         })

@@ -17,10 +17,7 @@ use crate::stages::{summary, Ctx, Selection};
 pub fn up_to_date(ctx: &Ctx, camera: &str, k: usize) -> bool {
     let (path, cam) = (ctx.layout.png(camera, k), &ctx.scene.cameras[camera]);
     path.exists()
-        && render::read_png_text(&path)
-            .ok()
-            .and_then(|t| lookup(&t, "input_hash").map(|h| h == ctx.hashes.render(k, cam)))
-            .unwrap_or(false)
+        && render::read_png_text(&path).ok().and_then(|t| lookup(&t, "input_hash").map(|h| h == ctx.hashes.render(k, cam))).unwrap_or(false)
 }
 
 /// Renders the frames of `sel` (all written frames by default) for every camera.
@@ -28,26 +25,16 @@ pub fn run(ctx: &Ctx, sel: &Selection, skip_current: bool) -> Result<String> {
     let frames = ctx.select(sel, ctx.frames_available()?)?;
     for cam in ctx.scene.cameras.keys() {
         let dir = ctx.layout.png_dir(cam);
-        std::fs::create_dir_all(&dir)
-            .with_context(|| format!("cannot create the output folder {}", dir.display()))?;
+        std::fs::create_dir_all(&dir).with_context(|| format!("cannot create the output folder {}", dir.display()))?;
     }
     let stage = ctx.scene.stage_for_render();
     let params = &ctx.cfg.render;
     let env = params.environment()?;
-    let bar = ctx.rep.bar(
-        "render",
-        (frames.len() * ctx.scene.cameras.len()) as u64,
-        "images",
-    );
+    let bar = ctx.rep.bar("render", (frames.len() * ctx.scene.cameras.len()) as u64, "images");
     let t0 = Instant::now();
     let (mut done, mut skipped, mut rays) = (0usize, 0usize, 0u64);
     for k in frames {
-        let todo: Vec<&String> = ctx
-            .scene
-            .cameras
-            .keys()
-            .filter(|c| !(skip_current && up_to_date(ctx, c, k)))
-            .collect();
+        let todo: Vec<&String> = ctx.scene.cameras.keys().filter(|c| !(skip_current && up_to_date(ctx, c, k))).collect();
         skipped += ctx.scene.cameras.len() - todo.len();
         bar.inc((ctx.scene.cameras.len() - todo.len()) as u64);
         if todo.is_empty() {
@@ -55,17 +42,10 @@ pub fn run(ctx: &Ctx, sel: &Selection, skip_current: bool) -> Result<String> {
         }
         let mesh_path = ctx.layout.mesh(k);
         let file = read_mesh(ctx, &mesh_path).map_err(|e| {
-            anyhow::anyhow!(
-                "{e:#}\n  to make mesh {k} again: `{} --frames {k}`",
-                ctx.command("mesh")
-            )
+            anyhow::anyhow!("{e:#}\n  to make mesh {k} again: `{} --frames {k}`", ctx.command("mesh"))
         })?;
         if lookup(&file.comments, "input_hash") != Some(ctx.hashes.mesh(k).as_str()) {
-            bail!(
-                "{} is stale (made from other frames or mesh settings): run `{}`",
-                mesh_path.display(),
-                ctx.command("mesh")
-            );
+            bail!("{} is stale (made from other frames or mesh settings): run `{}`", mesh_path.display(), ctx.command("mesh"));
         }
         let time = lookup(&file.comments, "time").unwrap_or("").to_string();
         // One acceleration structure for every camera of the frame.
@@ -99,21 +79,11 @@ pub fn run(ctx: &Ctx, sel: &Selection, skip_current: bool) -> Result<String> {
     }
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
-    let mrays = if wall > 0.0 {
-        rays as f64 / wall / 1e6
-    } else {
-        0.0
-    };
-    Ok(summary(
-        "render",
-        done,
-        "images",
+    let mrays = if wall > 0.0 { rays as f64 / wall / 1e6 } else { 0.0 };
+    Ok(summary("render", done, "images",
         skipped,
         wall,
-        &format!(
-            "; {}x{} at {} spp, {mrays:.2} Mrays/s",
-            params.width, params.height, params.spp
-        ),
+        &format!("; {}x{} at {} spp, {mrays:.2} Mrays/s", params.width, params.height, params.spp),
     ))
 }
 
@@ -121,18 +91,8 @@ pub fn run(ctx: &Ctx, sel: &Selection, skip_current: bool) -> Result<String> {
 fn read_mesh(ctx: &Ctx, path: &std::path::Path) -> Result<ply::PlyFile> {
     let info = ply::inspect(path)?;
     let need = info.bytes as f64 + info.vertices as f64 * 24.0 + info.faces as f64 * 12.0;
-    let what = format!(
-        "reading {} ({} vertices, {} faces)",
-        path.display(),
-        budget::count(info.vertices as f64),
-        budget::count(info.faces as f64)
-    );
-    budget::check_memory(
-        &ctx.cfg.limits,
-        &what,
-        need,
-        "the file is too large for this machine, or its header is wrong",
-    )?;
+    let what = format!("reading {} ({} vertices, {} faces)", path.display(), budget::count(info.vertices as f64), budget::count(info.faces as f64));
+    budget::check_memory(&ctx.cfg.limits, &what, need, "the file is too large for this machine, or its header is wrong")?;
     budget::check_render(ctx.cfg, info.faces as f64)?;
     Ok(ply::read(path)?)
 }
@@ -173,9 +133,7 @@ pub struct SingleMesh {
 
 /// Renders one PLY file with the scene's camera, stage and render settings.
 pub fn render_single(ctx: &Ctx, s: &SingleMesh) -> Result<String> {
-    let Some(path) = &s.mesh else {
-        bail!("--mesh FILE.ply is required")
-    };
+    let Some(path) = &s.mesh else { bail!("--mesh FILE.ply is required") };
     let mut mesh = read_mesh(ctx, path)?.mesh;
     let scale = match s.units.unwrap_or(Units::M) {
         Units::M => 1.0,
@@ -185,51 +143,17 @@ pub fn render_single(ctx: &Ctx, s: &SingleMesh) -> Result<String> {
         Up::Z => v,
         Up::Y => Vec3::new(v.x, -v.z, v.y),
     };
-    mesh.positions
-        .iter_mut()
-        .for_each(|p| *p = turn(*p) * scale);
+    mesh.positions.iter_mut().for_each(|p| *p = turn(*p) * scale);
     mesh.normals.iter_mut().for_each(|n| *n = turn(*n));
     let cams = &ctx.scene.cameras;
     let (name, camera) = match &s.camera {
-        Some(c) => (
-            c.clone(),
-            cams.get(c).ok_or_else(|| {
-                anyhow::anyhow!(
-                    "scene `{}` has no camera `{c}`; its cameras: {}",
-                    ctx.name,
-                    cams.keys().cloned().collect::<Vec<_>>().join(", ")
-                )
-            })?,
-        ),
-        None => cams
-            .iter()
-            .next()
-            .map(|(k, v)| (k.clone(), v))
-            .ok_or_else(|| anyhow::anyhow!("scene `{}` has no camera", ctx.name))?,
+        Some(c) => (c.clone(), cams.get(c).ok_or_else(|| anyhow::anyhow!("scene `{}` has no camera `{c}`; its cameras: {}", ctx.name, cams.keys().cloned().collect::<Vec<_>>().join(", ")))?),
+        None => cams.iter().next().map(|(k, v)| (k.clone(), v)).ok_or_else(|| anyhow::anyhow!("scene `{}` has no camera", ctx.name))?,
     };
     let params = &ctx.cfg.render;
     let t0 = Instant::now();
-    let img = render::render_frame(
-        &mesh,
-        camera,
-        &ctx.scene.stage_for_render(),
-        params,
-        &params.environment()?,
-    )?;
+    let img = render::render_frame(&mesh, camera, &ctx.scene.stage_for_render(), params, &params.environment()?)?;
     let out = s.png.clone().unwrap_or_else(|| path.with_extension("png"));
-    render::write_png(
-        &out,
-        &img.to_rgb8(params.exposure),
-        &[
-            ("source", path.display().to_string()),
-            ("camera", name.clone()),
-        ],
-    )?;
-    Ok(format!(
-        " render: {} with camera `{name}` to {} in {:.2} s ({} triangles)",
-        path.display(),
-        out.display(),
-        t0.elapsed().as_secs_f64(),
-        mesh.triangles.len()
-    ))
+    render::write_png(&out, &img.to_rgb8(params.exposure), &[("source", path.display().to_string()), ("camera", name.clone())])?;
+    Ok(format!(" render: {} with camera `{name}` to {} in {:.2} s ({} triangles)", path.display(), out.display(), t0.elapsed().as_secs_f64(), mesh.triangles.len()))
 }

@@ -13,14 +13,9 @@ use crate::xdmf;
 
 /// Whether frames 0..=end are written under the current config.
 pub fn up_to_date(ctx: &Ctx) -> Result<bool> {
-    let Some(m) = SimManifest::read(&ctx.layout.sim_manifest())? else {
-        return Ok(false);
-    };
+    let Some(m) = SimManifest::read(&ctx.layout.sim_manifest())? else { return Ok(false) };
     let want = ctx.scene.frame_count(ctx.scene.end_time);
-    Ok(m.sim_hash == ctx.hashes.sim
-        && m.complete
-        && m.frames.len() == want
-        && (0..want).all(|k| ctx.layout.frame(k).exists()))
+    Ok(m.sim_hash == ctx.hashes.sim && m.complete && m.frames.len() == want && (0..want).all(|k| ctx.layout.frame(k).exists()))
 }
 
 /// The datasets every frame of this solver holds; a real film's frames hold
@@ -33,20 +28,12 @@ const FILM_DATASETS: [&str; 2] = ["film_mass", "rim"];
 /// for bit, at any thread count and after a resume), so a run that stops at frame `n - 1`
 /// writes the same frames as that run did, and its later frames stay valid.
 fn later_frames(ctx: &Ctx, n: usize) -> Vec<FrameRecord> {
-    let Ok(Some(old)) = SimManifest::read(&ctx.layout.sim_manifest()) else {
-        return Vec::new();
-    };
+    let Ok(Some(old)) = SimManifest::read(&ctx.layout.sim_manifest()) else { return Vec::new() };
     if old.sim_hash != ctx.hashes.sim || old.version != VERSION {
         return Vec::new();
     }
     let end = ctx.scene.frame_count(ctx.scene.end_time);
-    old.frames
-        .into_iter()
-        .enumerate()
-        .skip(n)
-        .take_while(|(k, _)| *k < end && ctx.layout.frame(*k).exists())
-        .map(|(_, f)| f)
-        .collect()
+    old.frames.into_iter().enumerate().skip(n).take_while(|(k, _)| *k < end && ctx.layout.frame(*k).exists()).map(|(_, f)| f).collect()
 }
 
 /// Runs the simulation from t = 0 (or, with `resume`, from the last checkpoint) to `until`
@@ -67,21 +54,11 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
     let (mut sim, mut manifest, first) = if resume {
         resume_state(ctx)?
     } else {
-        let m = SimManifest {
-            sim_hash: ctx.hashes.sim.clone(),
-            version: VERSION.into(),
-            frames: vec![],
-            complete: false,
-        };
+        let m = SimManifest { sim_hash: ctx.hashes.sim.clone(), version: VERSION.into(), frames: vec![], complete: false };
         (Simulation::new(scene.spec())?, m, 0)
     };
-    let kept = if resume {
-        Vec::new()
-    } else {
-        later_frames(ctx, n_frames)
-    };
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("cannot create the output folder {}", dir.display()))?;
+    let kept = if resume { Vec::new() } else { later_frames(ctx, n_frames) };
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create the output folder {}", dir.display()))?;
     let counts = sim.particles.count_by_frame_code();
     let ppe = &scene.numerics.ppe;
     ctx.rep.line(
@@ -130,10 +107,7 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
             }
             write_events(ctx, &sim)?;
             return Err(e).with_context(|| {
-                format!(
-                    "the simulation stopped; frames 0..{k} are kept in {} and are valid",
-                    dir.display()
-                )
+                format!("the simulation stopped; frames 0..{k} are kept in {} and are valid", dir.display())
             });
         }
         let meta = FrameMeta {
@@ -151,25 +125,18 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
         }
         if let Some((particles, film, meta)) = held.take() {
             frame::write(&ctx.layout.frame(0), &particles, film.as_ref(), &meta)?;
-            manifest
-                .frames
-                .push(record(&meta, particles.len(), film.is_some()));
+            manifest.frames.push(record(&meta, particles.len(), film.is_some()));
         }
         let film = sim.film_mass();
         frame::write(&ctx.layout.frame(k), &sim.particles, film.as_ref(), &meta)?;
         written += 1;
-        manifest
-            .frames
-            .push(record(&meta, sim.particles.len(), film.is_some()));
+        manifest.frames.push(record(&meta, sim.particles.len(), film.is_some()));
         if k + 1 == n_frames {
             manifest.frames.extend(kept.iter().cloned());
         }
         manifest.complete = manifest.frames.len() == complete_at;
         manifest.write(&ctx.layout.sim_manifest())?;
-        write_atomic(
-            &ctx.layout.xdmf(),
-            xdmf::series(&manifest.frames).as_bytes(),
-        )?;
+        write_atomic(&ctx.layout.xdmf(), xdmf::series(&manifest.frames).as_bytes())?;
         checkpoint::write(&ctx.layout.checkpoint(k), &sim, k, &ctx.hashes.sim)?;
         let wall = t0.elapsed().as_secs_f64();
         bar.set_message(format!(
@@ -215,12 +182,7 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
 /// The listing of a frame written with `meta` (with the real film's datasets or not).
 fn record(meta: &FrameMeta, particles: usize, film: bool) -> FrameRecord {
     let film = if film { &FILM_DATASETS[..] } else { &[] };
-    FrameRecord {
-        time: meta.time,
-        step: meta.step,
-        particles,
-        datasets: DATASETS.iter().chain(film).map(|s| s.to_string()).collect(),
-    }
+    FrameRecord { time: meta.time, step: meta.step, particles, datasets: DATASETS.iter().chain(film).map(|s| s.to_string()).collect() }
 }
 
 /// The simulation, its manifest and the first frame to write, from the checkpoint of an
@@ -228,10 +190,7 @@ fn record(meta: &FrameMeta, particles: usize, film: bool) -> FrameRecord {
 fn resume_state(ctx: &Ctx) -> Result<(Simulation, SimManifest, usize)> {
     let again = format!("run `{}` to start afresh", ctx.command("sim"));
     let Some(mut m) = SimManifest::read(&ctx.layout.sim_manifest())? else {
-        bail!(
-            "nothing to resume in {}: {again}",
-            ctx.layout.frames_dir().display()
-        );
+        bail!("nothing to resume in {}: {again}", ctx.layout.frames_dir().display());
     };
     if m.sim_hash != ctx.hashes.sim {
         bail!("the frames in {} were simulated with other settings than the config's; they cannot be resumed: {again}", ctx.layout.frames_dir().display());
@@ -247,10 +206,7 @@ fn resume_state(ctx: &Ctx) -> Result<(Simulation, SimManifest, usize)> {
                     best = Some(s);
                 }
             }
-            Ok(_) => why.push(format!(
-                "{} does not belong to the listed frames",
-                path.display()
-            )),
+            Ok(_) => why.push(format!("{} does not belong to the listed frames", path.display())),
             Err(e) => why.push(e.to_string()),
         }
     }
@@ -261,25 +217,12 @@ fn resume_state(ctx: &Ctx) -> Result<(Simulation, SimManifest, usize)> {
     m.frames.truncate(first);
     m.complete = false;
     let sim = Simulation::from_state(ctx.scene.spec(), state)?;
-    ctx.rep.line(
-        None,
-        &format!(
-            "    sim: resuming after frame {} (t = {:.5} s, step {})",
-            first - 1,
-            sim.time,
-            sim.step
-        ),
-    );
+    ctx.rep.line(None, &format!("    sim: resuming after frame {} (t = {:.5} s, step {})", first - 1, sim.time, sim.step));
     Ok((sim, m, first))
 }
 
 /// The video's event times (s), MODEL.md section 8.
-const VIDEO: [(&str, f64); 4] = [
-    ("hole_opened", 0.002),
-    ("hole_at_water_line", 0.006),
-    ("film_gone", 0.010),
-    ("surface_rise", 0.041),
-];
+const VIDEO: [(&str, f64); 4] = [("hole_opened", 0.002), ("hole_at_water_line", 0.006), ("film_gone", 0.010), ("surface_rise", 0.041)];
 
 /// Writes `OUT/<scene>/events.json` for a scene with a bubble; returns a printable table.
 fn write_events(ctx: &Ctx, sim: &Simulation) -> Result<Option<String>> {
@@ -287,12 +230,7 @@ fn write_events(ctx: &Ctx, sim: &Simulation) -> Result<Option<String>> {
         return Ok(None);
     }
     let e = &sim.events;
-    let ours = [
-        e.hole_opened,
-        e.hole_at_water_line,
-        e.film_gone,
-        e.axis_rise,
-    ];
+    let ours = [e.hole_opened, e.hole_at_water_line, e.film_gone, e.axis_rise];
     let json = serde_json::json!({
         "scene": ctx.name,
         "simulated_until_s": sim.time,
@@ -303,27 +241,13 @@ fn write_events(ctx: &Ctx, sim: &Simulation) -> Result<Option<String>> {
     let path = ctx.layout.root.join("events.json");
     write_atomic(&path, serde_json::to_string_pretty(&json)?.as_bytes())?;
     let ms = |v: Option<f64>| v.map_or("-".to_string(), |t| format!("{:.1} ms", t * 1e3));
-    let mut text = format!(
-        "    sim: events ({}), simulation against video:",
-        path.display()
-    );
-    text += &format!(
-        "\n         first bond broken     {:>9}",
-        ms(e.first_bond_broken)
-    );
+    let mut text = format!("    sim: events ({}), simulation against video:", path.display());
+    text += &format!("\n         first bond broken     {:>9}", ms(e.first_bond_broken));
     for ((name, video), t) in VIDEO.iter().zip(ours) {
-        text += &format!(
-            "\n         {name:<21} {:>9}   video {:.1} ms",
-            ms(t),
-            video * 1e3
-        );
+        text += &format!("\n         {name:<21} {:>9}   video {:.1} ms", ms(t), video * 1e3);
     }
     if let (Some(h), Some(t)) = (e.axis_peak, e.axis_peak_time) {
-        text += &format!(
-            "\n         surface on the axis: highest {:.2} mm above the still level, at {:.1} ms",
-            h * 1e3,
-            t * 1e3
-        );
+        text += &format!("\n         surface on the axis: highest {:.2} mm above the still level, at {:.1} ms", h * 1e3, t * 1e3);
     }
     if let Some(h) = e.highest_surface {
         text += &format!("\n         highest water surface {:.2} mm", h * 1e3);

@@ -24,23 +24,12 @@ pub struct Ctx<'a> {
 impl<'a> Ctx<'a> {
     pub fn new(cfg: &'a Config, scene: Option<&str>, out: &Path, rep: Reporter) -> Result<Self> {
         let (name, scene) = cfg.scene(scene)?;
-        Ok(Self {
-            cfg,
-            name,
-            scene,
-            layout: Layout::new(out, name),
-            hashes: Hashes::new(cfg, scene),
-            rep,
-        })
+        Ok(Self { cfg, name, scene, layout: Layout::new(out, name), hashes: Hashes::new(cfg, scene), rep })
     }
 
     /// The command that regenerates `stage`'s outputs for this scene.
     pub fn command(&self, stage: &str) -> String {
-        let config = if self.cfg.path == Path::new("pipeline.toml") {
-            String::new()
-        } else {
-            format!(" --config {}", self.cfg.path.display())
-        };
+        let config = if self.cfg.path == Path::new("pipeline.toml") { String::new() } else { format!(" --config {}", self.cfg.path.display()) };
         format!("pipeline {stage} --scene {}{config}", self.name)
     }
 
@@ -48,12 +37,7 @@ impl<'a> Ctx<'a> {
     pub fn frames_available(&self) -> Result<usize> {
         let path = self.layout.sim_manifest();
         let Some(m) = SimManifest::read(&path)? else {
-            bail!(
-                "no simulation frames for scene `{}` ({} is missing): run `{}` first",
-                self.name,
-                path.display(),
-                self.command("sim")
-            );
+            bail!("no simulation frames for scene `{}` ({} is missing): run `{}` first", self.name, path.display(), self.command("sim"));
         };
         if m.sim_hash != self.hashes.sim {
             bail!(
@@ -94,38 +78,17 @@ pub struct FrameRange {
 impl FromStr for FrameRange {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let num = |t: &str| {
-            t.trim()
-                .parse::<usize>()
-                .map_err(|_| format!("`{s}` is not a frame range (A..B, A..=B, A.. or A)"))
-        };
+        let num = |t: &str| t.trim().parse::<usize>().map_err(|_| format!("`{s}` is not a frame range (A..B, A..=B, A.. or A)"));
         // The frame after `t`, refused where it does not exist (usize::MAX).
         let r = if let Some((a, b)) = s.split_once("..=") {
-            let end = num(b)?.checked_add(1).ok_or_else(|| {
-                format!("`{s}`: frame {b} is past the last frame number this program counts")
-            })?;
-            FrameRange {
-                start: num(a)?,
-                end: Some(end),
-            }
+            let end = num(b)?.checked_add(1).ok_or_else(|| format!("`{s}`: frame {b} is past the last frame number this program counts"))?;
+            FrameRange { start: num(a)?, end: Some(end) }
         } else if let Some((a, b)) = s.split_once("..") {
-            FrameRange {
-                start: num(a)?,
-                end: if b.trim().is_empty() {
-                    None
-                } else {
-                    Some(num(b)?)
-                },
-            }
+            FrameRange { start: num(a)?, end: if b.trim().is_empty() { None } else { Some(num(b)?) } }
         } else {
             let a = num(s)?;
-            let end = a.checked_add(1).ok_or_else(|| {
-                format!("`{s}`: frame {a} is past the last frame number this program counts")
-            })?;
-            FrameRange {
-                start: a,
-                end: Some(end),
-            }
+            let end = a.checked_add(1).ok_or_else(|| format!("`{s}`: frame {a} is past the last frame number this program counts"))?;
+            FrameRange { start: a, end: Some(end) }
         };
         if matches!(r.end, Some(e) if e <= r.start) {
             return Err(format!("`{s}` is an empty frame range"));
@@ -156,16 +119,9 @@ impl Shard {
 impl FromStr for Shard {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let bad = || {
-            format!(
-                "`{s}` is not a shard: INDEX/COUNT with 0 <= INDEX < COUNT is expected, e.g. 0/8"
-            )
-        };
+        let bad = || format!("`{s}` is not a shard: INDEX/COUNT with 0 <= INDEX < COUNT is expected, e.g. 0/8");
         let (a, b) = s.split_once('/').ok_or_else(bad)?;
-        let (index, count) = (
-            a.trim().parse::<usize>().map_err(|_| bad())?,
-            b.trim().parse::<usize>().map_err(|_| bad())?,
-        );
+        let (index, count) = (a.trim().parse::<usize>().map_err(|_| bad())?, b.trim().parse::<usize>().map_err(|_| bad())?);
         if index >= count {
             return Err(bad());
         }
@@ -182,25 +138,10 @@ pub struct Selection {
 
 /// One line per stage at the end of a run.
 /// `unit` names what was counted (frames, images).
-pub fn summary(
-    stage: &str,
-    count: usize,
-    unit: &str,
-    skipped: usize,
-    wall_s: f64,
-    detail: &str,
-) -> String {
+pub fn summary(stage: &str, count: usize, unit: &str, skipped: usize, wall_s: f64, detail: &str) -> String {
     let per = unit.trim_end_matches('s');
-    let rate = if wall_s > 0.0 && count > 0 {
-        format!(", {:.3} s/{per}", wall_s / count as f64)
-    } else {
-        String::new()
-    };
-    let skip = if skipped > 0 {
-        format!(" ({skipped} up to date, skipped)")
-    } else {
-        String::new()
-    };
+    let rate = if wall_s > 0.0 && count > 0 { format!(", {:.3} s/{per}", wall_s / count as f64) } else { String::new() };
+    let skip = if skipped > 0 { format!(" ({skipped} up to date, skipped)") } else { String::new() };
     format!("{stage:>7}: {count} {unit} in {wall_s:.2} s{rate}{skip}{detail}")
 }
 
@@ -210,48 +151,18 @@ mod tests {
 
     #[test]
     fn frame_ranges_parse() {
-        assert_eq!(
-            "2..5".parse::<FrameRange>().unwrap(),
-            FrameRange {
-                start: 2,
-                end: Some(5)
-            }
-        );
-        assert_eq!(
-            "2..=5".parse::<FrameRange>().unwrap(),
-            FrameRange {
-                start: 2,
-                end: Some(6)
-            }
-        );
-        assert_eq!(
-            "3..".parse::<FrameRange>().unwrap(),
-            FrameRange {
-                start: 3,
-                end: None
-            }
-        );
-        assert_eq!(
-            "7".parse::<FrameRange>().unwrap(),
-            FrameRange {
-                start: 7,
-                end: Some(8)
-            }
-        );
+        assert_eq!("2..5".parse::<FrameRange>().unwrap(), FrameRange { start: 2, end: Some(5) });
+        assert_eq!("2..=5".parse::<FrameRange>().unwrap(), FrameRange { start: 2, end: Some(6) });
+        assert_eq!("3..".parse::<FrameRange>().unwrap(), FrameRange { start: 3, end: None });
+        assert_eq!("7".parse::<FrameRange>().unwrap(), FrameRange { start: 7, end: Some(8) });
         assert!("5..2".parse::<FrameRange>().is_err());
         assert!("x..2".parse::<FrameRange>().is_err());
-        assert!(format!("0..={}", usize::MAX)
-            .parse::<FrameRange>()
-            .unwrap_err()
-            .contains("past the last frame"));
+        assert!(format!("0..={}", usize::MAX).parse::<FrameRange>().unwrap_err().contains("past the last frame"));
     }
 
     #[test]
     fn shards_cover_every_frame_once() {
-        assert_eq!(
-            "2/8".parse::<Shard>().unwrap(),
-            Shard { index: 2, count: 8 }
-        );
+        assert_eq!("2/8".parse::<Shard>().unwrap(), Shard { index: 2, count: 8 });
         for bad in ["8/8", "1", "a/2", "0/0", "-1/3"] {
             assert!(bad.parse::<Shard>().is_err(), "{bad}");
         }

@@ -36,12 +36,7 @@ impl Video {
             let mut files: Vec<PathBuf> = std::fs::read_dir(path)
                 .with_context(|| format!("cannot read the video folder {}", path.display()))?
                 .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| {
-                    p.extension().is_some_and(|x| {
-                        ["png", "jpg", "jpeg"]
-                            .contains(&x.to_string_lossy().to_lowercase().as_str())
-                    })
-                })
+                .filter(|p| p.extension().is_some_and(|x| ["png", "jpg", "jpeg"].contains(&x.to_string_lossy().to_lowercase().as_str())))
                 .collect();
             files.sort();
             if files.is_empty() {
@@ -58,20 +53,9 @@ impl Video {
     /// The frame rate (1/s) the video records, where it records one: `None` for a folder
     /// and for a file without a rate.
     pub fn recorded_fps(&self) -> Result<Option<f64>> {
-        let Video::File(path) = self else {
-            return Ok(None);
-        };
+        let Video::File(path) = self else { return Ok(None) };
         let out = Command::new("ffprobe")
-            .args([
-                "-v",
-                "error",
-                "-select_streams",
-                "v:0",
-                "-show_entries",
-                "stream=avg_frame_rate,r_frame_rate",
-                "-of",
-                "default=noprint_wrappers=1",
-            ])
+            .args(["-v", "error", "-select_streams", "v:0", "-show_entries", "stream=avg_frame_rate,r_frame_rate", "-of", "default=noprint_wrappers=1"])
             .arg(path)
             .stdin(Stdio::null())
             .output()
@@ -86,31 +70,19 @@ impl Video {
             );
         }
         // avg_frame_rate is the mean over the file; r_frame_rate the container's base rate.
-        let rate = |key: &str| {
-            text.lines()
-                .find_map(|l| l.strip_prefix(key))
-                .and_then(parse_rate)
-        };
+        let rate = |key: &str| text.lines().find_map(|l| l.strip_prefix(key)).and_then(parse_rate);
         Ok(rate("avg_frame_rate=").or_else(|| rate("r_frame_rate=")))
     }
 
     /// Calls `f(n, image)` for each wanted frame `n` that the video has, in increasing `n`.
     /// Returns the number of frames read (at least up to the last wanted one, or the whole
     /// video where it is shorter).
-    pub fn for_each(
-        &self,
-        wanted: &BTreeSet<usize>,
-        mut f: impl FnMut(usize, RgbImage) -> Result<()>,
-    ) -> Result<usize> {
-        let Some(&last) = wanted.last() else {
-            return Ok(0);
-        };
+    pub fn for_each(&self, wanted: &BTreeSet<usize>, mut f: impl FnMut(usize, RgbImage) -> Result<()>) -> Result<usize> {
+        let Some(&last) = wanted.last() else { return Ok(0) };
         match self {
             Video::Folder(files) => {
                 for &n in wanted.iter().filter(|&&n| n < files.len()) {
-                    let img = image::open(&files[n]).with_context(|| {
-                        format!("cannot read the video frame {}", files[n].display())
-                    })?;
+                    let img = image::open(&files[n]).with_context(|| format!("cannot read the video frame {}", files[n].display()))?;
                     f(n, img.to_rgb8())?;
                 }
                 Ok(files.len().min(last + 1))
@@ -138,31 +110,19 @@ fn parse_rate(s: &str) -> Option<f64> {
 }
 
 fn first_line(bytes: &[u8]) -> Option<&str> {
-    std::str::from_utf8(bytes)
-        .ok()?
-        .lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty())
+    std::str::from_utf8(bytes).ok()?.lines().map(str::trim).find(|l| !l.is_empty())
 }
 
 fn missing_program(program: &str, video: &Path, e: std::io::Error) -> anyhow::Error {
     if e.kind() == std::io::ErrorKind::NotFound {
         anyhow::anyhow!("reading the video file {} needs the `{program}` program, which is not on the PATH: {INSTALL}", video.display())
     } else {
-        anyhow::anyhow!(
-            "cannot run `{program}` to read the video file {}: {e}",
-            video.display()
-        )
+        anyhow::anyhow!("cannot run `{program}` to read the video file {}: {e}", video.display())
     }
 }
 
 /// Streams frames 0..=last of `path` from ffmpeg as binary PPM (P6) images.
-fn decode(
-    path: &Path,
-    wanted: &BTreeSet<usize>,
-    last: usize,
-    f: &mut impl FnMut(usize, RgbImage) -> Result<()>,
-) -> Result<usize> {
+fn decode(path: &Path, wanted: &BTreeSet<usize>, last: usize, f: &mut impl FnMut(usize, RgbImage) -> Result<()>) -> Result<usize> {
     let mut child = Command::new("ffmpeg")
         .args(["-nostdin", "-v", "error", "-i"])
         .arg(path)
@@ -184,9 +144,7 @@ fn decode(
     let mut input = BufReader::new(child.stdout.take().expect("stdout is piped"));
     let mut n = 0;
     let result = (|| -> Result<()> {
-        while let Some(img) = read_ppm(&mut input)
-            .with_context(|| format!("frame {n} of {} as ffmpeg decoded it", path.display()))?
-        {
+        while let Some(img) = read_ppm(&mut input).with_context(|| format!("frame {n} of {} as ffmpeg decoded it", path.display()))? {
             if wanted.contains(&n) {
                 f(n, img)?;
             }
@@ -195,9 +153,7 @@ fn decode(
         Ok(())
     })();
     drop(input);
-    let status = child
-        .wait()
-        .with_context(|| format!("waiting for ffmpeg decoding {}", path.display()))?;
+    let status = child.wait().with_context(|| format!("waiting for ffmpeg decoding {}", path.display()))?;
     let errors = errors.join().unwrap_or_default();
     result?;
     if !status.success() || n == 0 {
@@ -237,17 +193,13 @@ fn read_ppm(r: &mut impl BufRead) -> Result<Option<RgbImage>> {
         }
         fields.push(String::from_utf8_lossy(&tok).to_string());
     }
-    let num = |s: &str| {
-        s.parse::<u32>()
-            .map_err(|_| anyhow::anyhow!("bad PPM header field `{s}`"))
-    };
+    let num = |s: &str| s.parse::<u32>().map_err(|_| anyhow::anyhow!("bad PPM header field `{s}`"));
     if fields[0] != "P6" || num(&fields[3])? != 255 {
         bail!("unexpected PPM header {fields:?} (8-bit P6 expected)");
     }
     let (w, h) = (num(&fields[1])?, num(&fields[2])?);
     let mut px = vec![0u8; w as usize * h as usize * 3];
-    r.read_exact(&mut px)
-        .context("the PPM stream ends inside an image")?;
+    r.read_exact(&mut px).context("the PPM stream ends inside an image")?;
     Ok(RgbImage::from_raw(w, h, px))
 }
 
@@ -271,10 +223,7 @@ mod tests {
         s.extend([7, 8, 9]);
         let mut r = std::io::Cursor::new(s);
         let a = read_ppm(&mut r).unwrap().unwrap();
-        assert_eq!(
-            (a.width(), a.height(), a.get_pixel(1, 0).0),
-            (2, 1, [4, 5, 6])
-        );
+        assert_eq!((a.width(), a.height(), a.get_pixel(1, 0).0), (2, 1, [4, 5, 6]));
         let b = read_ppm(&mut r).unwrap().unwrap();
         assert_eq!(b.get_pixel(0, 0).0, [7, 8, 9]);
         assert!(read_ppm(&mut r).unwrap().is_none());

@@ -65,10 +65,7 @@ fn run_for(dir: &Path, args: &[&str], limit: Duration) -> Option<Output> {
             v
         })
     };
-    let (out, err) = (
-        drain(Box::new(child.stdout.take().unwrap())),
-        drain(Box::new(child.stderr.take().unwrap())),
-    );
+    let (out, err) = (drain(Box::new(child.stdout.take().unwrap())), drain(Box::new(child.stderr.take().unwrap())));
     let t0 = Instant::now();
     let status = loop {
         if let Some(s) = child.try_wait().unwrap() {
@@ -81,34 +78,21 @@ fn run_for(dir: &Path, args: &[&str], limit: Duration) -> Option<Output> {
         }
         std::thread::sleep(Duration::from_millis(20));
     };
-    Some(Output {
-        status,
-        stdout: out.join().unwrap(),
-        stderr: err.join().unwrap(),
-    })
+    Some(Output { status, stdout: out.join().unwrap(), stderr: err.join().unwrap() })
 }
 
 fn ok(dir: &Path, args: &[&str]) -> String {
     let o = run_for(dir, args, Duration::from_secs(120)).expect("ran too long");
-    assert!(
-        o.status.success(),
-        "pipeline {args:?} failed:\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert!(o.status.success(), "pipeline {args:?} failed:\n{}", String::from_utf8_lossy(&o.stderr));
     String::from_utf8_lossy(&o.stderr).to_string()
 }
 
 /// Runs `args`, which must be refused quickly with exit code 1 or 2 (an error, not a
 /// signal, not success); returns the message.
 fn refused(dir: &Path, args: &[&str]) -> String {
-    let o = run_for(dir, args, Duration::from_secs(30))
-        .unwrap_or_else(|| panic!("pipeline {args:?} ran for 30 s"));
+    let o = run_for(dir, args, Duration::from_secs(30)).unwrap_or_else(|| panic!("pipeline {args:?} ran for 30 s"));
     let e = String::from_utf8_lossy(&o.stderr).to_string();
-    assert!(
-        matches!(o.status.code(), Some(1 | 2)),
-        "pipeline {args:?} ended with {:?}:\n{e}",
-        o.status
-    );
+    assert!(matches!(o.status.code(), Some(1 | 2)), "pipeline {args:?} ended with {:?}:\n{e}", o.status);
     e
 }
 
@@ -131,10 +115,7 @@ fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
 
 fn frames_listed(dir: &Path) -> usize {
     let text = std::fs::read_to_string(dir.join("out/d/frames/sim.json")).unwrap();
-    serde_json::from_str::<serde_json::Value>(&text).unwrap()["frames"]
-        .as_array()
-        .unwrap()
-        .len()
+    serde_json::from_str::<serde_json::Value>(&text).unwrap()["frames"].as_array().unwrap().len()
 }
 
 /// The line (1-based) of `pat` in `text`.
@@ -145,67 +126,24 @@ fn line_of(text: &str, pat: &str) -> usize {
 #[test]
 fn non_finite_numbers_are_refused_naming_key_line_and_unit() {
     for (from, to, key, unit) in [
-        (
-            "[scenes.d.numerics]",
-            "[scenes.d.physics]\ndensity = inf\n[scenes.d.numerics]",
-            "scenes.d.physics.density",
-            "kg/m^3",
-        ),
-        (
-            "[scenes.d.numerics]",
-            "[scenes.d.physics]\nviscosity = inf\n[scenes.d.numerics]",
-            "scenes.d.physics.viscosity",
-            "m^2/s",
-        ),
-        (
-            "[scenes.d.numerics]",
-            "[scenes.d.physics]\ngravity = [0.0, nan, -9.81]\n[scenes.d.numerics]",
-            "scenes.d.physics.gravity[1]",
-            "m/s^2",
-        ),
-        (
-            "end_time = 0.15",
-            "end_time = inf",
-            "scenes.d.end_time",
-            "(s)",
-        ),
-        (
-            "spp = 1",
-            "spp = 1\nexposure = inf",
-            "render.exposure",
-            "finite",
-        ),
-        (
-            "spp = 1",
-            "spp = 1\nexposure = 1e39",
-            "render.exposure",
-            "3.4e38",
-        ),
+        ("[scenes.d.numerics]", "[scenes.d.physics]\ndensity = inf\n[scenes.d.numerics]", "scenes.d.physics.density", "kg/m^3"),
+        ("[scenes.d.numerics]", "[scenes.d.physics]\nviscosity = inf\n[scenes.d.numerics]", "scenes.d.physics.viscosity", "m^2/s"),
+        ("[scenes.d.numerics]", "[scenes.d.physics]\ngravity = [0.0, nan, -9.81]\n[scenes.d.numerics]", "scenes.d.physics.gravity[1]", "m/s^2"),
+        ("end_time = 0.15", "end_time = inf", "scenes.d.end_time", "(s)"),
+        ("spp = 1", "spp = 1\nexposure = inf", "render.exposure", "finite"),
+        ("spp = 1", "spp = 1\nexposure = 1e39", "render.exposure", "3.4e38"),
         ("l0 = 0.01", "l0 = inf", "scenes.d.numerics.l0", "(m)"),
         ("dt = 1.5e-3", "dt = -inf", "scenes.d.numerics.dt", "(s)"),
     ] {
         let text = dam(from, to);
-        let value = to
-            .lines()
-            .find(|l| l.contains(key.rsplit('.').next().unwrap().split('[').next().unwrap()))
-            .unwrap();
+        let value = to.lines().find(|l| l.contains(key.rsplit('.').next().unwrap().split('[').next().unwrap())).unwrap();
         let d = dir_with(&text);
         let e = refused(d.path(), &["sim", "--until", "0.05"]);
-        let at = format!(
-            "{key} (line {}): must be a finite number",
-            line_of(&text, value)
-        );
+        let at = format!("{key} (line {}): must be a finite number", line_of(&text, value));
         assert!(e.contains(&at) && e.contains(unit), "{to}: {e}");
         // Only that key: an infinite l0 or dt is not reported as another key's error.
-        assert_eq!(
-            e.matches("scenes.d.").count() + e.matches("render.").count(),
-            1,
-            "{to}: {e}"
-        );
-        assert!(
-            !d.path().join("out").exists(),
-            "{to}: something was written"
-        );
+        assert_eq!(e.matches("scenes.d.").count() + e.matches("render.").count(), 1, "{to}: {e}");
+        assert!(!d.path().join("out").exists(), "{to}: something was written");
     }
 }
 
@@ -213,57 +151,27 @@ fn non_finite_numbers_are_refused_naming_key_line_and_unit() {
 fn work_or_memory_beyond_the_machine_is_refused_with_the_figures() {
     // Memory: the figure needed, and the machine's.
     for (config, what) in [
+        (dam("width = 32\nheight = 24", "width = 200000\nheight = 200000"), "rendering an image of 200000 x 200000 px"),
+        (dam("l0 = 0.01", "l0 = 1.0e-6"), "particles at numerics.l0 = 0.000001 m"),
         (
-            dam("width = 32\nheight = 24", "width = 200000\nheight = 200000"),
-            "rendering an image of 200000 x 200000 px",
-        ),
-        (
-            dam("l0 = 0.01", "l0 = 1.0e-6"),
-            "particles at numerics.l0 = 0.000001 m",
-        ),
-        (
-            dam(
-                "tank_length = 0.16\ntank_depth = 0.04\ntank_height = 0.1",
-                "tank_length = 10.0\ntank_depth = 10.0\ntank_height = 10.0",
-            )
-            .replacen("dt = 1.5e-3", "dt = 1.5e-3\nre_over_l0 = 1000.0", 1),
+            dam("tank_length = 0.16\ntank_depth = 0.04\ntank_height = 0.1", "tank_length = 10.0\ntank_depth = 10.0\ntank_height = 10.0")
+                .replacen("dt = 1.5e-3", "dt = 1.5e-3\nre_over_l0 = 1000.0", 1),
             "neighbour pairs within re = 1000 l0",
         ),
-        (
-            dam(
-                "grid_spacing = 0.5",
-                "grid_spacing = 1.0e-4\nkernel_radius = 2.0",
-            ),
-            "grid cells at mesh.grid_spacing = 0.0001 l0",
-        ),
+        (dam("grid_spacing = 0.5", "grid_spacing = 1.0e-4\nkernel_radius = 2.0"), "grid cells at mesh.grid_spacing = 0.0001 l0"),
     ] {
         let d = dir_with(&config);
         let e = refused(d.path(), &["all"]);
-        assert!(
-            e.contains(what)
-                && e.contains("would need about")
-                && e.contains("available (MemAvailable"),
-            "{what}: {e}"
-        );
-        assert!(
-            !d.path().join("out/d/frames").exists(),
-            "{what}: the simulation started"
-        );
+        assert!(e.contains(what) && e.contains("would need about") && e.contains("available (MemAvailable"), "{what}: {e}");
+        assert!(!d.path().join("out/d/frames").exists(), "{what}: the simulation started");
     }
     // Work: 1e9 samples per pixel would run for days.
     let d = dir_with(&dam("spp = 1", "spp = 1000000000"));
     let e = refused(d.path(), &["all"]);
-    assert!(
-        e.contains("limits.paths_per_image") && e.contains("render.spp"),
-        "{e}"
-    );
+    assert!(e.contains("limits.paths_per_image") && e.contains("render.spp"), "{e}");
     assert!(!d.path().join("out/d/frames").exists());
     // The limit is the config's to raise.
-    let d = dir_with(&dam("spp = 1", "spp = 4").replacen(
-        "[mesh]",
-        "[limits]\npaths_per_image = 100.0\n[mesh]",
-        1,
-    ));
+    let d = dir_with(&dam("spp = 1", "spp = 4").replacen("[mesh]", "[limits]\npaths_per_image = 100.0\n[mesh]", 1));
     let e = refused(d.path(), &["render"]);
     assert!(e.contains("over limits.paths_per_image = 100"), "{e}");
     // A PLY header that declares 2^64 - 1 vertices.
@@ -275,10 +183,7 @@ fn work_or_memory_beyond_the_machine_is_refused_with_the_figures() {
     );
     std::fs::write(&ply, header).unwrap();
     let e = refused(d.path(), &["render", "--mesh", "huge.ply"]);
-    assert!(
-        e.contains("huge.ply") && e.contains("1.84e19 vertices") && e.contains("would need about"),
-        "{e}"
-    );
+    assert!(e.contains("huge.ply") && e.contains("1.84e19 vertices") && e.contains("would need about"), "{e}");
     assert!(!d.path().join("huge.png").exists());
 }
 
@@ -288,29 +193,16 @@ fn meshes_that_are_not_what_they_say_are_refused() {
     let head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
                 element face 1\nproperty list uchar int vertex_indices\nend_header\n";
     for (body, want) in [
-        (
-            "0.07 0.02 0.02\nnan 0.02 0.02\n0.08 0.02 0.03\n3 0 1 2\n",
-            "vertex 1 is at",
-        ),
-        (
-            "0.07 0.02 0.02\n0.09 0.02 0.02\n0.08 0.02 0.03\n3 0 -1 2\n",
-            "vertex index -1",
-        ),
+        ("0.07 0.02 0.02\nnan 0.02 0.02\n0.08 0.02 0.03\n3 0 1 2\n", "vertex 1 is at"),
+        ("0.07 0.02 0.02\n0.09 0.02 0.02\n0.08 0.02 0.03\n3 0 -1 2\n", "vertex index -1"),
     ] {
         std::fs::write(d.path().join("bad.ply"), format!("{head}{body}")).unwrap();
         let e = refused(d.path(), &["render", "--mesh", "bad.ply"]);
         assert!(e.contains("bad.ply") && e.contains(want), "{want}: {e}");
-        assert!(
-            !d.path().join("bad.png").exists(),
-            "{want}: an image was written"
-        );
+        assert!(!d.path().join("bad.png").exists(), "{want}: an image was written");
     }
     // The same mesh, valid, renders.
-    std::fs::write(
-        d.path().join("good.ply"),
-        format!("{head}0.07 0.02 0.02\n0.09 0.02 0.02\n0.08 0.02 0.03\n3 0 1 2\n"),
-    )
-    .unwrap();
+    std::fs::write(d.path().join("good.ply"), format!("{head}0.07 0.02 0.02\n0.09 0.02 0.02\n0.08 0.02 0.03\n3 0 1 2\n")).unwrap();
     ok(d.path(), &["render", "--mesh", "good.ply"]);
     assert!(d.path().join("good.png").exists());
 }
@@ -322,56 +214,30 @@ fn command_line_values_are_checked() {
     let before = snapshot(&d.path().join("out/d/frames"));
     assert_eq!(frames_listed(d.path()), 7);
     for (args, want) in [
-        (
-            &["sim", "--until=-1"][..],
-            "`-1` is not a finite number >= 0",
-        ),
-        (
-            &["sim", "--until", "nan"][..],
-            "`nan` is not a finite number >= 0",
-        ),
+        (&["sim", "--until=-1"][..], "`-1` is not a finite number >= 0"),
+        (&["sim", "--until", "nan"][..], "`nan` is not a finite number >= 0"),
         (&["bench", "sim", "--steps", "0"][..], "0 is not in 1.."),
         (&["bench", "mesh", "--repeat", "0"][..], "0 is not in 1.."),
-        (
-            &["mesh", "--frames", "0..=18446744073709551615"][..],
-            "past the last frame number",
-        ),
-        (
-            &["compare", "--times-ms", "0,inf"][..],
-            "`inf` is not a finite number >= 0",
-        ),
+        (&["mesh", "--frames", "0..=18446744073709551615"][..], "past the last frame number"),
+        (&["compare", "--times-ms", "0,inf"][..], "`inf` is not a finite number >= 0"),
         (&["compare", "--video-fps", "0"][..], "not a frame rate"),
     ] {
         let e = refused(d.path(), args);
         assert!(e.contains(want), "{args:?}: {e}");
     }
-    assert!(
-        snapshot(&d.path().join("out/d/frames")) == before,
-        "a refused command changed the frames"
-    );
+    assert!(snapshot(&d.path().join("out/d/frames")) == before, "a refused command changed the frames");
 }
 
 #[test]
 fn scenes_that_do_not_fit_their_tank_are_refused() {
     for (from, to, key) in [
-        (
-            "column_height = 0.08",
-            "column_height = 0.2",
-            "scenes.d.geometry.column_height",
-        ),
-        (
-            "tank_depth = 0.04",
-            "tank_depth = 0.02",
-            "scenes.d.geometry.tank_depth",
-        ),
+        ("column_height = 0.08", "column_height = 0.2", "scenes.d.geometry.column_height"),
+        ("tank_depth = 0.04", "tank_depth = 0.02", "scenes.d.geometry.tank_depth"),
     ] {
         let text = dam(from, to);
         let d = dir_with(&text);
         let e = refused(d.path(), &["sim", "--until", "0.05"]);
-        assert!(
-            e.contains(&format!("{key} (line {})", line_of(&text, to))),
-            "{to}: {e}"
-        );
+        assert!(e.contains(&format!("{key} (line {})", line_of(&text, to))), "{to}: {e}");
         assert!(!d.path().join("out").exists());
     }
 }
@@ -383,35 +249,17 @@ fn nothing_already_written_is_lost() {
     let frames = d.path().join("out/d/frames");
     let before = snapshot(&frames);
     // A config under which the first step blows up: the earlier run stays as it was.
-    std::fs::write(
-        d.path().join("pipeline.toml"),
-        dam("dt = 1.5e-3", "dt = 1.5e-3\nmax_speed = 1.0e-6"),
-    )
-    .unwrap();
+    std::fs::write(d.path().join("pipeline.toml"), dam("dt = 1.5e-3", "dt = 1.5e-3\nmax_speed = 1.0e-6")).unwrap();
     let e = refused(d.path(), &["sim"]);
-    assert!(
-        e.contains("nothing was written") && e.contains("blow-up"),
-        "{e}"
-    );
-    assert!(
-        snapshot(&frames) == before,
-        "the failed run changed {}",
-        frames.display()
-    );
+    assert!(e.contains("nothing was written") && e.contains("blow-up"), "{e}");
+    assert!(snapshot(&frames) == before, "the failed run changed {}", frames.display());
     // A shorter run under the same settings rewrites its frames bit for bit and keeps the
     // later ones listed (its checkpoints are its own).
     std::fs::write(d.path().join("pipeline.toml"), DAM).unwrap();
     ok(d.path(), &["sim", "--until", "0.05"]);
     assert_eq!(frames_listed(d.path()), 7);
-    let outputs = |v: Vec<(PathBuf, Vec<u8>)>| {
-        v.into_iter()
-            .filter(|(p, _)| !p.to_string_lossy().contains("checkpoint"))
-            .collect::<Vec<_>>()
-    };
-    assert!(
-        outputs(snapshot(&frames)) == outputs(before),
-        "the frames changed"
-    );
+    let outputs = |v: Vec<(PathBuf, Vec<u8>)>| v.into_iter().filter(|(p, _)| !p.to_string_lossy().contains("checkpoint")).collect::<Vec<_>>();
+    assert!(outputs(snapshot(&frames)) == outputs(before), "the frames changed");
     let log = ok(d.path(), &["all"]);
     assert!(log.contains("sim: up to date"), "{log}");
 }
@@ -422,56 +270,28 @@ fn messages_lead_with_the_cause_and_the_cheapest_fix() {
     ok(d.path(), &["sim"]);
     let frames = d.path().join("out/d/frames");
     // One damaged frame: what is wrong, then how to remake that frame alone.
-    std::fs::write(
-        frames.join("frame_000002.h5"),
-        b"\x89HDF\r\n\x1a\n but not really",
-    )
-    .unwrap();
+    std::fs::write(frames.join("frame_000002.h5"), b"\x89HDF\r\n\x1a\n but not really").unwrap();
     let e = refused(d.path(), &["mesh"]);
     let first = e.lines().next().unwrap();
-    assert!(
-        first.contains("frame_000002.h5") && first.contains("do not match its seal"),
-        "{e}"
-    );
-    assert!(
-        e.contains("pipeline sim --scene d --until 0.05") && e.contains("later frames are kept"),
-        "{e}"
-    );
+    assert!(first.contains("frame_000002.h5") && first.contains("do not match its seal"), "{e}");
+    assert!(e.contains("pipeline sim --scene d --until 0.05") && e.contains("later frames are kept"), "{e}");
     // A full disk: said once, in one line, and no temporary file left.
     std::fs::remove_dir_all(&frames).unwrap();
     std::fs::create_dir_all(&frames).unwrap();
     std::os::unix::fs::symlink("/dev/full", frames.join("frame_000000.h5.tmp")).unwrap();
     let e = refused(d.path(), &["sim", "--until", "0"]);
     assert_eq!(e.matches("No space left on device").count(), 1, "{e}");
-    assert_eq!(
-        e.lines().filter(|l| l.starts_with("error")).count(),
-        1,
-        "{e}"
-    );
+    assert_eq!(e.lines().filter(|l| l.starts_with("error")).count(), 1, "{e}");
     // (Listed, not read: reading the link would read /dev/full's endless zeros.)
-    let left: Vec<_> = std::fs::read_dir(&frames)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let left: Vec<_> = std::fs::read_dir(&frames).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert!(left.is_empty(), "left behind: {left:?}");
     // A lock naming a live process that is no pipeline run (the PID was reused) is stale.
     let mut other = Command::new("sleep").arg("60").spawn().unwrap();
     let lock = d.path().join("out/d/.lock");
-    for text in [
-        format!("{}\n", other.id()),
-        format!(
-            "pid {}\nstarted 1\nprogram /x/pipeline\ncommand pipeline sim\n",
-            other.id()
-        ),
-    ] {
+    for text in [format!("{}\n", other.id()), format!("pid {}\nstarted 1\nprogram /x/pipeline\ncommand pipeline sim\n", other.id())] {
         std::fs::write(&lock, text).unwrap();
         let log = ok(d.path(), &["sim", "--until", "0"]);
-        assert!(
-            log.contains("stale lock")
-                && log.contains(&other.id().to_string())
-                && log.contains("sleep"),
-            "{log}"
-        );
+        assert!(log.contains("stale lock") && log.contains(&other.id().to_string()) && log.contains("sleep"), "{log}");
         assert!(!log.contains("another pipeline process"), "{log}");
     }
     other.kill().unwrap();

@@ -12,136 +12,64 @@ use sim::film::{FilmSpec, Rupture};
 use sim::{Kind, SceneSpec, Simulation};
 
 fn video(scene: &str, rupture: Option<Rupture>) -> SceneSpec {
-    let config =
-        Config::load(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml").as_ref()).unwrap();
+    let config = Config::load(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml").as_ref()).unwrap();
     let (_, scene) = config.scene(Some(scene)).unwrap();
     let mut spec = scene.spec();
-    let Some(FilmSpec::Rim(rim)) = &mut spec.film else {
-        panic!("the video's scenes have the rim film")
-    };
+    let Some(FilmSpec::Rim(rim)) = &mut spec.film else { panic!("the video's scenes have the rim film") };
     rim.rupture = rupture;
     spec
 }
 
 fn rms_speed(s: &Simulation, kind: impl Fn(Kind) -> bool) -> f64 {
     let p = &s.particles;
-    let (sum, n) = p
-        .velocity
-        .iter()
-        .zip(&p.kind)
-        .filter(|(_, k)| kind(**k))
-        .fold((0.0, 0usize), |(s, n), (u, _)| {
-            (s + u.length_squared(), n + 1)
-        });
+    let (sum, n) = p.velocity.iter().zip(&p.kind).filter(|(_, k)| kind(**k)).fold((0.0, 0usize), |(s, n), (u, _)| (s + u.length_squared(), n + 1));
     (sum / n.max(1) as f64).sqrt()
 }
 
 #[test]
 fn intact_floating_cap_stays_at_rest_for_5_ms() {
     let mut s = Simulation::new(video("bubble_video_coarse", None)).unwrap();
-    let (film0, bonds0) = (
-        s.particles
-            .kind
-            .iter()
-            .filter(|k| **k == Kind::Film)
-            .count(),
-        s.bonds.count(),
-    );
+    let (film0, bonds0) = (s.particles.kind.iter().filter(|k| **k == Kind::Film).count(), s.bonds.count());
     let (mut water_rms, mut film_rms) = (0.0f64, 0.0f64);
     while s.time < 5e-3 - 1e-9 {
         s.step().unwrap();
         water_rms = water_rms.max(rms_speed(&s, |k| k.is_water() && k != Kind::Film));
         film_rms = film_rms.max(rms_speed(&s, |k| k == Kind::Film));
     }
-    assert!(
-        water_rms < 0.02,
-        "the water's rms speed reached {water_rms} m/s"
-    );
-    assert!(
-        film_rms < 0.02,
-        "the film's rms speed reached {film_rms} m/s"
-    );
-    assert_eq!(
-        s.particles
-            .kind
-            .iter()
-            .filter(|k| **k == Kind::Film)
-            .count(),
-        film0,
-        "film particles changed"
-    );
+    assert!(water_rms < 0.02, "the water's rms speed reached {water_rms} m/s");
+    assert!(film_rms < 0.02, "the film's rms speed reached {film_rms} m/s");
+    assert_eq!(s.particles.kind.iter().filter(|k| **k == Kind::Film).count(), film0, "film particles changed");
     assert_eq!(s.bonds.count(), bonds0, "bonds changed");
-    assert!(
-        s.events.hole_opened.is_none(),
-        "a hole opened: {:?}",
-        s.events
-    );
+    assert!(s.events.hole_opened.is_none(), "a hole opened: {:?}", s.events);
 }
 
 #[test]
 fn apex_hole_runs_down_the_dome_at_taylor_culick() {
     // At the video scene's l0 = 1 mm (the coarse dome is seven particles from apex to
     // foot), over 15 mm of water instead of 30: the cavity is 2 mm deep.
-    let mut spec = video(
-        "bubble_video",
-        Some(Rupture {
-            time: 0.0,
-            polar_deg: 0.0,
-            azimuth_deg: 0.0,
-            radius: 3.0,
-        }),
-    );
-    let sim::Geometry::Bubble(b) = &mut spec.geometry else {
-        panic!("a bubble scene")
-    };
+    let mut spec = video("bubble_video", Some(Rupture { time: 0.0, polar_deg: 0.0, azimuth_deg: 0.0, radius: 3.0 }));
+    let sim::Geometry::Bubble(b) = &mut spec.geometry else { panic!("a bubble scene") };
     b.water_depth = 0.015;
     b.tank_height = 0.045;
     let dome = spec.geometry.dome().unwrap();
-    let (h, l0) = (
-        spec.film.as_ref().unwrap().thickness().unwrap(),
-        spec.numerics.l0,
-    );
-    let v_tc =
-        (2.0 * spec.surface_tension.as_ref().unwrap().sigma / (spec.physics.density * h)).sqrt();
+    let (h, l0) = (spec.film.as_ref().unwrap().thickness().unwrap(), spec.numerics.l0);
+    let v_tc = (2.0 * spec.surface_tension.as_ref().unwrap().sigma / (spec.physics.density * h)).sqrt();
     let mut s = Simulation::new(spec).unwrap();
-    let water0 = s
-        .particles
-        .kind
-        .iter()
-        .filter(|k| matches!(k, Kind::Water | Kind::Surface))
-        .count();
+    let water0 = s.particles.kind.iter().filter(|k| matches!(k, Kind::Water | Kind::Surface)).count();
     while s.events.hole_at_water_line.is_none() && s.time < 0.02 {
         s.step().unwrap();
-        assert!(
-            s.events.most_holes <= 1,
-            "{} holes at t = {} s",
-            s.events.most_holes,
-            s.time
-        );
+        assert!(s.events.most_holes <= 1, "{} holes at t = {} s", s.events.most_holes, s.time);
     }
     let e = &s.events;
-    let arrival = e
-        .hole_at_water_line
-        .unwrap_or_else(|| panic!("the hole did not reach the water line by {} s", s.time));
+    let arrival = e.hole_at_water_line.unwrap_or_else(|| panic!("the hole did not reach the water line by {} s", s.time));
     // The edge is at the water line when the rim is 1.5 l0 of arc above the foot
     // (sim::events): from where the rim was first seen, at Taylor-Culick's speed.
     let [t0, s0] = e.rim_growth[0];
     let expected = t0 + (dome.radius * dome.water_line - 1.5 * l0 - s0) / v_tc;
-    assert!(
-        (arrival / expected - 1.0).abs() < 0.10,
-        "the edge at the water line at {arrival} s, at Taylor-Culick's speed {expected} s"
-    );
+    assert!((arrival / expected - 1.0).abs() < 0.10, "the edge at the water line at {arrival} s, at Taylor-Culick's speed {expected} s");
     let speed = e.edge_arc_speed(l0).unwrap();
     eprintln!("apex hole: rim from {s0} m at {t0} s, at the water line {arrival} s (Taylor-Culick {expected} s), arc speed {speed} m/s (V = {v_tc} m/s)");
-    assert!(
-        (speed / v_tc - 1.0).abs() < 0.05,
-        "the rim's arc speed {speed} m/s against Taylor-Culick {v_tc} m/s"
-    );
-    let water = s
-        .particles
-        .kind
-        .iter()
-        .filter(|k| matches!(k, Kind::Water | Kind::Surface))
-        .count();
+    assert!((speed / v_tc - 1.0).abs() < 0.05, "the rim's arc speed {speed} m/s against Taylor-Culick {v_tc} m/s");
+    let water = s.particles.kind.iter().filter(|k| matches!(k, Kind::Water | Kind::Surface)).count();
     assert_eq!(water, water0, "the water's particles are kept");
 }

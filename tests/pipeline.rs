@@ -91,10 +91,7 @@ fn walk(dir: &Path, v: &mut Vec<(PathBuf, SystemTime)>) {
         if p.is_dir() {
             walk(&p, v);
         } else {
-            v.push((
-                p.clone(),
-                std::fs::metadata(&p).unwrap().modified().unwrap(),
-            ));
+            v.push((p.clone(), std::fs::metadata(&p).unwrap().modified().unwrap()));
         }
     }
 }
@@ -116,55 +113,27 @@ fn all_writes_frames_meshes_and_a_film_of_the_collapse() {
         let water = f.kind.iter().filter(|&&c| c <= 2).count();
         let wall = f.kind.iter().filter(|&&c| c == 4).count();
         assert_eq!((water, wall), (WATER, WALL), "frame {k}");
-        assert!(
-            (f.meta.time - k as f64 / 40.0).abs() < 1.5e-3,
-            "frame {k} at t = {}",
-            f.meta.time
-        );
+        assert!((f.meta.time - k as f64 / 40.0).abs() < 1.5e-3, "frame {k} at t = {}", f.meta.time);
         for (p, &c) in f.position.iter().zip(&f.kind) {
             if c <= 2 {
-                assert!(
-                    p[0] > -0.005 && p[0] < 0.165 && p[2] > -0.005 && p[1] > -0.005 && p[1] < 0.045,
-                    "water at {p:?}"
-                );
+                assert!(p[0] > -0.005 && p[0] < 0.165 && p[2] > -0.005 && p[1] > -0.005 && p[1] < 0.045, "water at {p:?}");
             }
         }
     }
     let first = sim::frame::read(&out.join("frames/frame_000000.h5")).unwrap();
     let last = sim::frame::read(&out.join(format!("frames/frame_{:06}.h5", FRAMES - 1))).unwrap();
-    let front = |f: &sim::frame::Frame| {
-        f.position
-            .iter()
-            .zip(&f.kind)
-            .filter(|(_, &c)| c <= 2)
-            .map(|(p, _)| p[0])
-            .fold(0.0, f64::max)
-    };
-    assert!(
-        front(&last) > front(&first) + 0.04,
-        "the column did not collapse: front {} -> {}",
-        front(&first),
-        front(&last)
-    );
+    let front = |f: &sim::frame::Frame| f.position.iter().zip(&f.kind).filter(|(_, &c)| c <= 2).map(|(p, _)| p[0]).fold(0.0, f64::max);
+    assert!(front(&last) > front(&first) + 0.04, "the column did not collapse: front {} -> {}", front(&first), front(&last));
     let xdmf = std::fs::read_to_string(out.join("frames/frames.xdmf")).unwrap();
     assert!(xdmf.contains(&format!("frame_{:06}.h5:/position", FRAMES - 1)));
 
     // Meshes: closed, and no farther from the tank than the kernel radius.
     for k in 0..FRAMES {
-        let m = mesher::ply::read(&out.join(format!("meshes/frame_{k:06}.ply")))
-            .unwrap()
-            .mesh;
-        assert!(
-            m.triangles.len() > 50,
-            "frame {k}: {} triangles",
-            m.triangles.len()
-        );
+        let m = mesher::ply::read(&out.join(format!("meshes/frame_{k:06}.ply"))).unwrap().mesh;
+        assert!(m.triangles.len() > 50, "frame {k}: {} triangles", m.triangles.len());
         assert_eq!(m.open_edges(), 0, "frame {k}: mesh not closed");
         let (lo, hi) = m.bounds().unwrap();
-        assert!(
-            lo.x > -0.025 && lo.z > -0.025 && hi.x < 0.185 && hi.y < 0.065,
-            "frame {k}: bounds {lo} {hi}"
-        );
+        assert!(lo.x > -0.025 && lo.z > -0.025 && hi.x < 0.185 && hi.y < 0.065, "frame {k}: bounds {lo} {hi}");
         assert!(m.volume() > 0.0);
     }
 
@@ -175,16 +144,8 @@ fn all_writes_frames_meshes_and_a_film_of_the_collapse() {
         let var = px0.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / px0.len() as f64;
         assert!(var.sqrt() > 10.0, "{cam}: frame 0 is nearly uniform");
         let pxn = grey(&out.join(format!("png/{cam}/frame_{:06}.png", FRAMES - 1)));
-        let diff = px0
-            .iter()
-            .zip(&pxn)
-            .map(|(a, b)| (a - b).abs())
-            .sum::<f64>()
-            / px0.len() as f64;
-        assert!(
-            diff > 2.0,
-            "{cam}: first and last frames look the same (mean diff {diff})"
-        );
+        let diff = px0.iter().zip(&pxn).map(|(a, b)| (a - b).abs()).sum::<f64>() / px0.len() as f64;
+        assert!(diff > 2.0, "{cam}: first and last frames look the same (mean diff {diff})");
         for k in 0..FRAMES {
             assert!(out.join(format!("png/{cam}/frame_{k:06}.png")).exists());
         }
@@ -195,11 +156,7 @@ fn all_writes_frames_meshes_and_a_film_of_the_collapse() {
 fn caching_skips_current_stages_and_names_the_missing_one() {
     let run = Run::new(TINY);
     run.ok(&["all"]);
-    let (frames, meshes, pngs) = (
-        run.mtimes("frames"),
-        run.mtimes("meshes"),
-        run.mtimes("png"),
-    );
+    let (frames, meshes, pngs) = (run.mtimes("frames"), run.mtimes("meshes"), run.mtimes("png"));
 
     // A second `all` does no stage work.
     let log = run.ok(&["all"]);
@@ -216,38 +173,24 @@ fn caching_skips_current_stages_and_names_the_missing_one() {
     assert_eq!(run.mtimes("meshes"), meshes);
     let pngs2 = run.mtimes("png");
     assert_eq!(pngs2.len(), pngs.len());
-    assert!(
-        pngs2.iter().zip(&pngs).all(|(a, b)| a.1 != b.1),
-        "every PNG is re-rendered"
-    );
+    assert!(pngs2.iter().zip(&pngs).all(|(a, b)| a.1 != b.1), "every PNG is re-rendered");
 
     // `render` alone re-renders from the cached meshes, simulating and meshing nothing.
     run.ok(&["render"]);
     assert_eq!(run.mtimes("frames"), frames);
     assert_eq!(run.mtimes("meshes"), meshes);
-    assert!(run
-        .mtimes("png")
-        .iter()
-        .zip(&pngs2)
-        .all(|(a, b)| a.1 != b.1));
+    assert!(run.mtimes("png").iter().zip(&pngs2).all(|(a, b)| a.1 != b.1));
 
     // A missing mesh: `render` fails and names the command that makes it.
     std::fs::remove_file(run.out().join("meshes/frame_000003.ply")).unwrap();
     let o = run.pipeline(&["render"]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("frame_000003.ply") && err.contains("pipeline mesh"),
-        "{err}"
-    );
+    assert!(err.contains("frame_000003.ply") && err.contains("pipeline mesh"), "{err}");
 
     // A mesh setting makes the meshes stale for `render`, which says so.
     run.ok(&["mesh", "--frames", "3"]);
-    std::fs::write(
-        run.dir.path().join("pipeline.toml"),
-        cfg.replace("kernel_radius = 2.0", "kernel_radius = 2.5"),
-    )
-    .unwrap();
+    std::fs::write(run.dir.path().join("pipeline.toml"), cfg.replace("kernel_radius = 2.0", "kernel_radius = 2.5")).unwrap();
     let o = run.pipeline(&["render", "--frames", "0..2"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("pipeline mesh"));
@@ -260,17 +203,10 @@ fn until_zero_writes_just_the_initial_frame_and_mesh_needs_frames() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("pipeline sim"));
     run.ok(&["sim", "--until", "0"]);
-    let n = std::fs::read_dir(run.out().join("frames"))
-        .unwrap()
-        .filter(|e| {
-            let p = e.as_ref().unwrap().path();
-            p.extension().is_some_and(|x| x == "h5")
-                && p.file_name()
-                    .unwrap()
-                    .to_string_lossy()
-                    .starts_with("frame_")
-        })
-        .count();
+    let n = std::fs::read_dir(run.out().join("frames")).unwrap().filter(|e| {
+        let p = e.as_ref().unwrap().path();
+        p.extension().is_some_and(|x| x == "h5") && p.file_name().unwrap().to_string_lossy().starts_with("frame_")
+    }).count();
     assert_eq!(n, 1);
     // Frames beyond those written are refused, naming the command.
     let o = run.pipeline(&["mesh", "--frames", "0..3"]);
@@ -284,31 +220,10 @@ fn until_zero_writes_just_the_initial_frame_and_mesh_needs_frames() {
 fn bench_json_reports_the_stage_figures() {
     let run = Run::new(TINY);
     for (stage, keys) in [
-        (
-            "sim",
-            &["particles", "s_per_step", "ppe_solve_s_per_step"][..],
-        ),
+        ("sim", &["particles", "s_per_step", "ppe_solve_s_per_step"][..]),
         ("mesh", &["particles", "triangles", "s_per_frame"][..]),
-        (
-            "render",
-            &[
-                "triangles",
-                "width",
-                "height",
-                "spp",
-                "s_per_frame",
-                "mrays_per_s",
-            ][..],
-        ),
-        (
-            "all",
-            &[
-                "sim_s_per_step",
-                "mesh_s_per_frame",
-                "s_per_video_frame_per_camera",
-                "pipeline_all_estimate_s",
-            ][..],
-        ),
+        ("render", &["triangles", "width", "height", "spp", "s_per_frame", "mrays_per_s"][..]),
+        ("all", &["sim_s_per_step", "mesh_s_per_frame", "s_per_video_frame_per_camera", "pipeline_all_estimate_s"][..]),
     ] {
         let o = run.pipeline(&["bench", stage, "--json", "--steps", "3", "--repeat", "1"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -316,11 +231,7 @@ fn bench_json_reports_the_stage_figures() {
         assert_eq!(v["stage"], stage);
         assert_eq!(v["scene"], "tiny");
         for k in keys {
-            assert!(
-                v[k].as_f64().is_some_and(|x| x > 0.0),
-                "{stage}: {k} = {}",
-                v[k]
-            );
+            assert!(v[k].as_f64().is_some_and(|x| x > 0.0), "{stage}: {k} = {}", v[k]);
         }
     }
 }
@@ -335,19 +246,13 @@ fn bench_all_adds_up_the_stages_per_camera() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     // 40 frames per second at dt = 1.5 ms: 17 steps a frame.
     assert_eq!(v["steps_per_video_frame"], 17.0);
-    let (step, mesh) = (
-        v["sim_s_per_step"].as_f64().unwrap(),
-        v["mesh_s_per_frame"].as_f64().unwrap(),
-    );
+    let (step, mesh) = (v["sim_s_per_step"].as_f64().unwrap(), v["mesh_s_per_frame"].as_f64().unwrap());
     let cams = v["cameras"].as_object().unwrap();
     assert_eq!(cams.len(), 2);
     let mut worst: f64 = 0.0;
     for (name, c) in cams {
         let total = 17.0 * step + mesh + c["render_s_per_frame"].as_f64().unwrap();
-        assert!(
-            (c["s_per_video_frame"].as_f64().unwrap() - total).abs() < 1e-9 * total,
-            "{name}: {c}"
-        );
+        assert!((c["s_per_video_frame"].as_f64().unwrap() - total).abs() < 1e-9 * total, "{name}: {c}");
         worst = worst.max(total);
     }
     assert!((v["s_per_video_frame_per_camera"].as_f64().unwrap() - worst).abs() < 1e-9 * worst);
@@ -359,16 +264,7 @@ fn bench_all_adds_up_the_stages_per_camera() {
 #[test]
 fn render_error_study_falls_with_samples_and_keeps_its_reference() {
     let run = Run::new(TINY);
-    let args = [
-        "bench",
-        "render",
-        "--json",
-        "--repeat",
-        "1",
-        "--error",
-        "--reference-spp",
-        "256",
-    ];
+    let args = ["bench", "render", "--json", "--repeat", "1", "--error", "--reference-spp", "256"];
     let o = run.pipeline(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -403,11 +299,7 @@ fn render_error_study_falls_with_samples_and_keeps_its_reference() {
     );
     let o = run.pipeline(&args);
     assert!(o.status.success());
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("the reference is"),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("the reference is"), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 #[test]
@@ -422,35 +314,16 @@ fn compare_writes_a_contact_sheet_and_a_side_by_side_film() {
     let video = run.dir.path().join("video");
     std::fs::create_dir(&video).unwrap();
     for k in 0..FRAMES {
-        std::fs::copy(
-            run.out().join(format!("png/side/frame_{k:06}.png")),
-            video.join(format!("v{k:03}.png")),
-        )
-        .unwrap();
+        std::fs::copy(run.out().join(format!("png/side/frame_{k:06}.png")), video.join(format!("v{k:03}.png"))).unwrap();
     }
     let v = video.to_str().unwrap();
-    run.ok(&[
-        "compare",
-        "--video",
-        v,
-        "--video-fps",
-        "40",
-        "--video-offset",
-        "0",
-    ]);
-    let pairs = std::fs::read_dir(run.out().join("compare/side"))
-        .unwrap()
-        .count();
+    run.ok(&["compare", "--video", v, "--video-fps", "40", "--video-offset", "0"]);
+    let pairs = std::fs::read_dir(run.out().join("compare/side")).unwrap().count();
     assert_eq!(pairs, FRAMES);
-    let pair = image::open(run.out().join("compare/side/frame_000003.png"))
-        .unwrap()
-        .to_rgb8();
+    let pair = image::open(run.out().join("compare/side/frame_000003.png")).unwrap().to_rgb8();
     assert_eq!(pair.width(), 2 * 64);
     // Left and right halves show the same frame here: video and simulation match.
-    let (l, r) = (
-        image::imageops::crop_imm(&pair, 0, 24, 64, 48).to_image(),
-        image::imageops::crop_imm(&pair, 64, 24, 64, 48).to_image(),
-    );
+    let (l, r) = (image::imageops::crop_imm(&pair, 0, 24, 64, 48).to_image(), image::imageops::crop_imm(&pair, 64, 24, 64, 48).to_image());
     assert_eq!(l, r);
     let have_ffmpeg = Command::new("ffmpeg").arg("-version").output().is_ok();
     let o = run.pipeline(&["compare", "--video", v, "--video-fps", "40", "--mp4"]);
@@ -467,30 +340,16 @@ fn any_ply_renders_on_its_own() {
     let run = Run::new(TINY);
     let ply = run.dir.path().join("ball.ply");
     // A ball meshed by our mesher in millimetres, y up, as another tool might write it.
-    let pts: Vec<glam::Vec3> = (0..400)
-        .map(|k| {
-            glam::Vec3::new((k % 8) as f32, (k / 64) as f32, (k / 8 % 8) as f32) * 10.0
-                + glam::Vec3::new(40.0, 30.0, -20.0)
-        })
-        .collect();
-    let mesh = mesher::reconstruct(
-        &pts,
-        &vec![1.0; pts.len()],
-        10.0,
-        &mesher::MeshParams::default(),
-    );
+    let pts: Vec<glam::Vec3> = (0..400).map(|k| glam::Vec3::new((k % 8) as f32, (k / 64) as f32, (k / 8 % 8) as f32) * 10.0 + glam::Vec3::new(40.0, 30.0, -20.0)).collect();
+    let mesh = mesher::reconstruct(&pts, &vec![1.0; pts.len()], 10.0, &mesher::MeshParams::default());
     mesher::ply::write(&ply, &mesh, &[]).unwrap();
     let png = run.dir.path().join("ball.png");
     let (p, pngs) = (ply.to_str().unwrap(), png.to_str().unwrap());
-    run.ok(&[
-        "render", "--mesh", p, "--camera", "oblique", "--png", pngs, "--units", "mm", "--up", "y",
-    ]);
+    run.ok(&["render", "--mesh", p, "--camera", "oblique", "--png", pngs, "--units", "mm", "--up", "y"]);
     let px = grey(&png);
     let mean = px.iter().sum::<f64>() / px.len() as f64;
-    assert!(
-        px.iter().map(|v| (v - mean).abs()).sum::<f64>() / (px.len() as f64) > 3.0,
-        "the image is nearly uniform"
-    );
+    assert!(px.iter().map(|v| (v - mean).abs()).sum::<f64>() / (px.len() as f64) > 3.0, "the image is nearly uniform");
     let o = run.pipeline(&["render", "--mesh", p, "--camera", "nope"]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("no camera `nope`"));
 }
+

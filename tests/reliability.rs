@@ -47,21 +47,12 @@ fn dir_with(config: &str) -> tempfile::TempDir {
 }
 
 fn pipeline(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pipeline"))
-        .current_dir(dir)
-        .args(args)
-        .arg("-q")
-        .output()
-        .unwrap()
+    Command::new(env!("CARGO_BIN_EXE_pipeline")).current_dir(dir).args(args).arg("-q").output().unwrap()
 }
 
 fn ok(dir: &Path, args: &[&str]) -> String {
     let o = pipeline(dir, args);
-    assert!(
-        o.status.success(),
-        "pipeline {args:?} failed:\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert!(o.status.success(), "pipeline {args:?} failed:\n{}", String::from_utf8_lossy(&o.stderr));
     String::from_utf8_lossy(&o.stderr).to_string()
 }
 
@@ -75,12 +66,7 @@ fn frames_listed(dir: &Path) -> usize {
 
 /// Starts `args` and kills it with SIGKILL once `ready()` holds (or after `limit`).
 fn kill_when(dir: &Path, args: &[&str], limit: Duration, ready: impl Fn() -> bool) -> bool {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_pipeline"))
-        .current_dir(dir)
-        .args(args)
-        .arg("-q")
-        .spawn()
-        .unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pipeline")).current_dir(dir).args(args).arg("-q").spawn().unwrap();
     let t0 = Instant::now();
     while !ready() && t0.elapsed() < limit {
         if child.try_wait().unwrap().is_some() {
@@ -94,9 +80,7 @@ fn kill_when(dir: &Path, args: &[&str], limit: Duration, ready: impl Fn() -> boo
 }
 
 fn files(dir: &Path, ext: &str) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|r| r.filter_map(|e| e.ok().map(|e| e.path())).collect())
-        .unwrap_or_default();
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir).map(|r| r.filter_map(|e| e.ok().map(|e| e.path())).collect()).unwrap_or_default();
     v.retain(|p| p.extension().is_some_and(|x| x == ext));
     v.sort();
     v
@@ -110,20 +94,13 @@ fn killed_simulation_resumes_bit_for_bit() {
     assert_eq!(n, 151);
 
     let cut = dir_with(BUBBLE);
-    let killed = kill_when(cut.path(), &["sim"], Duration::from_secs(60), || {
-        frames_listed(cut.path()) >= 40
-    });
+    let killed = kill_when(cut.path(), &["sim"], Duration::from_secs(60), || frames_listed(cut.path()) >= 40);
     assert!(killed, "the run ended before it could be killed");
     let kept = frames_listed(cut.path());
     assert!(kept < n, "the run was not cut short ({kept} frames)");
     // Every frame on disk under its final name is complete and sealed.
     for f in files(&cut.path().join("out/b/frames"), "h5") {
-        if !f
-            .file_name()
-            .unwrap()
-            .to_string_lossy()
-            .starts_with("checkpoint")
-        {
+        if !f.file_name().unwrap().to_string_lossy().starts_with("checkpoint") {
             sim::frame::read(&f).unwrap_or_else(|e| panic!("{e}"));
         }
     }
@@ -133,10 +110,7 @@ fn killed_simulation_resumes_bit_for_bit() {
     assert_eq!(frames_listed(cut.path()), n);
     for k in 0..n {
         let name = format!("out/b/frames/frame_{k:06}.h5");
-        let (a, b) = (
-            sim::frame::read(&whole.path().join(&name)).unwrap(),
-            sim::frame::read(&cut.path().join(&name)).unwrap(),
-        );
+        let (a, b) = (sim::frame::read(&whole.path().join(&name)).unwrap(), sim::frame::read(&cut.path().join(&name)).unwrap());
         assert_eq!(a, b, "frame {k} differs after the resume");
     }
     let ev = |d: &Path| std::fs::read_to_string(d.join("out/b/events.json")).unwrap();
@@ -145,14 +119,7 @@ fn killed_simulation_resumes_bit_for_bit() {
 
 #[test]
 fn killed_mesh_and_render_leave_only_complete_files() {
-    let d = dir_with(
-        &BUBBLE
-            .replace("end_time = 0.03", "end_time = 0.004")
-            .replace(
-                "width = 48\nheight = 36\nspp = 1",
-                "width = 256\nheight = 192\nspp = 4",
-            ),
-    );
+    let d = dir_with(&BUBBLE.replace("end_time = 0.03", "end_time = 0.004").replace("width = 48\nheight = 36\nspp = 1", "width = 256\nheight = 192\nspp = 4"));
     ok(d.path(), &["sim"]);
     let out = d.path().join("out/b");
     for (stage, sub, ext) in [("mesh", "meshes", "ply"), ("render", "png/side", "png")] {
@@ -162,9 +129,7 @@ fn killed_mesh_and_render_leave_only_complete_files() {
         for wait in [1, 3, 6, 10] {
             let dir = out.join(sub);
             let before = files(&dir, ext).len();
-            kill_when(d.path(), &[stage], Duration::from_secs(30), || {
-                files(&dir, ext).len() >= before.min(20) + wait
-            });
+            kill_when(d.path(), &[stage], Duration::from_secs(30), || files(&dir, ext).len() >= before.min(20) + wait);
             for f in files(&dir, ext) {
                 match ext {
                     "ply" => {
@@ -187,11 +152,7 @@ fn a_second_writer_is_refused_and_a_stale_lock_taken_over() {
     let d = dir_with(BUBBLE);
     let lock = d.path().join("out/b/.lock");
     // A live pipeline run holds the lock.
-    let mut first = Command::new(env!("CARGO_BIN_EXE_pipeline"))
-        .current_dir(d.path())
-        .args(["sim", "-q"])
-        .spawn()
-        .unwrap();
+    let mut first = Command::new(env!("CARGO_BIN_EXE_pipeline")).current_dir(d.path()).args(["sim", "-q"]).spawn().unwrap();
     let t0 = Instant::now();
     while !lock.exists() && t0.elapsed() < Duration::from_secs(30) {
         std::thread::sleep(Duration::from_millis(5));
@@ -199,21 +160,13 @@ fn a_second_writer_is_refused_and_a_stale_lock_taken_over() {
     let o = pipeline(d.path(), &["sim", "--until", "0"]);
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        e.contains("another pipeline process")
-            && e.contains(&first.id().to_string())
-            && e.contains("pipeline sim"),
-        "{e}"
-    );
+    assert!(e.contains("another pipeline process") && e.contains(&first.id().to_string()) && e.contains("pipeline sim"), "{e}");
     // Killed, it leaves its lock behind, which the next run takes over.
     first.kill().unwrap();
     first.wait().unwrap();
     assert!(lock.exists());
     let log = ok(d.path(), &["sim", "--until", "0"]);
-    assert!(
-        log.contains("stale lock") && log.contains("which is gone"),
-        "{log}"
-    );
+    assert!(log.contains("stale lock") && log.contains("which is gone"), "{log}");
     assert!(!lock.exists(), "the lock is released at the end");
 }
 
@@ -241,18 +194,11 @@ fn an_unwritable_output_is_a_clear_error_and_keeps_earlier_outputs() {
 fn a_blow_up_is_diagnosed_and_earlier_frames_kept() {
     // A time step 50 times too large for this resolution: the second step blows up, after
     // frame 1 (a run that fails before its first frame after t = 0 writes nothing).
-    let d = dir_with(
-        &BUBBLE
-            .replace("dt = 1.0e-4", "dt = 5.0e-3")
-            .replace("frame_rate = 5000.0", "frame_rate = 200.0"),
-    );
+    let d = dir_with(&BUBBLE.replace("dt = 1.0e-4", "dt = 5.0e-3").replace("frame_rate = 5000.0", "frame_rate = 200.0"));
     let o = pipeline(d.path(), &["sim"]);
     assert!(!o.status.success(), "the run should blow up");
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        e.contains("blow-up at step") && e.contains("particle id") && e.contains("after "),
-        "{e}"
-    );
+    assert!(e.contains("blow-up at step") && e.contains("particle id") && e.contains("after "), "{e}");
     assert!(e.contains("are kept"), "{e}");
     let f = sim::frame::read(&d.path().join("out/b/frames/frame_000000.h5")).unwrap();
     assert!(!f.position.is_empty());
@@ -267,10 +213,7 @@ fn missing_and_foreign_inputs_name_the_file_and_the_fix() {
     let o = pipeline(d.path(), &["mesh"]);
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        e.contains("frame_000001.h5") && e.contains("pipeline sim"),
-        "{e}"
-    );
+    assert!(e.contains("frame_000001.h5") && e.contains("pipeline sim"), "{e}");
     ok(d.path(), &["sim", "--until", "0.0004"]);
     ok(d.path(), &["mesh"]);
     let mesh = d.path().join("out/b/meshes/frame_000002.ply");
@@ -279,8 +222,5 @@ fn missing_and_foreign_inputs_name_the_file_and_the_fix() {
     let o = pipeline(d.path(), &["render"]);
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        e.contains("frame_000002.ply") && e.contains("pipeline mesh"),
-        "{e}"
-    );
+    assert!(e.contains("frame_000002.ply") && e.contains("pipeline mesh"), "{e}");
 }

@@ -17,16 +17,11 @@ use common::{ok, tool_ok};
 fn is_root() -> bool {
     std::fs::read_to_string("/proc/self/status")
         .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("Uid:"))
-                .and_then(|l| l.split_whitespace().nth(2).map(|u| u == "0"))
-        })
+        .and_then(|s| s.lines().find(|l| l.starts_with("Uid:")).and_then(|l| l.split_whitespace().nth(2).map(|u| u == "0")))
         .unwrap_or(false)
 }
 
-const SLURM: &str =
-    "install Slurm and munge: scripts/setup.sh (or apt-get install slurm-wlm munge)";
+const SLURM: &str = "install Slurm and munge: scripts/setup.sh (or apt-get install slurm-wlm munge)";
 
 /// A one-node Slurm cluster in a temporary folder: munged, slurmctld and slurmd with their
 /// own key, sockets, ports, state and logs, stopped (by process id) when dropped.
@@ -42,37 +37,19 @@ impl Cluster {
             std::fs::create_dir(d.join(sub)).unwrap();
         }
         let mut key = vec![0u8; 1024];
-        std::io::Read::read_exact(&mut std::fs::File::open("/dev/urandom").unwrap(), &mut key)
-            .unwrap();
+        std::io::Read::read_exact(&mut std::fs::File::open("/dev/urandom").unwrap(), &mut key).unwrap();
         let key_path = d.join("munge.key");
         std::fs::write(&key_path, key).unwrap();
-        std::fs::set_permissions(
-            &key_path,
-            std::os::unix::fs::PermissionsExt::from_mode(0o600),
-        )
-        .unwrap();
+        std::fs::set_permissions(&key_path, std::os::unix::fs::PermissionsExt::from_mode(0o600)).unwrap();
         let cluster = Cluster { dir };
         let p = |name: &str| d.join(name).to_str().unwrap().to_string();
         let sock = p("munge.sock");
         tool_ok(
             "munged",
-            &[
-                "--force",
-                &format!("--socket={sock}"),
-                &format!("--key-file={}", p("munge.key")),
-                &format!("--pid-file={}", p("munged.pid")),
-                &format!("--log-file={}", p("log/munged.log")),
-                &format!("--seed-file={}", p("munge.seed")),
-            ],
+            &["--force", &format!("--socket={sock}"), &format!("--key-file={}", p("munge.key")), &format!("--pid-file={}", p("munged.pid")), &format!("--log-file={}", p("log/munged.log")), &format!("--seed-file={}", p("munge.seed"))],
             SLURM,
         );
-        let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
-            .unwrap()
-            .trim()
-            .split('.')
-            .next()
-            .unwrap()
-            .to_string();
+        let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap().trim().split('.').next().unwrap().to_string();
         let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
         // Ports of our own, away from a system Slurm's 6817 and 6818.
         let port = 20000 + (std::process::id() % 20000) as u16;
@@ -104,12 +81,7 @@ impl Cluster {
             if state.trim() == "idle" {
                 break;
             }
-            assert!(
-                t0.elapsed() < Duration::from_secs(60),
-                "the Slurm node is `{}` after 60 s, not idle; logs:\n{}",
-                state.trim(),
-                cluster.logs()
-            );
+            assert!(t0.elapsed() < Duration::from_secs(60), "the Slurm node is `{}` after 60 s, not idle; logs:\n{}", state.trim(), cluster.logs());
             std::thread::sleep(Duration::from_millis(500));
         }
         cluster
@@ -126,48 +98,27 @@ impl Cluster {
     }
 
     fn run_ok(&self, program: &str, args: &[&str]) -> String {
-        let o = self
-            .command(program)
-            .args(args)
-            .output()
-            .unwrap_or_else(|e| panic!("cannot run `{program}` ({e}): {SLURM}"));
-        assert!(
-            o.status.success(),
-            "{program} {args:?} failed:\n{}\n{}",
-            String::from_utf8_lossy(&o.stderr),
-            self.logs()
-        );
+        let o = self.command(program).args(args).output().unwrap_or_else(|e| panic!("cannot run `{program}` ({e}): {SLURM}"));
+        assert!(o.status.success(), "{program} {args:?} failed:\n{}\n{}", String::from_utf8_lossy(&o.stderr), self.logs());
         String::from_utf8_lossy(&o.stdout).to_string()
     }
 
     fn logs(&self) -> String {
         let mut s = String::new();
         for name in ["munged", "slurmctld", "slurmd"] {
-            let text = std::fs::read_to_string(self.dir.path().join(format!("log/{name}.log")))
-                .unwrap_or_default();
+            let text = std::fs::read_to_string(self.dir.path().join(format!("log/{name}.log"))).unwrap_or_default();
             let tail: Vec<&str> = text.lines().rev().take(15).collect();
-            s += &format!(
-                "--- {name}.log (last lines)\n{}\n",
-                tail.into_iter().rev().collect::<Vec<_>>().join("\n")
-            );
+            s += &format!("--- {name}.log (last lines)\n{}\n", tail.into_iter().rev().collect::<Vec<_>>().join("\n"));
         }
         s
     }
 
     /// The state of job `id` (every task of an array): e.g. ["COMPLETED", "COMPLETED"].
     fn states(&self, id: &str) -> Vec<String> {
-        let o = self
-            .command("scontrol")
-            .args(["show", "job", "-o", id])
-            .output()
-            .unwrap();
+        let o = self.command("scontrol").args(["show", "job", "-o", id]).output().unwrap();
         String::from_utf8_lossy(&o.stdout)
             .lines()
-            .filter_map(|l| {
-                l.split_whitespace()
-                    .find_map(|w| w.strip_prefix("JobState="))
-                    .map(str::to_string)
-            })
+            .filter_map(|l| l.split_whitespace().find_map(|w| w.strip_prefix("JobState=")).map(str::to_string))
             .collect()
     }
 }
@@ -175,16 +126,11 @@ impl Cluster {
 impl Drop for Cluster {
     fn drop(&mut self) {
         for name in ["slurmd", "slurmctld", "munged"] {
-            let Ok(pid) = std::fs::read_to_string(self.dir.path().join(format!("{name}.pid")))
-            else {
-                continue;
-            };
+            let Ok(pid) = std::fs::read_to_string(self.dir.path().join(format!("{name}.pid"))) else { continue };
             let pid = pid.trim().to_string();
             let _ = Command::new("kill").arg(&pid).status();
             let t0 = Instant::now();
-            while Path::new(&format!("/proc/{pid}")).exists()
-                && t0.elapsed() < Duration::from_secs(10)
-            {
+            while Path::new(&format!("/proc/{pid}")).exists() && t0.elapsed() < Duration::from_secs(10) {
                 std::thread::sleep(Duration::from_millis(100));
             }
         }
@@ -199,10 +145,7 @@ fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
             if p.is_dir() {
                 walk(root, &p, v);
             } else {
-                v.push((
-                    p.strip_prefix(root).unwrap().to_path_buf(),
-                    std::fs::read(&p).unwrap(),
-                ));
+                v.push((p.strip_prefix(root).unwrap().to_path_buf(), std::fs::read(&p).unwrap()));
             }
         }
     }
@@ -219,8 +162,7 @@ fn slurm_job_chain_shards_mesh_and_render_into_the_single_run_s_bytes() {
         return;
     }
     // The shipped dam_break scene to 0.1 s (6 frames at 50 1/s), drawn small.
-    let shipped =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml")).unwrap();
+    let shipped = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml")).unwrap();
     let mut config = shipped.clone();
     for (from, to) in [
         ("width = 512 ", "width = 96 "),
@@ -247,46 +189,18 @@ fn slurm_job_chain_shards_mesh_and_render_into_the_single_run_s_bytes() {
         .command(submit)
         .current_dir(w)
         .env("PIPELINE", env!("CARGO_BIN_EXE_pipeline"))
-        .args([
-            "--mesh-tasks",
-            "4",
-            "--render-tasks",
-            "3",
-            "--sbatch",
-            "--cpus-per-task=1",
-            "--out",
-            "sharded",
-        ])
+        .args(["--mesh-tasks", "4", "--render-tasks", "3", "--sbatch", "--cpus-per-task=1", "--out", "sharded"])
         .args(common)
         .output()
         .unwrap();
     let said = String::from_utf8_lossy(&o.stdout).to_string();
-    assert!(
-        o.status.success(),
-        "submit.sh failed:\n{said}\n{}\n{}",
-        String::from_utf8_lossy(&o.stderr),
-        cluster.logs()
-    );
-    let jobs: Vec<(String, String)> = said
-        .lines()
-        .filter_map(|l| {
-            l.split_once(' ')
-                .map(|(a, b)| (a.to_string(), b.trim().to_string()))
-        })
-        .collect();
-    assert_eq!(
-        jobs.iter().map(|j| j.0.as_str()).collect::<Vec<_>>(),
-        ["sim", "mesh", "render"],
-        "{said}"
-    );
+    assert!(o.status.success(), "submit.sh failed:\n{said}\n{}\n{}", String::from_utf8_lossy(&o.stderr), cluster.logs());
+    let jobs: Vec<(String, String)> = said.lines().filter_map(|l| l.split_once(' ').map(|(a, b)| (a.to_string(), b.trim().to_string()))).collect();
+    assert_eq!(jobs.iter().map(|j| j.0.as_str()).collect::<Vec<_>>(), ["sim", "mesh", "render"], "{said}");
     let (sim, mesh, render) = (&jobs[0].1, &jobs[1].1, &jobs[2].1);
     // The chain: mesh waits for sim, render for mesh.
     let deps = cluster.run_ok("scontrol", &["show", "job", "-o", render]);
-    assert!(
-        deps.contains(&format!("Dependency=afterok:{mesh}"))
-            || cluster.states(mesh).iter().all(|s| s == "COMPLETED"),
-        "{deps}"
-    );
+    assert!(deps.contains(&format!("Dependency=afterok:{mesh}")) || cluster.states(mesh).iter().all(|s| s == "COMPLETED"), "{deps}");
 
     let t0 = Instant::now();
     let logs = || {
@@ -294,55 +208,26 @@ fn slurm_job_chain_shards_mesh_and_render_into_the_single_run_s_bytes() {
         if let Ok(rd) = std::fs::read_dir(w.join("sharded/slurm-logs")) {
             for e in rd {
                 let p = e.unwrap().path();
-                s += &format!(
-                    "--- {}\n{}\n",
-                    p.display(),
-                    std::fs::read_to_string(&p).unwrap_or_default()
-                );
+                s += &format!("--- {}\n{}\n", p.display(), std::fs::read_to_string(&p).unwrap_or_default());
             }
         }
         s + &cluster.logs()
     };
     loop {
-        let states: Vec<String> = [sim, mesh, render]
-            .iter()
-            .flat_map(|j| cluster.states(j))
-            .collect();
+        let states: Vec<String> = [sim, mesh, render].iter().flat_map(|j| cluster.states(j)).collect();
         if states.iter().all(|s| s == "COMPLETED") && states.len() == 1 + 4 + 3 {
             break;
         }
-        assert!(
-            !states.iter().any(|s| [
-                "FAILED",
-                "CANCELLED",
-                "TIMEOUT",
-                "NODE_FAIL",
-                "OUT_OF_MEMORY"
-            ]
-            .contains(&s.as_str())),
-            "a job failed: {states:?}\n{}",
-            logs()
-        );
-        assert!(
-            !states.iter().any(|s| s == "PENDING") || t0.elapsed() < Duration::from_secs(240),
-            "jobs still pending after 240 s: {states:?}\n{}",
-            logs()
-        );
-        assert!(
-            t0.elapsed() < Duration::from_secs(300),
-            "the jobs did not finish in 300 s: {states:?}\n{}",
-            logs()
-        );
+        assert!(!states.iter().any(|s| ["FAILED", "CANCELLED", "TIMEOUT", "NODE_FAIL", "OUT_OF_MEMORY"].contains(&s.as_str())), "a job failed: {states:?}\n{}", logs());
+        assert!(!states.iter().any(|s| s == "PENDING") || t0.elapsed() < Duration::from_secs(240), "jobs still pending after 240 s: {states:?}\n{}", logs());
+        assert!(t0.elapsed() < Duration::from_secs(300), "the jobs did not finish in 300 s: {states:?}\n{}", logs());
         std::thread::sleep(Duration::from_millis(500));
     }
     // Each array task did its own share.
     let log = logs();
     for (stage, count) in [("mesh", 4), ("render", 3)] {
         for i in 0..count {
-            assert!(
-                log.contains(&format!("--shard {i}/{count}")),
-                "{stage} task {i}: {log}"
-            );
+            assert!(log.contains(&format!("--shard {i}/{count}")), "{stage} task {i}: {log}");
         }
     }
 
@@ -350,66 +235,19 @@ fn slurm_job_chain_shards_mesh_and_render_into_the_single_run_s_bytes() {
     let single = w.join("single/dam_break_ci");
     std::fs::create_dir_all(&single).unwrap();
     let sharded = w.join("sharded/dam_break_ci");
-    tool_ok(
-        "cp",
-        &[
-            "-r",
-            sharded.join("frames").to_str().unwrap(),
-            single.to_str().unwrap(),
-        ],
-        "cp is in coreutils",
-    );
-    ok(
-        w,
-        &[
-            "mesh",
-            "--out",
-            "single",
-            "--config",
-            "ci.toml",
-            "--scene",
-            "dam_break_ci",
-        ],
-    );
-    ok(
-        w,
-        &[
-            "render",
-            "--out",
-            "single",
-            "--config",
-            "ci.toml",
-            "--scene",
-            "dam_break_ci",
-        ],
-    );
+    tool_ok("cp", &["-r", sharded.join("frames").to_str().unwrap(), single.to_str().unwrap()], "cp is in coreutils");
+    ok(w, &["mesh", "--out", "single", "--config", "ci.toml", "--scene", "dam_break_ci"]);
+    ok(w, &["render", "--out", "single", "--config", "ci.toml", "--scene", "dam_break_ci"]);
     for sub in ["meshes", "png"] {
         let (a, b) = (files(&sharded.join(sub)), files(&single.join(sub)));
         let names = |v: &[(PathBuf, Vec<u8>)]| v.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
-        assert_eq!(
-            names(&a),
-            names(&b),
-            "{sub}: the sharded run wrote other files than the single one"
-        );
-        assert_eq!(
-            a.len(),
-            if sub == "meshes" { 6 } else { 6 * 2 },
-            "{sub}: {:?}",
-            names(&a)
-        );
+        assert_eq!(names(&a), names(&b), "{sub}: the sharded run wrote other files than the single one");
+        assert_eq!(a.len(), if sub == "meshes" { 6 } else { 6 * 2 }, "{sub}: {:?}", names(&a));
         for ((name, x), (_, y)) in a.iter().zip(&b) {
-            assert!(
-                x == y,
-                "{sub}/{}: the sharded file differs from the single run's",
-                name.display()
-            );
+            assert!(x == y, "{sub}/{}: the sharded file differs from the single run's", name.display());
         }
     }
     // No lock is left behind.
-    let left: Vec<_> = std::fs::read_dir(&sharded)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
-        .filter(|n| n.starts_with(".lock"))
-        .collect();
+    let left: Vec<_> = std::fs::read_dir(&sharded).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).filter(|n| n.starts_with(".lock")).collect();
     assert!(left.is_empty(), "locks left: {left:?}");
 }

@@ -8,8 +8,7 @@ use pipeline::cases::{self, runner, Suite};
 fn every_bound_of_the_quick_stability_runs_holds() {
     let cases = cases::shipped().unwrap();
     let out = tempfile::tempdir().unwrap();
-    let (checked, failed) =
-        runner::check_quick_bounds(&cases, Suite::Stability, out.path()).unwrap();
+    let (checked, failed) = runner::check_quick_bounds(&cases, Suite::Stability, out.path()).unwrap();
     assert!(checked >= 6, "only {checked} bounds checked");
     assert!(failed.is_empty(), "bounds outside:\n{}", failed.join("\n"));
 }

@@ -51,12 +51,7 @@ fn best<T>(mut f: impl FnMut() -> T) -> (T, f64) {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let json = args.iter().any(|a| a == "--json");
-    let scale = args
-        .iter()
-        .position(|a| a == "--scale")
-        .and_then(|i| args.get(i + 1))
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1);
+    let scale = args.iter().position(|a| a == "--scale").and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok()).unwrap_or(1);
     let l0 = 1e-3;
     let (pts, w, centre) = frame(l0, scale);
     let params = MeshParams::default();
@@ -68,23 +63,11 @@ fn main() {
     let radius = (3.0 / (4.0 * std::f32::consts::PI)).cbrt() * l0 as f32;
     let sp = splashsurf_lib::Parameters::new(radius, support, cube);
     let positions: Vec<Vector3<f32>> = pts.iter().map(|p| Vector3::new(p.x, p.y, p.z)).collect();
-    let (theirs, t_theirs) = best(|| {
-        splashsurf_lib::reconstruct_surface::<i64, f32>(&positions, &sp).expect("splashsurf failed")
-    });
+    let (theirs, t_theirs) = best(|| splashsurf_lib::reconstruct_surface::<i64, f32>(&positions, &sp).expect("splashsurf failed"));
     let theirs = Mesh {
-        positions: theirs
-            .mesh
-            .vertices
-            .iter()
-            .map(|v| Vec3::new(v.x, v.y, v.z))
-            .collect(),
+        positions: theirs.mesh.vertices.iter().map(|v| Vec3::new(v.x, v.y, v.z)).collect(),
         normals: Vec::new(),
-        triangles: theirs
-            .mesh
-            .triangles
-            .iter()
-            .map(|t| [t[0] as u32, t[1] as u32, t[2] as u32])
-            .collect(),
+        triangles: theirs.mesh.triangles.iter().map(|t| [t[0] as u32, t[1] as u32, t[2] as u32]).collect(),
     };
     let sealed = |m: &Mesh| m.dome_sealed(centre, 75.0).is_some();
     if json {
@@ -105,25 +88,9 @@ fn main() {
             })
         );
     } else {
-        println!(
-            "{} particles, grid spacing {} l0, kernel radius {} l0, {} threads",
-            pts.len(),
-            params.grid_spacing,
-            params.kernel_radius,
-            rayon::current_num_threads()
-        );
-        println!(
-            "  ours        {:>8.3} s  {:>8} triangles  dome sealed: {}",
-            t_ours,
-            ours.triangles.len(),
-            sealed(&ours)
-        );
-        println!(
-            "  splashsurf  {:>8.3} s  {:>8} triangles  dome sealed: {}",
-            t_theirs,
-            theirs.triangles.len(),
-            sealed(&theirs)
-        );
+        println!("{} particles, grid spacing {} l0, kernel radius {} l0, {} threads", pts.len(), params.grid_spacing, params.kernel_radius, rayon::current_num_threads());
+        println!("  ours        {:>8.3} s  {:>8} triangles  dome sealed: {}", t_ours, ours.triangles.len(), sealed(&ours));
+        println!("  splashsurf  {:>8.3} s  {:>8} triangles  dome sealed: {}", t_theirs, theirs.triangles.len(), sealed(&theirs));
         println!("  ours / splashsurf = {:.2}", t_ours / t_theirs);
     }
 }

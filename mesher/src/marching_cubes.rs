@@ -32,10 +32,7 @@ pub const EDGE_CORNER: [u8; 12] = [0, 2, 4, 6, 0, 1, 4, 5, 0, 1, 2, 3];
 
 /// Edge along `axis` starting at `corner` (whose `axis` bit is 0).
 fn edge_of(corner: u8, axis: u8) -> u8 {
-    (0..4)
-        .map(|k| 4 * axis + k)
-        .find(|&e| EDGE_CORNER[e as usize] == corner)
-        .unwrap_or(0)
+    (0..4).map(|k| 4 * axis + k).find(|&e| EDGE_CORNER[e as usize] == corner).unwrap_or(0)
 }
 
 /// The edge between two corners that differ in exactly one bit.
@@ -119,12 +116,10 @@ mod tests {
             assert_eq!(t.len(), 1, "corner {c}");
             let mut edges = t[0].to_vec();
             edges.sort();
-            let mut want: Vec<u8> = (0..3)
-                .map(|axis| {
-                    let base = c & !(1 << axis);
-                    edge_of(base, axis)
-                })
-                .collect();
+            let mut want: Vec<u8> = (0..3).map(|axis| {
+                let base = c & !(1 << axis);
+                edge_of(base, axis)
+            }).collect();
             want.sort();
             assert_eq!(edges, want);
         }

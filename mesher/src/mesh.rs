@@ -21,10 +21,7 @@ impl Mesh {
         let mut m = Mesh::default();
         for j in 0..=nv {
             for i in 0..nu {
-                let (th, ph) = (
-                    std::f32::consts::PI * j as f32 / nv as f32,
-                    std::f32::consts::TAU * i as f32 / nu as f32,
-                );
+                let (th, ph) = (std::f32::consts::PI * j as f32 / nv as f32, std::f32::consts::TAU * i as f32 / nu as f32);
                 let n = Vec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos());
                 m.positions.push(c + n * r);
                 m.normals.push(n);
@@ -43,23 +40,10 @@ impl Mesh {
     /// The closed box from `lo` to `hi` (m), flat-shaded, wound outwards.
     pub fn cuboid(lo: Vec3, hi: Vec3) -> Self {
         let c: Vec<Vec3> = (0..8)
-            .map(|k| {
-                Vec3::new(
-                    if k & 1 == 0 { lo.x } else { hi.x },
-                    if k & 2 == 0 { lo.y } else { hi.y },
-                    if k & 4 == 0 { lo.z } else { hi.z },
-                )
-            })
+            .map(|k| Vec3::new(if k & 1 == 0 { lo.x } else { hi.x }, if k & 2 == 0 { lo.y } else { hi.y }, if k & 4 == 0 { lo.z } else { hi.z }))
             .collect();
         let mut m = Mesh::default();
-        for f in [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ] {
+        for f in [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]] {
             let base = m.positions.len() as u32;
             let n = (c[f[1]] - c[f[0]]).cross(c[f[2]] - c[f[0]]).normalize();
             for &k in &f {
@@ -111,11 +95,7 @@ impl Mesh {
     /// Axis-aligned bounds (m), or `None` for an empty mesh.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         let first = *self.positions.first()?;
-        Some(
-            self.positions
-                .iter()
-                .fold((first, first), |(lo, hi), p| (lo.min(*p), hi.max(*p))),
-        )
+        Some(self.positions.iter().fold((first, first), |(lo, hi), p| (lo.min(*p), hi.max(*p))))
     }
 
     /// Distances (m) at which the ray from `o` along `dir` crosses the mesh, nearest first
@@ -153,11 +133,7 @@ impl Mesh {
             for ip in 0..16 {
                 let theta = (5.3 + (max_theta_deg - 5.3) * it as f32 / 7.0).to_radians();
                 let phi = std::f32::consts::TAU * (ip as f32 + 0.37) / 16.0;
-                let d = Vec3::new(
-                    theta.sin() * phi.cos(),
-                    theta.sin() * phi.sin(),
-                    theta.cos(),
-                );
+                let d = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
                 let t = self.ray_hits(centre, d);
                 if t.len() < 2 {
                     return None;

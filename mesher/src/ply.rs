@@ -23,10 +23,7 @@ use crate::mesh::Mesh;
 pub enum PlyError {
     /// The cause is the error's source (printed once, by the caller's cause chain).
     #[error("cannot write mesh {path}")]
-    Write {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Write { path: PathBuf, source: std::io::Error },
     #[error("cannot read mesh {path}: {what}")]
     Read { path: PathBuf, what: String },
 }
@@ -42,16 +39,8 @@ pub fn write(path: &Path, mesh: &Mesh, comments: &[(&str, String)]) -> Result<()
     written
 }
 
-fn write_through(
-    tmp: &Path,
-    path: &Path,
-    mesh: &Mesh,
-    comments: &[(&str, String)],
-) -> Result<(), PlyError> {
-    let wrap = |source| PlyError::Write {
-        path: path.to_path_buf(),
-        source,
-    };
+fn write_through(tmp: &Path, path: &Path, mesh: &Mesh, comments: &[(&str, String)]) -> Result<(), PlyError> {
+    let wrap = |source| PlyError::Write { path: path.to_path_buf(), source };
     let mut w = BufWriter::new(std::fs::File::create(tmp).map_err(wrap)?);
     let mut header = String::from("ply\nformat binary_little_endian 1.0\n");
     for (k, v) in comments {
@@ -64,8 +53,7 @@ fn write_through(
         mesh.positions.len(),
         mesh.triangles.len()
     );
-    let mut body =
-        Vec::with_capacity(header.len() + mesh.positions.len() * 24 + mesh.triangles.len() * 13);
+    let mut body = Vec::with_capacity(header.len() + mesh.positions.len() * 24 + mesh.triangles.len() * 13);
     body.extend_from_slice(header.as_bytes());
     for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
         for v in [p.x, p.y, p.z, n.x, n.y, n.z] {
@@ -170,26 +158,13 @@ pub struct PlyInfo {
 pub fn inspect(path: &Path) -> Result<PlyInfo, PlyError> {
     let (mut r, bytes) = open(path)?;
     let elements = header(&mut r, path)?.1;
-    let count = |name: &str| {
-        elements
-            .iter()
-            .filter(|e| e.name == name)
-            .map(|e| e.count as u64)
-            .sum()
-    };
-    Ok(PlyInfo {
-        bytes,
-        vertices: count("vertex"),
-        faces: count("face"),
-    })
+    let count = |name: &str| elements.iter().filter(|e| e.name == name).map(|e| e.count as u64).sum();
+    Ok(PlyInfo { bytes, vertices: count("vertex"), faces: count("face") })
 }
 
 /// A regular file opened for reading, and its size.
 fn open(path: &Path) -> Result<(BufReader<std::fs::File>, u64), PlyError> {
-    let err = |what: String| PlyError::Read {
-        path: path.to_path_buf(),
-        what,
-    };
+    let err = |what: String| PlyError::Read { path: path.to_path_buf(), what };
     let f = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
     let meta = f.metadata().map_err(|e| err(e.to_string()))?;
     if !meta.is_file() {
@@ -205,30 +180,19 @@ const MAX_LINE: u64 = 4096;
 const MAX_HEADER: usize = 1 << 20;
 
 fn header(r: &mut impl BufRead, path: &Path) -> Result<Header, PlyError> {
-    let err = |what: String| PlyError::Read {
-        path: path.to_path_buf(),
-        what,
-    };
+    let err = |what: String| PlyError::Read { path: path.to_path_buf(), what };
     let mut line = String::new();
     let mut total = 0usize;
     let mut next = |line: &mut String| -> Result<bool, PlyError> {
         line.clear();
         let mut raw = Vec::new();
-        let n = r
-            .by_ref()
-            .take(MAX_LINE + 1)
-            .read_until(b'\n', &mut raw)
-            .map_err(|e| err(e.to_string()))?;
+        let n = r.by_ref().take(MAX_LINE + 1).read_until(b'\n', &mut raw).map_err(|e| err(e.to_string()))?;
         if raw.len() as u64 > MAX_LINE {
-            return Err(err(format!(
-                "header line longer than {MAX_LINE} bytes: not a PLY file"
-            )));
+            return Err(err(format!("header line longer than {MAX_LINE} bytes: not a PLY file")));
         }
         total += n;
         if total > MAX_HEADER {
-            return Err(err(format!(
-                "header longer than {MAX_HEADER} bytes: not a PLY file"
-            )));
+            return Err(err(format!("header longer than {MAX_HEADER} bytes: not a PLY file")));
         }
         *line = String::from_utf8_lossy(&raw).trim_end().to_string();
         Ok(n > 0)
@@ -239,20 +203,14 @@ fn header(r: &mut impl BufRead, path: &Path) -> Result<Header, PlyError> {
     let (mut binary, mut elements, mut comments) = (None, Vec::<Element>::new(), Vec::new());
     loop {
         if !next(&mut line)? {
-            return Err(err(
-                "the header has no `end_header` (truncated file?)".into()
-            ));
+            return Err(err("the header has no `end_header` (truncated file?)".into()));
         }
         let words: Vec<&str> = line.split_whitespace().collect();
         match words.as_slice() {
             ["end_header"] => break,
             ["format", "binary_little_endian", _] => binary = Some(true),
             ["format", "ascii", _] => binary = Some(false),
-            ["format", f, ..] => {
-                return Err(err(format!(
-                    "format `{f}` is not supported (binary_little_endian or ascii)"
-                )))
-            }
+            ["format", f, ..] => return Err(err(format!("format `{f}` is not supported (binary_little_endian or ascii)"))),
             ["comment", key, rest @ ..] => comments.push((key.to_string(), rest.join(" "))),
             ["comment"] | ["obj_info", ..] => {}
             ["element", name, count] => {
@@ -261,11 +219,7 @@ fn header(r: &mut impl BufRead, path: &Path) -> Result<Header, PlyError> {
                 }
                 elements.push(Element {
                     name: name.to_string(),
-                    count: count.parse().map_err(|_| {
-                        err(format!(
-                            "bad element count `{count}` (a whole number below 2^64 is expected)"
-                        ))
-                    })?,
+                    count: count.parse().map_err(|_| err(format!("bad element count `{count}` (a whole number below 2^64 is expected)")))?,
                     props: Vec::new(),
                 })
             }
@@ -292,46 +246,23 @@ fn header(r: &mut impl BufRead, path: &Path) -> Result<Header, PlyError> {
 /// Reads a mesh. Faces with more than three corners are split into fans; missing normals
 /// are left empty.
 pub fn read(path: &Path) -> Result<PlyFile, PlyError> {
-    let err = |what: String| PlyError::Read {
-        path: path.to_path_buf(),
-        what,
-    };
+    let err = |what: String| PlyError::Read { path: path.to_path_buf(), what };
     let (mut r, size) = open(path)?;
     let (binary, elements, comments) = header(&mut r, path)?;
     let mut rest = Vec::new();
-    r.take(size)
-        .read_to_end(&mut rest)
-        .map_err(|e| err(e.to_string()))?;
+    r.take(size).read_to_end(&mut rest).map_err(|e| err(e.to_string()))?;
     check_counts(binary, &elements, rest.len()).map_err(err)?;
-    let mut src = Source {
-        binary,
-        bytes: &rest,
-        pos: 0,
-        words: None,
-    };
+    let mut src = Source { binary, bytes: &rest, pos: 0, words: None };
     let mut mesh = Mesh::default();
     for e in &elements {
-        let col = |n: &str| {
-            e.props
-                .iter()
-                .position(|p| matches!(p, Property::Scalar(m, _) if m == n))
-        };
-        let (xyz, nrm) = (
-            [col("x"), col("y"), col("z")],
-            [col("nx"), col("ny"), col("nz")],
-        );
+        let col = |n: &str| e.props.iter().position(|p| matches!(p, Property::Scalar(m, _) if m == n));
+        let (xyz, nrm) = ([col("x"), col("y"), col("z")], [col("nx"), col("ny"), col("nz")]);
         if e.name == "vertex" && xyz.iter().any(|c| c.is_none()) && e.count > 0 {
             return Err(err("vertices lack x, y or z".into()));
         }
-        let lists = e
-            .props
-            .iter()
-            .filter(|p| matches!(p, Property::List(..)))
-            .count();
+        let lists = e.props.iter().filter(|p| matches!(p, Property::List(..))).count();
         if e.name == "face" && e.count > 0 && lists != 1 {
-            return Err(err(format!(
-                "faces must have one list of vertex indices, not {lists}"
-            )));
+            return Err(err(format!("faces must have one list of vertex indices, not {lists}")));
         }
         if e.props.is_empty() {
             // Nothing to read, however many there are.
@@ -342,22 +273,16 @@ pub fn read(path: &Path) -> Result<PlyFile, PlyError> {
             let mut list = Vec::new();
             for p in &e.props {
                 match p {
-                    Property::Scalar(_, t) => scalars.push(src.value(*t).ok_or_else(|| {
-                        err(format!("element `{}` ends early (truncated file?)", e.name))
-                    })?),
+                    Property::Scalar(_, t) => scalars.push(src.value(*t).ok_or_else(|| err(format!("element `{}` ends early (truncated file?)", e.name)))?),
                     Property::List(name, c, v) => {
                         scalars.push(0.0);
-                        let n = src.value(*c).ok_or_else(|| {
-                            err(format!("element `{}` ends early (truncated file?)", e.name))
-                        })?;
+                        let n = src.value(*c).ok_or_else(|| err(format!("element `{}` ends early (truncated file?)", e.name)))?;
                         if !(0.0..=1024.0).contains(&n) {
                             return Err(err(format!("list `{name}` has {n} entries")));
                         }
                         list.clear();
                         for _ in 0..n as usize {
-                            list.push(src.value(*v).ok_or_else(|| {
-                                err(format!("element `{}` ends early (truncated file?)", e.name))
-                            })?);
+                            list.push(src.value(*v).ok_or_else(|| err(format!("element `{}` ends early (truncated file?)", e.name)))?);
                         }
                     }
                 }
@@ -370,9 +295,7 @@ pub fn read(path: &Path) -> Result<PlyFile, PlyError> {
                     };
                     let p = Vec3::new(x, y, z);
                     if !p.is_finite() {
-                        return Err(err(format!(
-                            "vertex {index} is at {p}: its coordinates must be finite numbers"
-                        )));
+                        return Err(err(format!("vertex {index} is at {p}: its coordinates must be finite numbers")));
                     }
                     mesh.positions.push(p);
                     if let [Some(a), Some(b), Some(c)] = nrm.map(get) {
@@ -385,10 +308,7 @@ pub fn read(path: &Path) -> Result<PlyFile, PlyError> {
                 }
                 "face" => {
                     if list.len() < 3 {
-                        return Err(err(format!(
-                            "face {index} has {} corners: a face needs at least 3",
-                            list.len()
-                        )));
+                        return Err(err(format!("face {index} has {} corners: a face needs at least 3", list.len())));
                     }
                     let mut corners = Vec::with_capacity(list.len());
                     for &v in &list {
@@ -398,8 +318,7 @@ pub fn read(path: &Path) -> Result<PlyFile, PlyError> {
                         corners.push(v as u32);
                     }
                     for k in 1..corners.len() - 1 {
-                        mesh.triangles
-                            .push([corners[0], corners[k], corners[k + 1]]);
+                        mesh.triangles.push([corners[0], corners[k], corners[k + 1]]);
                     }
                 }
                 _ => {}
@@ -408,9 +327,7 @@ pub fn read(path: &Path) -> Result<PlyFile, PlyError> {
     }
     let n = mesh.positions.len() as u32;
     if let Some(t) = mesh.triangles.iter().find(|t| t.iter().any(|&i| i >= n)) {
-        return Err(err(format!(
-            "a face {t:?} indexes past the {n} vertices (0..{n})"
-        )));
+        return Err(err(format!("a face {t:?} indexes past the {n} vertices (0..{n})")));
     }
     if !mesh.normals.is_empty() && mesh.normals.len() != mesh.positions.len() {
         mesh.normals.clear();
@@ -463,11 +380,7 @@ impl Source<'_> {
             Some(t.decode(b))
         } else {
             if self.words.is_none() {
-                self.words = Some(
-                    std::str::from_utf8(self.bytes)
-                        .ok()?
-                        .split_ascii_whitespace(),
-                );
+                self.words = Some(std::str::from_utf8(self.bytes).ok()?.split_ascii_whitespace());
             }
             self.words.as_mut()?.next()?.parse().ok()
         }
@@ -490,21 +403,10 @@ mod tests {
     fn round_trip_with_comments() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("m.ply");
-        write(
-            &path,
-            &tetra(),
-            &[("input_hash", "ab12".into()), ("time", "0.002".into())],
-        )
-        .unwrap();
+        write(&path, &tetra(), &[("input_hash", "ab12".into()), ("time", "0.002".into())]).unwrap();
         let back = read(&path).unwrap();
         assert_eq!(back.mesh, tetra());
-        assert_eq!(
-            back.comments,
-            vec![
-                ("input_hash".into(), "ab12".into()),
-                ("time".into(), "0.002".into())
-            ]
-        );
+        assert_eq!(back.comments, vec![("input_hash".into(), "ab12".into()), ("time".into(), "0.002".into())]);
         assert_eq!(read_comments(&path).unwrap(), back.comments);
         assert!((tetra().volume() - 1.0 / 6.0).abs() < 1e-9);
         assert_eq!(tetra().open_edges(), 0);
@@ -567,19 +469,12 @@ mod tests {
         assert!(read(&path).is_err());
         std::fs::write(&path, format!("ply\nformat binary_little_endian 1.0\nelement vertex {max}\nproperty float x\nproperty float y\nproperty float z\nend_header\n0000")).unwrap();
         let e = read(&path).err().unwrap().to_string();
-        assert!(
-            e.contains(&max.to_string()) && e.contains("the body holds 4"),
-            "{e}"
-        );
+        assert!(e.contains(&max.to_string()) && e.contains("the body holds 4"), "{e}");
         assert_eq!(inspect(&path).unwrap().vertices, max);
         assert!(t0.elapsed().as_secs() < 5);
         // A header that never ends a line.
         std::fs::write(&path, vec![b'p'; 1 << 16]).unwrap();
-        assert!(read(&path)
-            .err()
-            .unwrap()
-            .to_string()
-            .contains("longer than 4096"));
+        assert!(read(&path).err().unwrap().to_string().contains("longer than 4096"));
     }
 
     #[test]

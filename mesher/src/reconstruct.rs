@@ -86,22 +86,14 @@ impl Default for MeshParams {
 #[inline]
 fn floor_i(x: f32) -> i64 {
     let t = x as i64;
-    if (t as f32) > x {
-        t - 1
-    } else {
-        t
-    }
+    if (t as f32) > x { t - 1 } else { t }
 }
 
 /// `ceil(x)` as an integer (see [`floor_i`]).
 #[inline]
 fn ceil_i(x: f32) -> i64 {
     let t = x as i64;
-    if (t as f32) < x {
-        t + 1
-    } else {
-        t
-    }
+    if (t as f32) < x { t + 1 } else { t }
 }
 
 /// Mean of the field over space for a lattice of spacing 1 and kernel radius `h`:
@@ -144,13 +136,7 @@ impl Buckets {
             sorted[fill[c] as usize] = (*p, *w);
             fill[c] += 1;
         }
-        Self {
-            origin,
-            inv,
-            dims,
-            start,
-            sorted,
-        }
+        Self { origin, inv, dims, start, sorted }
     }
 
     /// Calls `f` with every particle in the cells overlapping the box `lo..hi`.
@@ -162,10 +148,7 @@ impl Buckets {
         for z in clamp(a.z, self.dims[2])..=clamp(b.z, self.dims[2]) {
             for y in clamp(a.y, self.dims[1])..=clamp(b.y, self.dims[1]) {
                 let row = self.dims[0] * (y + self.dims[1] * z);
-                let (s, e) = (
-                    self.start[(row + x0) as usize] as usize,
-                    self.start[(row + x1 + 1) as usize] as usize,
-                );
+                let (s, e) = (self.start[(row + x0) as usize] as usize, self.start[(row + x1 + 1) as usize] as usize);
                 for &(p, w) in &self.sorted[s..e] {
                     f(p, w);
                 }
@@ -189,11 +172,7 @@ impl Grid {
 
     fn block_of_key(&self, key: u64) -> [i64; 3] {
         let k = key as i64;
-        [
-            k % self.nb[0],
-            (k / self.nb[0]) % self.nb[1],
-            k / (self.nb[0] * self.nb[1]),
-        ]
+        [k % self.nb[0], (k / self.nb[0]) % self.nb[1], k / (self.nb[0] * self.nb[1])]
     }
 
     fn node(&self, n: [i64; 3]) -> Vec3 {
@@ -226,15 +205,7 @@ const WINDOW: usize = 9;
 /// `start` of its block's row; `qx` is the particle's x in cells from the row's first node,
 /// `r2` its squared distance (m^2) from the row's line.
 #[inline(always)]
-fn splat_row<const N: usize>(
-    row: &mut [f32],
-    start: usize,
-    qx: f32,
-    dx: f32,
-    r2: f32,
-    inv_h2: f32,
-    w: f32,
-) {
+fn splat_row<const N: usize>(row: &mut [f32], start: usize, qx: f32, dx: f32, r2: f32, inv_h2: f32, w: f32) {
     let row: &mut [f32; N] = row.try_into().expect("a row of N nodes");
     for (n, v) in row.iter_mut().enumerate() {
         let ddx = ((start + n) as f32 - qx) * dx;
@@ -260,26 +231,16 @@ pub fn estimate(n: f64, lo: [f64; 3], hi: [f64; 3], l0: f64, params: &MeshParams
     let (h, dx) = (params.kernel_radius * l0, params.grid_spacing * l0);
     let b = B as f64;
     let pad = h + 2.0 * dx;
-    let box_blocks: f64 = (0..3)
-        .map(|a| ((hi[a] - lo[a] + 2.0 * pad) / (b * dx)).ceil() + 1.0)
-        .product();
+    let box_blocks: f64 = (0..3).map(|a| ((hi[a] - lo[a] + 2.0 * pad) / (b * dx)).ceil() + 1.0).product();
     let per_particle = ((2.0 * h / dx / b).floor() + 2.0).powi(3);
     let blocks = box_blocks.min(n * per_particle);
     // Field nodes (f32), owned edges (u32) and, near the surface, about B^2 crossed
     // edges a block: a vertex, its normal and two triangles each.
     let block_bytes = (b + 1.0).powi(3) * 4.0 + 3.0 * b.powi(3) * 4.0 + b * b * (24.0 + 24.0);
-    let bucket_cells: f64 = (0..3)
-        .map(|a| ((hi[a] - lo[a]) / h).floor() + 3.0)
-        .product();
+    let bucket_cells: f64 = (0..3).map(|a| ((hi[a] - lo[a]) / h).floor() + 3.0).product();
     let bytes = n * per_particle * 8.0 + blocks * block_bytes + bucket_cells * 4.0 + n * 16.0;
-    let fits_indices = bucket_cells < i32::MAX as f64
-        && box_blocks < i64::MAX as f64
-        && blocks * b * b < u32::MAX as f64;
-    Estimate {
-        cells: blocks * b.powi(3),
-        bytes,
-        fits_indices,
-    }
+    let fits_indices = bucket_cells < i32::MAX as f64 && box_blocks < i64::MAX as f64 && blocks * b * b < u32::MAX as f64;
+    Estimate { cells: blocks * b.powi(3), bytes, fits_indices }
 }
 
 /// Reconstructs the surface of the particles at `points` (m) with weights `weights`
@@ -294,9 +255,7 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
     let scale = 1.0 / (lattice_mean(params.kernel_radius) as f32);
     let iso = params.iso as f32;
     let inv_h2 = 1.0 / (h * h);
-    let (lo, hi) = points.iter().fold((points[0], points[0]), |(lo, hi), p| {
-        (lo.min(*p), hi.max(*p))
-    });
+    let (lo, hi) = points.iter().fold((points[0], points[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
     let buckets = Buckets::new(points, weights, lo, hi, h);
     // The grid is anchored to world multiples of a block, not to the particles' bounds, so
     // that from frame to frame the same points of space are grid nodes and still water
@@ -304,11 +263,7 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
     let block = B as f32 * dx;
     let origin = ((lo - Vec3::splat(h + 2.0 * dx)) / block).floor() * block;
     let nodes = ((hi + Vec3::splat(h + 2.0 * dx) - origin) / dx).ceil();
-    let nb = [
-        nodes.x as i64 / B + 1,
-        nodes.y as i64 / B + 1,
-        nodes.z as i64 / B + 1,
-    ];
+    let nb = [nodes.x as i64 / B + 1, nodes.y as i64 / B + 1, nodes.z as i64 / B + 1];
     let grid = Grid { origin, dx, nb };
 
     // 1. Blocks within h of a particle.
@@ -317,17 +272,10 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
         .par_iter()
         .flat_map_iter(|p| {
             let q = (*p - origin) / dx;
-            let a = ((q - Vec3::splat(reach)) / B as f32)
-                .to_array()
-                .map(floor_i);
-            let b = ((q + Vec3::splat(reach)) / B as f32)
-                .to_array()
-                .map(floor_i);
+            let a = ((q - Vec3::splat(reach)) / B as f32).to_array().map(floor_i);
+            let b = ((q + Vec3::splat(reach)) / B as f32).to_array().map(floor_i);
             let grid = &grid;
-            (a[2]..=b[2]).flat_map(move |z| {
-                (a[1]..=b[1])
-                    .flat_map(move |y| (a[0]..=b[0]).map(move |x| grid.block_key([x, y, z])))
-            })
+            (a[2]..=b[2]).flat_map(move |z| (a[1]..=b[1]).flat_map(move |y| (a[0]..=b[0]).map(move |x| grid.block_key([x, y, z]))))
         })
         .collect();
     keys.par_sort_unstable();
@@ -344,12 +292,8 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
             let ext = Vec3::splat(B as f32 * dx);
             buckets.in_box(p0 - Vec3::splat(h), p0 + ext + Vec3::splat(h), |p, w| {
                 let q = (p - p0) / dx;
-                let lo = (q - Vec3::splat(reach))
-                    .to_array()
-                    .map(|v| ceil_i(v).max(0));
-                let hi = (q + Vec3::splat(reach))
-                    .to_array()
-                    .map(|v| floor_i(v).min(B));
+                let lo = (q - Vec3::splat(reach)).to_array().map(|v| ceil_i(v).max(0));
+                let hi = (q + Vec3::splat(reach)).to_array().map(|v| floor_i(v).min(B));
                 if lo[0] > hi[0] {
                     return;
                 }
@@ -358,8 +302,7 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
                 // with their bounds): WINDOW nodes from the first within reach where the
                 // reach fits in them, else the block's whole row. Nodes outside the
                 // support add zero.
-                let window = (hi[0] - lo[0] < WINDOW as i64)
-                    .then(|| (lo[0] as usize).min(NB1 as usize - WINDOW));
+                let window = (hi[0] - lo[0] < WINDOW as i64).then(|| (lo[0] as usize).min(NB1 as usize - WINDOW));
                 for k in lo[2]..=hi[2] {
                     let dz = (k as f32 - q.z) * dx;
                     for j in lo[1]..=hi[1] {
@@ -370,24 +313,8 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
                         }
                         let base = node_index(0, j, k);
                         match window {
-                            Some(start) => splat_row::<WINDOW>(
-                                &mut field[base + start..base + start + WINDOW],
-                                start,
-                                q.x,
-                                dx,
-                                r2,
-                                inv_h2,
-                                w,
-                            ),
-                            None => splat_row::<{ NB1 as usize }>(
-                                &mut field[base..base + NB1 as usize],
-                                0,
-                                q.x,
-                                dx,
-                                r2,
-                                inv_h2,
-                                w,
-                            ),
+                            Some(start) => splat_row::<WINDOW>(&mut field[base + start..base + start + WINDOW], start, q.x, dx, r2, inv_h2, w),
+                            None => splat_row::<{ NB1 as usize }>(&mut field[base..base + NB1 as usize], 0, q.x, dx, r2, inv_h2, w),
                         }
                     }
                 }
@@ -399,17 +326,13 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
                 for j in 0..B {
                     for i in 0..B {
                         let fa = field[node_index(i, j, k)];
-                        for (axis, (di, dj, dk)) in
-                            [(0usize, (1, 0, 0)), (1, (0, 1, 0)), (2, (0, 0, 1))]
-                        {
+                        for (axis, (di, dj, dk)) in [(0usize, (1, 0, 0)), (1, (0, 1, 0)), (2, (0, 0, 1))] {
                             let fb = field[node_index(i + di, j + dj, k + dk)];
                             if (fa >= iso) != (fb >= iso) {
                                 let t = ((iso - fa) / (fb - fa)).clamp(0.0, 1.0);
                                 let a = grid.node([n0[0] + i, n0[1] + j, n0[2] + k]);
-                                let bb =
-                                    grid.node([n0[0] + i + di, n0[1] + j + dj, n0[2] + k + dk]);
-                                edge_vertex[(3 * (i + B * (j + B * k))) as usize + axis] =
-                                    vertices.len() as u32;
+                                let bb = grid.node([n0[0] + i + di, n0[1] + j + dj, n0[2] + k + dk]);
+                                edge_vertex[(3 * (i + B * (j + B * k))) as usize + axis] = vertices.len() as u32;
                                 vertices.push(a.lerp(bb, t));
                             }
                         }
@@ -418,12 +341,7 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
             }
             // All nodes on one side of the iso level: no cell of the block is crossed.
             let uniform = field.iter().all(|&v| v >= iso) || field.iter().all(|&v| v < iso);
-            Block {
-                field,
-                edge_vertex,
-                vertices,
-                uniform,
-            }
+            Block { field, edge_vertex, vertices, uniform }
         })
         .collect();
     let mut offset = Vec::with_capacity(blocks.len() + 1);
@@ -449,11 +367,7 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
                     for i in 0..B {
                         let mut case = 0u8;
                         for corner in 0..8u8 {
-                            let (a, bb, d) = (
-                                (corner & 1) as i64,
-                                (corner >> 1 & 1) as i64,
-                                (corner >> 2 & 1) as i64,
-                            );
+                            let (a, bb, d) = ((corner & 1) as i64, (corner >> 1 & 1) as i64, (corner >> 2 & 1) as i64);
                             if blk.field[node_index(i + a, j + bb, k + d)] >= iso {
                                 case |= 1 << corner;
                             }
@@ -462,11 +376,7 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
                             let mut ids = [0u32; 3];
                             for (slot, &e) in ids.iter_mut().zip(tri) {
                                 let corner = EDGE_CORNER[e as usize];
-                                let mut n = [
-                                    i + (corner & 1) as i64,
-                                    j + (corner >> 1 & 1) as i64,
-                                    k + (corner >> 2 & 1) as i64,
-                                ];
+                                let mut n = [i + (corner & 1) as i64, j + (corner >> 1 & 1) as i64, k + (corner >> 2 & 1) as i64];
                                 // An edge starting on the block's far face belongs to the next block.
                                 let mut owner = b;
                                 for ax in 0..3 {
@@ -476,22 +386,12 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
                                     }
                                 }
                                 let inside = (0..3).all(|ax| owner[ax] < grid.nb[ax]);
-                                let oi = if owner == b {
-                                    Some(bi)
-                                } else if inside {
-                                    find(grid.block_key(owner))
-                                } else {
-                                    None
-                                };
+                                let oi = if owner == b { Some(bi) } else if inside { find(grid.block_key(owner)) } else { None };
                                 *slot = match oi {
                                     // The owner made no vertex on this edge (its field did not
                                     // cross there): the triangle is left out rather than joined
                                     // to a vertex that does not exist.
-                                    Some(oi) => match blocks[oi].edge_vertex[(3
-                                        * (n[0] + B * (n[1] + B * n[2])))
-                                        as usize
-                                        + (e / 4) as usize]
-                                    {
+                                    Some(oi) => match blocks[oi].edge_vertex[(3 * (n[0] + B * (n[1] + B * n[2]))) as usize + (e / 4) as usize] {
                                         u32::MAX => u32::MAX,
                                         local => offset[oi] + local,
                                     },
@@ -515,11 +415,7 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
         // show in the shading.
         taubin(&mut positions, &triangles, params.smoothing_iterations);
         let normals = face_normals(&positions, &triangles);
-        return Mesh {
-            positions,
-            normals,
-            triangles,
-        };
+        return Mesh { positions, normals, triangles };
     }
 
     // 4. Normals: minus the field's gradient at each vertex.
@@ -538,11 +434,7 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
             (-g).normalize_or_zero()
         })
         .collect();
-    Mesh {
-        positions,
-        normals,
-        triangles,
-    }
+    Mesh { positions, normals, triangles }
 }
 
 /// Area-weighted vertex normals of a mesh wound outwards.
@@ -579,8 +471,7 @@ fn taubin(positions: &mut [Vec3], triangles: &[[u32; 3]], iterations: u32) {
                     if n.is_empty() {
                         return positions[i];
                     }
-                    let mean =
-                        n.iter().map(|&j| positions[j as usize]).sum::<Vec3>() / n.len() as f32;
+                    let mean = n.iter().map(|&j| positions[j as usize]).sum::<Vec3>() / n.len() as f32;
                     positions[i] + (mean - positions[i]) * factor
                 })
                 .collect();

@@ -49,10 +49,7 @@ pub fn thread(points: &[Vec3], volumes: &[f64], link: f32) -> Mesh {
         .collect();
     let mut mesh = Mesh::default();
     for &(i, j) in &links {
-        append(
-            &mut mesh,
-            frustum(points[i], radius[i], points[j], radius[j]),
-        );
+        append(&mut mesh, frustum(points[i], radius[i], points[j], radius[j]));
     }
     for i in 0..n {
         if radius[i] > 0.0 {
@@ -74,9 +71,7 @@ fn links(points: &[Vec3], link: f32) -> Vec<(usize, usize)> {
                 .filter(|(_, d)| d.length() < link && accept(*d))
                 .min_by(|a, b| a.1.length().total_cmp(&b.1.length()).then(a.0.cmp(&b.0)))
         };
-        let Some((first, d1)) = near(&|_| true) else {
-            continue;
-        };
+        let Some((first, d1)) = near(&|_| true) else { continue };
         out.push((i.min(first), i.max(first)));
         if let Some((second, _)) = near(&|d| d.dot(d1) < 0.0) {
             out.push((i.min(second), i.max(second)));
@@ -92,8 +87,7 @@ pub fn append(mesh: &mut Mesh, other: Mesh) {
     let base = mesh.positions.len() as u32;
     mesh.positions.extend(other.positions);
     mesh.normals.extend(other.normals);
-    mesh.triangles
-        .extend(other.triangles.iter().map(|t| t.map(|k| k + base)));
+    mesh.triangles.extend(other.triangles.iter().map(|t| t.map(|k| k + base)));
 }
 
 /// A closed frustum from `a` (radius `ra`) to `b` (radius `rb`), capped at both ends (the
@@ -119,12 +113,7 @@ fn frustum(a: Vec3, ra: f32, b: Vec3, rb: f32) -> Mesh {
     m.normals.extend([-axis, axis]);
     for k in 0..SIDES {
         let (p, q) = (2 * k, 2 * ((k + 1) % SIDES));
-        m.triangles.extend([
-            [p, q, p + 1],
-            [q, q + 1, p + 1],
-            [ca, q, p],
-            [cb, p + 1, q + 1],
-        ]);
+        m.triangles.extend([[p, q, p + 1], [q, q + 1, p + 1], [ca, q, p], [cb, p + 1, q + 1]]);
     }
     m
 }
@@ -132,24 +121,8 @@ fn frustum(a: Vec3, ra: f32, b: Vec3, rb: f32) -> Mesh {
 /// A closed sphere of radius `r` about `c`: an octahedron split once, its vertices pushed
 /// onto the sphere (18 vertices, 32 triangles), wound outwards.
 fn sphere(c: Vec3, r: f32) -> Mesh {
-    let corners = [
-        Vec3::X,
-        Vec3::NEG_X,
-        Vec3::Y,
-        Vec3::NEG_Y,
-        Vec3::Z,
-        Vec3::NEG_Z,
-    ];
-    let faces = [
-        [0, 2, 4],
-        [2, 1, 4],
-        [1, 3, 4],
-        [3, 0, 4],
-        [2, 0, 5],
-        [1, 2, 5],
-        [3, 1, 5],
-        [0, 3, 5],
-    ];
+    let corners = [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z];
+    let faces = [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
     let mut dirs: Vec<Vec3> = corners.to_vec();
     let mut mid = std::collections::BTreeMap::new();
     let mut middle = |a: u32, b: u32, dirs: &mut Vec<Vec3>| {
@@ -160,18 +133,10 @@ fn sphere(c: Vec3, r: f32) -> Mesh {
     };
     let mut triangles = Vec::new();
     for [a, b, d] in faces {
-        let (ab, bd, da) = (
-            middle(a, b, &mut dirs),
-            middle(b, d, &mut dirs),
-            middle(d, a, &mut dirs),
-        );
+        let (ab, bd, da) = (middle(a, b, &mut dirs), middle(b, d, &mut dirs), middle(d, a, &mut dirs));
         triangles.extend([[a, ab, da], [ab, b, bd], [da, bd, d], [ab, bd, da]]);
     }
-    Mesh {
-        positions: dirs.iter().map(|n| c + *n * r).collect(),
-        normals: dirs,
-        triangles,
-    }
+    Mesh { positions: dirs.iter().map(|n| c + *n * r).collect(), normals: dirs, triangles }
 }
 
 #[cfg(test)]
@@ -182,38 +147,24 @@ mod tests {
     fn a_straight_rim_is_a_tube_of_its_volume() {
         // 21 particles 1 mm apart, each 0.3 mm^3: a thread of 0.3 mm^2 cross-section,
         // radius sqrt(0.3 / pi) = 0.309 mm.
-        let points: Vec<Vec3> = (0..21)
-            .map(|k| Vec3::new(k as f32 * 1e-3, 0.0, 0.0))
-            .collect();
+        let points: Vec<Vec3> = (0..21).map(|k| Vec3::new(k as f32 * 1e-3, 0.0, 0.0)).collect();
         let m = thread(&points, &[3e-10; 21], 2.5e-3);
         assert_eq!(m.open_edges(), 0);
         let (lo, hi) = m.bounds().unwrap();
         let a = (0.3f32 / std::f32::consts::PI).sqrt() * 1e-3;
         // The ends' particles stand for half a link: a thicker tip, sqrt(2) a.
-        assert!(
-            (hi.y - 2f32.sqrt() * a).abs() < 0.02 * a,
-            "thread's half-width {} m against {} m",
-            hi.y,
-            2f32.sqrt() * a
-        );
-        let mid = m
-            .positions
-            .iter()
-            .filter(|p| (p.x - 10e-3).abs() < 0.2e-3)
-            .map(|p| p.y.abs())
-            .fold(0.0f32, f32::max);
+        assert!((hi.y - 2f32.sqrt() * a).abs() < 0.02 * a, "thread's half-width {} m against {} m", hi.y, 2f32.sqrt() * a);
+        let mid = m.positions.iter().filter(|p| (p.x - 10e-3).abs() < 0.2e-3).map(|p| p.y.abs()).fold(0.0f32, f32::max);
         assert!((mid - a).abs() < 0.02 * a, "radius {mid} m against {a} m");
         assert!(hi.x > 20e-3 && lo.x < 0.0);
     }
 
     #[test]
     fn a_rim_curve_links_each_particle_to_two_neighbours() {
-        let points: Vec<Vec3> = (0..24)
-            .map(|k| {
-                let t = std::f32::consts::TAU * k as f32 / 24.0;
-                Vec3::new(t.cos(), t.sin(), 0.0) * 4e-3
-            })
-            .collect();
+        let points: Vec<Vec3> = (0..24).map(|k| {
+            let t = std::f32::consts::TAU * k as f32 / 24.0;
+            Vec3::new(t.cos(), t.sin(), 0.0) * 4e-3
+        }).collect();
         let l = links(&points, 2e-3);
         assert_eq!(l.len(), 24, "a closed ring of 24 has 24 links: {l:?}");
         let mut degree = [0; 24];
@@ -229,10 +180,6 @@ mod tests {
         let v = 4.0 / 3.0 * std::f64::consts::PI * (0.5e-3f64).powi(3);
         let m = thread(&[Vec3::ZERO], &[v], 2e-3);
         let (lo, hi) = m.bounds().unwrap();
-        assert!(
-            ((hi.z - lo.z) - 1e-3).abs() < 1e-6,
-            "drop {} m across",
-            hi.z - lo.z
-        );
+        assert!(((hi.z - lo.z) - 1e-3).abs() < 1e-6, "drop {} m across", hi.z - lo.z);
     }
 }

@@ -26,17 +26,8 @@ fn check(bytes: &[u8]) {
         Err(e) => assert!(e.to_string().contains("frame_000004.ply"), "{e}"),
         Ok(f) => {
             let m = f.mesh;
-            assert!(
-                m.positions.iter().chain(&m.normals).all(|p| p.is_finite()),
-                "a non-finite vertex was read"
-            );
-            assert!(
-                m.triangles
-                    .iter()
-                    .flatten()
-                    .all(|&i| (i as usize) < m.positions.len()),
-                "a face indexes past the vertices"
-            );
+            assert!(m.positions.iter().chain(&m.normals).all(|p| p.is_finite()), "a non-finite vertex was read");
+            assert!(m.triangles.iter().flatten().all(|&i| (i as usize) < m.positions.len()), "a face indexes past the vertices");
         }
     }
     let _ = ply::read_comments(&path);

@@ -40,23 +40,15 @@ fn ball_volume_and_area_within_2_percent() {
     let (rm, pi) = (r * L0, std::f64::consts::PI);
     let (v, a) = (m.volume(), m.area());
     let (v_ball, a_ball) = (4.0 / 3.0 * pi * rm.powi(3), 4.0 * pi * rm * rm);
-    assert!(
-        (v / v_ball - 1.0).abs() < 0.02,
-        "volume {v:.4e} against {v_ball:.4e}"
-    );
-    assert!(
-        (a / a_ball - 1.0).abs() < 0.02,
-        "area {a:.4e} against {a_ball:.4e}"
-    );
+    assert!((v / v_ball - 1.0).abs() < 0.02, "volume {v:.4e} against {v_ball:.4e}");
+    assert!((a / a_ball - 1.0).abs() < 0.02, "area {a:.4e} against {a_ball:.4e}");
 }
 
 /// A flat layer of water 6 l0 deep: the top is flat and its normals within 2 degrees of
 /// vertical away from the layer's sides.
 #[test]
 fn flat_layer_has_a_flat_top() {
-    let pts = lattice(14, |x| {
-        x.x.abs() < 14.0 && x.y.abs() < 14.0 && x.z > 0.0 && x.z < 6.0
-    });
+    let pts = lattice(14, |x| x.x.abs() < 14.0 && x.y.abs() < 14.0 && x.z > 0.0 && x.z < 6.0);
     let m = mesh(&pts, &ones(pts.len()), &MeshParams::default());
     let top: Vec<(Vec3, Vec3)> = m
         .positions
@@ -67,14 +59,8 @@ fn flat_layer_has_a_flat_top() {
         .collect();
     assert!(top.len() > 100);
     let z: Vec<f32> = top.iter().map(|(p, _)| p.z).collect();
-    let (zmin, zmax) = z
-        .iter()
-        .fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
-    assert!(
-        zmax - zmin < 0.05e-3,
-        "top spans {} l0",
-        (zmax - zmin) / 1e-3
-    );
+    let (zmin, zmax) = z.iter().fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+    assert!(zmax - zmin < 0.05e-3, "top spans {} l0", (zmax - zmin) / 1e-3);
     for (_, n) in &top {
         let deg = n.z.clamp(-1.0, 1.0).acos().to_degrees();
         assert!(deg < 2.0, "normal {n} is {deg} degrees off vertical");
@@ -89,29 +75,15 @@ fn thin_dome_stays_closed_and_thin() {
     let params = MeshParams::default();
     let r = 8.0;
     for layers in [1.0, 2.0] {
-        let water: Vec<Vec3> = lattice(16, |x| {
-            x.x.abs() < 14.0 && x.y.abs() < 14.0 && x.z < 0.0 && x.z > -6.0 && x.length() >= r
-        });
-        let film: Vec<Vec3> = lattice(16, |x| {
-            x.z > 0.0 && x.length() >= r && x.length() < r + layers
-        });
-        let weights: Vec<f32> = water
-            .iter()
-            .map(|_| 1.0)
-            .chain(film.iter().map(|_| params.film_weight as f32))
-            .collect();
+        let water: Vec<Vec3> = lattice(16, |x| x.x.abs() < 14.0 && x.y.abs() < 14.0 && x.z < 0.0 && x.z > -6.0 && x.length() >= r);
+        let film: Vec<Vec3> = lattice(16, |x| x.z > 0.0 && x.length() >= r && x.length() < r + layers);
+        let weights: Vec<f32> = water.iter().map(|_| 1.0).chain(film.iter().map(|_| params.film_weight as f32)).collect();
         let pts: Vec<Vec3> = water.iter().chain(&film).copied().collect();
         let m = mesh(&pts, &weights, &params);
         assert_eq!(m.open_edges(), 0, "{layers} layer(s): open edges");
-        let (thin, thick) = m
-            .dome_sealed(Vec3::new(0.0, 0.0, 0.5e-3), 75.0)
-            .unwrap_or_else(|| panic!("{layers} layer(s): a ray got through the dome"));
+        let (thin, thick) = m.dome_sealed(Vec3::new(0.0, 0.0, 0.5e-3), 75.0).unwrap_or_else(|| panic!("{layers} layer(s): a ray got through the dome"));
         let worst = ((thin as f64 - layers * L0).abs()).max((thick as f64 - layers * L0).abs());
-        assert!(
-            worst < 1.5 * L0,
-            "{layers} layer(s): thickness off by {} l0",
-            worst / L0
-        );
+        assert!(worst < 1.5 * L0, "{layers} layer(s): thickness off by {} l0", worst / L0);
     }
 }
 
@@ -119,18 +91,12 @@ fn thin_dome_stays_closed_and_thin() {
 #[test]
 fn no_vertex_beyond_the_kernel_radius() {
     let params = MeshParams::default();
-    let pts = lattice(10, |x| {
-        x.length() < 6.0 || (x.z > 5.0 && x.z < 7.0 && x.x.abs() < 9.0)
-    });
+    let pts = lattice(10, |x| x.length() < 6.0 || (x.z > 5.0 && x.z < 7.0 && x.x.abs() < 9.0));
     let m = mesh(&pts, &ones(pts.len()), &params);
     let h = (params.kernel_radius * L0) as f32;
     for v in &m.positions {
         let d = pts.iter().map(|p| p.distance(*v)).fold(f32::MAX, f32::min);
-        assert!(
-            d <= h,
-            "vertex {v} is {} l0 from the nearest particle",
-            d / 1e-3
-        );
+        assert!(d <= h, "vertex {v} is {} l0 from the nearest particle", d / 1e-3);
     }
 }
 
@@ -138,14 +104,8 @@ fn no_vertex_beyond_the_kernel_radius() {
 fn same_mesh_at_any_thread_count() {
     let pts = lattice(8, |x| x.length() < 6.0 || (x.z > 4.0 && x.x > 0.0));
     let w = ones(pts.len());
-    let one = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
-    let three = rayon::ThreadPoolBuilder::new()
-        .num_threads(3)
-        .build()
-        .unwrap();
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
     let a = one.install(|| mesh(&pts, &w, &MeshParams::default()));
     let b = three.install(|| mesh(&pts, &w, &MeshParams::default()));
     assert_eq!(a, b);
@@ -157,14 +117,7 @@ fn same_mesh_at_any_thread_count() {
 fn taubin_smoothing_keeps_volume() {
     let pts = lattice(8, |x| x.length() <= 6.0);
     let plain = mesh(&pts, &ones(pts.len()), &MeshParams::default());
-    let smooth = mesh(
-        &pts,
-        &ones(pts.len()),
-        &MeshParams {
-            smoothing_iterations: 5,
-            ..Default::default()
-        },
-    );
+    let smooth = mesh(&pts, &ones(pts.len()), &MeshParams { smoothing_iterations: 5, ..Default::default() });
     assert_eq!(smooth.triangles, plain.triangles);
     assert!((smooth.volume() / plain.volume() - 1.0).abs() < 0.01);
 }
@@ -176,9 +129,7 @@ fn point_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> f32 {
     if len > 0.0 {
         let n = n / len;
         let q = p - n * (p - a).dot(n);
-        let inside = [(a, b), (b, c), (c, a)]
-            .iter()
-            .all(|(u, v)| (*v - *u).cross(q - *u).dot(n) >= 0.0);
+        let inside = [(a, b), (b, c), (c, a)].iter().all(|(u, v)| (*v - *u).cross(q - *u).dot(n) >= 0.0);
         if inside {
             return (p - q).length();
         }
@@ -196,14 +147,10 @@ fn point_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> f32 {
 /// previous frame's surface (vertices may slide along it, which does not show).
 #[test]
 fn still_surface_barely_changes_between_frames() {
-    let base = lattice(12, |x| {
-        x.x.abs() < 12.0 && x.y.abs() < 12.0 && x.z > 0.0 && x.z < 8.0
-    });
+    let base = lattice(12, |x| x.x.abs() < 12.0 && x.y.abs() < 12.0 && x.z > 0.0 && x.z < 8.0);
     let mut seed = 7u64;
     let mut rnd = move || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) as f32
     };
     let frame = |pts: &[Vec3]| mesh(pts, &ones(pts.len()), &MeshParams::default());
@@ -211,10 +158,7 @@ fn still_surface_barely_changes_between_frames() {
     let mut prev = frame(&base);
     let mut worst = 0.0f32;
     for _ in 0..4 {
-        let moved: Vec<Vec3> = base
-            .iter()
-            .map(|p| *p + Vec3::new(rnd(), rnd(), rnd()) * (0.02e-3))
-            .collect();
+        let moved: Vec<Vec3> = base.iter().map(|p| *p + Vec3::new(rnd(), rnd(), rnd()) * (0.02e-3)).collect();
         let now = frame(&moved);
         let tris: Vec<[Vec3; 3]> = prev
             .triangles
@@ -225,17 +169,9 @@ fn still_surface_barely_changes_between_frames() {
         let vs: Vec<&Vec3> = now.positions.iter().filter(|p| top(p)).collect();
         assert!(vs.len() > 100);
         for v in vs {
-            worst = worst.max(
-                tris.iter()
-                    .map(|t| point_triangle(*v, t[0], t[1], t[2]))
-                    .fold(f32::MAX, f32::min),
-            );
+            worst = worst.max(tris.iter().map(|t| point_triangle(*v, t[0], t[1], t[2])).fold(f32::MAX, f32::min));
         }
         prev = now;
     }
-    assert!(
-        worst < 0.05e-3,
-        "the surface moves by {} l0 between frames",
-        worst / 1e-3
-    );
+    assert!(worst < 0.05e-3, "the surface moves by {} l0 between frames", worst / 1e-3);
 }

@@ -36,11 +36,7 @@ impl Projection {
     pub fn new(cam: &Camera, width: u32, height: u32) -> Self {
         let origin = Vec3::from(cam.position);
         let forward = (Vec3::from(cam.target) - origin).normalize();
-        let world_up = if forward.z.abs() > 0.999 {
-            Vec3::Y
-        } else {
-            Vec3::Z
-        };
+        let world_up = if forward.z.abs() > 0.999 { Vec3::Y } else { Vec3::Z };
         let right = forward.cross(world_up).normalize();
         let up = right.cross(forward);
         Self {
@@ -71,10 +67,7 @@ impl Projection {
         }
         let sx = d.dot(self.right) / z / (self.tan_half * self.aspect);
         let sy = d.dot(self.up) / z / self.tan_half;
-        Some((
-            (sx + 1.0) * 0.5 * self.width,
-            (1.0 - sy) * 0.5 * self.height,
-        ))
+        Some(((sx + 1.0) * 0.5 * self.width, (1.0 - sy) * 0.5 * self.height))
     }
 }
 
@@ -84,20 +77,13 @@ mod tests {
 
     #[test]
     fn centre_pixel_looks_at_target_and_project_inverts_direction() {
-        let cam = Camera {
-            position: [1.0, -2.0, 0.5],
-            target: [0.0, 0.0, 0.2],
-            fov_deg: 35.0,
-        };
+        let cam = Camera { position: [1.0, -2.0, 0.5], target: [0.0, 0.0, 0.2], fov_deg: 35.0 };
         let p = Projection::new(&cam, 512, 384);
         let d = p.direction(256.0, 192.0);
         let want = (Vec3::from(cam.target) - Vec3::from(cam.position)).normalize();
         assert!((d - want).length() < 1e-6);
         let q = p.origin + p.direction(100.0, 300.0) * 3.0;
         let (x, y) = p.project(q).unwrap();
-        assert!(
-            (x - 100.0).abs() < 1e-2 && (y - 300.0).abs() < 1e-2,
-            "{x} {y}"
-        );
+        assert!((x - 100.0).abs() < 1e-2 && (y - 300.0).abs() < 1e-2, "{x} {y}");
     }
 }

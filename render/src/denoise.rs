@@ -42,37 +42,19 @@ impl Quality {
 
 /// Denoises `color` (linear HDR radiance, `w x h`, row-major) in place, guided by `albedo`
 /// and `normal` of the same size.
-pub fn denoise(
-    color: &mut [Vec3],
-    albedo: &[Vec3],
-    normal: &[Vec3],
-    w: u32,
-    h: u32,
-    quality: Quality,
-) -> Result<(), RenderError> {
+pub fn denoise(color: &mut [Vec3], albedo: &[Vec3], normal: &[Vec3], w: u32, h: u32, quality: Quality) -> Result<(), RenderError> {
     let err = |what: String| RenderError::Denoise(what);
     let flat = |v: &[Vec3]| -> Vec<f32> { v.iter().flat_map(|p| p.to_array()).collect() };
     let device = DEVICE
-        .get_or_init(|| {
-            oidn::Device::cpu().map(Mutex::new).map_err(|e| {
-                format!("no CPU device: {e}; run scripts/setup.sh to install Open Image Denoise")
-            })
-        })
+        .get_or_init(|| oidn::Device::cpu().map(Mutex::new).map_err(|e| format!("no CPU device: {e}; run scripts/setup.sh to install Open Image Denoise")))
         .as_ref()
         .map_err(|e| err(e.clone()))?;
     let device = device.lock().unwrap_or_else(|e| e.into_inner());
     let mut filter = oidn::RayTracing::try_new(&device).map_err(|e| err(e.to_string()))?;
     let (a, n) = (flat(albedo), flat(normal));
-    filter
-        .filter_quality(quality.oidn())
-        .image_dimensions(w as usize, h as usize)
-        .hdr(true)
-        .clean_aux(true)
-        .albedo_normal(&a, &n);
+    filter.filter_quality(quality.oidn()).image_dimensions(w as usize, h as usize).hdr(true).clean_aux(true).albedo_normal(&a, &n);
     let mut c = flat(color);
-    filter
-        .filter_in_place(&mut c)
-        .map_err(|e| err(e.to_string()))?;
+    filter.filter_in_place(&mut c).map_err(|e| err(e.to_string()))?;
     device.get_error().map_err(|e| err(e.to_string()))?;
     for (p, v) in color.iter_mut().zip(c.chunks_exact(3)) {
         *p = Vec3::new(v[0], v[1], v[2]);
@@ -91,21 +73,11 @@ mod tests {
         let (w, h) = (64u32, 48u32);
         let mut s = 7u64;
         let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (s >> 11) as f32 / (1u64 << 53) as f32
         };
-        let mut img: Vec<Vec3> = (0..w * h)
-            .map(|_| Vec3::splat(0.5) + (Vec3::new(rnd(), rnd(), rnd()) - 0.5) * 0.4)
-            .collect();
-        let rms = |v: &[Vec3]| {
-            (v.iter()
-                .map(|p| (*p - Vec3::splat(0.5)).length_squared())
-                .sum::<f32>()
-                / v.len() as f32)
-                .sqrt()
-        };
+        let mut img: Vec<Vec3> = (0..w * h).map(|_| Vec3::splat(0.5) + (Vec3::new(rnd(), rnd(), rnd()) - 0.5) * 0.4).collect();
+        let rms = |v: &[Vec3]| (v.iter().map(|p| (*p - Vec3::splat(0.5)).length_squared()).sum::<f32>() / v.len() as f32).sqrt();
         let before = rms(&img);
         let albedo = vec![Vec3::splat(0.5); img.len()];
         let normal = vec![Vec3::Z; img.len()];

@@ -21,54 +21,28 @@ pub enum EnvironmentKind {
 
 /// Environment radiance, ready to look up.
 pub enum Environment {
-    Studio {
-        zenith: Vec3,
-        horizon: Vec3,
-        ground: Vec3,
-    },
+    Studio { zenith: Vec3, horizon: Vec3, ground: Vec3 },
     Uniform(Vec3),
-    Map {
-        width: usize,
-        height: usize,
-        texels: Vec<Vec3>,
-        scale: f32,
-    },
+    Map { width: usize, height: usize, texels: Vec<Vec3>, scale: f32 },
 }
 
 impl Environment {
     /// Loads an equirectangular Radiance `.hdr` map, its radiance multiplied by `scale`.
     pub fn load_hdr(path: &Path, scale: f32) -> Result<Self, RenderError> {
-        let err = |what: String| RenderError::Read {
-            path: PathBuf::from(path),
-            what,
-        };
-        let img = image::open(path)
-            .map_err(|e| err(format!("{e} (an equirectangular .hdr map is expected)")))?
-            .to_rgb32f();
+        let err = |what: String| RenderError::Read { path: PathBuf::from(path), what };
+        let img = image::open(path).map_err(|e| err(format!("{e} (an equirectangular .hdr map is expected)")))?.to_rgb32f();
         let (w, h) = (img.width() as usize, img.height() as usize);
         if w == 0 || h == 0 {
             return Err(err("the map is empty".into()));
         }
-        let texels = img
-            .pixels()
-            .map(|p| Vec3::new(p.0[0], p.0[1], p.0[2]))
-            .collect();
-        Ok(Self::Map {
-            width: w,
-            height: h,
-            texels,
-            scale,
-        })
+        let texels = img.pixels().map(|p| Vec3::new(p.0[0], p.0[1], p.0[2])).collect();
+        Ok(Self::Map { width: w, height: h, texels, scale })
     }
 
     /// Radiance arriving from direction `d` (unit, pointing away from the scene).
     pub fn radiance(&self, d: Vec3) -> Vec3 {
         match self {
-            Environment::Studio {
-                zenith,
-                horizon,
-                ground,
-            } => {
+            Environment::Studio { zenith, horizon, ground } => {
                 if d.z < 0.0 {
                     *ground
                 } else {
@@ -76,12 +50,7 @@ impl Environment {
                 }
             }
             Environment::Uniform(l) => *l,
-            Environment::Map {
-                width,
-                height,
-                texels,
-                scale,
-            } => {
+            Environment::Map { width, height, texels, scale } => {
                 let u = (d.y.atan2(d.x) / std::f32::consts::TAU).rem_euclid(1.0);
                 let v = d.z.clamp(-1.0, 1.0).acos() / std::f32::consts::PI;
                 let x = ((u * *width as f32) as usize).min(width - 1);

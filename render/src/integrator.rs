@@ -27,27 +27,11 @@ struct Scatter {
     attenuation: Vec3,
 }
 
-fn scatter(
-    scene: &RenderScene,
-    params: &RenderParams,
-    dir: Vec3,
-    t: f32,
-    point: Vec3,
-    geometric: Vec3,
-    shading: Vec3,
-) -> Scatter {
+fn scatter(scene: &RenderScene, params: &RenderParams, dir: Vec3, t: f32, point: Vec3, geometric: Vec3, shading: Vec3) -> Scatter {
     // The ray meets the surface from inside when it runs along the outward normal.
     let inside = dir.dot(geometric) > 0.0;
-    let attenuation = if inside {
-        (-Vec3::from(params.absorption) * t).exp()
-    } else {
-        Vec3::ONE
-    };
-    let (ng, mut ns) = if inside {
-        (-geometric, -shading)
-    } else {
-        (geometric, shading)
-    };
+    let attenuation = if inside { (-Vec3::from(params.absorption) * t).exp() } else { Vec3::ONE };
+    let (ng, mut ns) = if inside { (-geometric, -shading) } else { (geometric, shading) };
     if ns.dot(ng) <= 0.0 {
         ns = ng;
     }
@@ -64,12 +48,7 @@ fn scatter(
     };
     let reflected = on_side(reflect(wo, ns), ng);
     let refracted = refract(wo, ns, eta).map(|wt| on_side(wt, -ng));
-    Scatter {
-        reflected,
-        refracted,
-        fresnel: if refracted.is_some() { fresnel } else { 1.0 },
-        attenuation,
-    }
+    Scatter { reflected, refracted, fresnel: if refracted.is_some() { fresnel } else { 1.0 }, attenuation }
 }
 
 /// What one camera ray brings back: the radiance (linear RGB), the denoiser's albedo guide,

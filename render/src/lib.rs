@@ -155,11 +155,7 @@ pub struct RenderTimings {
 /// Linear to sRGB-encoded 8 bit.
 fn srgb8(v: f32) -> u8 {
     let v = v.clamp(0.0, 1.0);
-    let s = if v <= 0.003_130_8 {
-        12.92 * v
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    };
+    let s = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
     (s * 255.0 + 0.5) as u8
 }
 
@@ -241,8 +237,7 @@ pub fn render_scene(
     let order: Vec<u32> = (0..tx * ty)
         .flat_map(|t| {
             let (x0, y0) = ((t % tx) * TILE, (t / tx) * TILE);
-            (y0..(y0 + TILE).min(h))
-                .flat_map(move |y| (x0..(x0 + TILE).min(w)).map(move |x| x + w * y))
+            (y0..(y0 + TILE).min(h)).flat_map(move |y| (x0..(x0 + TILE).min(w)).map(move |x| x + w * y))
         })
         .collect();
     let tiled: Vec<Traced> = order
@@ -256,34 +251,19 @@ pub fn render_scene(
                 let mut rng = sampling::PixelSampler::new(p as u64, s as u64, params.seed);
                 let (jx, jy) = pattern.position(s);
                 let d = proj.direction(x as f32 + jx, y as f32 + jy);
-                let ps = integrator::radiance(
-                    &scene,
-                    params,
-                    proj.origin,
-                    d,
-                    pattern.first_choice(s),
-                    &mut rng,
-                );
+                let ps = integrator::radiance(&scene, params, proj.origin, d, pattern.first_choice(s), &mut rng);
                 t.color += ps.radiance;
                 t.albedo += ps.albedo;
                 t.normal += ps.normal;
                 t.rays += ps.rays;
             }
             let inv = 1.0 / spp as f32;
-            Traced {
-                color: t.color * inv,
-                albedo: t.albedo * inv,
-                normal: t.normal * inv,
-                rays: t.rays,
-            }
+            Traced { color: t.color * inv, albedo: t.albedo * inv, normal: t.normal * inv, rays: t.rays }
         })
         .collect();
     let rays = tiled.iter().map(|t| t.rays as u64).sum();
     let mut pixels = vec![Vec3::ZERO; (w * h) as usize];
-    let (mut albedo, mut normal) = (
-        vec![Vec3::ZERO; pixels.len()],
-        vec![Vec3::ZERO; pixels.len()],
-    );
+    let (mut albedo, mut normal) = (vec![Vec3::ZERO; pixels.len()], vec![Vec3::ZERO; pixels.len()]);
     for (&p, t) in order.iter().zip(&tiled) {
         pixels[p as usize] = t.color;
         albedo[p as usize] = t.albedo;
@@ -309,11 +289,7 @@ pub fn render_scene(
 
 /// Writes an 8-bit RGB PNG with `text` as tEXt chunks, via a temporary file that no error
 /// leaves behind and a rename.
-pub fn write_png(
-    path: &Path,
-    img: &image::RgbImage,
-    text: &[(&str, String)],
-) -> Result<(), RenderError> {
+pub fn write_png(path: &Path, img: &image::RgbImage, text: &[(&str, String)]) -> Result<(), RenderError> {
     let tmp = path.with_extension("png.tmp");
     let written = write_png_through(&tmp, path, img, text);
     if written.is_err() {
@@ -322,28 +298,18 @@ pub fn write_png(
     written
 }
 
-fn write_png_through(
-    tmp: &Path,
-    path: &Path,
-    img: &image::RgbImage,
-    text: &[(&str, String)],
-) -> Result<(), RenderError> {
-    let err = |what: String| RenderError::Write {
-        path: path.to_path_buf(),
-        what,
-    };
+fn write_png_through(tmp: &Path, path: &Path, img: &image::RgbImage, text: &[(&str, String)]) -> Result<(), RenderError> {
+    let err = |what: String| RenderError::Write { path: path.to_path_buf(), what };
     {
         let f = std::fs::File::create(tmp).map_err(|e| err(e.to_string()))?;
         let mut enc = png::Encoder::new(std::io::BufWriter::new(f), img.width(), img.height());
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         for (k, v) in text {
-            enc.add_text_chunk(k.to_string(), v.clone())
-                .map_err(|e| err(e.to_string()))?;
+            enc.add_text_chunk(k.to_string(), v.clone()).map_err(|e| err(e.to_string()))?;
         }
         let mut w = enc.write_header().map_err(|e| err(e.to_string()))?;
-        w.write_image_data(img.as_raw())
-            .map_err(|e| err(e.to_string()))?;
+        w.write_image_data(img.as_raw()).map_err(|e| err(e.to_string()))?;
         w.finish().map_err(|e| err(e.to_string()))?;
     }
     std::fs::rename(tmp, path).map_err(|e| err(e.to_string()))
@@ -351,19 +317,11 @@ fn write_png_through(
 
 /// The tEXt chunks of a PNG (without decoding the image).
 pub fn read_png_text(path: &Path) -> Result<Vec<(String, String)>, RenderError> {
-    let err = |what: String| RenderError::Read {
-        path: path.to_path_buf(),
-        what,
-    };
+    let err = |what: String| RenderError::Read { path: path.to_path_buf(), what };
     let f = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
     let dec = png::Decoder::new(std::io::BufReader::new(f));
     let reader = dec.read_info().map_err(|e| err(e.to_string()))?;
-    Ok(reader
-        .info()
-        .uncompressed_latin1_text
-        .iter()
-        .map(|t| (t.keyword.clone(), t.text.clone()))
-        .collect())
+    Ok(reader.info().uncompressed_latin1_text.iter().map(|t| (t.keyword.clone(), t.text.clone())).collect())
 }
 
 #[cfg(test)]
@@ -372,57 +330,30 @@ mod tests {
 
     fn setup() -> (Mesh, Camera, Stage, RenderParams) {
         let mesh = Mesh::uv_sphere(Vec3::new(0.0, 0.0, 0.02), 0.015, 32, 16);
-        let cam = Camera {
-            position: [0.0, -0.15, 0.08],
-            target: [0.0, 0.0, 0.015],
-            fov_deg: 30.0,
-        };
-        let params = RenderParams {
-            width: 64,
-            height: 48,
-            spp: 4,
-            denoise: false,
-            ..Default::default()
-        };
+        let cam = Camera { position: [0.0, -0.15, 0.08], target: [0.0, 0.0, 0.015], fov_deg: 30.0 };
+        let params = RenderParams { width: 64, height: 48, spp: 4, denoise: false, ..Default::default() };
         (mesh, cam, Stage::default(), params)
     }
 
     #[test]
     fn same_image_at_any_thread_count() {
         let (mesh, cam, stage, params) = setup();
-        let one = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap();
-        let two = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .unwrap();
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
         let env = params.environment().unwrap();
-        let a = one
-            .install(|| render_frame(&mesh, &cam, &stage, &params, &env))
-            .unwrap();
-        let b = two
-            .install(|| render_frame(&mesh, &cam, &stage, &params, &env))
-            .unwrap();
+        let a = one.install(|| render_frame(&mesh, &cam, &stage, &params, &env)).unwrap();
+        let b = two.install(|| render_frame(&mesh, &cam, &stage, &params, &env)).unwrap();
         assert_eq!(a.pixels, b.pixels);
     }
 
     #[test]
     fn png_text_round_trip() {
         let (mesh, cam, stage, params) = setup();
-        let img = render_frame(&mesh, &cam, &stage, &params, &params.environment().unwrap())
-            .unwrap()
-            .to_rgb8(1.0);
+        let img = render_frame(&mesh, &cam, &stage, &params, &params.environment().unwrap()).unwrap().to_rgb8(1.0);
         let dir = std::env::temp_dir().join(format!("render_test_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("f.png");
-        write_png(
-            &path,
-            &img,
-            &[("time", "0.002".into()), ("input_hash", "abc".into())],
-        )
-        .unwrap();
+        write_png(&path, &img, &[("time", "0.002".into()), ("input_hash", "abc".into())]).unwrap();
         let text = read_png_text(&path).unwrap();
         assert!(text.contains(&("time".into(), "0.002".into())));
         assert!(text.contains(&("input_hash".into(), "abc".into())));

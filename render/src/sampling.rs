@@ -68,18 +68,13 @@ impl PixelPattern {
     pub fn new(pixel: u64, seed: u64) -> Self {
         let h = mix(mix(pixel ^ mix(seed ^ 0x5851_f42d_4c95_7f2d)));
         let g = mix(h);
-        Self {
-            seeds: [h as u32, (h >> 32) as u32, g as u32, (g >> 32) as u32],
-        }
+        Self { seeds: [h as u32, (h >> 32) as u32, g as u32, (g >> 32) as u32] }
     }
 
     /// Sample `s`'s position in the pixel, (x, y) in [0, 1)^2.
     #[inline]
     pub fn position(&self, s: u32) -> (f32, f32) {
-        (
-            unit(owen(s.reverse_bits(), self.seeds[0])),
-            unit(owen(sobol_1(s), self.seeds[1])),
-        )
+        (unit(owen(s.reverse_bits(), self.seeds[0])), unit(owen(sobol_1(s), self.seeds[1])))
     }
 
     /// Sample `s`'s number for the first water hit's choice, in [0, 1).
@@ -98,10 +93,7 @@ pub struct PixelSampler {
 
 impl PixelSampler {
     pub fn new(pixel: u64, sample: u64, seed: u64) -> Self {
-        Self {
-            state: mix(mix(pixel ^ mix(seed)) ^ sample.wrapping_mul(0x9e37_79b9_7f4a_7c15)),
-            dim: 0,
-        }
+        Self { state: mix(mix(pixel ^ mix(seed)) ^ sample.wrapping_mul(0x9e37_79b9_7f4a_7c15)), dim: 0 }
     }
 
     /// The next uniform number in [0, 1).
@@ -145,10 +137,7 @@ mod tests {
                     for s in 0..n {
                         let (x, y) = p.position(s);
                         let cell = (x * nx as f32) as u32 + nx * (y * ny as f32) as u32;
-                        assert!(
-                            !hit[cell as usize],
-                            "pixel {pixel}, {n} samples, {nx} x {ny} intervals: two in one"
-                        );
+                        assert!(!hit[cell as usize], "pixel {pixel}, {n} samples, {nx} x {ny} intervals: two in one");
                         hit[cell as usize] = true;
                     }
                 }
@@ -164,18 +153,9 @@ mod tests {
 
     #[test]
     fn same_inputs_same_numbers() {
-        let a: Vec<f32> = {
-            let mut s = PixelSampler::new(1, 2, 3);
-            (0..5).map(|_| s.uniform()).collect()
-        };
-        let b: Vec<f32> = {
-            let mut s = PixelSampler::new(1, 2, 3);
-            (0..5).map(|_| s.uniform()).collect()
-        };
-        let c: Vec<f32> = {
-            let mut s = PixelSampler::new(1, 3, 3);
-            (0..5).map(|_| s.uniform()).collect()
-        };
+        let a: Vec<f32> = { let mut s = PixelSampler::new(1, 2, 3); (0..5).map(|_| s.uniform()).collect() };
+        let b: Vec<f32> = { let mut s = PixelSampler::new(1, 2, 3); (0..5).map(|_| s.uniform()).collect() };
+        let c: Vec<f32> = { let mut s = PixelSampler::new(1, 3, 3); (0..5).map(|_| s.uniform()).collect() };
         assert_eq!(a, b);
         assert_ne!(a, c);
     }

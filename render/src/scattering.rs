@@ -62,10 +62,7 @@ mod tests {
         let wt = refract(wo, n, 1.333).unwrap();
         let sin_t = (wt.x * wt.x + wt.y * wt.y).sqrt();
         assert!((theta_i.sin() - 1.333 * sin_t).abs() < 1e-5);
-        assert!(
-            wt.z < 0.0 && wt.x < 0.0,
-            "transmitted ray crosses to the far side: {wt}"
-        );
+        assert!(wt.z < 0.0 && wt.x < 0.0, "transmitted ray crosses to the far side: {wt}");
     }
 
     /// Inside water beyond the critical angle asin(1/1.333) = 48.6 deg: no transmission,

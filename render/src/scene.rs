@@ -67,12 +67,8 @@ impl Default for Stage {
 /// What a ray meets first.
 pub enum Hit {
     Sky,
-    Floor {
-        point: Vec3,
-    },
-    Backdrop {
-        point: Vec3,
-    },
+    Floor { point: Vec3 },
+    Backdrop { point: Vec3 },
     Water {
         t: f32,
         point: Vec3,
@@ -96,38 +92,22 @@ pub struct RenderScene<'a> {
 }
 
 impl<'a> RenderScene<'a> {
-    pub fn new(
-        mesh: &'a Mesh,
-        stage: &Stage,
-        params: &RenderParams,
-        environment: &'a Environment,
-    ) -> Result<Self, RenderError> {
+    pub fn new(mesh: &'a Mesh, stage: &Stage, params: &RenderParams, environment: &'a Environment) -> Result<Self, RenderError> {
         let embree = if mesh.triangles.is_empty() {
             None
         } else {
             let device = Device::try_new(None).map_err(|e| RenderError::Embree(e.to_string()))?;
             let scene = Scene::try_new(
                 device,
-                SceneOptions {
-                    build_quality: RTCBuildQuality::HIGH,
-                    flags: RTCSceneFlags::ROBUST,
-                },
+                SceneOptions { build_quality: RTCBuildQuality::HIGH, flags: RTCSceneFlags::ROBUST },
             )
             .map_err(|e| RenderError::Embree(e.to_string()))?;
-            let vertices: Vec<(f32, f32, f32)> =
-                mesh.positions.iter().map(|p| (p.x, p.y, p.z)).collect();
-            let indices: Vec<(u32, u32, u32)> =
-                mesh.triangles.iter().map(|t| (t[0], t[1], t[2])).collect();
+            let vertices: Vec<(f32, f32, f32)> = mesh.positions.iter().map(|p| (p.x, p.y, p.z)).collect();
+            let indices: Vec<(u32, u32, u32)> = mesh.triangles.iter().map(|t| (t[0], t[1], t[2])).collect();
             let geometry = TriangleMeshGeometry::try_new(&scene.device, &vertices, &indices)
                 .map_err(|e| RenderError::Embree(e.to_string()))?;
-            scene
-                .attach_geometry(&geometry)
-                .map_err(|e| RenderError::Embree(e.to_string()))?;
-            Some(
-                scene
-                    .commit()
-                    .map_err(|e| RenderError::Embree(e.to_string()))?,
-            )
+            scene.attach_geometry(&geometry).map_err(|e| RenderError::Embree(e.to_string()))?;
+            Some(scene.commit().map_err(|e| RenderError::Embree(e.to_string()))?)
         };
         let extent = mesh
             .bounds()
@@ -153,11 +133,7 @@ impl<'a> RenderScene<'a> {
     /// First hit along the ray from `o` in direction `d` (unit).
     pub fn intersect(&self, o: Vec3, d: Vec3) -> Hit {
         let (lo, hi) = (Vec3::from(self.stage.tank.0), Vec3::from(self.stage.tank.1));
-        let t_floor = if d.z < 0.0 && o.z > lo.z {
-            (lo.z - o.z) / d.z
-        } else {
-            f32::INFINITY
-        };
+        let t_floor = if d.z < 0.0 && o.z > lo.z { (lo.z - o.z) / d.z } else { f32::INFINITY };
         let back_y = hi.y + self.stage.backdrop_distance;
         let t_back = if self.stage.backdrop != Backdrop::None && d.y > 0.0 && o.y < back_y {
             (back_y - o.y) / d.y
@@ -165,19 +141,9 @@ impl<'a> RenderScene<'a> {
             f32::INFINITY
         };
         let (t_set, set_hit) = if t_back < t_floor {
-            (
-                t_back,
-                Hit::Backdrop {
-                    point: o + d * t_back,
-                },
-            )
+            (t_back, Hit::Backdrop { point: o + d * t_back })
         } else if t_floor.is_finite() {
-            (
-                t_floor,
-                Hit::Floor {
-                    point: o + d * t_floor,
-                },
-            )
+            (t_floor, Hit::Floor { point: o + d * t_floor })
         } else {
             (f32::INFINITY, Hit::Sky)
         };
@@ -205,12 +171,7 @@ impl<'a> RenderScene<'a> {
                     None => geometric,
                 };
                 let t = rh.ray.tfar;
-                return Hit::Water {
-                    t,
-                    point: o + d * t,
-                    geometric,
-                    shading,
-                };
+                return Hit::Water { t, point: o + d * t, geometric, shading };
             }
         }
         set_hit
@@ -241,11 +202,7 @@ impl<'a> RenderScene<'a> {
                     f < half || f > 1.0 - half
                 };
                 let l = Vec3::from(self.stage.backlight_radiance);
-                if on_line(u) || on_line(v) {
-                    l * 0.55
-                } else {
-                    l
-                }
+                if on_line(u) || on_line(v) { l * 0.55 } else { l }
             }
         }
     }
@@ -264,9 +221,7 @@ impl<'a> RenderScene<'a> {
     /// backlight's radiance (an emitter has none of its own).
     pub fn backdrop_albedo(&self, p: Vec3) -> Vec3 {
         match self.stage.backdrop {
-            Backdrop::Checker => {
-                self.checker(p.x - self.stage.tank.0[0], p.z - self.stage.tank.0[2])
-            }
+            Backdrop::Checker => self.checker(p.x - self.stage.tank.0[0], p.z - self.stage.tank.0[2]),
             _ => self.backdrop(p),
         }
     }

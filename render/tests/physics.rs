@@ -16,11 +16,7 @@ fn through_ball(o: Vec3, d: Vec3, c: Vec3, r: f32, eta: f32) -> Option<(Vec3, Ve
         if disc < 0.0 {
             return None;
         }
-        let t = if far {
-            -b + disc.sqrt()
-        } else {
-            -b - disc.sqrt()
-        };
+        let t = if far { -b + disc.sqrt() } else { -b - disc.sqrt() };
         (t > 0.0).then_some(o + d * t)
     };
     let p1 = hit(o, d, false)?;
@@ -47,43 +43,22 @@ fn glass_sphere_inverts_the_checkerboard() {
         ..Default::default()
     };
     let back_y = stage.tank.1[1] + stage.backdrop_distance;
-    let cam = Camera {
-        position: [0.0, -0.3, 0.05],
-        target: [0.0, 0.0, 0.05],
-        fov_deg: 6.0,
-    };
+    let cam = Camera { position: [0.0, -0.3, 0.05], target: [0.0, 0.0, 0.05], fov_deg: 6.0 };
     // The path tracer's own image, split at the first two hits (no denoiser: this checks
     // the transport, pixel by pixel).
-    let params = RenderParams {
-        width: 96,
-        height: 96,
-        spp: 16,
-        split_depth: 2,
-        denoise: false,
-        absorption: [0.0; 3],
-        ior: eta,
-        ..Default::default()
-    };
+    let params = RenderParams { width: 96, height: 96, spp: 16, split_depth: 2, denoise: false, absorption: [0.0; 3], ior: eta, ..Default::default() };
     let img = render_frame(&mesh, &cam, &stage, &params, &params.environment().unwrap()).unwrap();
     let proj = render::Projection::new(&cam, params.width, params.height);
     let parity = |x: f32, z: f32| {
         let s = stage.checker_size;
         let (u, v) = (x - stage.tank.0[0], z - stage.tank.0[2]);
-        (
-            ((u / s).floor() as i64 + (v / s).floor() as i64).rem_euclid(2),
-            (u / s)
-                .fract()
-                .min(1.0 - (u / s).fract())
-                .min((v / s).fract().min(1.0 - (v / s).fract())),
-        )
+        (((u / s).floor() as i64 + (v / s).floor() as i64).rem_euclid(2), (u / s).fract().min(1.0 - (u / s).fract()).min((v / s).fract().min(1.0 - (v / s).fract())))
     };
     let (mut checked, mut inverted) = (0, 0);
     for py in 30..66 {
         for px in 30..66 {
             let d = proj.direction(px as f32 + 0.5, py as f32 + 0.5);
-            let Some((p2, d2)) = through_ball(proj.origin, d, c, r, eta) else {
-                continue;
-            };
+            let Some((p2, d2)) = through_ball(proj.origin, d, c, r, eta) else { continue };
             if d2.y <= 0.0 {
                 continue;
             }
@@ -100,18 +75,12 @@ fn glass_sphere_inverts_the_checkerboard() {
             }
             let l = img.pixels[(px + params.width * py) as usize].x;
             let got = if l > 0.5 { 0 } else { 1 };
-            assert_eq!(
-                got, want,
-                "pixel ({px}, {py}): radiance {l}, expected square {want}"
-            );
+            assert_eq!(got, want, "pixel ({px}, {py}): radiance {l}, expected square {want}");
             checked += 1;
         }
     }
     assert!(checked > 100, "only {checked} pixels checked");
-    assert!(
-        inverted > checked / 2,
-        "the trace itself is not inverted: {inverted} of {checked}"
-    );
+    assert!(inverted > checked / 2, "the trace itself is not inverted: {inverted} of {checked}");
 }
 
 /// A water slab (no absorption) in a world of uniform radiance 1: the mean over the slab's
@@ -140,11 +109,7 @@ fn lossless_slab_conserves_energy() {
     };
     let env = params.environment().unwrap();
     assert!(matches!(env, Environment::Uniform(_)));
-    let cam = Camera {
-        position: [0.03, -0.15, 0.07],
-        target: [0.0, 0.0, 0.04],
-        fov_deg: 12.0,
-    };
+    let cam = Camera { position: [0.03, -0.15, 0.07], target: [0.0, 0.0, 0.04], fov_deg: 12.0 };
     let img = render_frame(&mesh, &cam, &stage, &params, &env).unwrap();
     let proj = render::Projection::new(&cam, params.width, params.height);
     // Pixels whose centre ray meets the slab.
@@ -160,8 +125,5 @@ fn lossless_slab_conserves_energy() {
     }
     assert!(n > 300, "the slab covers {n} pixels");
     let mean = sum / n as f64;
-    assert!(
-        (mean - 1.0).abs() < 0.02,
-        "mean radiance through the slab {mean}"
-    );
+    assert!((mean - 1.0).abs() < 0.02, "mean radiance through the slab {mean}");
 }

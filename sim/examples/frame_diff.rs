@@ -16,14 +16,7 @@ fn main() -> ExitCode {
         return ExitCode::from(2);
     };
     let mut names: Vec<_> = match std::fs::read_dir(a) {
-        Ok(d) => d
-            .filter_map(|e| e.ok())
-            .map(|e| e.file_name())
-            .filter(|n| {
-                let n = n.to_string_lossy();
-                n.starts_with("frame_") && n.ends_with(".h5")
-            })
-            .collect(),
+        Ok(d) => d.filter_map(|e| e.ok()).map(|e| e.file_name()).filter(|n| { let n = n.to_string_lossy(); n.starts_with("frame_") && n.ends_with(".h5") }).collect(),
         Err(e) => {
             eprintln!("cannot read {}: {e}", a.display());
             return ExitCode::from(2);
@@ -49,16 +42,8 @@ fn main() -> ExitCode {
             }
         }
     }
-    println!(
-        "{same} frames identical, {differ} differ (of {} in {})",
-        names.len(),
-        a.display()
-    );
-    if differ == 0 && !names.is_empty() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::FAILURE
-    }
+    println!("{same} frames identical, {differ} differ (of {} in {})", names.len(), a.display());
+    if differ == 0 && !names.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE }
 }
 
 /// The first field in which the two frames differ, with the largest difference there.
@@ -67,49 +52,24 @@ fn first_difference(a: &frame::Frame, b: &frame::Frame) -> Option<String> {
         return Some(format!("time {} vs {}", a.meta.time, b.meta.time));
     }
     if a.position.len() != b.position.len() {
-        return Some(format!(
-            "{} vs {} particles",
-            a.position.len(),
-            b.position.len()
-        ));
+        return Some(format!("{} vs {} particles", a.position.len(), b.position.len()));
     }
     if a.kind != b.kind || a.id != b.id {
         return Some("kinds or ids differ".into());
     }
-    let bits3 = |x: &[[f64; 3]]| {
-        x.iter()
-            .flat_map(|v| v.map(f64::to_bits))
-            .collect::<Vec<u64>>()
-    };
-    let diff3 = |x: &[[f64; 3]], y: &[[f64; 3]]| {
-        x.iter()
-            .zip(y)
-            .flat_map(|(u, v)| (0..3).map(move |k| (u[k] - v[k]).abs()))
-            .fold(0.0, f64::max)
-    };
+    let bits3 = |x: &[[f64; 3]]| x.iter().flat_map(|v| v.map(f64::to_bits)).collect::<Vec<u64>>();
+    let diff3 = |x: &[[f64; 3]], y: &[[f64; 3]]| x.iter().zip(y).flat_map(|(u, v)| (0..3).map(move |k| (u[k] - v[k]).abs())).fold(0.0, f64::max);
     if bits3(&a.position) != bits3(&b.position) {
-        return Some(format!(
-            "positions differ by up to {:.3e} m",
-            diff3(&a.position, &b.position)
-        ));
+        return Some(format!("positions differ by up to {:.3e} m", diff3(&a.position, &b.position)));
     }
     match (&a.velocity, &b.velocity) {
-        (Some(x), Some(y)) if bits3(x) != bits3(y) => {
-            return Some(format!(
-                "velocities differ by up to {:.3e} m/s",
-                diff3(x, y)
-            ))
-        }
+        (Some(x), Some(y)) if bits3(x) != bits3(y) => return Some(format!("velocities differ by up to {:.3e} m/s", diff3(x, y))),
         (Some(_), None) | (None, Some(_)) => return Some("one frame has no velocities".into()),
         _ => {}
     }
     match (&a.pressure, &b.pressure) {
         (Some(x), Some(y)) if x.iter().zip(y).any(|(p, q)| p.to_bits() != q.to_bits()) => {
-            let d = x
-                .iter()
-                .zip(y)
-                .map(|(p, q)| (p - q).abs())
-                .fold(0.0, f64::max);
+            let d = x.iter().zip(y).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
             Some(format!("pressures differ by up to {d:.3e} Pa"))
         }
         (Some(_), None) | (None, Some(_)) => Some("one frame has no pressures".into()),

@@ -9,32 +9,11 @@ fn main() {
     let dt = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(2.5e-5);
     let layers = a.get(4).and_then(|s| s.parse().ok()).unwrap_or(2);
     let l0 = 1e-3;
-    let spec = retraction::spec(
-        l0,
-        a.get(8).and_then(|s| s.parse().ok()).unwrap_or(0.06),
-        layers,
-        0.005,
-        h,
-        nu,
-        dt,
-        0.0727,
-    );
+    let spec = retraction::spec(l0, a.get(8).and_then(|s| s.parse().ok()).unwrap_or(0.06), layers, 0.005, h, nu, dt, 0.0727);
     let t0 = std::time::Instant::now();
-    let r = retraction::run(
-        spec,
-        a.get(6).and_then(|s| s.parse().ok()).unwrap_or(0.0),
-        a.get(9).and_then(|s| s.parse().ok()).unwrap_or(0.009),
-        a.get(7).and_then(|s| s.parse().ok()).unwrap_or(0.020),
-        a.get(5).and_then(|s| s.parse().ok()).unwrap_or(20_000),
-    )
-    .unwrap();
+    let r = retraction::run(spec, a.get(6).and_then(|s| s.parse().ok()).unwrap_or(0.0), a.get(9).and_then(|s| s.parse().ok()).unwrap_or(0.009), a.get(7).and_then(|s| s.parse().ok()).unwrap_or(0.020), a.get(5).and_then(|s| s.parse().ok()).unwrap_or(20_000)).unwrap();
     for i in (0..r.times.len()).step_by((r.times.len() / 20).max(1)) {
-        println!(
-            "t {:.5} s  swept {:.3} mm  inner edge {:.3} mm",
-            r.times[i],
-            r.swept[i] * 1e3,
-            r.inner[i] * 1e3
-        );
+        println!("t {:.5} s  swept {:.3} mm  inner edge {:.3} mm", r.times[i], r.swept[i] * 1e3, r.inner[i] * 1e3);
     }
     println!(
         "h {:.2e} m: rim {:.3} m/s (by the {}), swept {:.3} m/s, inner edge {:.3} m/s, Taylor-Culick {:.3} m/s, ratios {:.3} / {:.3}, {} steps, {:.1} s",

@@ -56,22 +56,14 @@ fn link(r: &[DVec3], i: usize, j: usize, re: f64) -> (DVec3, f64, f64) {
 pub fn solve(p: &mut Particles, nb: &Neighbours, ops: &Operators, s: &AirSolve) -> SolveStats {
     let n = p.len();
     let (kind, r_pos) = (&p.kind, &p.position);
-    let air: Vec<u32> = (0..n as u32)
-        .filter(|&i| kind[i as usize] == Kind::Air)
-        .collect();
+    let air: Vec<u32> = (0..n as u32).filter(|&i| kind[i as usize] == Kind::Air).collect();
     if air.is_empty() {
         return SolveStats::default();
     }
     // Number density counting every neighbour, at the current positions.
     let n_star: Vec<f64> = air
         .par_iter()
-        .map(|&i| {
-            nb.of(i as usize)
-                .0
-                .iter()
-                .map(|&j| link(r_pos, i as usize, j as usize, ops.re).2)
-                .sum()
-        })
+        .map(|&i| nb.of(i as usize).0.iter().map(|&j| link(r_pos, i as usize, j as usize, ops.re).2).sum())
         .collect();
     let beta_n0 = s.beta * ops.n0;
     let mut row_index = vec![u32::MAX; n];
@@ -120,10 +112,7 @@ pub fn solve(p: &mut Particles, nb: &Neighbours, ops: &Operators, s: &AirSolve) 
         .map(|&i| {
             let i = i as usize;
             let idx = nb.of(i).0;
-            let p_min = idx
-                .iter()
-                .filter(|&&j| kind[j as usize] == Kind::Air)
-                .fold(pr[i], |m, &j| m.min(pr[j as usize]));
+            let p_min = idx.iter().filter(|&&j| kind[j as usize] == Kind::Air).fold(pr[i], |m, &j| m.min(pr[j as usize]));
             let mut g = DVec3::ZERO;
             for &j in idx {
                 let j = j as usize;
@@ -154,13 +143,7 @@ pub fn solve(p: &mut Particles, nb: &Neighbours, ops: &Operators, s: &AirSolve) 
 /// carry tension; every other particle without an unknown is at the atmosphere's gauge
 /// pressure, 0. So the film's outer layer is at 0 and its inner layer at the air's
 /// pressure, and the compressed air pushes the film outwards.
-pub fn interface_pressures(
-    p: &Particles,
-    nb: &Neighbours,
-    unknown: &[bool],
-    re: f64,
-    touch: f64,
-) -> Vec<f64> {
+pub fn interface_pressures(p: &Particles, nb: &Neighbours, unknown: &[bool], re: f64, touch: f64) -> Vec<f64> {
     (0..p.len())
         .into_par_iter()
         .map(|i| {
@@ -180,11 +163,7 @@ pub fn interface_pressures(
                     ws += w;
                 }
             }
-            if ws > 0.0 {
-                (s / ws).max(0.0)
-            } else {
-                0.0
-            }
+            if ws > 0.0 { (s / ws).max(0.0) } else { 0.0 }
         })
         .collect()
 }
@@ -212,20 +191,12 @@ mod tests {
         let unknown = vec![false, false, true, false, false];
         let d = interface_pressures(&p, &nb, &unknown, re, 1.5 * l0);
         let (w1, w2) = (weight(l0, re), weight(2.0 * l0, re));
-        assert!(
-            (d[0] - (100.0 * w1 + 300.0 * w2) / (w1 + w2)).abs() < 1e-9,
-            "{}",
-            d[0]
-        );
+        assert!((d[0] - (100.0 * w1 + 300.0 * w2) / (w1 + w2)).abs() < 1e-9, "{}", d[0]);
         assert_eq!(d[1], 0.0, "the second layer is not at the interface");
         assert_eq!(d[2], 0.0, "interior water has an unknown");
         p.pressure[3] = -50.0;
         p.pressure[4] = -50.0;
-        assert_eq!(
-            interface_pressures(&p, &nb, &unknown, re, 1.5 * l0)[0],
-            0.0,
-            "no tension"
-        );
+        assert_eq!(interface_pressures(&p, &nb, &unknown, re, 1.5 * l0)[0], 0.0, "no tension");
     }
 
     /// A closed box of air compressed uniformly, walls and all: every air particle has the
@@ -237,13 +208,7 @@ mod tests {
         let l0 = 1e-3;
         let re = 3.1 * l0;
         let (n0, lambda) = lattice_constants(l0, re, 3);
-        let ops = Operators {
-            dim: 3,
-            re,
-            n0,
-            lambda,
-            kernel: crate::kernel::Kernel::Paper,
-        };
+        let ops = Operators { dim: 3, re, n0, lambda, kernel: crate::kernel::Kernel::Paper };
         // Air squeezed by 0.1% in every direction inside 3 layers of walls.
         let squeeze = 0.999;
         let mut p = Particles::default();
@@ -259,48 +224,22 @@ mod tests {
             }
         }
         let nb = Neighbours::build(&p.position, re, |_| true);
-        let s = AirSolve {
-            density: 1.25,
-            speed_of_sound: 340.0,
-            dt: 1e-4,
-            beta: 0.97,
-            tolerance: 1e-12,
-            max_iterations: 2000,
-            rest_pressure: 0.0,
-        };
+        let s = AirSolve { density: 1.25, speed_of_sound: 340.0, dt: 1e-4, beta: 0.97, tolerance: 1e-12, max_iterations: 2000, rest_pressure: 0.0 };
         let stats = solve(&mut p, &nb, &ops, &s);
         assert!(stats.converged, "{stats:?}");
         // The centre particle: its number density and the pressure eq. (10) gives for it.
-        let centre = (0..p.len())
-            .filter(|&i| p.kind[i] == Kind::Air)
-            .min_by(|&a, &b| p.position[a].length().total_cmp(&p.position[b].length()))
-            .unwrap();
+        let centre = (0..p.len()).filter(|&i| p.kind[i] == Kind::Air)
+            .min_by(|&a, &b| p.position[a].length().total_cmp(&p.position[b].length())).unwrap();
         // Positions moved by the correction; recompute n at the positions the solve saw.
-        let r0: Vec<DVec3> = p
-            .position
-            .iter()
-            .zip(&p.velocity)
-            .map(|(x, u)| *x - *u * s.dt)
-            .collect();
-        let n_c: f64 = nb
-            .of(centre)
-            .0
-            .iter()
-            .map(|&j| weight(r0[centre].distance(r0[j as usize]), re))
-            .sum();
+        let r0: Vec<DVec3> = p.position.iter().zip(&p.velocity).map(|(x, u)| *x - *u * s.dt).collect();
+        let n_c: f64 = nb.of(centre).0.iter().map(|&j| weight(r0[centre].distance(r0[j as usize]), re)).sum();
         let p_eq10 = s.density * s.speed_of_sound.powi(2) * (n_c - n0) / n0;
         let got = p.pressure[centre];
         assert!(p_eq10 > 100.0, "the box is compressed: {p_eq10} Pa");
-        assert!(
-            (got / p_eq10 - 1.0).abs() < 1e-3,
-            "P = {got} Pa, eq. (10) gives {p_eq10} Pa"
-        );
+        assert!((got / p_eq10 - 1.0).abs() < 1e-3, "P = {got} Pa, eq. (10) gives {p_eq10} Pa");
         // And the uniform pressure leaves the air at rest (to the single precision of the
         // matrix values).
-        let umax = (0..p.len())
-            .filter(|&i| p.kind[i] == Kind::Air)
-            .map(|i| p.velocity[i].length())
-            .fold(0.0, f64::max);
+        let umax = (0..p.len()).filter(|&i| p.kind[i] == Kind::Air).map(|i| p.velocity[i].length()).fold(0.0, f64::max);
         assert!(umax < 1e-5, "max air speed {umax} m/s");
     }
 }

@@ -20,10 +20,7 @@ impl Simulation {
     /// before the model, so the order of pairs is moot.
     pub(crate) fn collide(&mut self, nb: &Neighbours) {
         let num = &self.spec.numerics;
-        let (dist, wall_dist) = (
-            num.collision_distance * num.l0,
-            num.wall_collision_distance * num.l0,
-        );
+        let (dist, wall_dist) = (num.collision_distance * num.l0, num.wall_collision_distance * num.l0);
         let (e, dt) = (num.restitution, self.dt);
         // A membrane film's particles are light: against water they bounce alone, and the
         // water does not feel them; film pairs gather into the rim.
@@ -46,10 +43,7 @@ impl Simulation {
                 for (&j, &r) in idx.iter().zip(d) {
                     let j = j as usize;
                     let kj = p.kind[j];
-                    let film_vs_water = thin
-                        && (ki == Kind::Film) != (kj == Kind::Film)
-                        && kj.is_water()
-                        && ki.is_water();
+                    let film_vs_water = thin && (ki == Kind::Film) != (kj == Kind::Film) && kj.is_water() && ki.is_water();
                     if film_vs_water && ki != Kind::Film {
                         continue;
                     }
@@ -70,11 +64,7 @@ impl Simulation {
                     if approach > 0.0 {
                         // A membrane's rim gathers the film it sweeps up: film pairs meet
                         // perfectly inelastically (Taylor-Culick's rim).
-                        let e = if thin && ki == Kind::Film && kj == Kind::Film {
-                            0.0
-                        } else {
-                            e
-                        };
+                        let e = if thin && ki == Kind::Film && kj == Kind::Film { 0.0 } else { e };
                         dv -= n * ((1.0 + e) * share * approach);
                     }
                 }
@@ -82,14 +72,10 @@ impl Simulation {
             })
             .collect();
         let p = &mut self.particles;
-        p.velocity
-            .par_iter_mut()
-            .zip(&mut p.position)
-            .zip(&dv)
-            .for_each(|((u, r), d)| {
-                *u += *d;
-                *r += *d * dt;
-            });
+        p.velocity.par_iter_mut().zip(&mut p.position).zip(&dv).for_each(|((u, r), d)| {
+            *u += *d;
+            *r += *d * dt;
+        });
     }
 
     /// Wall penetration guard: a water or air particle that has crossed the plane of a tank

@@ -39,32 +39,21 @@ impl Simulation {
     /// from the water around it). Air never enters the water's PPE, so deleting it takes
     /// nothing from the water. Air sits at the end of the arrays, so no other particle moves.
     pub(crate) fn delete_escaped_air(&mut self, nb: &Neighbours, fragment_fraction: f64) {
-        let Some((c, radius)) = self.spec.geometry.bubble() else {
-            return;
-        };
+        let Some((c, radius)) = self.spec.geometry.bubble() else { return };
         let full = crate::surface_tension::lattice_fractions(self.spec.numerics.re_over_l0).0 - 1.0;
         let min_air = fragment_fraction * full;
         let p = &self.particles;
-        let Some(first) = p.kind.iter().position(|k| *k == Kind::Air) else {
-            return;
-        };
+        let Some(first) = p.kind.iter().position(|k| *k == Kind::Air) else { return };
         let keep: Vec<bool> = (first..p.len())
             .map(|i| {
-                let air_nbrs = nb
-                    .of(i)
-                    .0
-                    .iter()
-                    .filter(|&&j| p.kind[j as usize] == Kind::Air)
-                    .count() as f64;
+                let air_nbrs = nb.of(i).0.iter().filter(|&&j| p.kind[j as usize] == Kind::Air).count() as f64;
                 p.position[i].distance(c) <= 2.0 * radius && air_nbrs >= min_air
             })
             .collect();
         if keep.iter().all(|&k| k) {
             return;
         }
-        let remove: Vec<bool> = (0..p.len())
-            .map(|i| i >= first && !keep[i - first])
-            .collect();
+        let remove: Vec<bool> = (0..p.len()).map(|i| i >= first && !keep[i - first]).collect();
         self.counters.air_deleted += self.remove_particles(&remove) as u64;
     }
 }

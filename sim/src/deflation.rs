@@ -113,15 +113,7 @@ impl TwoLevel {
             }
         }
         let factor = cholesky_band(e, na, band);
-        Self {
-            jacobi,
-            aggregate,
-            az_start,
-            az_col,
-            az_val,
-            factor,
-            band,
-        }
+        Self { jacobi, aggregate, az_start, az_col, az_val, factor, band }
     }
 
     /// Aggregates (the coarse problem's size).
@@ -183,20 +175,14 @@ impl Precondition for TwoLevel {
         let inv_diag = self.jacobi.inverse_diagonal();
         z.par_iter_mut().enumerate().for_each(|(i, zi)| {
             let (s, e) = (self.az_start[i] as usize, self.az_start[i + 1] as usize);
-            let az_y: f64 = self.az_col[s..e]
-                .iter()
-                .zip(&self.az_val[s..e])
-                .map(|(&g, &a)| a * y[g as usize])
-                .sum();
+            let az_y: f64 = self.az_col[s..e].iter().zip(&self.az_val[s..e]).map(|(&g, &a)| a * y[g as usize]).sum();
             *zi = (r[i] - az_y) * inv_diag[i];
         });
         // z = t + Z E^-1 (Z^T r - (A Z)^T t)
         let mut c = self.restrict_az(z);
         c.iter_mut().zip(&zr).for_each(|(ci, ri)| *ci = ri - *ci);
         self.coarse_solve(&mut c);
-        z.par_iter_mut()
-            .zip(&self.aggregate)
-            .for_each(|(zi, &g)| *zi += c[g as usize]);
+        z.par_iter_mut().zip(&self.aggregate).for_each(|(zi, &g)| *zi += c[g as usize]);
     }
 }
 
@@ -207,12 +193,8 @@ fn aggregates(positions: &[DVec3], h: f64) -> Vec<u32> {
     if positions.is_empty() {
         return Vec::new();
     }
-    let lo = positions
-        .iter()
-        .fold(DVec3::splat(f64::INFINITY), |a, p| a.min(*p));
-    let hi = positions
-        .iter()
-        .fold(DVec3::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
+    let lo = positions.iter().fold(DVec3::splat(f64::INFINITY), |a, p| a.min(*p));
+    let hi = positions.iter().fold(DVec3::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
     let dims = ((hi - lo) / h).floor().as_uvec3() + 1;
     // The axes from the shortest (fastest) to the longest (slowest): the band of the
     // coarse matrix is about the product of the two shorter extents.
@@ -267,11 +249,7 @@ fn cholesky_band(mut m: Vec<f64>, n: usize, band: usize) -> Vec<f64> {
             for k in i.saturating_sub(band).max(j.saturating_sub(band))..j {
                 s -= m[i * w + (i - k)] * m[j * w + (j - k)];
             }
-            m[i * w + (i - j)] = if i == j {
-                s.max(f64::MIN_POSITIVE).sqrt()
-            } else {
-                s / m[j * w]
-            };
+            m[i * w + (i - j)] = if i == j { s.max(f64::MIN_POSITIVE).sqrt() } else { s / m[j * w] };
         }
     }
     m
@@ -289,24 +267,12 @@ mod tests {
         let (m, _) = assemble(n * n * n, |r, cols, vals| {
             let (x, y, z) = (r % n, r / n % n, r / (n * n));
             let mut near = Vec::new();
-            if x > 0 {
-                near.push(id(x - 1, y, z));
-            }
-            if x + 1 < n {
-                near.push(id(x + 1, y, z));
-            }
-            if y > 0 {
-                near.push(id(x, y - 1, z));
-            }
-            if y + 1 < n {
-                near.push(id(x, y + 1, z));
-            }
-            if z > 0 {
-                near.push(id(x, y, z - 1));
-            }
-            if z + 1 < n {
-                near.push(id(x, y, z + 1));
-            }
+            if x > 0 { near.push(id(x - 1, y, z)); }
+            if x + 1 < n { near.push(id(x + 1, y, z)); }
+            if y > 0 { near.push(id(x, y - 1, z)); }
+            if y + 1 < n { near.push(id(x, y + 1, z)); }
+            if z > 0 { near.push(id(x, y, z - 1)); }
+            if z + 1 < n { near.push(id(x, y, z + 1)); }
             cols.push(r as u32);
             vals.push(6.0);
             for c in near {
@@ -315,9 +281,7 @@ mod tests {
             }
             0.0
         });
-        let pts = (0..n * n * n)
-            .map(|r| DVec3::new((r % n) as f64, (r / n % n) as f64, (r / (n * n)) as f64))
-            .collect();
+        let pts = (0..n * n * n).map(|r| DVec3::new((r % n) as f64, (r / n % n) as f64, (r / (n * n)) as f64)).collect();
         (m, pts)
     }
 
@@ -334,21 +298,10 @@ mod tests {
         }
         let l = cholesky_band(m, n, 1);
         let x: Vec<f64> = (0..n).map(|i| i as f64 - 2.0).collect();
-        let mut y: Vec<f64> = (0..n)
-            .map(|i| {
-                4.0 * x[i]
-                    - if i > 0 { x[i - 1] } else { 0.0 }
-                    - if i + 1 < n { x[i + 1] } else { 0.0 }
-            })
-            .collect();
+        let mut y: Vec<f64> = (0..n).map(|i| 4.0 * x[i] - if i > 0 { x[i - 1] } else { 0.0 } - if i + 1 < n { x[i + 1] } else { 0.0 }).collect();
         band_solve(&l, 1, &mut y);
         for i in 0..n {
-            assert!(
-                (y[i] - x[i]).abs() < 1e-12,
-                "{i}: {} against {}",
-                y[i],
-                x[i]
-            );
+            assert!((y[i] - x[i]).abs() < 1e-12, "{i}: {} against {}", y[i], x[i]);
         }
     }
 
@@ -357,10 +310,7 @@ mod tests {
     #[test]
     fn two_level_cuts_the_iterations_of_a_poisson_solve() {
         let (m, pts) = poisson(24);
-        let exact: Vec<f64> = pts
-            .iter()
-            .map(|p| (0.2 * p.x).sin() * (0.15 * p.y).cos() + 0.01 * p.z)
-            .collect();
+        let exact: Vec<f64> = pts.iter().map(|p| (0.2 * p.x).sin() * (0.15 * p.y).cos() + 0.01 * p.z).collect();
         let mut b = vec![0.0; exact.len()];
         m.mul(&exact, &mut b);
         let mut xj = vec![0.0; b.len()];
@@ -370,23 +320,11 @@ mod tests {
         let mut xt = vec![0.0; b.len()];
         let st = pcg_with(&m, &b, &mut xt, 1e-10, 2000, &tl);
         assert!(sj.converged && st.converged, "{sj:?} {st:?}");
-        let err = xt
-            .iter()
-            .zip(&exact)
-            .map(|(a, e)| (a - e).abs())
-            .fold(0.0, f64::max);
+        let err = xt.iter().zip(&exact).map(|(a, e)| (a - e).abs()).fold(0.0, f64::max);
         assert!(err < 1e-6, "largest error {err}");
-        assert!(
-            2 * st.iterations < sj.iterations,
-            "two-level {} iterations, Jacobi {}",
-            st.iterations,
-            sj.iterations
-        );
+        assert!(2 * st.iterations < sj.iterations, "two-level {} iterations, Jacobi {}", st.iterations, sj.iterations);
         // Jacobi through the same entry point gives Jacobi's iterations.
         let mut x2 = vec![0.0; b.len()];
-        assert_eq!(
-            pcg_with(&m, &b, &mut x2, 1e-10, 2000, &Jacobi::new(&m)).iterations,
-            sj.iterations
-        );
+        assert_eq!(pcg_with(&m, &b, &mut x2, 1e-10, 2000, &Jacobi::new(&m)).iterations, sj.iterations);
     }
 }

@@ -94,10 +94,7 @@ pub struct Dome {
 
 impl Events {
     pub fn new(initial_film_particles: usize) -> Self {
-        Self {
-            initial_film_particles,
-            ..Default::default()
-        }
+        Self { initial_film_particles, ..Default::default() }
     }
 
     /// The arc speed (m/s) of the hole's edge on the dome: the least-squares slope of the
@@ -108,19 +105,13 @@ impl Events {
         let s: Vec<&[f64; 2]> = if self.rim_growth.len() >= 4 {
             self.rim_growth.iter().skip(1).collect()
         } else {
-            self.hole_growth
-                .iter()
-                .filter(|p| p[1] >= 3.0 * l0)
-                .collect()
+            self.hole_growth.iter().filter(|p| p[1] >= 3.0 * l0).collect()
         };
         if s.len() < 3 {
             return None;
         }
         let n = s.len() as f64;
-        let (mt, ms) = (
-            s.iter().map(|p| p[0]).sum::<f64>() / n,
-            s.iter().map(|p| p[1]).sum::<f64>() / n,
-        );
+        let (mt, ms) = (s.iter().map(|p| p[0]).sum::<f64>() / n, s.iter().map(|p| p[1]).sum::<f64>() / n);
         let sts: f64 = s.iter().map(|p| (p[0] - mt) * (p[1] - ms)).sum();
         let stt: f64 = s.iter().map(|p| (p[0] - mt) * (p[0] - mt)).sum();
         Some(sts / stt)
@@ -135,13 +126,8 @@ impl Events {
     pub fn observe(&mut self, p: &Particles, in_hole: &[bool], dome: Dome, l0: f64, t: f64) {
         let (c, radius) = (dome.centre, dome.radius);
         // The film is the sheet: a rim's thread (the film it has gathered) is not.
-        let film = (0..p.len())
-            .filter(|&i| p.kind[i] == Kind::Film && !in_hole.get(i).copied().unwrap_or(false))
-            .count();
-        if self.initial_film_particles > 0
-            && self.film_gone.is_none()
-            && (film as f64) < 0.01 * self.initial_film_particles as f64
-        {
+        let film = (0..p.len()).filter(|&i| p.kind[i] == Kind::Film && !in_hole.get(i).copied().unwrap_or(false)).count();
+        if self.initial_film_particles > 0 && self.film_gone.is_none() && (film as f64) < 0.01 * self.initial_film_particles as f64 {
             self.film_gone = Some(t);
         }
         if self.film_gone.is_none() && film > 0 {
@@ -152,41 +138,20 @@ impl Events {
             self.widest_hole = self.widest_hole.max(widest);
             if self.hole_at_water_line.is_none() && !open.is_empty() {
                 self.hole_opened.get_or_insert(t);
-                let widest = open
-                    .iter()
-                    .max_by(|a, b| a.area.total_cmp(&b.area))
-                    .unwrap();
-                let cos = (1.0 - widest.area / (2.0 * std::f64::consts::PI * radius * radius))
-                    .clamp(-1.0, 1.0);
+                let widest = open.iter().max_by(|a, b| a.area.total_cmp(&b.area)).unwrap();
+                let cos = (1.0 - widest.area / (2.0 * std::f64::consts::PI * radius * radius)).clamp(-1.0, 1.0);
                 self.hole_growth.push([t, radius * cos.acos()]);
-                let centre =
-                    DVec3::from_array(*self.hole_centre.get_or_insert(widest.centre.to_array()));
-                let rim: Vec<DVec3> = p
-                    .position
-                    .iter()
-                    .zip(in_hole)
-                    .filter(|(_, h)| **h)
-                    .map(|(r, _)| *r - c)
-                    .collect();
+                let centre = DVec3::from_array(*self.hole_centre.get_or_insert(widest.centre.to_array()));
+                let rim: Vec<DVec3> = p.position.iter().zip(in_hole).filter(|(_, h)| **h).map(|(r, _)| *r - c).collect();
                 if !rim.is_empty() {
-                    let arc = rim
-                        .iter()
-                        .map(|d| d.angle_between(centre) * d.length())
-                        .sum::<f64>()
-                        / rim.len() as f64;
+                    let arc = rim.iter().map(|d| d.angle_between(centre) * d.length()).sum::<f64>() / rim.len() as f64;
                     self.rim_growth.push([t, arc]);
                 }
                 // With a rim, the hole's edge is the rim: it is at the water line when a rim
                 // particle is `1.5 l0` of arc above it (the film it has swept ahead of it is
                 // not the edge that is seen); without, when the hole touches the map's rim.
-                let edge_down = |d: &DVec3| {
-                    d.angle_between(DVec3::Z) * radius >= radius * dome.water_line - 1.5 * l0
-                };
-                let at_water_line = if rim.is_empty() {
-                    open.iter().any(|h| h.at_water_line)
-                } else {
-                    rim.iter().any(edge_down)
-                };
+                let edge_down = |d: &DVec3| d.angle_between(DVec3::Z) * radius >= radius * dome.water_line - 1.5 * l0;
+                let at_water_line = if rim.is_empty() { open.iter().any(|h| h.at_water_line) } else { rim.iter().any(edge_down) };
                 if at_water_line {
                     self.hole_at_water_line = Some(t);
                 }
@@ -197,10 +162,7 @@ impl Events {
                 .position
                 .iter()
                 .zip(&p.kind)
-                .filter(|(r, k)| {
-                    matches!(k, Kind::Water | Kind::Surface)
-                        && (r.x - c.x).hypot(r.y - c.y) < 1.5 * l0
-                })
+                .filter(|(r, k)| matches!(k, Kind::Water | Kind::Surface) && (r.x - c.x).hypot(r.y - c.y) < 1.5 * l0)
                 .map(|(r, _)| r.z + 0.5 * l0 - dome.level)
                 .fold(f64::NEG_INFINITY, f64::max);
             if axis.is_finite() {
@@ -216,15 +178,9 @@ impl Events {
                 .position
                 .iter()
                 .zip(&p.kind)
-                .filter(|(r, k)| {
-                    matches!(k, Kind::Water | Kind::Surface)
-                        && (r.x - c.x).hypot(r.y - c.y) < radius
-                })
+                .filter(|(r, k)| matches!(k, Kind::Water | Kind::Surface) && (r.x - c.x).hypot(r.y - c.y) < radius)
                 .map(|r| (r.0.z, (r.0.x - c.x).hypot(r.0.y - c.y)))
-                .fold(
-                    (f64::NEG_INFINITY, 0.0),
-                    |a, b| if b.0 > a.0 { b } else { a },
-                );
+                .fold((f64::NEG_INFINITY, 0.0), |a, b| if b.0 > a.0 { b } else { a });
             if top.0.is_finite() && self.highest_surface.is_none_or(|h| top.0 > h) {
                 self.highest_surface = Some(top.0);
                 self.highest_surface_time = Some(t);
@@ -251,10 +207,7 @@ pub struct Hole {
 pub fn widest_hole(p: &Particles, dome: Dome, l0: f64) -> (f64, bool) {
     let holes = holes(p, &[], dome, l0);
     let widest = holes.iter().map(|h| h.width).fold(0.0, f64::max);
-    (
-        widest,
-        holes.iter().any(|h| h.width > 2.0 * l0 && h.at_water_line),
-    )
+    (widest, holes.iter().any(|h| h.width > 2.0 * l0 && h.at_water_line))
 }
 
 /// The holes of the film on `dome` (see the module doc), in no particular order; the
@@ -289,22 +242,14 @@ pub fn holes(p: &Particles, in_hole: &[bool], dome: Dome, l0: f64) -> Vec<Hole> 
                 if i < 0 || j < 0 || i >= n as i64 || j >= n as i64 {
                     continue;
                 }
-                let (cx, cy) = (
-                    origin + (i as f64 + 0.5) * cell,
-                    origin + (j as f64 + 0.5) * cell,
-                );
+                let (cx, cy) = (origin + (i as f64 + 0.5) * cell, origin + (j as f64 + 0.5) * cell);
                 if (cx - x).hypot(cy - y) <= reach {
                     covered[i as usize + n * j as usize] = true;
                 }
             }
         }
     }
-    let centre = |i: usize, j: usize| {
-        (
-            origin + (i as f64 + 0.5) * cell,
-            origin + (j as f64 + 0.5) * cell,
-        )
-    };
+    let centre = |i: usize, j: usize| (origin + (i as f64 + 0.5) * cell, origin + (j as f64 + 0.5) * cell);
     let inside = |i: usize, j: usize| {
         let (x, y) = centre(i, j);
         x.hypot(y) < rim
@@ -346,12 +291,7 @@ pub fn holes(p: &Particles, in_hole: &[bool], dome: Dome, l0: f64) -> Vec<Hole> 
         }
         let area = cells as f64 * (cell * radius) * (cell * radius);
         let width = 2.0 * (area / std::f64::consts::PI).sqrt();
-        found.push(Hole {
-            centre: dir.normalize_or_zero(),
-            area,
-            width,
-            at_water_line: at_rim,
-        });
+        found.push(Hole { centre: dir.normalize_or_zero(), area, width, at_water_line: at_rim });
     }
     found
 }
@@ -387,12 +327,7 @@ mod tests {
     }
 
     fn hemisphere(radius: f64) -> Dome {
-        Dome {
-            centre: DVec3::ZERO,
-            radius,
-            water_line: std::f64::consts::FRAC_PI_2,
-            level: 0.0,
-        }
+        Dome { centre: DVec3::ZERO, radius, water_line: std::f64::consts::FRAC_PI_2, level: 0.0 }
     }
 
     #[test]
@@ -411,15 +346,8 @@ mod tests {
         // wider than 6 mm less a particle's size.
         assert!(w > 4e-3 && w < 8e-3, "hole width {w}");
         assert!(!rim, "a hole at the top does not reach the water line");
-        let h = holes(&dome(l0, r, 3e-3, false), &[], hemisphere(r), l0)
-            .into_iter()
-            .max_by(|a, b| a.area.total_cmp(&b.area))
-            .unwrap();
-        assert!(
-            h.centre.angle_between(DVec3::Z) < 0.05,
-            "the hole's centre is the apex: {:?}",
-            h.centre
-        );
+        let h = holes(&dome(l0, r, 3e-3, false), &[], hemisphere(r), l0).into_iter().max_by(|a, b| a.area.total_cmp(&b.area)).unwrap();
+        assert!(h.centre.angle_between(DVec3::Z) < 0.05, "the hole's centre is the apex: {:?}", h.centre);
     }
 
     #[test]
@@ -441,10 +369,7 @@ mod tests {
             }
             q.push(*x, *k);
         }
-        let open = holes(&q, &[], hemisphere(r), l0)
-            .into_iter()
-            .filter(|h| h.width > 2.0 * l0)
-            .count();
+        let open = holes(&q, &[], hemisphere(r), l0).into_iter().filter(|h| h.width > 2.0 * l0).count();
         assert_eq!(open, 2);
     }
 
@@ -490,23 +415,10 @@ mod tests {
             }
             p
         };
-        let dome = Dome {
-            centre: DVec3::ZERO,
-            radius: 0.01,
-            water_line: std::f64::consts::FRAC_PI_2,
-            level: 0.0,
-        };
-        let mut e = Events {
-            hole_opened: Some(0.0),
-            ..Events::new(0)
-        };
+        let dome = Dome { centre: DVec3::ZERO, radius: 0.01, water_line: std::f64::consts::FRAC_PI_2, level: 0.0 };
+        let mut e = Events { hole_opened: Some(0.0), ..Events::new(0) };
         // A cavity on the axis, then the level, then 2 mm above it, then back.
-        for (t, top) in [
-            (0.01, -2.5e-3),
-            (0.02, -0.5e-3),
-            (0.03, 1.5e-3),
-            (0.04, -0.5e-3),
-        ] {
+        for (t, top) in [(0.01, -2.5e-3), (0.02, -0.5e-3), (0.03, 1.5e-3), (0.04, -0.5e-3)] {
             e.observe(&water(top), &[], dome, l0, t);
         }
         assert_eq!(e.axis_rise, Some(0.03), "{e:?}");

@@ -37,10 +37,7 @@ pub const FORMAT_VERSION: u32 = 1;
 pub enum FrameError {
     /// The cause is the error's source (printed once, by the caller's cause chain).
     #[error("cannot write frame {path}")]
-    Write {
-        path: PathBuf,
-        source: Box<dyn std::error::Error + Send + Sync>,
-    },
+    Write { path: PathBuf, source: Box<dyn std::error::Error + Send + Sync> },
     #[error("cannot read frame {path}: {what}")]
     Read { path: PathBuf, what: String },
 }
@@ -55,34 +52,17 @@ pub struct Hdf5Failure(String);
 /// The write error of `path` for the libhdf5 error `e`.
 pub fn write_error(path: &Path, e: hdf5::Error) -> FrameError {
     let full = e.to_string();
-    let call: Vec<&str> = full
-        .lines()
-        .next()
-        .unwrap_or("")
-        .split(": ")
-        .take(2)
-        .collect();
-    let text = match full
-        .split("error message = '")
-        .nth(1)
-        .and_then(|r| r.split('\'').next())
-    {
+    let call: Vec<&str> = full.lines().next().unwrap_or("").split(": ").take(2).collect();
+    let text = match full.split("error message = '").nth(1).and_then(|r| r.split('\'').next()) {
         Some(reason) => format!("{reason} ({})", call.join(": ")),
         None => call.join(": "),
     };
-    FrameError::Write {
-        path: path.to_path_buf(),
-        source: Box::new(Hdf5Failure(text)),
-    }
+    FrameError::Write { path: path.to_path_buf(), source: Box::new(Hdf5Failure(text)) }
 }
 
 /// Passes `written` on; on an error first removes what a write to `path` through the
 /// temporary file `tmp` may have left (the file and its seal's temporary).
-pub fn discard_on_error(
-    tmp: &Path,
-    path: &Path,
-    written: Result<(), FrameError>,
-) -> Result<(), FrameError> {
+pub fn discard_on_error(tmp: &Path, path: &Path, written: Result<(), FrameError>) -> Result<(), FrameError> {
     if written.is_err() {
         let _ = std::fs::remove_file(tmp);
         let _ = std::fs::remove_file(path.with_extension("crc32.tmp"));
@@ -106,10 +86,7 @@ fn crc_of(path: &Path) -> std::io::Result<u32> {
 /// Seals the finished temporary file `tmp` as `path`: writes the seal of its bytes, then
 /// renames it into place, so that a file under its final name always has its seal.
 pub fn seal_and_rename(tmp: &Path, path: &Path) -> Result<(), FrameError> {
-    let wrap = |e: std::io::Error| FrameError::Write {
-        path: path.to_path_buf(),
-        source: Box::new(e),
-    };
+    let wrap = |e: std::io::Error| FrameError::Write { path: path.to_path_buf(), source: Box::new(e) };
     let crc = crc_of(tmp).map_err(wrap)?;
     let (seal, seal_tmp) = (seal_path(path), path.with_extension("crc32.tmp"));
     std::fs::write(&seal_tmp, format!("{crc:08x}\n")).map_err(wrap)?;
@@ -119,35 +96,23 @@ pub fn seal_and_rename(tmp: &Path, path: &Path) -> Result<(), FrameError> {
 
 /// Seals a finished file in place.
 pub fn seal(path: &Path) -> Result<(), FrameError> {
-    let wrap = |e: std::io::Error| FrameError::Write {
-        path: path.to_path_buf(),
-        source: Box::new(e),
-    };
+    let wrap = |e: std::io::Error| FrameError::Write { path: path.to_path_buf(), source: Box::new(e) };
     let crc = crc_of(path).map_err(wrap)?;
     std::fs::write(seal_path(path), format!("{crc:08x}\n")).map_err(wrap)
 }
 
 /// Checks `path` against its seal.
 pub fn verify(path: &Path) -> Result<(), FrameError> {
-    let err = |what: String| FrameError::Read {
-        path: path.to_path_buf(),
-        what,
-    };
+    let err = |what: String| FrameError::Read { path: path.to_path_buf(), what };
     if !path.exists() {
         return Err(err("no such file".into()));
     }
     let seal = seal_path(path);
-    let want = std::fs::read_to_string(&seal).map_err(|_| {
-        err(format!(
-            "no seal {}: not a complete file written by this program",
-            seal.display()
-        ))
-    })?;
+    let want = std::fs::read_to_string(&seal)
+        .map_err(|_| err(format!("no seal {}: not a complete file written by this program", seal.display())))?;
     let got = crc_of(path).map_err(|e| err(e.to_string()))?;
     if u32::from_str_radix(want.trim(), 16).ok() != Some(got) {
-        return Err(err(
-            "its contents do not match its seal: the file is truncated or corrupted".into(),
-        ));
+        return Err(err("its contents do not match its seal: the file is truncated or corrupted".into()));
     }
     Ok(())
 }
@@ -189,12 +154,8 @@ pub struct Frame {
 }
 
 fn attr_str(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
-    let v: VarLenUnicode = value
-        .parse()
-        .map_err(|e| hdf5::Error::from(format!("{e}")))?;
-    loc.new_attr::<VarLenUnicode>()
-        .create(name)?
-        .write_scalar(&v)
+    let v: VarLenUnicode = value.parse().map_err(|e| hdf5::Error::from(format!("{e}")))?;
+    loc.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&v)
 }
 
 fn flat3(v: &[glam::DVec3]) -> Vec<f64> {
@@ -203,75 +164,35 @@ fn flat3(v: &[glam::DVec3]) -> Vec<f64> {
 
 /// Writes `particles` (and the real film's datasets, where the model has them) to `path`
 /// (via `path` + `.tmp` and a rename); on an error no temporary file is left.
-pub fn write(
-    path: &Path,
-    particles: &Particles,
-    film: Option<&FilmMass>,
-    meta: &FrameMeta,
-) -> Result<(), FrameError> {
+pub fn write(path: &Path, particles: &Particles, film: Option<&FilmMass>, meta: &FrameMeta) -> Result<(), FrameError> {
     let tmp = path.with_extension("h5.tmp");
     discard_on_error(&tmp, path, write_sealed(&tmp, path, particles, film, meta))
 }
 
-fn write_sealed(
-    tmp: &Path,
-    path: &Path,
-    particles: &Particles,
-    film: Option<&FilmMass>,
-    meta: &FrameMeta,
-) -> Result<(), FrameError> {
+fn write_sealed(tmp: &Path, path: &Path, particles: &Particles, film: Option<&FilmMass>, meta: &FrameMeta) -> Result<(), FrameError> {
     let wrap = |e: hdf5::Error| write_error(path, e);
     {
         let f = hdf5::File::create(tmp).map_err(wrap)?;
         let n = particles.len();
         let write3 = |name: &str, v: &[glam::DVec3]| -> hdf5::Result<()> {
-            f.new_dataset::<f64>()
-                .shape((n, 3))
-                .create(name)?
-                .write_raw(&flat3(v)[..])
+            f.new_dataset::<f64>().shape((n, 3)).create(name)?.write_raw(&flat3(v)[..])
         };
         write3("position", &particles.position).map_err(wrap)?;
         write3("velocity", &particles.velocity).map_err(wrap)?;
-        f.new_dataset::<f64>()
-            .shape(n)
-            .create("pressure")
-            .and_then(|d| d.write_raw(&particles.pressure[..]))
-            .map_err(wrap)?;
+        f.new_dataset::<f64>().shape(n).create("pressure").and_then(|d| d.write_raw(&particles.pressure[..])).map_err(wrap)?;
         let kind: Vec<u8> = particles.kind.iter().map(|k| k.frame_code()).collect();
-        f.new_dataset::<u8>()
-            .shape(n)
-            .create("kind")
-            .and_then(|d| d.write_raw(&kind[..]))
-            .map_err(wrap)?;
-        f.new_dataset::<u32>()
-            .shape(n)
-            .create("id")
-            .and_then(|d| d.write_raw(&particles.id[..]))
-            .map_err(wrap)?;
+        f.new_dataset::<u8>().shape(n).create("kind").and_then(|d| d.write_raw(&kind[..])).map_err(wrap)?;
+        f.new_dataset::<u32>().shape(n).create("id").and_then(|d| d.write_raw(&particles.id[..])).map_err(wrap)?;
         if let Some(film) = film {
-            f.new_dataset::<f64>()
-                .shape(n)
-                .create("film_mass")
-                .and_then(|d| d.write_raw(&film.mass[..]))
-                .map_err(wrap)?;
+            f.new_dataset::<f64>().shape(n).create("film_mass").and_then(|d| d.write_raw(&film.mass[..])).map_err(wrap)?;
             let rim: Vec<u8> = film.rim.iter().map(|&r| r as u8).collect();
-            f.new_dataset::<u8>()
-                .shape(n)
-                .create("rim")
-                .and_then(|d| d.write_raw(&rim[..]))
-                .map_err(wrap)?;
+            f.new_dataset::<u8>().shape(n).create("rim").and_then(|d| d.write_raw(&rim[..])).map_err(wrap)?;
         }
         let attrs = || -> hdf5::Result<()> {
-            f.new_attr::<f64>()
-                .create("time")?
-                .write_scalar(&meta.time)?;
-            f.new_attr::<u64>()
-                .create("step")?
-                .write_scalar(&meta.step)?;
+            f.new_attr::<f64>().create("time")?.write_scalar(&meta.time)?;
+            f.new_attr::<u64>().create("step")?.write_scalar(&meta.step)?;
             f.new_attr::<f64>().create("l0")?.write_scalar(&meta.l0)?;
-            f.new_attr::<u32>()
-                .create("format_version")?
-                .write_scalar(&FORMAT_VERSION)?;
+            f.new_attr::<u32>().create("format_version")?.write_scalar(&FORMAT_VERSION)?;
             attr_str(&f, "scene", &meta.scene)?;
             attr_str(&f, "config_hash", &meta.config_hash)?;
             attr_str(&f, "version", &meta.version)?;
@@ -298,26 +219,15 @@ fn open(path: &Path) -> Result<hdf5::File, FrameError> {
 }
 
 fn meta_of(f: &hdf5::File, path: &Path) -> Result<FrameMeta, FrameError> {
-    let err = |what: String| FrameError::Read {
-        path: path.to_path_buf(),
-        what,
-    };
+    let err = |what: String| FrameError::Read { path: path.to_path_buf(), what };
     let version: u32 = f
         .attr("format_version")
         .and_then(|a| a.read_scalar())
-        .map_err(|_| {
-            err("no `format_version` attribute: not a frame written by this program".into())
-        })?;
+        .map_err(|_| err("no `format_version` attribute: not a frame written by this program".into()))?;
     if version != FORMAT_VERSION {
-        return Err(err(format!(
-            "frame format version {version}, this program reads {FORMAT_VERSION}"
-        )));
+        return Err(err(format!("frame format version {version}, this program reads {FORMAT_VERSION}")));
     }
-    let num = |name: &str| {
-        f.attr(name)
-            .and_then(|a| a.read_scalar::<f64>())
-            .map_err(|e| err(format!("attribute `{name}`: {e}")))
-    };
+    let num = |name: &str| f.attr(name).and_then(|a| a.read_scalar::<f64>()).map_err(|e| err(format!("attribute `{name}`: {e}")));
     let text = |name: &str| {
         f.attr(name)
             .and_then(|a| a.read_scalar::<VarLenUnicode>())
@@ -326,10 +236,7 @@ fn meta_of(f: &hdf5::File, path: &Path) -> Result<FrameMeta, FrameError> {
     };
     Ok(FrameMeta {
         time: num("time")?,
-        step: f
-            .attr("step")
-            .and_then(|a| a.read_scalar::<u64>())
-            .map_err(|e| err(format!("attribute `step`: {e}")))?,
+        step: f.attr("step").and_then(|a| a.read_scalar::<u64>()).map_err(|e| err(format!("attribute `step`: {e}")))?,
         l0: num("l0")?,
         scene: text("scene")?,
         config_hash: text("config_hash")?,
@@ -341,104 +248,50 @@ fn meta_of(f: &hdf5::File, path: &Path) -> Result<FrameMeta, FrameError> {
 pub fn read(path: &Path) -> Result<Frame, FrameError> {
     let f = open(path)?;
     let meta = meta_of(&f, path)?;
-    let err = |what: String| FrameError::Read {
-        path: path.to_path_buf(),
-        what,
-    };
-    let kind: Vec<u8> = f
-        .dataset("kind")
-        .and_then(|d| d.read_raw())
-        .map_err(|e| err(format!("dataset `kind`: {e}")))?;
+    let err = |what: String| FrameError::Read { path: path.to_path_buf(), what };
+    let kind: Vec<u8> = f.dataset("kind").and_then(|d| d.read_raw()).map_err(|e| err(format!("dataset `kind`: {e}")))?;
     let n = kind.len();
     let vec3 = |name: &str| -> Result<Option<Vec<[f64; 3]>>, FrameError> {
         if !f.link_exists(name) {
             return Ok(None);
         }
-        let raw: Vec<f64> = f
-            .dataset(name)
-            .and_then(|d| d.read_raw())
-            .map_err(|e| err(format!("dataset `{name}`: {e}")))?;
+        let raw: Vec<f64> = f.dataset(name).and_then(|d| d.read_raw()).map_err(|e| err(format!("dataset `{name}`: {e}")))?;
         if raw.len() != 3 * n {
-            return Err(err(format!(
-                "dataset `{name}` has {} values, expected {} x 3",
-                raw.len(),
-                n
-            )));
+            return Err(err(format!("dataset `{name}` has {} values, expected {} x 3", raw.len(), n)));
         }
-        Ok(Some(
-            raw.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
-        ))
+        Ok(Some(raw.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()))
     };
     let position = vec3("position")?.ok_or_else(|| err("no `position` dataset".into()))?;
     let velocity = vec3("velocity")?;
     let pressure = if f.link_exists("pressure") {
-        let v: Vec<f64> = f
-            .dataset("pressure")
-            .and_then(|d| d.read_raw())
-            .map_err(|e| err(format!("dataset `pressure`: {e}")))?;
+        let v: Vec<f64> = f.dataset("pressure").and_then(|d| d.read_raw()).map_err(|e| err(format!("dataset `pressure`: {e}")))?;
         if v.len() != n {
-            return Err(err(format!(
-                "dataset `pressure` has {} values, expected {n}",
-                v.len()
-            )));
+            return Err(err(format!("dataset `pressure` has {} values, expected {n}", v.len())));
         }
         Some(v)
     } else {
         None
     };
-    let id: Vec<u32> = f
-        .dataset("id")
-        .and_then(|d| d.read_raw())
-        .map_err(|e| err(format!("dataset `id`: {e}")))?;
+    let id: Vec<u32> = f.dataset("id").and_then(|d| d.read_raw()).map_err(|e| err(format!("dataset `id`: {e}")))?;
     if id.len() != n {
-        return Err(err(format!(
-            "dataset `id` has {} values, expected {n}",
-            id.len()
-        )));
+        return Err(err(format!("dataset `id` has {} values, expected {n}", id.len())));
     }
-    if let Some(k) = kind
-        .iter()
-        .find(|&&k| k as usize >= Kind::FRAME_NAMES.len())
-    {
+    if let Some(k) = kind.iter().find(|&&k| k as usize >= Kind::FRAME_NAMES.len()) {
         return Err(err(format!("dataset `kind` holds the unknown code {k}")));
     }
     let film = match (f.link_exists("film_mass"), f.link_exists("rim")) {
         (false, false) => None,
         (true, true) => {
-            let mass: Vec<f64> = f
-                .dataset("film_mass")
-                .and_then(|d| d.read_raw())
-                .map_err(|e| err(format!("dataset `film_mass`: {e}")))?;
-            let rim: Vec<u8> = f
-                .dataset("rim")
-                .and_then(|d| d.read_raw())
-                .map_err(|e| err(format!("dataset `rim`: {e}")))?;
+            let mass: Vec<f64> = f.dataset("film_mass").and_then(|d| d.read_raw()).map_err(|e| err(format!("dataset `film_mass`: {e}")))?;
+            let rim: Vec<u8> = f.dataset("rim").and_then(|d| d.read_raw()).map_err(|e| err(format!("dataset `rim`: {e}")))?;
             if mass.len() != n || rim.len() != n {
-                return Err(err(format!(
-                    "datasets `film_mass` and `rim` have {} and {} values, expected {n}",
-                    mass.len(),
-                    rim.len()
-                )));
+                return Err(err(format!("datasets `film_mass` and `rim` have {} and {} values, expected {n}", mass.len(), rim.len())));
             }
-            Some(FilmMass {
-                mass,
-                rim: rim.iter().map(|&r| r != 0).collect(),
-            })
+            Some(FilmMass { mass, rim: rim.iter().map(|&r| r != 0).collect() })
         }
-        _ => return Err(err(
-            "one of the datasets `film_mass` and `rim` without the other: the real film needs both"
-                .into(),
-        )),
+        _ => return Err(err("one of the datasets `film_mass` and `rim` without the other: the real film needs both".into())),
     };
-    Ok(Frame {
-        meta,
-        position,
-        velocity,
-        pressure,
-        kind,
-        id,
-        film,
-    })
+    Ok(Frame { meta, position, velocity, pressure, kind, id, film })
 }
 
 #[cfg(test)]
@@ -475,10 +328,7 @@ mod tests {
         assert_eq!(f.pressure.unwrap()[2], 123.456);
         assert_eq!(read_meta(&path).unwrap(), meta);
         assert_eq!(f.film, None, "no real film written, none read");
-        let film = FilmMass {
-            mass: vec![0.0, 0.0, 2.5e-9],
-            rim: vec![false, false, true],
-        };
+        let film = FilmMass { mass: vec![0.0, 0.0, 2.5e-9], rim: vec![false, false, true] };
         write(&path, &p, Some(&film), &meta).unwrap();
         assert_eq!(read(&path).unwrap().film, Some(film));
     }
@@ -488,10 +338,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("frame_000000.h5");
         let e = read(&path).unwrap_err().to_string();
-        assert!(
-            e.contains("frame_000000.h5") && e.contains("no such file"),
-            "{e}"
-        );
+        assert!(e.contains("frame_000000.h5") && e.contains("no such file"), "{e}");
         std::fs::write(&path, b"not hdf5 at all").unwrap();
         let e = read(&path).unwrap_err().to_string();
         assert!(e.contains("frame_000000.h5") && e.contains("seal"), "{e}");
@@ -505,25 +352,11 @@ mod tests {
         std::os::unix::fs::symlink("/dev/full", path.with_extension("h5.tmp")).unwrap();
         let mut p = Particles::default();
         p.push(DVec3::ZERO, Kind::Water);
-        let meta = FrameMeta {
-            time: 0.0,
-            step: 0,
-            l0: 1e-3,
-            scene: "s".into(),
-            config_hash: "h".into(),
-            version: "v".into(),
-        };
+        let meta = FrameMeta { time: 0.0, step: 0, l0: 1e-3, scene: "s".into(), config_hash: "h".into(), version: "v".into() };
         let e = write(&path, &p, None, &meta).unwrap_err();
         let chain = format!("{}: {}", e, std::error::Error::source(&e).unwrap());
-        assert!(
-            chain.contains("No space left on device") && chain.matches("No space").count() == 1,
-            "{chain}"
-        );
+        assert!(chain.contains("No space left on device") && chain.matches("No space").count() == 1, "{chain}");
         assert!(!chain.contains('\n'), "{chain}");
-        assert_eq!(
-            std::fs::read_dir(dir.path()).unwrap().count(),
-            0,
-            "a temporary file is left"
-        );
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "a temporary file is left");
     }
 }

@@ -64,25 +64,14 @@ pub fn water_sees(_: Kind, j: Kind) -> bool {
 pub fn classify(kind: &mut [Kind], n: &[f64], beta_n0: f64) {
     kind.par_iter_mut().zip(n).for_each(|(k, &n)| {
         if matches!(*k, Kind::Water | Kind::Surface) {
-            *k = if n < beta_n0 {
-                Kind::Surface
-            } else {
-                Kind::Water
-            };
+            *k = if n < beta_n0 { Kind::Surface } else { Kind::Water };
         }
     });
 }
 
 /// The weighted centroid of `i`'s neighbours but air, relative to `i` (m), and the weight
 /// sum; `None` without neighbours.
-fn centroid(
-    i: usize,
-    kind: &[Kind],
-    r: &[DVec3],
-    nb: &Neighbours,
-    kernel: Kernel,
-    re: f64,
-) -> Option<DVec3> {
+fn centroid(i: usize, kind: &[Kind], r: &[DVec3], nb: &Neighbours, kernel: Kernel, re: f64) -> Option<DVec3> {
     let (idx, dist) = nb.of(i);
     let (mut s, mut ws) = (DVec3::ZERO, 0.0);
     for (&j, &d) in idx.iter().zip(dist) {
@@ -99,25 +88,14 @@ fn centroid(
 impl FreeSurface {
     /// Marks the water's free surface at number densities `n` (neighbours but air).
     #[allow(clippy::too_many_arguments)]
-    pub fn classify(
-        &self,
-        kind: &mut [Kind],
-        n: &[f64],
-        beta_n0: f64,
-        r: &[DVec3],
-        nb: &Neighbours,
-        ops: &Operators,
-        l0: f64,
-    ) {
+    pub fn classify(&self, kind: &mut [Kind], n: &[f64], beta_n0: f64, r: &[DVec3], nb: &Neighbours, ops: &Operators, l0: f64) {
         match *self {
             FreeSurface::NumberDensity => classify(kind, n, beta_n0),
             FreeSurface::Centroid { offset } => {
                 let before = kind.to_vec();
                 kind.par_iter_mut().enumerate().for_each(|(i, k)| {
                     if matches!(*k, Kind::Water | Kind::Surface) {
-                        let open = n[i] < beta_n0
-                            && centroid(i, &before, r, nb, ops.kernel, ops.re)
-                                .is_none_or(|c| c.length() > offset * l0);
+                        let open = n[i] < beta_n0 && centroid(i, &before, r, nb, ops.kernel, ops.re).is_none_or(|c| c.length() > offset * l0);
                         *k = if open { Kind::Surface } else { Kind::Water };
                     }
                 });
@@ -130,16 +108,7 @@ impl FreeSurface {
     /// particles, `outside` plus the last step's pressure `p` extrapolated half a spacing
     /// out (the module doc).
     #[allow(clippy::too_many_arguments)]
-    pub fn dirichlet(
-        &self,
-        outside: Vec<f64>,
-        kind: &[Kind],
-        r: &[DVec3],
-        p: &[f64],
-        nb: &Neighbours,
-        ops: &Operators,
-        l0: f64,
-    ) -> Vec<f64> {
+    pub fn dirichlet(&self, outside: Vec<f64>, kind: &[Kind], r: &[DVec3], p: &[f64], nb: &Neighbours, ops: &Operators, l0: f64) -> Vec<f64> {
         let (kernel, re) = (ops.kernel, ops.re);
         if *self == FreeSurface::NumberDensity {
             return outside;
@@ -151,21 +120,11 @@ impl FreeSurface {
                 if kind[i] != Kind::Surface {
                     return d;
                 }
-                let Some(c) = centroid(i, kind, r, nb, kernel, re) else {
-                    return d;
-                };
+                let Some(c) = centroid(i, kind, r, nb, kernel, re) else { return d };
                 let normal = -c.normalize_or_zero();
-                let Some(g) = least_squares_gradient(i, kind, r, p, nb, kernel, re) else {
-                    return d;
-                };
+                let Some(g) = least_squares_gradient(i, kind, r, p, nb, kernel, re) else { return d };
                 let rise = -normal.dot(g) * 0.5 * l0;
-                let cap = nb
-                    .of(i)
-                    .0
-                    .iter()
-                    .filter(|&&j| kind[j as usize].is_water())
-                    .map(|&j| p[j as usize])
-                    .fold(0.0, f64::max);
+                let cap = nb.of(i).0.iter().filter(|&&j| kind[j as usize].is_water()).map(|&j| p[j as usize]).fold(0.0, f64::max);
                 d + rise.clamp(-cap, cap)
             })
             .collect()
@@ -174,15 +133,7 @@ impl FreeSurface {
 
 /// The corrected gradient ([`crate::operators::corrected`]) of `p` at water particle `i`
 /// over its water neighbours; `None` where they do not span a volume.
-pub fn least_squares_gradient(
-    i: usize,
-    kind: &[Kind],
-    r: &[DVec3],
-    p: &[f64],
-    nb: &Neighbours,
-    kernel: Kernel,
-    re: f64,
-) -> Option<DVec3> {
+pub fn least_squares_gradient(i: usize, kind: &[Kind], r: &[DVec3], p: &[f64], nb: &Neighbours, kernel: Kernel, re: f64) -> Option<DVec3> {
     let (idx, dist) = nb.of(i);
     let (mut g, mut m) = (DVec3::ZERO, DMat3::ZERO);
     for (&j, &d) in idx.iter().zip(dist) {

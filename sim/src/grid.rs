@@ -153,25 +153,14 @@ impl SkinLists {
     /// Lists with cut-off `re` (m) and skin `skin` (m); the first call of
     /// [`SkinLists::neighbours`] finds the candidates.
     pub fn new(re: f64, skin: f64) -> Self {
-        Self {
-            re,
-            base_skin: skin,
-            skin,
-            ..Default::default()
-        }
+        Self { re, base_skin: skin, skin, ..Default::default() }
     }
 
     /// The particles that moved `skin / 2` or more since the candidates were found, in
     /// index order: their candidates no longer hold.
     fn movers(&self, positions: &[DVec3]) -> Vec<usize> {
         let half2 = 0.25 * self.skin * self.skin;
-        positions
-            .par_iter()
-            .zip(&self.at)
-            .enumerate()
-            .filter(|(_, (p, q))| p.distance_squared(**q) >= half2)
-            .map(|(i, _)| i)
-            .collect()
+        positions.par_iter().zip(&self.at).enumerate().filter(|(_, (p, q))| p.distance_squared(**q) >= half2).map(|(i, _)| i).collect()
     }
 
     /// Finds the candidates within `re + skin` of every wanted particle, each particle's in
@@ -321,10 +310,7 @@ impl SkinLists {
         // particle on one for the movers' own lists: only when there are movers.
         let grids = (!movers.is_empty()).then(|| {
             let at: Vec<DVec3> = movers.iter().map(|&m| positions[m]).collect();
-            (
-                CellGrid::new(&at, 0.5 * re),
-                CellGrid::new(positions, 0.5 * re),
-            )
+            (CellGrid::new(&at, 0.5 * re), CellGrid::new(positions, 0.5 * re))
         });
         let chunks = (0..n)
             .step_by(CHUNK)
@@ -448,13 +434,7 @@ impl CellGrid {
             sorted[fill[c as usize] as usize] = i as u32;
             fill[c as usize] += 1;
         }
-        Self {
-            origin,
-            cell,
-            dims,
-            cell_start,
-            sorted,
-        }
+        Self { origin, cell, dims, cell_start, sorted }
     }
 
     /// Calls `f(j)` for every particle in the cells that may hold a particle within
@@ -470,13 +450,7 @@ impl CellGrid {
         let reach2 = (reach / self.cell) * (reach / self.cell);
         // Squared distance (in cells) from coordinate `v` to cell `i` along one axis.
         let gap = |v: f64, i: isize| {
-            let d = if v < i as f64 {
-                i as f64 - v
-            } else if v > (i + 1) as f64 {
-                v - (i + 1) as f64
-            } else {
-                0.0
-            };
+            let d = if v < i as f64 { i as f64 - v } else if v > (i + 1) as f64 { v - (i + 1) as f64 } else { 0.0 };
             d * d
         };
         // `p` may lie off the grid (a grid of a few particles): no cells in reach along x.
@@ -512,9 +486,7 @@ mod tests {
         let mut s = 12345u64;
         for _ in 0..500 {
             let mut r = || {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
                 (s >> 11) as f64 / (1u64 << 53) as f64
             };
             pts.push(DVec3::new(r(), r() * 0.5, r() * 0.3));
@@ -536,14 +508,7 @@ mod tests {
     /// `got` holds, for each particle, exactly a fresh search's neighbours, in index order.
     fn assert_exact(got: &Neighbours, pts: &[DVec3], re: f64, wanted: &[bool], what: &str) {
         let fresh = Neighbours::build(pts, re, |i| wanted[i]);
-        let pairs = |nb: &Neighbours, i: usize| -> Vec<(u32, f64)> {
-            nb.of(i)
-                .0
-                .iter()
-                .copied()
-                .zip(nb.of(i).1.iter().copied())
-                .collect()
-        };
+        let pairs = |nb: &Neighbours, i: usize| -> Vec<(u32, f64)> { nb.of(i).0.iter().copied().zip(nb.of(i).1.iter().copied()).collect() };
         for i in 0..pts.len() {
             let mut want = pairs(&fresh, i);
             want.sort_by_key(|p| p.0);
@@ -614,35 +579,21 @@ mod tests {
     fn skin_lists_match_a_fresh_search() {
         let mut s = 99u64;
         let mut r = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
-        let mut pts: Vec<DVec3> = (0..3000)
-            .map(|_| DVec3::new(r(), r() * 0.5, r() * 0.3))
-            .collect();
+        let mut pts: Vec<DVec3> = (0..3000).map(|_| DVec3::new(r(), r() * 0.5, r() * 0.3)).collect();
         let (re, skin) = (0.06, 0.01);
         let wanted: Vec<bool> = (0..pts.len()).map(|i| i % 7 != 0).collect();
         let mut lists = SkinLists::new(re, skin);
         for step in 0..6 {
-            assert_exact(
-                &lists.neighbours(&pts, &wanted),
-                &pts,
-                re,
-                &wanted,
-                &format!("step {step}"),
-            );
+            assert_exact(&lists.neighbours(&pts, &wanted), &pts, re, &wanted, &format!("step {step}"));
             // Drift by 0.3 skin per step: a new search every second step.
             for p in pts.iter_mut() {
                 *p += DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5).normalize() * 0.3 * skin;
             }
         }
-        assert!(
-            lists.rebuilds >= 2 && lists.rebuilds <= 4,
-            "{} searches",
-            lists.rebuilds
-        );
+        assert!(lists.rebuilds >= 2 && lists.rebuilds <= 4, "{} searches", lists.rebuilds);
         // Drift past the skin at every call: the skin widens until the lists last.
         let before = lists.rebuilds;
         for _ in 0..12 {
@@ -653,12 +604,7 @@ mod tests {
             let fresh = Neighbours::build(&pts, re, |i| wanted[i]);
             assert_eq!(got.pairs(), fresh.pairs());
         }
-        assert!(
-            lists.skin > skin && lists.rebuilds - before < 10,
-            "skin {} m, {} searches in 12 calls",
-            lists.skin,
-            lists.rebuilds - before
-        );
+        assert!(lists.skin > skin && lists.rebuilds - before < 10, "skin {} m, {} searches in 12 calls", lists.skin, lists.rebuilds - before);
         // A few fast particles (one in 25, two skins a call; then those in one corner, so
         // that most particles lie off their grid) are searched for on their own: the lists
         // stay exact and the candidates are kept.
@@ -666,20 +612,10 @@ mod tests {
         lists.neighbours(&pts, &wanted);
         for step in 0..6 {
             let corner = step >= 3;
-            for p in pts
-                .iter_mut()
-                .step_by(if corner { 1 } else { 25 })
-                .filter(|p| !corner || (p.x < 0.2 && p.y < 0.1))
-            {
+            for p in pts.iter_mut().step_by(if corner { 1 } else { 25 }).filter(|p| !corner || (p.x < 0.2 && p.y < 0.1)) {
                 *p += DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5).normalize() * 2.0 * skin;
             }
-            assert_exact(
-                &lists.neighbours(&pts, &wanted),
-                &pts,
-                re,
-                &wanted,
-                &format!("fast particles, step {step}"),
-            );
+            assert_exact(&lists.neighbours(&pts, &wanted), &pts, re, &wanted, &format!("fast particles, step {step}"));
         }
         assert_eq!(lists.rebuilds, 1, "the candidates were searched again");
     }

@@ -45,11 +45,7 @@ impl Simulation {
     /// Warns, the first time, of a pressure solve (`which`: "water", "air" or
     /// "single-stage") that stopped short of its tolerance.
     pub(crate) fn guard_solve(&mut self, which: &str, st: SolveStats) {
-        let w = if which == "air" {
-            Warning::AirPpe
-        } else {
-            Warning::WaterPpe
-        };
+        let w = if which == "air" { Warning::AirPpe } else { Warning::WaterPpe };
         let tol = self.spec.numerics.ppe.tolerance;
         if !st.converged && st.residual > tol && self.first(w) {
             self.warnings.push(format!(
@@ -64,46 +60,25 @@ impl Simulation {
     pub(crate) fn check(&self, term: &'static str) -> Result<(), SimError> {
         let p = &self.particles;
         let water_max = self.spec.numerics.max_speed;
-        let air_max = self
-            .spec
-            .air
-            .as_ref()
-            .map_or(f64::INFINITY, |a| a.speed_of_sound);
+        let air_max = self.spec.air.as_ref().map_or(f64::INFINITY, |a| a.speed_of_sound);
         let max_speed = |k: Kind| if k == Kind::Air { air_max } else { water_max };
         let (lo, hi) = self.domain;
         let bad = (0..p.len()).into_par_iter().find_first(|&i| {
             let (r, u, k) = (p.position[i], p.velocity[i], p.kind[i]);
             (k.is_water() || k == Kind::Air)
-                && (!r.is_finite()
-                    || !u.is_finite()
-                    || u.length() > max_speed(k)
-                    || r.cmplt(lo).any()
-                    || r.cmpgt(hi).any())
+                && (!r.is_finite() || !u.is_finite() || u.length() > max_speed(k) || r.cmplt(lo).any() || r.cmpgt(hi).any())
         });
         let Some(i) = bad else { return Ok(()) };
         let (r, u) = (p.position[i], p.velocity[i]);
         let what = if !u.is_finite() || !r.is_finite() {
             format!("non-finite state (position {r}, velocity {u})")
         } else if p.kind[i] == Kind::Air && u.length() > air_max {
-            format!(
-                "speed {:.3} m/s above the speed of sound air.speed_of_sound = {air_max} m/s",
-                u.length()
-            )
+            format!("speed {:.3} m/s above the speed of sound air.speed_of_sound = {air_max} m/s", u.length())
         } else if u.length() > water_max {
-            format!(
-                "speed {:.3} m/s above numerics.max_speed = {water_max} m/s",
-                u.length()
-            )
+            format!("speed {:.3} m/s above numerics.max_speed = {water_max} m/s", u.length())
         } else {
             format!("left the domain at {r} m (allowed {lo} .. {hi} m)")
         };
-        Err(SimError::BlowUp {
-            step: self.step,
-            time: self.time,
-            id: p.id[i],
-            kind: Kind::FRAME_NAMES[p.kind[i].frame_code() as usize],
-            term,
-            what,
-        })
+        Err(SimError::BlowUp { step: self.step, time: self.time, id: p.id[i], kind: Kind::FRAME_NAMES[p.kind[i].frame_code() as usize], term, what })
     }
 }

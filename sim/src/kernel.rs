@@ -48,11 +48,7 @@ impl Kernel {
 /// The classic MPS weight `re/r - 1` inside `re` (infinite at r = 0), zero outside.
 #[inline]
 pub fn weight_classic(r: f64, re: f64) -> f64 {
-    if r >= re {
-        0.0
-    } else {
-        re / r - 1.0
-    }
+    if r >= re { 0.0 } else { re / r - 1.0 }
 }
 
 /// [`lattice_constants`] for either weight function.
@@ -103,16 +99,8 @@ mod tests {
     #[test]
     fn n0_and_lambda_match_hand_sum_in_3d() {
         let re = 3.1;
-        let shells = [
-            (1.0, 6.0),
-            (2.0, 12.0),
-            (3.0, 8.0),
-            (4.0, 6.0),
-            (5.0, 24.0),
-            (6.0, 24.0),
-            (8.0, 12.0),
-            (9.0, 30.0),
-        ];
+        let shells = [(1.0, 6.0), (2.0, 12.0), (3.0, 8.0), (4.0, 6.0), (5.0, 24.0),
+                      (6.0, 24.0), (8.0, 12.0), (9.0, 30.0)];
         let (mut n0, mut r2w) = (0.0f64, 0.0f64);
         for (r2, m) in shells {
             let w = (f64::sqrt(r2) / re - 1.0).powi(2);

@@ -40,18 +40,10 @@ impl Limits {
             v.push(("CFL", self.cfl, format!("u_max = {:.3} m/s", self.u_max)));
         }
         if dt > self.viscous {
-            v.push((
-                "explicit viscosity",
-                self.viscous,
-                "lambda / (2 d nu)".to_string(),
-            ));
+            v.push(("explicit viscosity", self.viscous, "lambda / (2 d nu)".to_string()));
         }
         if dt > self.capillary {
-            v.push((
-                "capillary",
-                self.capillary,
-                "sqrt(rho l0^3 / (2 pi sigma))".to_string(),
-            ));
+            v.push(("capillary", self.capillary, "sqrt(rho l0^3 / (2 pi sigma))".to_string()));
         }
         v
     }
@@ -65,41 +57,20 @@ pub fn cfl(velocity: &[DVec3], kind: &[Kind], l0: f64, courant: f64) -> (f64, f6
         .enumerate()
         .filter(|(_, (_, k))| k.is_water())
         .map(|(i, (u, _))| (u.length(), i))
-        .reduce(
-            || (0.0, usize::MAX),
-            |a, b| {
-                if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
-                    b
-                } else {
-                    a
-                }
-            },
-        );
-    let limit = if u > 0.0 {
-        courant * l0 / u
-    } else {
-        f64::INFINITY
-    };
+        .reduce(|| (0.0, usize::MAX), |a, b| if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) { b } else { a });
+    let limit = if u > 0.0 { courant * l0 / u } else { f64::INFINITY };
     (limit, u, i)
 }
 
 /// The explicit viscous limit `lambda / (2 d nu)` (s), `lambda` in m^2; infinite at nu = 0.
 pub fn viscous(lambda: f64, dim: usize, nu: f64) -> f64 {
-    if nu > 0.0 {
-        lambda / (2.0 * dim as f64 * nu)
-    } else {
-        f64::INFINITY
-    }
+    if nu > 0.0 { lambda / (2.0 * dim as f64 * nu) } else { f64::INFINITY }
 }
 
 /// The capillary limit `sqrt(rho_mean l0^3 / (2 pi sigma))` (s), `rho_mean` the mean of
 /// the two sides' densities (kg/m^3); infinite at sigma = 0.
 pub fn capillary(rho: f64, l0: f64, sigma: f64) -> f64 {
-    if sigma > 0.0 {
-        (rho * l0.powi(3) / (2.0 * std::f64::consts::PI * sigma)).sqrt()
-    } else {
-        f64::INFINITY
-    }
+    if sigma > 0.0 { (rho * l0.powi(3) / (2.0 * std::f64::consts::PI * sigma)).sqrt() } else { f64::INFINITY }
 }
 
 #[cfg(test)]
@@ -112,11 +83,7 @@ mod tests {
         let lambda = 2.935e-6;
         assert!((viscous(lambda, 3, 1.5e-3) - 3.26e-4).abs() < 0.01e-4);
         assert!((capillary(0.5 * (1000.0 + 1.25), 1e-3, 0.0727) - 1.047e-3).abs() < 0.01e-3);
-        let u = vec![
-            DVec3::new(2.0, 0.0, 0.0),
-            DVec3::new(0.0, 5.0, 0.0),
-            DVec3::new(9.0, 0.0, 0.0),
-        ];
+        let u = vec![DVec3::new(2.0, 0.0, 0.0), DVec3::new(0.0, 5.0, 0.0), DVec3::new(9.0, 0.0, 0.0)];
         let k = vec![Kind::Water, Kind::Film, Kind::Air];
         let (c, umax, i) = cfl(&u, &k, 1e-3, 0.2);
         assert_eq!((umax, i), (5.0, 1), "air is not counted");

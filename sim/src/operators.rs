@@ -27,12 +27,7 @@ pub struct Operators {
 impl Operators {
     /// Eq. (8): `n_i = sum_{j != i} w(|r_j - r_i|)`, over the neighbours `j` for which
     /// `counts(kind_i, kind_j)` holds.
-    pub fn number_density(
-        &self,
-        nb: &Neighbours,
-        kind: &[Kind],
-        counts: impl Fn(Kind, Kind) -> bool + Sync,
-    ) -> Vec<f64> {
+    pub fn number_density(&self, nb: &Neighbours, kind: &[Kind], counts: impl Fn(Kind, Kind) -> bool + Sync) -> Vec<f64> {
         (0..nb.len())
             .into_par_iter()
             .map(|i| {
@@ -85,14 +80,7 @@ impl Operators {
 
     /// [`Operators::divergence`] with the neighbours left out chosen by `skip` (the
     /// mirrored walls leave every wall layer out: [`crate::wall_pressure`]).
-    pub fn divergence_over(
-        &self,
-        nb: &Neighbours,
-        kind: &[Kind],
-        r: &[DVec3],
-        u: &[DVec3],
-        skip: impl Fn(Kind) -> bool + Sync,
-    ) -> Vec<f64> {
+    pub fn divergence_over(&self, nb: &Neighbours, kind: &[Kind], r: &[DVec3], u: &[DVec3], skip: impl Fn(Kind) -> bool + Sync) -> Vec<f64> {
         let c = self.dim as f64 / self.n0;
         (0..u.len())
             .into_par_iter()
@@ -124,9 +112,7 @@ impl Operators {
         p: &[f64],
         active: impl Fn(Kind) -> bool + Sync,
     ) -> Vec<DVec3> {
-        self.pressure_gradient_over(nb, kind, r, p, active, |k| {
-            matches!(k, Kind::Dummy | Kind::Air)
-        })
+        self.pressure_gradient_over(nb, kind, r, p, active, |k| matches!(k, Kind::Dummy | Kind::Air))
     }
 
     /// [`Operators::pressure_gradient`] with the neighbours left out chosen by `skip`
@@ -140,15 +126,7 @@ impl Operators {
         active: impl Fn(Kind) -> bool + Sync,
         skip: impl Fn(Kind) -> bool + Sync,
     ) -> Vec<DVec3> {
-        self.pressure_gradient_seen(
-            nb,
-            kind,
-            r,
-            p,
-            active,
-            |_, j| (!skip(kind[j])).then(|| p[j]),
-            |_| false,
-        )
+        self.pressure_gradient_seen(nb, kind, r, p, active, |_, j| (!skip(kind[j])).then(|| p[j]), |_| false)
     }
 
     /// The pressure gradient with the neighbours' pressures given pair by pair: `seen(i, j)`
@@ -178,13 +156,7 @@ impl Operators {
                 let correct = correct_at(i);
                 // The corrected gradient takes the particle's own pressure as its reference:
                 // a one-sided neighbourhood pushes nothing out.
-                let reference = if correct {
-                    p[i]
-                } else {
-                    idx.iter()
-                        .filter_map(|&j| seen(i, j as usize))
-                        .fold(p[i], f64::min)
-                };
+                let reference = if correct { p[i] } else { idx.iter().filter_map(|&j| seen(i, j as usize)).fold(p[i], f64::min) };
                 let mut g = DVec3::ZERO;
                 let mut m = DMat3::ZERO;
                 for (&j, &d) in idx.iter().zip(dist) {
@@ -246,13 +218,7 @@ mod tests {
     fn ops(l0: f64) -> Operators {
         let re = 3.1 * l0;
         let (n0, lambda) = lattice_constants(l0, re, 3);
-        Operators {
-            dim: 3,
-            re,
-            n0,
-            lambda,
-            kernel: Kernel::Paper,
-        }
+        Operators { dim: 3, re, n0, lambda, kernel: Kernel::Paper }
     }
 
     fn centre(pts: &[DVec3]) -> usize {
@@ -279,10 +245,7 @@ mod tests {
         let nb = Neighbours::build(&pts, 3.1 * l0, |_| true);
         let op = ops(l0);
         let kind = vec![Kind::Water; pts.len()];
-        let u: Vec<DVec3> = pts
-            .iter()
-            .map(|p| DVec3::new(p.length_squared(), 3.0 * p.x * p.x, 0.0))
-            .collect();
+        let u: Vec<DVec3> = pts.iter().map(|p| DVec3::new(p.length_squared(), 3.0 * p.x * p.x, 0.0)).collect();
         let lap = op.laplacian(&nb, &kind, &u, |_| true, |_, _| true);
         let c = lap[centre(&pts)];
         assert!((c.x - 6.0).abs() < 1e-9, "lap |r|^2 = {}", c.x);

@@ -6,8 +6,8 @@
 use serde::{Deserialize, Serialize};
 
 pub use crate::film::FilmSpec;
-pub use crate::free_surface::FreeSurface;
 pub use crate::pressure::PressureSolve;
+pub use crate::free_surface::FreeSurface;
 pub use crate::viscosity::ViscositySolve;
 pub use crate::wall_pressure::WallPressure;
 
@@ -25,11 +25,7 @@ pub struct Physics {
 
 impl Default for Physics {
     fn default() -> Self {
-        Self {
-            density: 1000.0,
-            viscosity: 1.0e-6,
-            gravity: [0.0, 0.0, -9.81],
-        }
+        Self { density: 1000.0, viscosity: 1.0e-6, gravity: [0.0, 0.0, -9.81] }
     }
 }
 
@@ -99,10 +95,7 @@ fn default_aggregate() -> f64 {
 
 impl Default for Preconditioner {
     fn default() -> Self {
-        Preconditioner::TwoLevel {
-            aggregate: default_aggregate(),
-            min_rows: default_min_rows(),
-        }
+        Preconditioner::TwoLevel { aggregate: default_aggregate(), min_rows: default_min_rows() }
     }
 }
 
@@ -212,10 +205,7 @@ pub struct Adaptive {
 
 impl Default for Adaptive {
     fn default() -> Self {
-        Self {
-            courant: 0.2,
-            dt_min: 1e-7,
-        }
+        Self { courant: 0.2, dt_min: 1e-7 }
     }
 }
 

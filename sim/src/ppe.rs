@@ -85,10 +85,7 @@ impl Csr {
 
 /// Assembles `rows` rows in parallel chunks: `row(r, cols, vals)` appends row `r`'s
 /// entries and returns its right-hand side. Returns the matrix and the right-hand side.
-pub fn assemble(
-    rows: usize,
-    row: impl Fn(usize, &mut Vec<u32>, &mut Vec<f32>) -> f64 + Sync,
-) -> (Csr, Vec<f64>) {
+pub fn assemble(rows: usize, row: impl Fn(usize, &mut Vec<u32>, &mut Vec<f32>) -> f64 + Sync) -> (Csr, Vec<f64>) {
     let starts: Vec<usize> = (0..rows).step_by(CHUNK).collect();
     let parts: Vec<(CsrChunk, Vec<f64>)> = starts
         .par_iter()
@@ -148,13 +145,7 @@ pub struct Jacobi {
 
 impl Jacobi {
     pub fn new(a: &Csr) -> Self {
-        Self {
-            inv_diag: a
-                .diagonal()
-                .into_par_iter()
-                .map(|d| if d > 0.0 { 1.0 / d } else { 1.0 })
-                .collect(),
-        }
+        Self { inv_diag: a.diagonal().into_par_iter().map(|d| if d > 0.0 { 1.0 / d } else { 1.0 }).collect() }
     }
 
     /// `1 / A_ii` of each row (1 where the diagonal is not positive).
@@ -165,10 +156,7 @@ impl Jacobi {
 
 impl Precondition for Jacobi {
     fn apply(&self, r: &[f64], z: &mut [f64]) {
-        z.par_iter_mut()
-            .zip(r)
-            .zip(&self.inv_diag)
-            .for_each(|((zi, ri), d)| *zi = ri * d);
+        z.par_iter_mut().zip(r).zip(&self.inv_diag).for_each(|((zi, ri), d)| *zi = ri * d);
     }
 }
 
@@ -178,23 +166,12 @@ pub fn pcg(a: &Csr, b: &[f64], x: &mut [f64], tolerance: f64, max_iterations: us
 }
 
 /// Solves `A x = b` by conjugate gradients preconditioned with `m`, starting from `x`.
-pub fn pcg_with(
-    a: &Csr,
-    b: &[f64],
-    x: &mut [f64],
-    tolerance: f64,
-    max_iterations: usize,
-    m: &impl Precondition,
-) -> SolveStats {
+pub fn pcg_with(a: &Csr, b: &[f64], x: &mut [f64], tolerance: f64, max_iterations: usize, m: &impl Precondition) -> SolveStats {
     let n = b.len();
     let b_norm = dot(b, b).sqrt();
     if b_norm == 0.0 {
         x.fill(0.0);
-        return SolveStats {
-            iterations: 0,
-            residual: 0.0,
-            converged: true,
-        };
+        return SolveStats { iterations: 0, residual: 0.0, converged: true };
     }
     let mut r = vec![0.0; n];
     a.mul(x, &mut r);
@@ -209,27 +186,17 @@ pub fn pcg_with(
     while res > tolerance && it < max_iterations {
         a.mul(&p, &mut q);
         let alpha = rz / dot(&p, &q);
-        x.par_iter_mut()
-            .zip(&p)
-            .for_each(|(xi, pi)| *xi += alpha * pi);
-        r.par_iter_mut()
-            .zip(&q)
-            .for_each(|(ri, qi)| *ri -= alpha * qi);
+        x.par_iter_mut().zip(&p).for_each(|(xi, pi)| *xi += alpha * pi);
+        r.par_iter_mut().zip(&q).for_each(|(ri, qi)| *ri -= alpha * qi);
         m.apply(&r, &mut z);
         let rz_new = dot(&r, &z);
         let beta = rz_new / rz;
         rz = rz_new;
-        p.par_iter_mut()
-            .zip(&z)
-            .for_each(|(pi, zi)| *pi = zi + beta * *pi);
+        p.par_iter_mut().zip(&z).for_each(|(pi, zi)| *pi = zi + beta * *pi);
         res = dot(&r, &r).sqrt() / b_norm;
         it += 1;
     }
-    SolveStats {
-        iterations: it,
-        residual: res,
-        converged: res <= tolerance,
-    }
+    SolveStats { iterations: it, residual: res, converged: res <= tolerance }
 }
 
 #[cfg(test)]
@@ -255,11 +222,7 @@ mod tests {
         let mut x = vec![0.0; n];
         let s = pcg(&m, &b, &mut x, 1e-12, 1000);
         assert!(s.converged, "{s:?}");
-        let err = x
-            .iter()
-            .zip(&exact)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let err = x.iter().zip(&exact).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(err < 1e-8, "max error {err}");
     }
 }

@@ -58,14 +58,7 @@ fn median(edge: &mut [f64]) -> f64 {
 /// radial bin (one spacing wide) that holds at least half the undisturbed film's particles,
 /// `layers r dtheta l0 / l0^2`; the median over the sectors. Particles strewn in the hole
 /// are too sparse to count as film. `None` if a sector has no such bin.
-pub fn hole_radius(
-    position: &[DVec3],
-    kind: &[Kind],
-    centre: DVec2,
-    sectors: usize,
-    l0: f64,
-    layers: u32,
-) -> Option<f64> {
+pub fn hole_radius(position: &[DVec3], kind: &[Kind], centre: DVec2, sectors: usize, l0: f64, layers: u32) -> Option<f64> {
     let bins = 4096;
     let mut count = vec![0u32; sectors * bins];
     for (r, k) in position.iter().zip(kind) {
@@ -97,13 +90,7 @@ pub fn hole_radius(
 /// the swept radius is the starting radius within which as many particles started, the
 /// radius where the intact film begins. The median over the sectors. `initial[id]` is the
 /// starting position of the film particle of that id (`None` for other kinds).
-pub fn swept_radius(
-    initial: &[Option<DVec3>],
-    particles: &crate::Particles,
-    centre: DVec2,
-    sectors: usize,
-    l0: f64,
-) -> Option<f64> {
+pub fn swept_radius(initial: &[Option<DVec3>], particles: &crate::Particles, centre: DVec2, sectors: usize, l0: f64) -> Option<f64> {
     let sector = |r: DVec3| sector(r.truncate() - centre, sectors);
     let mut start = vec![Vec::new(); sectors];
     for r in initial.iter().flatten() {
@@ -111,12 +98,7 @@ pub fn swept_radius(
     }
     // Gathered: every starting particle less those still in place.
     let mut gathered: Vec<usize> = start.iter().map(Vec::len).collect();
-    for ((r, k), id) in particles
-        .position
-        .iter()
-        .zip(&particles.kind)
-        .zip(&particles.id)
-    {
+    for ((r, k), id) in particles.position.iter().zip(&particles.kind).zip(&particles.id) {
         if let (Kind::Film, Some(Some(r0))) = (k, initial.get(*id as usize)) {
             if (*r - *r0).length() <= l0 {
                 gathered[sector(*r0)] -= 1;
@@ -170,38 +152,12 @@ pub struct Retraction {
 /// radius `hole` (m), the thin-film model at `h_film` (m) or, with `None`, the paper's
 /// springs; viscosity `nu` (m^2/s), time step `dt` (s).
 #[allow(clippy::too_many_arguments)]
-pub fn spec(
-    l0: f64,
-    width: f64,
-    layers: u32,
-    hole: f64,
-    h_film: Option<f64>,
-    nu: f64,
-    dt: f64,
-    sigma: f64,
-) -> SceneSpec {
+pub fn spec(l0: f64, width: f64, layers: u32, hole: f64, h_film: Option<f64>, nu: f64, dt: f64, sigma: f64) -> SceneSpec {
     SceneSpec {
-        geometry: Geometry::FlatFilm(FlatFilm {
-            width,
-            layers,
-            hole_radius: hole,
-            spring_radius: 0.01,
-        }),
-        physics: Physics {
-            density: 1000.0,
-            viscosity: nu,
-            gravity: [0.0; 3],
-        },
-        numerics: Numerics {
-            max_speed: 200.0,
-            ..Numerics::with_defaults(l0, dt)
-        },
-        surface_tension: Some(crate::params::SurfaceTension {
-            model: Default::default(),
-            sigma,
-            curvature_radius: 3.1,
-            surface_depth: 0.8,
-        }),
+        geometry: Geometry::FlatFilm(FlatFilm { width, layers, hole_radius: hole, spring_radius: 0.01 }),
+        physics: Physics { density: 1000.0, viscosity: nu, gravity: [0.0; 3] },
+        numerics: Numerics { max_speed: 200.0, ..Numerics::with_defaults(l0, dt) },
+        surface_tension: Some(crate::params::SurfaceTension { model: Default::default(), sigma, curvature_radius: 3.1, surface_depth: 0.8 }),
         air: None,
         film: Some(match h_film {
             Some(h) => FilmSpec::Thin(ThinFilm::with_thickness(h)),
@@ -215,26 +171,14 @@ pub fn spec(
 /// `fit_from` (m) on. `prestrain` (dimensionless) stretches the
 /// film in its plane after its bonds are made: the paper's springs (eq. 4) pull only when
 /// stretched, so its film without prestrain does not retract at all.
-pub fn run(
-    spec: SceneSpec,
-    prestrain: f64,
-    fit_from: f64,
-    fit_to: f64,
-    max_steps: u64,
-) -> Result<Retraction, SimError> {
+pub fn run(spec: SceneSpec, prestrain: f64, fit_from: f64, fit_to: f64, max_steps: u64) -> Result<Retraction, SimError> {
     let Geometry::FlatFilm(f) = &spec.geometry else {
-        return Err(SimError::Invalid(
-            "the retraction case needs a flat_film geometry".into(),
-        ));
+        return Err(SimError::Invalid("the retraction case needs a flat_film geometry".into()));
     };
     let l0 = spec.numerics.l0;
     let rho = spec.physics.density;
     let sigma = spec.surface_tension.as_ref().map_or(0.0727, |s| s.sigma);
-    let thickness = spec
-        .film
-        .as_ref()
-        .and_then(|f| f.thickness())
-        .unwrap_or(f.layers as f64 * l0);
+    let thickness = spec.film.as_ref().and_then(|f| f.thickness()).unwrap_or(f.layers as f64 * l0);
     let mut s = Simulation::new(spec.clone())?;
     for r in &mut s.particles.position {
         r.x *= 1.0 + prestrain;
@@ -244,14 +188,8 @@ pub fn run(
     // frame, so that only the hole's rim retracts.
     let edge = 0.5 * f.width - 3.0 * l0;
     // Held by id: a model that removes particles (the rim film) compacts the arrays, in order.
-    let frame: Vec<(u32, DVec3)> = s
-        .particles
-        .position
-        .iter()
-        .zip(&s.particles.id)
-        .filter(|(r, _)| r.x.abs().max(r.y.abs()) > edge)
-        .map(|(r, id)| (*id, *r))
-        .collect();
+    let frame: Vec<(u32, DVec3)> =
+        s.particles.position.iter().zip(&s.particles.id).filter(|(r, _)| r.x.abs().max(r.y.abs()) > edge).map(|(r, id)| (*id, *r)).collect();
     let p = &s.particles;
     let mut initial = vec![None; p.id.iter().max().map_or(0, |m| *m as usize + 1)];
     for ((r, k), id) in p.position.iter().zip(&p.kind).zip(&p.id) {
@@ -270,12 +208,8 @@ pub fn run(
             }
         }
         let p = &s.particles;
-        let Some(r) = swept_radius(&initial, p, DVec2::ZERO, 16, l0) else {
-            break;
-        };
-        let Some(r_in) = hole_radius(&p.position, &p.kind, DVec2::ZERO, 16, l0, f.layers) else {
-            break;
-        };
+        let Some(r) = swept_radius(&initial, p, DVec2::ZERO, 16, l0) else { break };
+        let Some(r_in) = hole_radius(&p.position, &p.kind, DVec2::ZERO, 16, l0, f.layers) else { break };
         times.push(s.time);
         swept.push(r);
         inner.push(r_in);
@@ -284,34 +218,13 @@ pub fn run(
         }
     }
     let followed = if by_sweep { &swept } else { &inner };
-    let window: Vec<usize> = (0..times.len())
-        .filter(|&i| followed[i] >= fit_from && followed[i] <= fit_to)
-        .collect();
+    let window: Vec<usize> = (0..times.len()).filter(|&i| followed[i] >= fit_from && followed[i] <= fit_to).collect();
     let pick = |v: &[f64]| window.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-    let fit = |v: &[f64]| {
-        if window.len() >= 3 {
-            slope(&pick(&times), &pick(v))
-        } else {
-            f64::NAN
-        }
-    };
+    let fit = |v: &[f64]| if window.len() >= 3 { slope(&pick(&times), &pick(v)) } else { f64::NAN };
     let (swept_speed, inner_speed) = (fit(&swept), fit(&inner));
     let speed = if by_sweep { swept_speed } else { inner_speed };
     let taylor_culick = taylor_culick(sigma, rho, thickness);
-    Ok(Retraction {
-        times,
-        swept,
-        inner,
-        speed,
-        swept_speed,
-        inner_speed,
-        by_sweep,
-        fit_from,
-        fit_to,
-        thickness,
-        taylor_culick,
-        steps: s.step,
-    })
+    Ok(Retraction { times, swept, inner, speed, swept_speed, inner_speed, by_sweep, fit_from, fit_to, thickness, taylor_culick, steps: s.step })
 }
 
 #[cfg(test)]

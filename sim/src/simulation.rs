@@ -105,10 +105,7 @@ impl Models {
         });
         Self {
             film,
-            surface_tension: spec
-                .surface_tension
-                .as_ref()
-                .map(|s| surface_tension::build(s, spec.physics.density, nu.l0, ops.re)),
+            surface_tension: spec.surface_tension.as_ref().map(|s| surface_tension::build(s, spec.physics.density, nu.l0, ops.re)),
             viscosity: viscosity::build(nu.viscosity_solve),
             pressure: pressure::build(nu.pressure_solve, spec.air.is_some()),
         }
@@ -192,16 +189,10 @@ impl Simulation {
             return Err(SimError::Invalid("the scene has no particles".into()));
         }
         if spec.film.is_some() && spec.geometry.film_radius().is_none() {
-            return Err(SimError::Invalid(
-                "a film needs a bubble radius R (eq. 4): use a bubble or flat_film geometry".into(),
-            ));
+            return Err(SimError::Invalid("a film needs a bubble radius R (eq. 4): use a bubble or flat_film geometry".into()));
         }
-        let single =
-            nu.pressure_solve == crate::pressure::PressureSolve::Single && spec.air.is_some();
-        let jump = spec
-            .surface_tension
-            .as_ref()
-            .is_some_and(|s| s.model == surface_tension::SurfaceTensionMethod::PressureJump);
+        let single = nu.pressure_solve == crate::pressure::PressureSolve::Single && spec.air.is_some();
+        let jump = spec.surface_tension.as_ref().is_some_and(|s| s.model == surface_tension::SurfaceTensionMethod::PressureJump);
         let mirrored = nu.wall_pressure == crate::wall_pressure::WallPressure::Mirrored;
         if single && (jump || mirrored) {
             return Err(SimError::Invalid(
@@ -209,13 +200,7 @@ impl Simulation {
             ));
         }
         let (n0, lambda) = lattice_constants_for(nu.kernel, nu.l0, re, 3);
-        let ops = Operators {
-            dim: 3,
-            re,
-            n0,
-            lambda,
-            kernel: nu.kernel,
-        };
+        let ops = Operators { dim: 3, re, n0, lambda, kernel: nu.kernel };
         let models = Models::build(&spec, &ops);
         let (lo, hi) = spec.geometry.tank();
         let margin = DVec3::splat(re + 2.0 * nu.l0);
@@ -250,12 +235,8 @@ impl Simulation {
     /// A simulation continued from saved state (see [`crate::checkpoint`]); the scene is not
     /// built again.
     pub fn from_state(spec: SceneSpec, state: crate::checkpoint::State) -> Result<Self, SimError> {
-        if state.particles.len() != state.bonds.of.len()
-            || state.particles.len() != state.bonds.retired.len()
-        {
-            return Err(SimError::Invalid(
-                "the checkpoint's bonds do not match its particles".into(),
-            ));
+        if state.particles.len() != state.bonds.of.len() || state.particles.len() != state.bonds.retired.len() {
+            return Err(SimError::Invalid("the checkpoint's bonds do not match its particles".into()));
         }
         let mut sim = Self::with_particles(spec, state.particles)?;
         sim.bonds = state.bonds;
@@ -277,10 +258,7 @@ impl Simulation {
             if p.kind[i] == Kind::Film {
                 let (idx, dist) = nb.of(i);
                 for (&j, &r) in idx.iter().zip(dist) {
-                    if r < d
-                        && p.kind[j as usize].is_water()
-                        && (j as usize > i || p.kind[j as usize] != Kind::Film)
-                    {
+                    if r < d && p.kind[j as usize].is_water() && (j as usize > i || p.kind[j as usize] != Kind::Film) {
                         self.bonds.of[i].push((j, r));
                         self.bonds.of[j as usize].push((i as u32, r));
                     }
@@ -291,10 +269,7 @@ impl Simulation {
 
     /// Which parts of the model this scene runs, for the log.
     pub fn active_parts(&self) -> Vec<String> {
-        let mut v = vec![
-            format!("viscosity ({}) + gravity", self.viscosity.name()),
-            "collisions".into(),
-        ];
+        let mut v = vec![format!("viscosity ({}) + gravity", self.viscosity.name()), "collisions".into()];
         v.push(self.pressure.summary(self.spec.air.is_some()).into());
         if let Some(st) = &self.surface_tension {
             v.push(format!("surface tension (eq. 2, {})", st.name()));
@@ -311,12 +286,8 @@ impl Simulation {
         let model = self.film.as_ref().filter(|f| f.real_film())?;
         let film = |i: usize| self.particles.kind[i] == Kind::Film;
         Some(crate::frame::FilmMass {
-            mass: (0..self.particles.len())
-                .map(|i| if film(i) { self.bonds.mass[i] } else { 0.0 })
-                .collect(),
-            rim: (0..self.particles.len())
-                .map(|i| film(i) && model.in_hole(self, i))
-                .collect(),
+            mass: (0..self.particles.len()).map(|i| if film(i) { self.bonds.mass[i] } else { 0.0 }).collect(),
+            rim: (0..self.particles.len()).map(|i| film(i) && model.in_hole(self, i)).collect(),
         })
     }
 
@@ -356,43 +327,20 @@ impl Simulation {
     pub fn limits(&self) -> Limits {
         let num = &self.spec.numerics;
         let courant = num.adaptive.as_ref().map_or(0.2, |a| a.courant);
-        let (cfl, u_max, fastest) = limits::cfl(
-            &self.particles.velocity,
-            &self.particles.kind,
-            num.l0,
-            courant,
-        );
-        let nu = self.spec.physics.viscosity.max(
-            self.spec
-                .film
-                .as_ref()
-                .and_then(|f| f.viscosity())
-                .unwrap_or(0.0),
-        );
+        let (cfl, u_max, fastest) = limits::cfl(&self.particles.velocity, &self.particles.kind, num.l0, courant);
+        let nu = self.spec.physics.viscosity.max(self.spec.film.as_ref().and_then(|f| f.viscosity()).unwrap_or(0.0));
         let viscous = self.viscosity.time_step_limit(self, nu);
         let sigma = self.surface_tension.as_ref().map_or(0.0, |s| s.sigma());
         let rho_other = self.spec.air.as_ref().map_or(0.0, |a| a.density);
-        let capillary =
-            limits::capillary(0.5 * (self.spec.physics.density + rho_other), num.l0, sigma);
-        Limits {
-            cfl,
-            viscous,
-            capillary,
-            u_max,
-            fastest,
-        }
+        let capillary = limits::capillary(0.5 * (self.spec.physics.density + rho_other), num.l0, sigma);
+        Limits { cfl, viscous, capillary, u_max, fastest }
     }
 
     /// Neighbour lists of every particle but the dummy wall layers, which need none: the
     /// one way the step builds them. Each list is in index order; the candidates are kept
     /// between calls with a skin of 0.3 l0 ([`SkinLists`]).
     pub fn neighbours(&self) -> Neighbours {
-        let wanted: Vec<bool> = self
-            .particles
-            .kind
-            .par_iter()
-            .map(|k| *k != Kind::Dummy)
-            .collect();
+        let wanted: Vec<bool> = self.particles.kind.par_iter().map(|k| *k != Kind::Dummy).collect();
         let mut skin = self.skin.lock().unwrap_or_else(|e| e.into_inner());
         skin.neighbours(&self.particles.position, &wanted)
     }
@@ -407,18 +355,8 @@ impl Simulation {
         let p = &self.particles;
         let (s, n) = (0..p.len())
             .filter(|&i| p.kind[i] == Kind::Air)
-            .map(|i| {
-                nb.of(i)
-                    .1
-                    .iter()
-                    .map(|&d| weight(d, self.ops.re))
-                    .sum::<f64>()
-            })
+            .map(|i| nb.of(i).1.iter().map(|&d| weight(d, self.ops.re)).sum::<f64>())
             .fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
-        if n == 0 {
-            1.0
-        } else {
-            s / n as f64 / self.ops.n0
-        }
+        if n == 0 { 1.0 } else { s / n as f64 / self.ops.n0 }
     }
 }

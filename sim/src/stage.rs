@@ -85,9 +85,7 @@ impl Timings {
 
     /// The seconds spent since `earlier` was taken of the same clock.
     pub fn since(&self, earlier: &Timings) -> Timings {
-        Timings {
-            seconds: std::array::from_fn(|k| self.seconds[k] - earlier.seconds[k]),
-        }
+        Timings { seconds: std::array::from_fn(|k| self.seconds[k] - earlier.seconds[k]) }
     }
 
     /// Each stage with its seconds, in step order.

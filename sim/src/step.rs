@@ -78,23 +78,14 @@ impl Simulation {
         let p = &self.particles;
         let mut acc = self.viscosity.explicit(self, nb);
         if let Some(air) = &self.spec.air {
-            let lap_air =
-                self.ops
-                    .laplacian(nb, &p.kind, &p.velocity, |k| k == Kind::Air, |_, _| true);
-            acc.par_iter_mut()
-                .zip(&lap_air)
-                .zip(&p.kind)
-                .for_each(|((a, l), k)| {
-                    if *k == Kind::Air {
-                        *a = *l * air.viscosity;
-                    }
-                });
+            let lap_air = self.ops.laplacian(nb, &p.kind, &p.velocity, |k| k == Kind::Air, |_, _| true);
+            acc.par_iter_mut().zip(&lap_air).zip(&p.kind).for_each(|((a, l), k)| {
+                if *k == Kind::Air {
+                    *a = *l * air.viscosity;
+                }
+            });
         }
-        if let Some(a_st) = self
-            .surface_tension
-            .as_ref()
-            .and_then(|st| st.accelerations(p, nb))
-        {
+        if let Some(a_st) = self.surface_tension.as_ref().and_then(|st| st.accelerations(p, nb)) {
             acc.par_iter_mut().zip(&a_st).for_each(|(a, b)| *a += *b);
         }
         acc
@@ -102,24 +93,14 @@ impl Simulation {
 
     /// Stage 4: `u* = u + dt (acc + a_film + g)` for water and air, the viscosity solver's
     /// implicit part, then `r* = r + dt u*`.
-    fn predict(
-        &mut self,
-        nb: &Neighbours,
-        acc: &[DVec3],
-        a_film: &[DVec3],
-    ) -> Result<(), SimError> {
+    fn predict(&mut self, nb: &Neighbours, acc: &[DVec3], a_film: &[DVec3]) -> Result<(), SimError> {
         let (dt, g) = (self.dt, DVec3::from_array(self.spec.physics.gravity));
         let p = &mut self.particles;
-        p.velocity
-            .par_iter_mut()
-            .zip(&p.kind)
-            .zip(acc)
-            .zip(a_film)
-            .for_each(|(((u, k), a), af)| {
-                if k.is_water() || *k == Kind::Air {
-                    *u += (*a + *af + g) * dt;
-                }
-            });
+        p.velocity.par_iter_mut().zip(&p.kind).zip(acc).zip(a_film).for_each(|(((u, k), a), af)| {
+            if k.is_water() || *k == Kind::Air {
+                *u += (*a + *af + g) * dt;
+            }
+        });
         let viscosity = self.viscosity.clone();
         viscosity.implicit(self, nb);
         move_fluid(&mut self.particles, dt);
@@ -142,18 +123,10 @@ impl Simulation {
         self.check("pressure gradient (eq. 2, first term)")?;
         if let Some(dome) = self.spec.geometry.dome() {
             let open: Vec<bool> = match &self.film {
-                Some(f) => (0..self.particles.len())
-                    .map(|i| self.particles.kind[i] == Kind::Film && f.in_hole(self, i))
-                    .collect(),
+                Some(f) => (0..self.particles.len()).map(|i| self.particles.kind[i] == Kind::Film && f.in_hole(self, i)).collect(),
                 None => Vec::new(),
             };
-            self.events.observe(
-                &self.particles,
-                &open,
-                dome,
-                self.spec.numerics.l0,
-                self.time,
-            );
+            self.events.observe(&self.particles, &open, dome, self.spec.numerics.l0, self.time);
         }
         Ok(())
     }
@@ -161,13 +134,9 @@ impl Simulation {
 
 /// `r += dt u` for water and air.
 fn move_fluid(p: &mut Particles, dt: f64) {
-    p.position
-        .par_iter_mut()
-        .zip(&p.velocity)
-        .zip(&p.kind)
-        .for_each(|((r, u), k)| {
-            if k.is_water() || *k == Kind::Air {
-                *r += *u * dt;
-            }
-        });
+    p.position.par_iter_mut().zip(&p.velocity).zip(&p.kind).for_each(|((r, u), k)| {
+        if k.is_water() || *k == Kind::Air {
+            *r += *u * dt;
+        }
+    });
 }

@@ -30,9 +30,7 @@ pub struct Rows {
 
 impl Rows {
     pub fn new(unknown: &[bool]) -> Self {
-        let of: Vec<u32> = (0..unknown.len() as u32)
-            .filter(|&i| unknown[i as usize])
-            .collect();
+        let of: Vec<u32> = (0..unknown.len() as u32).filter(|&i| unknown[i as usize]).collect();
         let mut index = vec![u32::MAX; unknown.len()];
         for (r, &i) in of.iter().enumerate() {
             index[i as usize] = r as u32;
@@ -85,9 +83,7 @@ where
             let mut moved = 0.0;
             for (&j, &d) in idx.iter().zip(dist) {
                 let j = j as usize;
-                let Some(w) = (self.pair)(i, j, d) else {
-                    continue;
-                };
+                let Some(w) = (self.pair)(i, j, d) else { continue };
                 diag += w;
                 if index[j] != u32::MAX {
                     cols.push(index[j]);
@@ -119,13 +115,7 @@ mod tests {
         let nb = Neighbours::build(&r, 1.5, |_| true);
         let rows = Rows::new(&[false, true, false]);
         let known = [3.0, 0.0, 5.0];
-        let sys = Laplacian {
-            rows: &rows,
-            pair: |_, _, _| Some(2.0),
-            own: |_| 1.0,
-            rhs: |_, _| 7.0,
-            known: Some(&known[..]),
-        };
+        let sys = Laplacian { rows: &rows, pair: |_, _, _| Some(2.0), own: |_| 1.0, rhs: |_, _| 7.0, known: Some(&known[..]) };
         let (m, b) = sys.assemble(&nb);
         assert_eq!(m.rows(), 1);
         assert_eq!(m.row(0), (&[0u32][..], &[5.0f32][..]));

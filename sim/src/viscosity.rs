@@ -65,18 +65,9 @@ impl ViscositySolver for Explicit {
     fn explicit(&self, sim: &Simulation, nb: &Neighbours) -> Vec<DVec3> {
         let p = &sim.particles;
         let nu_w = sim.spec.physics.viscosity;
-        let nu_film = sim
-            .spec
-            .film
-            .as_ref()
-            .and_then(|f| f.viscosity())
-            .unwrap_or(nu_w);
-        let mut acc = sim
-            .ops
-            .laplacian(nb, &p.kind, &p.velocity, Kind::is_water, water_sees);
-        acc.par_iter_mut()
-            .zip(&p.kind)
-            .for_each(|(a, k)| *a *= if *k == Kind::Film { nu_film } else { nu_w });
+        let nu_film = sim.spec.film.as_ref().and_then(|f| f.viscosity()).unwrap_or(nu_w);
+        let mut acc = sim.ops.laplacian(nb, &p.kind, &p.velocity, Kind::is_water, water_sees);
+        acc.par_iter_mut().zip(&p.kind).for_each(|(a, k)| *a *= if *k == Kind::Film { nu_film } else { nu_w });
         acc
     }
 
@@ -109,25 +100,16 @@ impl ViscositySolver for Implicit {
         let rows = Rows::new(&water);
         let system = Laplacian {
             rows: &rows,
-            pair: |i: usize, j: usize, d: f64| {
-                water_sees(p.kind[i], p.kind[j]).then(|| c * ops.kernel.w(d, ops.re))
-            },
+            pair: |i: usize, j: usize, d: f64| water_sees(p.kind[i], p.kind[j]).then(|| c * ops.kernel.w(d, ops.re)),
             own: |_| 1.0,
             rhs: |_, _| 0.0,
             known: None,
         };
         let (m, _) = system.assemble(nb);
-        let (tol, max_it) = (
-            sim.spec.numerics.ppe.tolerance,
-            sim.spec.numerics.ppe.max_iterations,
-        );
+        let (tol, max_it) = (sim.spec.numerics.ppe.tolerance, sim.spec.numerics.ppe.max_iterations);
         let mut solved = vec![DVec3::ZERO; rows.len()];
         for ax in 0..3 {
-            let b: Vec<f64> = rows
-                .of
-                .iter()
-                .map(|&i| p.velocity[i as usize][ax])
-                .collect();
+            let b: Vec<f64> = rows.of.iter().map(|&i| p.velocity[i as usize][ax]).collect();
             let mut x = b.clone();
             let st = ppe::pcg(&m, &b, &mut x, tol, max_it);
             sim.total_iterations += st.iterations as u64;

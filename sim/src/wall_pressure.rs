@@ -92,12 +92,7 @@ mod tests {
     fn resting_water_sees_the_hydrostatic_increment() {
         let (dt, g) = (1e-4, DVec3::new(0.0, 0.0, -9.81));
         let tank = (DVec3::new(-1.0, -1.0, 0.0), DVec3::ONE);
-        let m = Mirror {
-            rho: 1000.0,
-            dt,
-            g,
-            tank,
-        };
+        let m = Mirror { rho: 1000.0, dt, g, tank };
         let wall = DVec3::new(0.001, 0.0, -0.001);
         assert_eq!(wall_normal(wall, tank), DVec3::Z);
         let ri = DVec3::new(0.0, 0.0, 0.001);

@@ -14,23 +14,9 @@ use sim::{Kind, Particles};
 fn valid_frame(path: &Path) -> Vec<u8> {
     let mut p = Particles::default();
     for i in 0..40 {
-        p.push(
-            DVec3::new(i as f64 * 1e-3, 0.5e-3, 2e-3),
-            if i % 3 == 0 {
-                Kind::Surface
-            } else {
-                Kind::Water
-            },
-        );
+        p.push(DVec3::new(i as f64 * 1e-3, 0.5e-3, 2e-3), if i % 3 == 0 { Kind::Surface } else { Kind::Water });
     }
-    let meta = FrameMeta {
-        time: 0.001,
-        step: 10,
-        l0: 1e-3,
-        scene: "s".into(),
-        config_hash: "h".into(),
-        version: "v".into(),
-    };
+    let meta = FrameMeta { time: 0.001, step: 10, l0: 1e-3, scene: "s".into(), config_hash: "h".into(), version: "v".into() };
     frame::write(path, &p, None, &meta).unwrap();
     std::fs::read(path).unwrap()
 }

@@ -12,19 +12,10 @@ fn check(h: f64, dt: f64) {
     let r = retraction::run(spec, 0.0, 0.025, 0.045, 2000).unwrap();
     let ratio = r.speed / r.taylor_culick;
     assert!(r.by_sweep);
-    assert!(
-        (ratio - 1.0).abs() < 0.05,
-        "h_film {h} m: rim {} m/s against Taylor-Culick {} m/s",
-        r.speed,
-        r.taylor_culick
-    );
+    assert!((ratio - 1.0).abs() < 0.05, "h_film {h} m: rim {} m/s against Taylor-Culick {} m/s", r.speed, r.taylor_culick);
     // The band's inner edge trails the swept radius (the band widens as it gathers) but
     // not by more than the band's compaction allows.
-    assert!(
-        r.inner_speed < r.speed && r.inner_speed > 0.85 * r.speed,
-        "inner edge {} m/s",
-        r.inner_speed
-    );
+    assert!(r.inner_speed < r.speed && r.inner_speed > 0.85 * r.speed, "inner edge {} m/s", r.inner_speed);
 }
 
 #[test]

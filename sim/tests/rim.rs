@@ -10,12 +10,7 @@ use sim::retraction;
 
 fn rim_speed(h: f64, dt: f64) -> retraction::Retraction {
     let mut spec = retraction::spec(1e-3, 0.1, 2, 0.0, Some(h), 1e-6, dt, 0.0727);
-    let hole = Rupture {
-        time: 0.0,
-        polar_deg: 0.0,
-        azimuth_deg: 0.0,
-        radius: 5.0,
-    };
+    let hole = Rupture { time: 0.0, polar_deg: 0.0, azimuth_deg: 0.0, radius: 5.0 };
     spec.film = Some(FilmSpec::Rim(RimFilm::new(h, Some(hole))));
     retraction::run(spec, 0.0, 0.025, 0.045, 2000).unwrap()
 }
@@ -24,13 +19,7 @@ fn check(h: f64) {
     let r = rim_speed(h, 1e-4);
     let ratio = r.speed / r.taylor_culick;
     assert!(r.by_sweep);
-    assert!(
-        (ratio - 1.0).abs() < 0.05,
-        "h_film {h} m: rim {} m/s against Taylor-Culick {} m/s ({} steps)",
-        r.speed,
-        r.taylor_culick,
-        r.steps
-    );
+    assert!((ratio - 1.0).abs() < 0.05, "h_film {h} m: rim {} m/s against Taylor-Culick {} m/s ({} steps)", r.speed, r.taylor_culick, r.steps);
 }
 
 #[test]

@@ -21,13 +21,7 @@ fn tank(wall: WallPressure, surface: FreeSurface) -> Simulation {
     numerics.wall_pressure = wall;
     numerics.free_surface = surface;
     let spec = SceneSpec {
-        geometry: Geometry::DamBreak(DamBreak {
-            column_width: H,
-            column_height: H,
-            tank_length: H,
-            tank_depth: H,
-            tank_height: H + 2.0 * L0,
-        }),
+        geometry: Geometry::DamBreak(DamBreak { column_width: H, column_height: H, tank_length: H, tank_depth: H, tank_height: H + 2.0 * L0 }),
         physics: Default::default(),
         numerics,
         surface_tension: None,
@@ -55,42 +49,27 @@ fn first_step(wall: WallPressure, surface: FreeSurface) -> (f64, f64) {
 
 #[test]
 fn mirrored_walls_and_the_centroid_surface_hold_still_water() {
-    let (e, u) = first_step(
-        WallPressure::Mirrored,
-        FreeSurface::Centroid { offset: 0.25 },
-    );
-    assert!(
-        e < 0.03,
-        "pressure off the hydrostatic by {e:.4} (relative)"
-    );
+    let (e, u) = first_step(WallPressure::Mirrored, FreeSurface::Centroid { offset: 0.25 });
+    assert!(e < 0.03, "pressure off the hydrostatic by {e:.4} (relative)");
     assert!(u < 0.03, "interior speed {u:.4} g dt");
 }
 
 #[test]
 fn the_papers_walls_leave_the_weight_unbalanced() {
     let (e, u) = first_step(WallPressure::Solved, FreeSurface::NumberDensity);
-    assert!(
-        e > 0.2 && u > 0.2,
-        "pressure error {e:.3}, speed {u:.3} g dt: the one-sided walls should show"
-    );
+    assert!(e > 0.2 && u > 0.2, "pressure error {e:.3}, speed {u:.3} g dt: the one-sided walls should show");
 }
 
 /// On a flat lattice surface eq. (3) marks the top two layers; the centroid test only
 /// the top one.
 #[test]
 fn the_centroid_test_marks_one_layer_of_a_flat_surface() {
-    for (surface, layers) in [
-        (FreeSurface::NumberDensity, 2.0),
-        (FreeSurface::Centroid { offset: 0.25 }, 1.0),
-    ] {
+    for (surface, layers) in [(FreeSurface::NumberDensity, 2.0), (FreeSurface::Centroid { offset: 0.25 }, 1.0)] {
         let mut s = tank(WallPressure::Mirrored, surface);
         s.step().unwrap();
         let p = &s.particles;
         let marked = (0..p.len()).filter(|&i| p.kind[i] == Kind::Surface).count() as f64;
         let per_layer = (H / L0).powi(2);
-        assert!(
-            (marked / per_layer - layers).abs() < 0.1,
-            "{surface:?}: {marked} surface particles, {per_layer} per layer"
-        );
+        assert!((marked / per_layer - layers).abs() < 0.1, "{surface:?}: {marked} surface particles, {per_layer} per layer");
     }
 }

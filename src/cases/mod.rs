@@ -166,16 +166,12 @@ pub struct Bound {
 impl Bound {
     /// Whether it applies to a run at `setting` (knob name, value).
     pub fn applies(&self, setting: &[(String, Value)]) -> bool {
-        self.when
-            .iter()
-            .all(|(k, want)| setting.iter().any(|(n, v)| n == k && same(v, want)))
+        self.when.iter().all(|(k, want)| setting.iter().any(|(n, v)| n == k && same(v, want)))
     }
 
     /// Whether `value` meets it.
     pub fn holds(&self, value: f64) -> bool {
-        self.below.is_none_or(|b| value < b)
-            && self.above.is_none_or(|a| value > a)
-            && self.is.is_none_or(|want| (value != 0.0) == want)
+        self.below.is_none_or(|b| value < b) && self.above.is_none_or(|a| value > a) && self.is.is_none_or(|want| (value != 0.0) == want)
     }
 
     /// The limit in words: "< 0.08", "= yes".
@@ -249,14 +245,7 @@ impl Knob {
     /// Its points: `points` as written, or one per value of `key`.
     pub fn all_points(&self) -> Vec<Point> {
         match &self.key {
-            Some(key) => self
-                .values
-                .iter()
-                .map(|v| Point {
-                    value: v.clone(),
-                    set: at_key(key, v.clone()),
-                })
-                .collect(),
+            Some(key) => self.values.iter().map(|v| Point { value: v.clone(), set: at_key(key, v.clone()) }).collect(),
             None => self.points.clone(),
         }
     }
@@ -269,10 +258,7 @@ impl Knob {
     pub fn points_for(&self, quick: bool) -> Vec<Point> {
         let all = self.all_points();
         match (&self.quick, quick) {
-            (Some(q), true) => all
-                .into_iter()
-                .filter(|p| q.iter().any(|v| same(v, &p.value)))
-                .collect(),
+            (Some(q), true) => all.into_iter().filter(|p| q.iter().any(|v| same(v, &p.value))).collect(),
             _ => all,
         }
     }
@@ -281,24 +267,11 @@ impl Knob {
         let all = self.all_points();
         let forms = usize::from(self.key.is_some()) + usize::from(!self.points.is_empty());
         if forms != 1 || all.is_empty() {
-            bail!(
-                "case `{case}`, knob `{}`: give either `key` and `values` or `points`",
-                self.name
-            );
+            bail!("case `{case}`, knob `{}`: give either `key` and `values` or `points`", self.name);
         }
-        for v in self
-            .quick
-            .iter()
-            .flatten()
-            .chain(&self.default)
-            .chain(&self.paper)
-        {
+        for v in self.quick.iter().flatten().chain(&self.default).chain(&self.paper) {
             if !all.iter().any(|p| same(&p.value, v)) {
-                bail!(
-                    "case `{case}`, knob `{}`: {} is not one of its values",
-                    self.name,
-                    show(v)
-                );
+                bail!("case `{case}`, knob `{}`: {} is not one of its values", self.name, show(v));
             }
         }
         Ok(())
@@ -324,28 +297,9 @@ pub struct Run {
 impl Run {
     /// The setting as "l0 = 0.004 m, kernel = paper".
     pub fn describe(&self, case: &Case) -> String {
-        let unit = |n: &str| {
-            case.knobs
-                .iter()
-                .find(|k| k.name == n)
-                .map(|k| k.unit.clone())
-                .unwrap_or_default()
-        };
-        let s: Vec<String> = self
-            .setting
-            .iter()
-            .map(|(n, v)| {
-                format!(
-                    "{n} = {}{}",
-                    show(v),
-                    if unit(n).is_empty() {
-                        String::new()
-                    } else {
-                        format!(" {}", unit(n))
-                    }
-                )
-            })
-            .collect();
+        let unit = |n: &str| case.knobs.iter().find(|k| k.name == n).map(|k| k.unit.clone()).unwrap_or_default();
+        let s: Vec<String> =
+            self.setting.iter().map(|(n, v)| format!("{n} = {}{}", show(v), if unit(n).is_empty() { String::new() } else { format!(" {}", unit(n)) })).collect();
         if s.is_empty() {
             "(one run)".into()
         } else {
@@ -370,57 +324,29 @@ const NOT_SIMULATION: [&str; 3] = ["frame_rate", "stage", "cameras"];
 impl Cases {
     /// Reads `path`; base scenes are its own `[scenes]` and `cfg`'s.
     pub fn load(path: &Path, cfg: &Config) -> Result<Self> {
-        let text = std::fs::read_to_string(path).with_context(|| {
-            format!(
-                "cannot read the cases file {} (pass another with --cases FILE)",
-                path.display()
-            )
-        })?;
+        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read the cases file {} (pass another with --cases FILE)", path.display()))?;
         Self::parse(&text, path, cfg)
     }
 
     pub fn parse(text: &str, path: &Path, cfg: &Config) -> Result<Self> {
-        let file: File = toml::from_str(text)
-            .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim_end()))?;
-        let doc = toml_edit::ImDocument::parse(text)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        let own = doc
-            .as_table()
-            .get("scenes")
-            .and_then(crate::inherit::table_of)
-            .unwrap_or_default();
+        let file: File = toml::from_str(text).map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim_end()))?;
+        let doc = toml_edit::ImDocument::parse(text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let own = doc.as_table().get("scenes").and_then(crate::inherit::table_of).unwrap_or_default();
         let theirs = cfg.scene_tables();
         let mut bases = std::collections::BTreeMap::new();
         for (name, _) in own.iter() {
             if theirs.contains_key(name) {
-                bail!(
-                    "{}: scenes.{name} is a scene of {} too; give it another name",
-                    path.display(),
-                    cfg.path.display()
-                );
+                bail!("{}: scenes.{name} is a scene of {} too; give it another name", path.display(), cfg.path.display());
             }
         }
         let get = |n: &str| own.get(n).or_else(|| theirs.get(n));
-        let names: Vec<String> = own
-            .iter()
-            .chain(theirs.iter())
-            .map(|(k, _)| k.to_string())
-            .collect();
+        let names: Vec<String> = own.iter().chain(theirs.iter()).map(|(k, _)| k.to_string()).collect();
         for name in &names {
-            let t = crate::inherit::resolve(name, &get)
-                .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.message(&names)))?;
-            let t: Table =
-                toml_edit::de::from_document(toml_edit::DocumentMut::from(t)).map_err(|e| {
-                    anyhow::anyhow!("{}: scenes.{name}: {}", path.display(), e.message())
-                })?;
+            let t = crate::inherit::resolve(name, &get).map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.message(&names)))?;
+            let t: Table = toml_edit::de::from_document(toml_edit::DocumentMut::from(t)).map_err(|e| anyhow::anyhow!("{}: scenes.{name}: {}", path.display(), e.message()))?;
             bases.insert(name.clone(), t);
         }
-        let cases = Cases {
-            path: path.to_path_buf(),
-            validation: file.validation,
-            stability: file.stability,
-            bases,
-        };
+        let cases = Cases { path: path.to_path_buf(), validation: file.validation, stability: file.stability, bases };
         cases.check()?;
         Ok(cases)
     }
@@ -436,12 +362,7 @@ impl Cases {
         };
         if let Some(n) = names.iter().find(|n| !list.iter().any(|c| c.name == **n)) {
             let known: Vec<&str> = list.iter().map(|c| c.name.as_str()).collect();
-            bail!(
-                "{}: no {} case `{n}`; the cases are: {}",
-                self.path.display(),
-                suite.name(),
-                known.join(", ")
-            );
+            bail!("{}: no {} case `{n}`; the cases are: {}", self.path.display(), suite.name(), known.join(", "));
         }
         list.retain(|c| names.contains(&c.name));
         Ok(self)
@@ -462,21 +383,12 @@ impl Cases {
             let mut seen = Vec::new();
             for case in self.of(suite) {
                 if seen.contains(&&case.name) {
-                    bail!(
-                        "{file}: two {} cases are called `{}`",
-                        suite.name(),
-                        case.name
-                    );
+                    bail!("{file}: two {} cases are called `{}`", suite.name(), case.name);
                 }
                 seen.push(&case.name);
                 if metrics::find(&case.metric).is_none() {
                     let known: Vec<&str> = metrics::METRICS.iter().map(|m| m.name).collect();
-                    bail!(
-                        "{file}: case `{}`: no metric `{}`; the metrics are: {}",
-                        case.name,
-                        case.metric,
-                        known.join(", ")
-                    );
+                    bail!("{file}: case `{}`: no metric `{}`; the metrics are: {}", case.name, case.metric, known.join(", "));
                 }
                 for k in &case.knobs {
                     k.check(&case.name)?;
@@ -489,8 +401,7 @@ impl Cases {
                     }
                 }
                 for quick in [false, true] {
-                    self.runs(case, quick)
-                        .with_context(|| format!("{file}: case `{}`", case.name))?;
+                    self.runs(case, quick).with_context(|| format!("{file}: case `{}`", case.name))?;
                 }
             }
         }
@@ -502,29 +413,14 @@ impl Cases {
         let mut combos: Vec<Vec<(usize, Point)>> = vec![Vec::new()];
         for (i, knob) in case.knobs.iter().enumerate() {
             let points = knob.points_for(quick);
-            combos = combos
-                .into_iter()
-                .flat_map(|c| {
-                    points
-                        .iter()
-                        .map(move |p| [c.clone(), vec![(i, p.clone())]].concat())
-                })
-                .collect();
+            combos = combos.into_iter().flat_map(|c| points.iter().map(move |p| [c.clone(), vec![(i, p.clone())]].concat())).collect();
         }
-        combos
-            .into_iter()
-            .map(|combo| self.run(case, quick, &combo))
-            .collect()
+        combos.into_iter().map(|combo| self.run(case, quick, &combo)).collect()
     }
 
     fn run(&self, case: &Case, quick: bool, combo: &[(usize, Point)]) -> Result<Run> {
         let mut doc = match &case.base {
-            Some(b) => self.bases.get(b).cloned().ok_or_else(|| {
-                anyhow::anyhow!(
-                    "base `{b}` is not a scene of {} or pipeline.toml",
-                    self.path.display()
-                )
-            })?,
+            Some(b) => self.bases.get(b).cloned().ok_or_else(|| anyhow::anyhow!("base `{b}` is not a scene of {} or pipeline.toml", self.path.display()))?,
             None => Table::new(),
         };
         let mut params = Table::new();
@@ -542,38 +438,23 @@ impl Cases {
             _ => Table::new(),
         };
         let end_time = match doc.remove("end_time") {
-            Some(v) => {
-                Some(number(&v).ok_or_else(|| anyhow::anyhow!("end_time must be a number (s)"))?)
-            }
+            Some(v) => Some(number(&v).ok_or_else(|| anyhow::anyhow!("end_time must be a number (s)"))?),
             None => None,
         };
         for k in NOT_SIMULATION {
             doc.remove(k);
         }
         let scene = match &case.base {
-            Some(_) => Some(
-                Value::Table(doc)
-                    .try_into::<SceneSpec>()
-                    .map_err(|e| anyhow::anyhow!("the scene: {}", e.message()))?,
-            ),
+            Some(_) => Some(Value::Table(doc).try_into::<SceneSpec>().map_err(|e| anyhow::anyhow!("the scene: {}", e.message()))?),
             None if doc.is_empty() => None,
-            None => bail!(
-                "sets scene keys ({}) but has no base scene",
-                doc.keys().cloned().collect::<Vec<_>>().join(", ")
-            ),
+            None => bail!("sets scene keys ({}) but has no base scene", doc.keys().cloned().collect::<Vec<_>>().join(", ")),
         };
         let at = |pick: fn(&Knob) -> &Option<Value>| {
-            let marked: Vec<bool> = combo
-                .iter()
-                .filter_map(|(i, p)| pick(&case.knobs[*i]).as_ref().map(|v| same(v, &p.value)))
-                .collect();
+            let marked: Vec<bool> = combo.iter().filter_map(|(i, p)| pick(&case.knobs[*i]).as_ref().map(|v| same(v, &p.value))).collect();
             !marked.is_empty() && marked.iter().all(|m| *m)
         };
         Ok(Run {
-            setting: combo
-                .iter()
-                .map(|(i, p)| (case.knobs[*i].name.clone(), p.value.clone()))
-                .collect(),
+            setting: combo.iter().map(|(i, p)| (case.knobs[*i].name.clone(), p.value.clone())).collect(),
             is_default: at(|k| &k.default),
             is_paper: at(|k| &k.paper),
             scene,

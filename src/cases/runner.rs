@@ -31,13 +31,7 @@ pub struct Checked {
 impl Checked {
     fn of(bound: &Bound, outcome: &Outcome) -> Self {
         let value = outcome.figure(&bound.figure).map(|f| f.value);
-        Checked {
-            figure: bound.figure.clone(),
-            limit: bound.describe(),
-            value,
-            holds: value.is_some_and(|v| bound.holds(v)),
-            why: bound.why.clone(),
-        }
+        Checked { figure: bound.figure.clone(), limit: bound.describe(), value, holds: value.is_some_and(|v| bound.holds(v)), why: bound.why.clone() }
     }
 }
 
@@ -59,21 +53,13 @@ pub struct Record {
 
 /// Measures `run` of `case`; `None` when there was nothing to measure.
 pub fn measure(case: &Case, run: &Run, out: &Path) -> Result<Option<Record>> {
-    let metric =
-        metrics::find(&case.metric).with_context(|| format!("no metric `{}`", case.metric))?;
+    let metric = metrics::find(&case.metric).with_context(|| format!("no metric `{}`", case.metric))?;
     let t0 = Instant::now();
-    let Some(outcome) = (metric.measure)(&Input { run, out })
-        .with_context(|| format!("case `{}`, {}", case.name, run.describe(case)))?
-    else {
+    let Some(outcome) = (metric.measure)(&Input { run, out }).with_context(|| format!("case `{}`, {}", case.name, run.describe(case)))? else {
         return Ok(None);
     };
     let wall_s = t0.elapsed().as_secs_f64();
-    let checked = case
-        .bounds
-        .iter()
-        .filter(|b| b.applies(&run.setting))
-        .map(|b| Checked::of(b, &outcome))
-        .collect();
+    let checked = case.bounds.iter().filter(|b| b.applies(&run.setting)).map(|b| Checked::of(b, &outcome)).collect();
     Ok(Some(Record {
         case: case.name.clone(),
         setting: run.setting.clone(),
@@ -96,23 +82,14 @@ pub struct Dest<'a> {
 
 /// Runs every case of `suite` (its quick runs with `quick`) and writes the CSV, the report
 /// and the plots; returns a summary and the report.
-pub fn run_suite(
-    cases: &Cases,
-    suite: Suite,
-    quick: bool,
-    dest: &Dest,
-    rep: Reporter,
-) -> Result<String> {
+pub fn run_suite(cases: &Cases, suite: Suite, quick: bool, dest: &Dest, rep: Reporter) -> Result<String> {
     let dir = dest.out.join(suite.name());
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut records = Vec::new();
     let mut missing = Vec::new();
     for case in cases.of(suite) {
         for run in cases.runs(case, quick)? {
-            rep.detail(
-                None,
-                &format!("{}: {}, {}", suite.name(), case.name, run.describe(case)),
-            );
+            rep.detail(None, &format!("{}: {}, {}", suite.name(), case.name, run.describe(case)));
             match measure(case, &run, dest.out)? {
                 Some(r) => records.push(r),
                 None => missing.push(format!("{}, {}", case.name, run.describe(case))),
@@ -120,70 +97,28 @@ pub fn run_suite(
         }
     }
     for m in &missing {
-        rep.line(
-            None,
-            &format!(
-                "{}: nothing to measure for {m} (its run is not under {})",
-                suite.name(),
-                dest.out.display()
-            ),
-        );
+        rep.line(None, &format!("{}: nothing to measure for {m} (its run is not under {})", suite.name(), dest.out.display()));
     }
-    write_atomic(
-        &dir.join(format!("{}.csv", suite.name())),
-        csv(&records).as_bytes(),
-    )?;
+    write_atomic(&dir.join(format!("{}.csv", suite.name())), csv(&records).as_bytes())?;
     let plots = draw_plots(cases, suite, &records)?;
     for (name, img) in &plots {
-        write_atomic(
-            &dir.join(name),
-            &plot::png_bytes(img, &format!("{} {name}", suite.name()))?,
-        )?;
+        write_atomic(&dir.join(name), &plot::png_bytes(img, &format!("{} {name}", suite.name()))?)?;
     }
-    let header = format!(
-        "{} run of {}, {} threads, pipeline {}.",
-        if quick { "Quick (`--quick`)" } else { "Full" },
-        cases.path.display(),
-        rayon::current_num_threads(),
-        env!("CARGO_PKG_VERSION")
-    );
+    let header = format!("{} run of {}, {} threads, pipeline {}.", if quick { "Quick (`--quick`)" } else { "Full" }, cases.path.display(), rayon::current_num_threads(), env!("CARGO_PKG_VERSION"));
     let md = report(cases, suite, &records, &missing, &header, "");
     write_atomic(&dir.join("report.md"), md.as_bytes())?;
-    let mut written = vec![
-        dir.join(format!("{}.csv", suite.name())),
-        dir.join("report.md"),
-    ];
+    let mut written = vec![dir.join(format!("{}.csv", suite.name())), dir.join("report.md")];
     if let Some(results) = dest.results {
-        written.push(write_results(
-            cases, suite, &records, &missing, &header, results, &plots,
-        )?);
+        written.push(write_results(cases, suite, &records, &missing, &header, results, &plots)?);
     }
-    let failed = records
-        .iter()
-        .flat_map(|r| &r.checked)
-        .filter(|c| !c.holds)
-        .count();
+    let failed = records.iter().flat_map(|r| &r.checked).filter(|c| !c.holds).count();
     let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
-    Ok(format!(
-        "{}: {} runs, {} bounds outside; {}\n{md}",
-        suite.name(),
-        records.len(),
-        failed,
-        names.join(", ")
-    ))
+    Ok(format!("{}: {} runs, {} bounds outside; {}\n{md}", suite.name(), records.len(), failed, names.join(", ")))
 }
 
 /// The results file and its plots: `RESULTS/results.md` and `RESULTS/results/` for the
 /// validation suite, `RESULTS/stability.md` and `RESULTS/stability/` for the other.
-fn write_results(
-    cases: &Cases,
-    suite: Suite,
-    records: &[Record],
-    missing: &[String],
-    header: &str,
-    results: &Path,
-    plots: &[(String, image::RgbImage)],
-) -> Result<PathBuf> {
+fn write_results(cases: &Cases, suite: Suite, records: &[Record], missing: &[String], header: &str, results: &Path, plots: &[(String, image::RgbImage)]) -> Result<PathBuf> {
     let stem = match suite {
         Suite::Validation => "results",
         Suite::Stability => "stability",
@@ -191,24 +126,14 @@ fn write_results(
     let pics = results.join(stem);
     std::fs::create_dir_all(&pics).with_context(|| format!("cannot create {}", pics.display()))?;
     for (name, img) in plots {
-        write_atomic(
-            &pics.join(name),
-            &plot::png_bytes(img, &format!("{} {name}", suite.name()))?,
-        )?;
+        write_atomic(&pics.join(name), &plot::png_bytes(img, &format!("{} {name}", suite.name()))?)?;
     }
     let command = match suite {
         Suite::Validation => "validate",
         Suite::Stability => "stability",
     };
     let note = format!("Generated by `pipeline {command}`; do not edit: run it again.");
-    let md = report(
-        cases,
-        suite,
-        records,
-        missing,
-        &format!("{note} {header}"),
-        &format!("{stem}/"),
-    );
+    let md = report(cases, suite, records, missing, &format!("{note} {header}"), &format!("{stem}/"));
     let path = results.join(format!("{stem}.md"));
     write_atomic(&path, md.as_bytes())?;
     Ok(path)
@@ -254,14 +179,7 @@ fn title(f: &metrics::Figure) -> String {
 
 /// The report: per case, what it measures, a table of its runs and the verdicts; image
 /// links under `pics`.
-fn report(
-    cases: &Cases,
-    suite: Suite,
-    records: &[Record],
-    missing: &[String],
-    header: &str,
-    pics: &str,
-) -> String {
+fn report(cases: &Cases, suite: Suite, records: &[Record], missing: &[String], header: &str, pics: &str) -> String {
     let mut md = match suite {
         Suite::Validation => format!("# Validation: error against run time\n\n{header} Errors are relative (1 = 100%); a bound is what CI asserts on the quick runs (tests/validation.rs).\n"),
         Suite::Stability => format!("# Stability: stiff and extreme cases\n\n{header} A bound is what CI asserts on the quick runs (tests/stability.rs).\n"),
@@ -284,11 +202,7 @@ fn report(
         }
     }
     if !missing.is_empty() {
-        let _ = writeln!(
-            md,
-            "\nNot measured (no run under the output folder): {}.",
-            missing.join("; ")
-        );
+        let _ = writeln!(md, "\nNot measured (no run under the output folder): {}.", missing.join("; "));
     }
     md
 }
@@ -297,11 +211,7 @@ fn report(
 fn table(md: &mut String, rs: &[&Record]) {
     let figures = &rs[0].outcome.figures;
     let heads: Vec<String> = figures.iter().map(title).collect();
-    let _ = writeln!(
-        md,
-        "| setting | {} | wall (s) | bounds | detail |",
-        heads.join(" | ")
-    );
+    let _ = writeln!(md, "| setting | {} | wall (s) | bounds | detail |", heads.join(" | "));
     let _ = writeln!(md, "|---|{}---|---|---|", "---|".repeat(heads.len()));
     for r in rs {
         let marks = match (r.is_default, r.is_paper) {
@@ -311,51 +221,22 @@ fn table(md: &mut String, rs: &[&Record]) {
             _ => "",
         };
         let values: Vec<String> = r.outcome.figures.iter().map(|f| f.show()).collect();
-        let bounds: Vec<String> = r
-            .checked
-            .iter()
-            .map(|c| {
-                format!(
-                    "{} {}: {}",
-                    c.figure,
-                    c.limit,
-                    if c.holds { "within" } else { "**outside**" }
-                )
-            })
-            .collect();
-        let _ = writeln!(
-            md,
-            "| {}{marks} | {} | {:.2} | {} | {} |",
-            r.described,
-            values.join(" | "),
-            r.wall_s,
-            bounds.join("; "),
-            r.outcome.detail
-        );
+        let bounds: Vec<String> =
+            r.checked.iter().map(|c| format!("{} {}: {}", c.figure, c.limit, if c.holds { "within" } else { "**outside**" })).collect();
+        let _ = writeln!(md, "| {}{marks} | {} | {:.2} | {} | {} |", r.described, values.join(" | "), r.wall_s, bounds.join("; "), r.outcome.detail);
     }
 }
 
 /// Whether the first knob is numeric, as a stability plot's x axis needs.
 fn plottable(case: &Case, rs: &[&Record]) -> bool {
-    !case.knobs.is_empty()
-        && rs.iter().all(|r| {
-            r.setting
-                .first()
-                .and_then(|(_, v)| super::number(v))
-                .is_some()
-        })
+    !case.knobs.is_empty() && rs.iter().all(|r| r.setting.first().and_then(|(_, v)| super::number(v)).is_some())
 }
 
 /// The runs grouped by the values of every knob but the first, in order.
 fn by_rest<'a>(rs: &[&'a Record]) -> Vec<(String, Vec<&'a Record>)> {
     let mut groups: Vec<(String, Vec<&Record>)> = Vec::new();
     for r in rs {
-        let rest: Vec<String> = r
-            .setting
-            .iter()
-            .skip(1)
-            .map(|(n, v)| format!("{n} = {}", super::show(v)))
-            .collect();
+        let rest: Vec<String> = r.setting.iter().skip(1).map(|(n, v)| format!("{n} = {}", super::show(v))).collect();
         let key = rest.join(", ");
         match groups.iter_mut().find(|(k, _)| *k == key) {
             Some((_, g)) => g.push(r),
@@ -373,129 +254,52 @@ fn verdicts(md: &mut String, case: &Case, rs: &[&Record]) {
     let knob = &case.knobs[0];
     let _ = writeln!(md);
     for (rest, mut of) in by_rest(rs) {
-        let x = |r: &Record| {
-            r.setting
-                .first()
-                .and_then(|(_, v)| super::number(v))
-                .unwrap_or(0.0)
-        };
-        of.sort_by(|a, b| {
-            if knob.harsher_smaller() {
-                x(b).total_cmp(&x(a))
-            } else {
-                x(a).total_cmp(&x(b))
-            }
-        });
+        let x = |r: &Record| r.setting.first().and_then(|(_, v)| super::number(v)).unwrap_or(0.0);
+        of.sort_by(|a, b| if knob.harsher_smaller() { x(b).total_cmp(&x(a)) } else { x(a).total_cmp(&x(b)) });
         let stable = |r: &Record| r.outcome.figure("stable").is_some_and(|f| f.value != 0.0);
         let verdict = match of.iter().position(|r| !stable(r)) {
-            None => format!(
-                "stable at every {} tried ({} to {})",
-                knob.name,
-                x(of[0]),
-                x(of[of.len() - 1])
-            ),
-            Some(0) => format!(
-                "unstable from the mildest {} tried, {}",
-                knob.name,
-                x(of[0])
-            ),
+            None => format!("stable at every {} tried ({} to {})", knob.name, x(of[0]), x(of[of.len() - 1])),
+            Some(0) => format!("unstable from the mildest {} tried, {}", knob.name, x(of[0])),
             Some(k) => {
-                let again: Vec<String> = of[k + 1..]
-                    .iter()
-                    .filter(|r| stable(r))
-                    .map(|r| x(r).to_string())
-                    .collect();
+                let again: Vec<String> = of[k + 1..].iter().filter(|r| stable(r)).map(|r| x(r).to_string()).collect();
                 format!(
                     "the limit lies between {} = {} (stable) and {} (unstable){}",
                     knob.name,
                     x(of[k - 1]),
                     x(of[k]),
-                    if again.is_empty() {
-                        String::new()
-                    } else {
-                        format!(
-                            "; stable again at {} (not to be trusted: the runs are short)",
-                            again.join(", ")
-                        )
-                    }
+                    if again.is_empty() { String::new() } else { format!("; stable again at {} (not to be trusted: the runs are short)", again.join(", ")) }
                 )
             }
         };
-        let _ = writeln!(
-            md,
-            "- **{}**: {verdict}.",
-            if rest.is_empty() {
-                case.name.as_str()
-            } else {
-                rest.as_str()
-            }
-        );
+        let _ = writeln!(md, "- **{}**: {verdict}.", if rest.is_empty() { case.name.as_str() } else { rest.as_str() });
     }
 }
 
 /// A point of a record at (x, y).
 fn point(r: &Record, x: f64, y: f64) -> plot::Point {
     let failed = r.outcome.figure("stable").is_some_and(|f| f.value == 0.0);
-    plot::Point {
-        x,
-        y,
-        default: r.is_default,
-        paper: r.is_paper,
-        failed,
-    }
+    plot::Point { x, y, default: r.is_default, paper: r.is_paper, failed }
 }
 
 /// The suite's plots: the validation suite's error against wall time; a stability case's
 /// largest water speed against its first knob.
-fn draw_plots(
-    cases: &Cases,
-    suite: Suite,
-    records: &[Record],
-) -> Result<Vec<(String, image::RgbImage)>> {
+fn draw_plots(cases: &Cases, suite: Suite, records: &[Record]) -> Result<Vec<(String, image::RgbImage)>> {
     let mut out = Vec::new();
     match suite {
         Suite::Validation => {
             let mut series = Vec::new();
             for case in cases.of(suite) {
-                let rs: Vec<&Record> = records
-                    .iter()
-                    .filter(|r| r.case == case.name && r.outcome.timed)
-                    .collect();
+                let rs: Vec<&Record> = records.iter().filter(|r| r.case == case.name && r.outcome.timed).collect();
                 let Some(first) = rs.first() else { continue };
                 // A line per setting of the knobs after the first (a method), over the first
                 // (a resolution).
-                let over = case
-                    .knobs
-                    .first()
-                    .map(|k| format!(", over {}", k.label))
-                    .unwrap_or_default();
+                let over = case.knobs.first().map(|k| format!(", over {}", k.label)).unwrap_or_default();
                 for (rest, of) in by_rest(&rs) {
-                    for (n, f) in first
-                        .outcome
-                        .figures
-                        .iter()
-                        .filter(|f| f.is_error)
-                        .enumerate()
-                    {
-                        let points = of
-                            .iter()
-                            .filter_map(|r| {
-                                r.outcome
-                                    .figure(f.name)
-                                    .map(|g| point(r, r.wall_s, g.value.max(1e-6)))
-                            })
-                            .collect();
-                        let rest = if rest.is_empty() {
-                            String::new()
-                        } else {
-                            format!(" ({rest})")
-                        };
+                    for (n, f) in first.outcome.figures.iter().filter(|f| f.is_error).enumerate() {
+                        let points = of.iter().filter_map(|r| r.outcome.figure(f.name).map(|g| point(r, r.wall_s, g.value.max(1e-6)))).collect();
+                        let rest = if rest.is_empty() { String::new() } else { format!(" ({rest})") };
                         let label = format!("{}: {}{rest}{over}", case.name, f.name);
-                        series.push(plot::Series {
-                            label,
-                            points,
-                            secondary: n > 0,
-                        });
+                        series.push(plot::Series { label, points, secondary: n > 0 });
                     }
                 }
             }
@@ -508,10 +312,7 @@ fn draw_plots(
                 series,
                 failed_label: String::new(),
             };
-            out.push((
-                "error_vs_time.png".to_string(),
-                plot::draw(&chart, 900, 520)?,
-            ));
+            out.push(("error_vs_time.png".to_string(), plot::draw(&chart, 900, 520)?));
         }
         Suite::Stability => {
             for case in cases.of(suite) {
@@ -519,10 +320,7 @@ fn draw_plots(
                 if rs.is_empty() || !plottable(case, &rs) {
                     continue;
                 }
-                out.push((
-                    format!("{}.png", case.name),
-                    plot::draw(&speed_chart(case, &rs), 760, 440)?,
-                ));
+                out.push((format!("{}.png", case.name), plot::draw(&speed_chart(case, &rs), 760, 440)?));
             }
         }
     }
@@ -539,38 +337,16 @@ fn speed_chart(case: &Case, rs: &[&Record]) -> plot::Chart {
             let points = of
                 .iter()
                 .map(|r| {
-                    let x = r
-                        .setting
-                        .first()
-                        .and_then(|(_, v)| super::number(v))
-                        .unwrap_or(0.0);
-                    point(
-                        r,
-                        x,
-                        r.outcome
-                            .figure("max_speed")
-                            .map_or(1e-6, |f| f.value.max(1e-6)),
-                    )
+                    let x = r.setting.first().and_then(|(_, v)| super::number(v)).unwrap_or(0.0);
+                    point(r, x, r.outcome.figure("max_speed").map_or(1e-6, |f| f.value.max(1e-6)))
                 })
                 .collect();
-            plot::Series {
-                label: if rest.is_empty() {
-                    case.name.clone()
-                } else {
-                    format!("{}: {rest}", case.name)
-                },
-                points,
-                secondary: false,
-            }
+            plot::Series { label: if rest.is_empty() { case.name.clone() } else { format!("{}: {rest}", case.name) }, points, secondary: false }
         })
         .collect();
     plot::Chart {
         title: format!("Stability: {}", case.name),
-        x_label: if knob.unit.is_empty() {
-            knob.label.clone()
-        } else {
-            format!("{} ({})", knob.label, knob.unit)
-        },
+        x_label: if knob.unit.is_empty() { knob.label.clone() } else { format!("{} ({})", knob.label, knob.unit) },
         y_label: "largest water speed (m/s)".into(),
         log_x: true,
         log_y: true,
@@ -591,30 +367,18 @@ pub fn check_quick_bounds(cases: &Cases, suite: Suite, out: &Path) -> Result<(us
             }
         }
     }
-    let records: Vec<Result<Option<Record>>> = jobs
-        .par_iter()
-        .map(|(case, run)| measure(case, run, out))
-        .collect();
+    let records: Vec<Result<Option<Record>>> = jobs.par_iter().map(|(case, run)| measure(case, run, out)).collect();
     let (mut checked, mut failed) = (0, Vec::new());
     for (r, (case, run)) in records.into_iter().zip(&jobs) {
         let Some(r) = r? else {
-            failed.push(format!(
-                "{}, {}: nothing measured",
-                case.name,
-                run.describe(case)
-            ));
+            failed.push(format!("{}, {}: nothing measured", case.name, run.describe(case)));
             continue;
         };
         for c in &r.checked {
             checked += 1;
             if !c.holds {
-                let got = c
-                    .value
-                    .map_or("no such figure".to_string(), |v| format!("{v:.4e}"));
-                failed.push(format!(
-                    "{}, {}: {} = {got}, wanted {} ({}); {}",
-                    r.case, r.described, c.figure, c.limit, c.why, r.outcome.detail
-                ));
+                let got = c.value.map_or("no such figure".to_string(), |v| format!("{v:.4e}"));
+                failed.push(format!("{}, {}: {} = {got}, wanted {} ({}); {}", r.case, r.described, c.figure, c.limit, c.why, r.outcome.detail));
             }
         }
     }

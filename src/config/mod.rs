@@ -113,16 +113,10 @@ impl SceneConfig {
 /// For serde's "unknown field `x`, expected one of `a`, `b`" (or "unknown variant"), the
 /// nearest allowed name, as "did you mean `a`?".
 fn suggestion(msg: &str) -> String {
-    let Some(rest) = msg
-        .split("unknown field `")
-        .nth(1)
-        .or_else(|| msg.split("unknown variant `").nth(1))
-    else {
+    let Some(rest) = msg.split("unknown field `").nth(1).or_else(|| msg.split("unknown variant `").nth(1)) else {
         return String::new();
     };
-    let Some((bad, tail)) = rest.split_once('`') else {
-        return String::new();
-    };
+    let Some((bad, tail)) = rest.split_once('`') else { return String::new() };
     let allowed: Vec<&str> = tail.split('`').skip(1).step_by(2).collect();
     allowed
         .iter()
@@ -136,12 +130,8 @@ fn suggestion(msg: &str) -> String {
 impl Config {
     /// Reads and checks `path`.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).with_context(|| {
-            format!(
-                "cannot read the config file {} (pass another with --config FILE)",
-                path.display()
-            )
-        })?;
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read the config file {} (pass another with --config FILE)", path.display()))?;
         Self::parse(&text, path)
     }
 
@@ -149,47 +139,25 @@ impl Config {
     /// over the scenes they inherit, then read and validated.
     pub fn parse(text: &str, path: &Path) -> Result<Self> {
         reject_non_finite(text, path)?;
-        let doc = toml_edit::ImDocument::parse(text)
-            .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim_end()))?;
+        let doc = toml_edit::ImDocument::parse(text).map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim_end()))?;
         let mut root = doc.as_table().clone();
         if let Some(scenes) = root.get("scenes").and_then(crate::inherit::table_of) {
             let resolved = crate::inherit::resolve_all(&scenes).map_err(|e| {
                 let known: Vec<String> = scenes.iter().map(|(k, _)| k.to_string()).collect();
-                let at = e
-                    .span()
-                    .map(|s| format!(" (line {})", crate::inherit::line_at(text, s.start)))
-                    .unwrap_or_default();
+                let at = e.span().map(|s| format!(" (line {})", crate::inherit::line_at(text, s.start))).unwrap_or_default();
                 anyhow::anyhow!("{}: {}{at}", path.display(), e.message(&known))
             })?;
             let key = root.key("scenes").expect("the scenes key").clone();
             root.insert_formatted(&key, toml_edit::Item::Table(resolved));
         }
-        let scene_tables = root
-            .get("scenes")
-            .and_then(toml_edit::Item::as_table)
-            .cloned()
-            .unwrap_or_default();
+        let scene_tables = root.get("scenes").and_then(toml_edit::Item::as_table).cloned().unwrap_or_default();
         let mut lines = BTreeMap::new();
         crate::inherit::key_lines(&root, "", text, &mut lines);
-        let mut cfg: Config = toml_edit::de::from_document(toml_edit::DocumentMut::from(root))
-            .map_err(|e| {
-                let msg = e.message().to_string();
-                let at = e
-                    .span()
-                    .map(|s| {
-                        format!(
-                            "TOML parse error at {}\n",
-                            crate::inherit::snippet(text, &s)
-                        )
-                    })
-                    .unwrap_or_default();
-                anyhow::anyhow!(
-                    "{}: {at}{}{}",
-                    path.display(),
-                    msg.trim_end(),
-                    suggestion(&msg)
-                )
-            })?;
+        let mut cfg: Config = toml_edit::de::from_document(toml_edit::DocumentMut::from(root)).map_err(|e| {
+            let msg = e.message().to_string();
+            let at = e.span().map(|s| format!("TOML parse error at {}\n", crate::inherit::snippet(text, &s))).unwrap_or_default();
+            anyhow::anyhow!("{}: {at}{}{}", path.display(), msg.trim_end(), suggestion(&msg))
+        })?;
         cfg.path = path.to_path_buf();
         cfg.lines = lines;
         cfg.scene_tables = scene_tables;
@@ -240,88 +208,45 @@ mod tests {
     #[test]
     fn unknown_key_is_rejected_with_its_name_and_line() {
         let text = shipped().replace("frame_rate = 50.0", "frame_rate = 50.0\nframe_rat = 3");
-        let e = Config::parse(&text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("frame_rat") && e.contains("p.toml") && e.contains("line"),
-            "{e}"
-        );
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("frame_rat") && e.contains("p.toml") && e.contains("line"), "{e}");
     }
 
     #[test]
     fn misspelt_keys_and_values_get_the_nearest_suggested() {
         let text = shipped().replacen("frame_rate = 50.0", "frame_rat = 50.0", 1);
-        let e = Config::parse(&text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
         assert!(e.contains("did you mean `frame_rate`?"), "{e}");
         let text = shipped().replacen("source = \"mixed\"", "source = \"mixd\"", 1);
-        let e = Config::parse(&text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("did you mean `mixed`?") && e.contains("line"),
-            "{e}"
-        );
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("did you mean `mixed`?") && e.contains("line"), "{e}");
     }
 
     #[test]
     fn wrong_types_and_missing_keys_name_the_key_and_line() {
         let text = shipped().replacen("dt = 1.0e-3", "dt = \"fast\"", 1);
         let line = text[..text.find("dt = \"fast\"").unwrap()].lines().count() + 1;
-        let e = Config::parse(&text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("dt") && e.contains(&format!("line {line}")) && e.contains("expected f64"),
-            "{e}"
-        );
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("dt") && e.contains(&format!("line {line}")) && e.contains("expected f64"), "{e}");
         let text = shipped().replacen("l0 = 0.0146", "", 1);
-        let e = Config::parse(&text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
         assert!(e.contains("missing field `l0`"), "{e}");
     }
 
     #[test]
     fn a_camera_that_looks_away_from_the_scene_is_refused() {
-        let text = shipped().replacen(
-            "target = [0.292, 0.058, 0.15]",
-            "target = [5.0, 0.058, 0.15]",
-            1,
-        );
-        let e = Config::parse(&text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
+        let text = shipped().replacen("target = [0.292, 0.058, 0.15]", "target = [5.0, 0.058, 0.15]", 1);
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
         assert!(e.contains("scenes.dam_break.cameras.side.target"), "{e}");
     }
 
     #[test]
     fn out_of_range_values_name_their_key() {
-        let text = shipped().replacen("beta = 0.97", "beta = 1.5", 1).replacen(
-            "dt = 1.0e-3",
-            "dt = -1.0",
-            1,
-        );
+        let text = shipped().replacen("beta = 0.97", "beta = 1.5", 1).replacen("dt = 1.0e-3", "dt = -1.0", 1);
         let line = |pat: &str| text[..text.find(pat).unwrap()].lines().count() + 1;
-        let e = Config::parse(&text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains(&format!(
-                "scenes.dam_break.numerics.beta (line {}): must lie in (0, 1)",
-                line("beta = 1.5")
-            )),
-            "{e}"
-        );
-        assert!(
-            e.contains(&format!(
-                "scenes.dam_break.numerics.dt (line {})",
-                line("dt = -1.0")
-            )),
-            "{e}"
-        );
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains(&format!("scenes.dam_break.numerics.beta (line {}): must lie in (0, 1)", line("beta = 1.5"))), "{e}");
+        assert!(e.contains(&format!("scenes.dam_break.numerics.dt (line {})", line("dt = -1.0"))), "{e}");
     }
 
     /// pipeline.toml as it was before its bubble variants inherited `bubble`, every scene
@@ -335,19 +260,11 @@ mod tests {
         assert_eq!(json(&old.render), json(&new.render));
         // Every scene written out there resolves to the same tables; the video's scenes
         // are written over `bubble` only.
-        assert!(
-            old.scenes.keys().all(|k| new.scenes.contains_key(k)),
-            "{:?} against {:?}",
-            old.scenes.keys(),
-            new.scenes.keys()
-        );
+        assert!(old.scenes.keys().all(|k| new.scenes.contains_key(k)), "{:?} against {:?}", old.scenes.keys(), new.scenes.keys());
         for (name, scene) in &old.scenes {
             assert_eq!(json(scene), json(&new.scenes[name]), "scene {name}");
         }
-        assert!(
-            shipped().contains("inherits = \"bubble\""),
-            "the variants are written over bubble"
-        );
+        assert!(shipped().contains("inherits = \"bubble\""), "the variants are written over bubble");
     }
 
     fn json<T: Serialize>(v: &T) -> serde_json::Value {
@@ -362,89 +279,40 @@ mod tests {
     fn errors_in_inherited_scenes_name_the_line_written() {
         // An unknown key in a child scene: the child's line.
         let text = shipped().replacen("numerics.l0 = 0.002 ", "numerics.l00 = 0.002 ", 1);
-        let e = Config::parse(&text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("l00") && e.contains(&format!("line {}", line(&text, "numerics.l00"))),
-            "{e}"
-        );
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("l00") && e.contains(&format!("line {}", line(&text, "numerics.l00"))), "{e}");
         // A bad value in the parent: the parent's line, for the parent and its heirs.
-        let text = shipped().replacen(
-            "re_over_l0 = 3.1     # re = 3.1 mm",
-            "re_over_l0 = 0.5     # re",
-            1,
-        );
-        let e = Config::parse(&text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
+        let text = shipped().replacen("re_over_l0 = 3.1     # re = 3.1 mm", "re_over_l0 = 0.5     # re", 1);
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
         let at = line(&text, "re_over_l0 = 0.5");
         for scene in ["bubble", "bubble_coarse", "bubble_real_film_coarse"] {
-            assert!(
-                e.contains(&format!("scenes.{scene}.numerics.re_over_l0 (line {at})")),
-                "{e}"
-            );
+            assert!(e.contains(&format!("scenes.{scene}.numerics.re_over_l0 (line {at})")), "{e}");
         }
         // A wrong type in the parent, read through a child.
         let text = shipped().replacen("sigma = 0.0727 ", "sigma = \"strong\" ", 1);
-        let e = Config::parse(&text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains(&format!("line {}", line(&text, "sigma = \"strong\""))),
-            "{e}"
-        );
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains(&format!("line {}", line(&text, "sigma = \"strong\""))), "{e}");
     }
 
     #[test]
     fn unknown_parents_and_cycles_are_refused_naming_the_scene() {
-        let text = shipped().replacen(
-            "inherits = \"bubble_real_film\"",
-            "inherits = \"bubble_real\"",
-            1,
-        );
-        let e = Config::parse(&text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
+        let text = shipped().replacen("inherits = \"bubble_real_film\"", "inherits = \"bubble_real\"", 1);
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
         let at = line(&text, "inherits = \"bubble_real\"");
-        assert!(
-            e.contains(
-                "scenes.bubble_real_film_coarse: inherits `bubble_real`, which is not a scene"
-            ) && e.contains(&format!("line {at}")),
-            "{e}"
-        );
-        let text = shipped().replacen(
-            "[scenes.bubble]\n",
-            "[scenes.bubble]\ninherits = \"bubble_real_film\"\n",
-            1,
-        );
-        let e = Config::parse(&text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("cycle") && e.contains("bubble -> bubble_real_film -> bubble"),
-            "{e}"
-        );
+        assert!(e.contains("scenes.bubble_real_film_coarse: inherits `bubble_real`, which is not a scene") && e.contains(&format!("line {at}")), "{e}");
+        let text = shipped().replacen("[scenes.bubble]\n", "[scenes.bubble]\ninherits = \"bubble_real_film\"\n", 1);
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("cycle") && e.contains("bubble -> bubble_real_film -> bubble"), "{e}");
     }
 
     #[test]
     fn settings_that_would_run_for_ever_are_refused() {
         let text = shipped()
             .replacen("split_depth = 0 ", "split_depth = 40 ", 1)
-            .replacen(
-                "smoothing_iterations = 10 ",
-                "smoothing_iterations = 4000000000 ",
-                1,
-            )
+            .replacen("smoothing_iterations = 10 ", "smoothing_iterations = 4000000000 ", 1)
             .replacen("tolerance = 1.0e-8 ", "tolerance = 1.0e-300 ", 1);
-        let e = Config::parse(&text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
-        for key in [
-            "render.split_depth (line",
-            "mesh.smoothing_iterations (line",
-            "scenes.dam_break.numerics.ppe.tolerance (line",
-        ] {
+        let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
+        for key in ["render.split_depth (line", "mesh.smoothing_iterations (line", "scenes.dam_break.numerics.ppe.tolerance (line"] {
             assert!(e.contains(key), "{key}: {e}");
         }
     }
@@ -461,10 +329,7 @@ mod tests {
         let cfg = Config::parse(&shipped(), Path::new("pipeline.toml")).unwrap();
         let s = &cfg.scenes["dam_break"];
         assert_eq!(s.frame_count(0.0), 1);
-        assert_eq!(
-            s.frame_count(s.end_time),
-            (s.end_time * s.frame_rate).floor() as usize + 1
-        );
+        assert_eq!(s.frame_count(s.end_time), (s.end_time * s.frame_rate).floor() as usize + 1);
         assert!((s.frame_time(5) - 5.0 / s.frame_rate).abs() < 1e-15);
     }
 }

@@ -28,12 +28,7 @@ pub const SPRAY_PARTICLES: u32 = 20;
 
 impl Bonds {
     pub fn new(n: usize) -> Self {
-        Self {
-            of: vec![Vec::new(); n],
-            retired: vec![false; n],
-            mass: vec![0.0; n],
-            lost: vec![false; n],
-        }
+        Self { of: vec![Vec::new(); n], retired: vec![false; n], mass: vec![0.0; n], lost: vec![false; n] }
     }
 
     /// The number of bonds.
@@ -70,12 +65,7 @@ impl Bonds {
             .into_iter()
             .zip(keep)
             .filter(|(_, &k)| k)
-            .map(|(b, _)| {
-                b.into_iter()
-                    .filter(|(j, _)| new_index[*j as usize] != u32::MAX)
-                    .map(|(j, r)| (new_index[j as usize], r))
-                    .collect()
-            })
+            .map(|(b, _)| b.into_iter().filter(|(j, _)| new_index[*j as usize] != u32::MAX).map(|(j, r)| (new_index[j as usize], r)).collect())
             .collect();
         fn kept<T>(v: &mut Vec<T>, keep: &[bool]) {
             let mut k = keep.iter();
@@ -94,10 +84,7 @@ impl Bonds {
             .flat_map_iter(|i| {
                 self.of[i]
                     .iter()
-                    .filter(move |&&(j, rest)| {
-                        (j as usize) > i
-                            && r[i].distance(r[j as usize]) > (1.0 + break_strain) * rest
-                    })
+                    .filter(move |&&(j, rest)| (j as usize) > i && r[i].distance(r[j as usize]) > (1.0 + break_strain) * rest)
                     .map(move |&(j, _)| (i, j as usize))
                     .collect::<Vec<_>>()
             })
@@ -170,11 +157,7 @@ mod tests {
         let mut b = Bonds::new(3);
         b.link(0, 1, 1.0);
         b.link(0, 2, 1.0);
-        let r = vec![
-            DVec3::ZERO,
-            DVec3::new(1.49, 0.0, 0.0),
-            DVec3::new(0.0, 1.51, 0.0),
-        ];
+        let r = vec![DVec3::ZERO, DVec3::new(1.49, 0.0, 0.0), DVec3::new(0.0, 1.51, 0.0)];
         assert_eq!(b.break_stretched(&r, 0.5), 1);
         assert_eq!(b.of[0], vec![(1, 1.0)]);
         assert!(b.of[2].is_empty());
@@ -193,10 +176,6 @@ mod tests {
         b.compact(&keep, &[0, u32::MAX, 1, 2]);
         assert_eq!(b.of, vec![vec![], vec![(2, 3.0)], vec![(1, 3.0)]]);
         assert_eq!(b.retired, vec![false, false, true]);
-        assert_eq!(
-            b.lost,
-            vec![true, false, true],
-            "0 and 3 lost their partner 1"
-        );
+        assert_eq!(b.lost, vec![true, false, true], "0 and 3 lost their partner 1");
     }
 }

@@ -105,28 +105,15 @@ impl FilmSpec {
 
 /// Checks shared by the models: `break_strain > 0`, `bond_radius` in (0, 1], a viscosity
 /// that is not negative.
-fn check_common(
-    break_strain: f64,
-    bond_radius: f64,
-    viscosity: Option<f64>,
-) -> Result<(), (&'static str, String)> {
+fn check_common(break_strain: f64, bond_radius: f64, viscosity: Option<f64>) -> Result<(), (&'static str, String)> {
     if !(break_strain > 0.0 && break_strain.is_finite()) {
-        return Err((
-            "break_strain",
-            format!("must be a positive strain (dimensionless), got {break_strain}"),
-        ));
+        return Err(("break_strain", format!("must be a positive strain (dimensionless), got {break_strain}")));
     }
     if !(bond_radius > 0.0 && bond_radius <= 1.0) {
-        return Err((
-            "bond_radius",
-            format!("must lie in (0, 1] (a fraction of re), got {bond_radius}"),
-        ));
+        return Err(("bond_radius", format!("must lie in (0, 1] (a fraction of re), got {bond_radius}")));
     }
     if let Some(nu) = viscosity.filter(|nu| !(*nu >= 0.0 && nu.is_finite())) {
-        return Err((
-            "viscosity",
-            format!("must be a kinematic viscosity >= 0 (m^2/s), got {nu}"),
-        ));
+        return Err(("viscosity", format!("must be a kinematic viscosity >= 0 (m^2/s), got {nu}")));
     }
     Ok(())
 }
@@ -176,13 +163,7 @@ pub trait FilmModel: Send + Sync + std::fmt::Debug {
     /// After the rules: what the model does with the particles that left the film
     /// (`was_film` marks the film before the rules, `reverted` how many left). Returns new
     /// neighbour lists if particles were removed.
-    fn after_rules(
-        &self,
-        _sim: &mut Simulation,
-        _nb: &Neighbours,
-        _was_film: &[bool],
-        _reverted: usize,
-    ) -> Option<Neighbours> {
+    fn after_rules(&self, _sim: &mut Simulation, _nb: &Neighbours, _was_film: &[bool], _reverted: usize) -> Option<Neighbours> {
         None
     }
 
@@ -207,38 +188,24 @@ pub trait FilmModel: Send + Sync + std::fmt::Debug {
             // it from the first step on (the scene is built as interior water).
             free_surface::classify(&mut sim.particles.kind, &n_water, beta_n0);
             let rules = self.rules(sim.spec.numerics.l0, ops.re, beta_n0);
-            let was_film: Vec<bool> = sim
-                .particles
-                .kind
-                .iter()
-                .map(|k| *k == Kind::Film)
-                .collect();
-            let (became, reverted) =
-                rules::classify(&mut sim.particles, &mut sim.bonds, &nb, &n_water, &rules);
+            let was_film: Vec<bool> = sim.particles.kind.iter().map(|k| *k == Kind::Film).collect();
+            let (became, reverted) = rules::classify(&mut sim.particles, &mut sim.bonds, &nb, &n_water, &rules);
             sim.counters.became_film += became as u64;
             sim.counters.film_to_water += reverted as u64;
             if let Some(rebuilt) = self.after_rules(sim, &nb, &was_film, reverted) {
                 nb = rebuilt;
             }
         }
-        let broken = sim
-            .bonds
-            .break_stretched(&sim.particles.position, self.break_strain());
+        let broken = sim.bonds.break_stretched(&sim.particles.position, self.break_strain());
         sim.counters.bonds_broken += broken as u64;
         if broken > 0 {
             sim.events.bond_broken(sim.time);
         }
-        let mut a_film = spring_accelerations(
-            &sim.particles.position,
-            &sim.particles.kind,
-            &sim.bonds,
-            self.mechanics(),
-        );
+        let mut a_film = spring_accelerations(&sim.particles.position, &sim.particles.kind, &sim.bonds, self.mechanics());
         if let Some(air) = &sim.spec.air {
             let n_mean = sim.mean_air_density_ratio(&nb);
             let normals = air_normals(&sim.particles, &nb);
-            let load = internal_pressure(&sim.particles, air.density * n_mean)
-                + self.extra_air_load(&a_film, &normals);
+            let load = internal_pressure(&sim.particles, air.density * n_mean) + self.extra_air_load(&a_film, &normals);
             let push = pressure_load_accelerations(&normals, load, self.mechanics().areal_density);
             a_film.par_iter_mut().zip(&push).for_each(|(a, b)| *a += *b);
         }
@@ -334,11 +301,7 @@ pub struct Mechanics {
 impl Mechanics {
     /// Mass (kg) of a particle of kind `k`.
     pub fn mass(&self, k: Kind) -> f64 {
-        if k == Kind::Film {
-            self.film_mass
-        } else {
-            self.water_mass
-        }
+        if k == Kind::Film { self.film_mass } else { self.water_mass }
     }
 }
 
@@ -350,22 +313,8 @@ impl Mechanics {
 /// averaged over the bond's two ends, so that the bond's forces stay equal and opposite):
 /// the tension is the surface's, and a bond between the film's layers must not squeeze
 /// them together.
-pub fn spring_accelerations(
-    r: &[DVec3],
-    kind: &[Kind],
-    bonds: &Bonds,
-    model: &Mechanics,
-) -> Vec<DVec3> {
-    let normals: Vec<Option<DVec3>> = (0..r.len())
-        .into_par_iter()
-        .map(|i| {
-            if kind[i] == Kind::Film {
-                model.normal.at(r[i])
-            } else {
-                None
-            }
-        })
-        .collect();
+pub fn spring_accelerations(r: &[DVec3], kind: &[Kind], bonds: &Bonds, model: &Mechanics) -> Vec<DVec3> {
+    let normals: Vec<Option<DVec3>> = (0..r.len()).into_par_iter().map(|i| if kind[i] == Kind::Film { model.normal.at(r[i]) } else { None }).collect();
     (0..r.len())
         .into_par_iter()
         .map(|i| {
@@ -379,16 +328,12 @@ pub fn spring_accelerations(
                 }
                 let e = d / s;
                 let pull = match model.springs {
-                    Springs::Paper {
-                        force_at_unit_strain,
-                    } => e * ((s - rest) / rest * force_at_unit_strain),
+                    Springs::Paper { force_at_unit_strain } => e * ((s - rest) / rest * force_at_unit_strain),
                     Springs::Tension { force } => {
                         // In the plane of the pair's mean normal (the same for both ends, so
                         // that the bond's two forces stay equal and opposite).
                         let n = match (normals[i], normals[j]) {
-                            (Some(a), Some(b)) => {
-                                (a + if a.dot(b) < 0.0 { -b } else { b }).normalize_or_zero()
-                            }
+                            (Some(a), Some(b)) => (a + if a.dot(b) < 0.0 { -b } else { b }).normalize_or_zero(),
                             (Some(a), None) | (None, Some(a)) => a,
                             (None, None) => DVec3::ZERO,
                         };
@@ -427,14 +372,9 @@ pub fn air_normals(p: &Particles, nb: &Neighbours) -> Vec<Option<DVec3>> {
             if p.kind[i] != Kind::Film {
                 return None;
             }
-            let (s, n) = nb
-                .of(i)
-                .0
-                .iter()
-                .filter(|&&j| p.kind[j as usize] == Kind::Air)
-                .fold((DVec3::ZERO, 0usize), |(s, n), &j| {
-                    (s + p.position[j as usize], n + 1)
-                });
+            let (s, n) = nb.of(i).0.iter().filter(|&&j| p.kind[j as usize] == Kind::Air).fold((DVec3::ZERO, 0usize), |(s, n), &j| {
+                (s + p.position[j as usize], n + 1)
+            });
             if n == 0 {
                 return None;
             }
@@ -447,16 +387,9 @@ pub fn air_normals(p: &Particles, nb: &Neighbours) -> Vec<Option<DVec3>> {
 /// Accelerations (m/s^2) of film particles pushed by the pressure `load` (Pa) along their
 /// air normals ([`air_normals`]): `load / areal_density` (kg/m^2). In the paper's model the
 /// load is eq. (6)'s `P_in` on a particle's face, `areal_density = rho l0`.
-pub fn pressure_load_accelerations(
-    normals: &[Option<DVec3>],
-    load: f64,
-    areal_density: f64,
-) -> Vec<DVec3> {
+pub fn pressure_load_accelerations(normals: &[Option<DVec3>], load: f64, areal_density: f64) -> Vec<DVec3> {
     let a = load / areal_density;
-    normals
-        .par_iter()
-        .map(|n| n.map_or(DVec3::ZERO, |n| n * a))
-        .collect()
+    normals.par_iter().map(|n| n.map_or(DVec3::ZERO, |n| n * a)).collect()
 }
 
 #[cfg(test)]
@@ -474,15 +407,7 @@ mod tests {
         let (radius, sigma, n0) = (0.01, 0.0727, 11.659);
         let f1 = 2.0 * radius * sigma / n0;
         let m = rho * l0.powi(3);
-        let model = Mechanics {
-            springs: Springs::Paper {
-                force_at_unit_strain: f1,
-            },
-            normal: FilmNormal::None,
-            film_mass: m,
-            water_mass: m,
-            areal_density: rho * l0,
-        };
+        let model = Mechanics { springs: Springs::Paper { force_at_unit_strain: f1 }, normal: FilmNormal::None, film_mass: m, water_mass: m, areal_density: rho * l0 };
         let a = spring_accelerations(&r, &[Kind::Film; 2], &b, &model);
         // Strain 0.2: force 0.2 f1 towards the partner, over m = 1e-6 kg.
         let want = 0.2 * f1 / 1e-6;

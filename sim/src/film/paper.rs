@@ -28,9 +28,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{
-    check_common, Coupling, FilmModel, FilmNormal, FilmRules, FilmScene, Mechanics, Springs,
-};
+use super::{check_common, Coupling, FilmModel, FilmNormal, FilmRules, FilmScene, Mechanics, Springs};
 
 /// Parameters of the paper's film.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -56,12 +54,7 @@ pub struct PaperFilm {
 
 impl Default for PaperFilm {
     fn default() -> Self {
-        Self {
-            break_strain: default_break_strain(),
-            bond_radius: default_bond_radius(),
-            air_distance: default_air_distance(),
-            viscosity: None,
-        }
+        Self { break_strain: default_break_strain(), bond_radius: default_bond_radius(), air_distance: default_air_distance(), viscosity: None }
     }
 }
 
@@ -80,13 +73,7 @@ impl PaperFilm {
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         check_common(self.break_strain, self.bond_radius, self.viscosity)?;
         if !(self.air_distance > 0.0 && self.air_distance.is_finite()) {
-            return Err((
-                "air_distance",
-                format!(
-                    "must be a positive distance in units of l0, got {}",
-                    self.air_distance
-                ),
-            ));
+            return Err(("air_distance", format!("must be a positive distance in units of l0, got {}", self.air_distance)));
         }
         Ok(())
     }
@@ -103,18 +90,13 @@ impl Paper {
     pub fn new(params: &PaperFilm, scene: &FilmScene) -> Self {
         let water_mass = scene.density * scene.l0.powi(3);
         let mechanics = Mechanics {
-            springs: Springs::Paper {
-                force_at_unit_strain: 2.0 * scene.radius * scene.sigma / scene.n0,
-            },
+            springs: Springs::Paper { force_at_unit_strain: 2.0 * scene.radius * scene.sigma / scene.n0 },
             normal: FilmNormal::None,
             film_mass: water_mass,
             water_mass,
             areal_density: scene.density * scene.l0,
         };
-        Self {
-            params: params.clone(),
-            mechanics,
-        }
+        Self { params: params.clone(), mechanics }
     }
 }
 

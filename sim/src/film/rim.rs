@@ -127,12 +127,7 @@ impl RimFilm {
     /// A film `thickness` (m) thick that ruptures as `rupture` says, every other key at its
     /// default.
     pub fn new(thickness: f64, rupture: Option<Rupture>) -> Self {
-        Self {
-            thickness,
-            rupture,
-            sweep_distance: default_sweep_distance(),
-            viscosity: None,
-        }
+        Self { thickness, rupture, sweep_distance: default_sweep_distance(), viscosity: None }
     }
 
     /// Range checks at spacing `l0` (m): `Err((key, message))`.
@@ -141,47 +136,23 @@ impl RimFilm {
             return Err(("thickness", format!("must lie in (0, numerics.l0 = {l0}) (m): the real film is thinner than a particle, got {}", self.thickness)));
         }
         if !(self.sweep_distance >= 1.0 && self.sweep_distance <= 2.0) {
-            return Err((
-                "sweep_distance",
-                format!(
-                    "must lie in [1, 2] (units of l0), got {}",
-                    self.sweep_distance
-                ),
-            ));
+            return Err(("sweep_distance", format!("must lie in [1, 2] (units of l0), got {}", self.sweep_distance)));
         }
         if let Some(nu) = self.viscosity.filter(|nu| !(*nu >= 0.0 && nu.is_finite())) {
-            return Err((
-                "viscosity",
-                format!("must be a kinematic viscosity >= 0 (m^2/s), got {nu}"),
-            ));
+            return Err(("viscosity", format!("must be a kinematic viscosity >= 0 (m^2/s), got {nu}")));
         }
         if let Some(r) = &self.rupture {
             if !(r.time >= 0.0 && r.time.is_finite()) {
-                return Err((
-                    "rupture.time",
-                    format!("must be a time >= 0 (s), got {}", r.time),
-                ));
+                return Err(("rupture.time", format!("must be a time >= 0 (s), got {}", r.time)));
             }
             if !(0.0..=90.0).contains(&r.polar_deg) {
-                return Err((
-                    "rupture.polar_deg",
-                    format!(
-                        "must lie in [0, 90] degrees from the apex, got {}",
-                        r.polar_deg
-                    ),
-                ));
+                return Err(("rupture.polar_deg", format!("must lie in [0, 90] degrees from the apex, got {}", r.polar_deg)));
             }
             if !r.azimuth_deg.is_finite() {
-                return Err((
-                    "rupture.azimuth_deg",
-                    format!("must be a finite angle (degrees), got {}", r.azimuth_deg),
-                ));
+                return Err(("rupture.azimuth_deg", format!("must be a finite angle (degrees), got {}", r.azimuth_deg)));
             }
             if !(r.radius >= 1.0 && r.radius <= 20.0) {
-                return Err((
-                    "rupture.radius",
-                    format!("must lie in [1, 20] (units of l0), got {}", r.radius),
-                ));
+                return Err(("rupture.radius", format!("must lie in [1, 20] (units of l0), got {}", r.radius)));
             }
         }
         Ok(())
@@ -213,13 +184,7 @@ impl Rim {
             water_mass: scene.density * l0.powi(3),
             areal_density: scene.density * params.thickness,
         };
-        Self {
-            params: params.clone(),
-            mechanics,
-            sigma: scene.sigma,
-            l0,
-            bubble,
-        }
+        Self { params: params.clone(), mechanics, sigma: scene.sigma, l0, bubble }
     }
 
     /// The centre of the hole to nucleate (m).
@@ -235,17 +200,14 @@ impl Rim {
 
     /// Opens the hole once its time has come: removes the film within its radius.
     fn nucleate(&self, sim: &mut Simulation) -> bool {
-        let Some(r) = &self.params.rupture else {
-            return false;
-        };
+        let Some(r) = &self.params.rupture else { return false };
         if sim.counters.holes_nucleated > 0 || sim.time + 0.5 * sim.dt < r.time {
             return false;
         }
         sim.counters.holes_nucleated += 1;
         let p = &sim.particles;
         let film: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Film).collect();
-        let centroid =
-            film.iter().map(|&i| p.position[i]).sum::<DVec3>() / film.len().max(1) as f64;
+        let centroid = film.iter().map(|&i| p.position[i]).sum::<DVec3>() / film.len().max(1) as f64;
         let at = self.nucleation_point(r, centroid);
         // On a bubble, the film within the cone of half-angle `radius / R` about the point
         // (every layer of it); on a flat film, within the cylinder of that radius.
@@ -258,9 +220,7 @@ impl Rim {
                 (d - n * d.dot(n)).length() < reach
             }
         };
-        let remove: Vec<bool> = (0..p.len())
-            .map(|i| p.kind[i] == Kind::Film && inside(p.position[i]))
-            .collect();
+        let remove: Vec<bool> = (0..p.len()).map(|i| p.kind[i] == Kind::Film && inside(p.position[i])).collect();
         let removed = sim.remove_particles(&remove);
         sim.counters.film_spray += removed as u64;
         removed > 0
@@ -314,15 +274,7 @@ impl FilmModel for Rim {
     }
 
     fn rules(&self, l0: f64, re: f64, beta_n0: f64) -> FilmRules {
-        FilmRules {
-            air_distance: 0.0,
-            bond_distance: 0.75 * re,
-            beta_n0,
-            bondless_to_water: false,
-            recruit: false,
-            air_rule: false,
-            contact: l0,
-        }
+        FilmRules { air_distance: 0.0, bond_distance: 0.75 * re, beta_n0, bondless_to_water: false, recruit: false, air_rule: false, contact: l0 }
     }
 
     /// The rim model's film stage: nucleation, the edge from the film's connectivity, the
@@ -360,15 +312,10 @@ impl Rim {
         let joining: Vec<usize> = (0..sim.particles.len())
             .into_par_iter()
             .filter(|&i| {
-                sim.particles.kind[i] == Kind::Film
-                    && sim.bonds.lost[i]
-                    && !sim.bonds.of[i].is_empty()
-                    && {
-                        let (idx, dist) = film_nb.of(i);
-                        !idx.iter()
-                            .zip(dist)
-                            .any(|(&j, &d)| d < reach && is_rim(sim, j as usize))
-                    }
+                sim.particles.kind[i] == Kind::Film && sim.bonds.lost[i] && !sim.bonds.of[i].is_empty() && {
+                    let (idx, dist) = film_nb.of(i);
+                    !idx.iter().zip(dist).any(|(&j, &d)| d < reach && is_rim(sim, j as usize))
+                }
             })
             .collect();
         for &i in &joining {
@@ -395,11 +342,7 @@ impl Rim {
         let sweep = bond + (self.params.sweep_distance + 0.1) * self.l0;
         let join = sweep + bond + 0.1 * self.l0;
         let kind = &sim.particles.kind;
-        (
-            sweep,
-            join,
-            Neighbours::build(&sim.particles.position, join, |i| kind[i] == Kind::Film),
-        )
+        (sweep, join, Neighbours::build(&sim.particles.position, join, |i| kind[i] == Kind::Film))
     }
 
     /// Intact film the rim has reached joins the nearest rim particle that reached it: the
@@ -414,11 +357,7 @@ impl Rim {
     /// Culick's balance, sweep by sweep: a rim at `v` stays at `v` when
     /// `m_j v = m_j V^2 / v`, so it runs at `V` whatever the number and spacing of its
     /// particles. Returns how many.
-    fn sweep(
-        &self,
-        sim: &mut Simulation,
-        (reach, wake, film_nb): &(f64, f64, Neighbours),
-    ) -> usize {
+    fn sweep(&self, sim: &mut Simulation, (reach, wake, film_nb): &(f64, f64, Neighbours)) -> usize {
         let ds = self.params.sweep_distance * self.l0;
         let (reach, wake) = (*reach, *wake);
         let dirs = self.pull_directions(sim, film_nb, reach);
@@ -436,18 +375,9 @@ impl Rim {
                 let reached = |i: usize, d: f64| {
                     let back = p.position[j] - p.position[i];
                     let along = back.dot(dirs[i]);
-                    d < ds
-                        || (d < wake
-                            && dirs[i] != DVec3::ZERO
-                            && along < 0.0
-                            && along > -ds
-                            && back.dot(p.velocity[i]) < 0.0)
+                    d < ds || (d < wake && dirs[i] != DVec3::ZERO && along < 0.0 && along > -ds && back.dot(p.velocity[i]) < 0.0)
                 };
-                let (i, _) = idx
-                    .iter()
-                    .zip(dist)
-                    .filter(|(&i, &d)| is_rim(sim, i as usize) && reached(i as usize, d))
-                    .min_by(|a, b| a.1.total_cmp(b.1))?;
+                let (i, _) = idx.iter().zip(dist).filter(|(&i, &d)| is_rim(sim, i as usize) && reached(i as usize, d)).min_by(|a, b| a.1.total_cmp(b.1))?;
                 Some(*i as usize)
             })
             .collect();
@@ -508,13 +438,7 @@ impl Rim {
                     return Vec::new();
                 }
                 let (idx, dist) = nb.of(i);
-                idx.iter()
-                    .zip(dist)
-                    .filter(|(&j, &d)| {
-                        d < ds && matches!(p.kind[j as usize], Kind::Water | Kind::Surface)
-                    })
-                    .map(|(&j, _)| j as usize)
-                    .collect()
+                idx.iter().zip(dist).filter(|(&j, &d)| d < ds && matches!(p.kind[j as usize], Kind::Water | Kind::Surface)).map(|(&j, _)| j as usize).collect()
             })
             .collect();
         let water_mass = self.mechanics.water_mass;
@@ -523,8 +447,7 @@ impl Rim {
             if water.is_empty() {
                 continue;
             }
-            let gift =
-                sim.particles.velocity[i] * (sim.bonds.mass[i] / (water_mass * water.len() as f64));
+            let gift = sim.particles.velocity[i] * (sim.bonds.mass[i] / (water_mass * water.len() as f64));
             for &j in water {
                 sim.particles.velocity[j] += gift;
             }
@@ -547,14 +470,7 @@ impl Rim {
                     return DVec3::ZERO;
                 }
                 let (idx, dist) = film_nb.of(i);
-                let (s, k) = idx
-                    .iter()
-                    .zip(dist)
-                    .filter(|(&j, &d)| d < reach && !is_rim(sim, j as usize))
-                    .map(|(j, _)| j)
-                    .fold((DVec3::ZERO, 0usize), |(s, k), &j| {
-                        (s + p.position[j as usize], k + 1)
-                    });
+                let (s, k) = idx.iter().zip(dist).filter(|(&j, &d)| d < reach && !is_rim(sim, j as usize)).map(|(j, _)| j).fold((DVec3::ZERO, 0usize), |(s, k), &j| (s + p.position[j as usize], k + 1));
                 if k == 0 {
                     return DVec3::ZERO;
                 }
@@ -588,8 +504,7 @@ impl Rim {
                 }
                 let n = self.normal(*r);
                 *u -= n * u.dot(n);
-                let curve =
-                    centre.map_or(DVec3::ZERO, |c| -n * (u.length_squared() / r.distance(c)));
+                let curve = centre.map_or(DVec3::ZERO, |c| -n * (u.length_squared() / r.distance(c)));
                 curve - n * g.dot(n)
             })
             .collect()

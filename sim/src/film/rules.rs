@@ -57,16 +57,8 @@ pub fn mean_surface_height(p: &Particles) -> Option<f64> {
 
 /// Applies the classification rules at the current positions: returns how many particles
 /// became film and how many returned to water.
-pub fn classify(
-    p: &mut Particles,
-    bonds: &mut Bonds,
-    nb: &Neighbours,
-    n_water: &[f64],
-    rules: &FilmRules,
-) -> (usize, usize) {
-    let Some(h_mean) = mean_surface_height(p) else {
-        return (0, 0);
-    };
+pub fn classify(p: &mut Particles, bonds: &mut Bonds, nb: &Neighbours, n_water: &[f64], rules: &FilmRules) -> (usize, usize) {
+    let Some(h_mean) = mean_surface_height(p) else { return (0, 0) };
     let (kind, pos) = (&p.kind, &p.position);
     let bonds_ref = &*bonds;
     let new_kind: Vec<Kind> = (0..p.len())
@@ -77,10 +69,7 @@ pub fn classify(
                 return k;
             }
             let (idx, dist) = nb.of(i);
-            let air_near = idx
-                .iter()
-                .zip(dist)
-                .any(|(&j, &d)| kind[j as usize] == Kind::Air && d < rules.air_distance);
+            let air_near = idx.iter().zip(dist).any(|(&j, &d)| kind[j as usize] == Kind::Air && d < rules.air_distance);
             let film_ok = if rules.air_rule {
                 air_near && pos[i].z >= h_mean
             } else {
@@ -93,9 +82,7 @@ pub fn classify(
             };
             let free = n_water[i] < rules.beta_n0;
             match (k, film_ok) {
-                (Kind::Film, true) if !(rules.bondless_to_water && bonds_ref.of[i].is_empty()) => {
-                    Kind::Film
-                }
+                (Kind::Film, true) if !(rules.bondless_to_water && bonds_ref.of[i].is_empty()) => Kind::Film,
                 (Kind::Film, false) => {
                     if free {
                         Kind::Surface
@@ -154,23 +141,11 @@ mod tests {
         let nb = Neighbours::build(&p.position, 3.1 * l0, |_| true);
         let n_water = vec![0.0; p.len()];
         let mut bonds = Bonds::new(p.len());
-        let rules = FilmRules {
-            air_distance: 3.0 * l0,
-            bond_distance: 0.75 * 3.1 * l0,
-            beta_n0: 11.0,
-            bondless_to_water: false,
-            recruit: true,
-            air_rule: true,
-            contact: 0.0,
-        };
+        let rules = FilmRules { air_distance: 3.0 * l0, bond_distance: 0.75 * 3.1 * l0, beta_n0: 11.0, bondless_to_water: false, recruit: true, air_rule: true, contact: 0.0 };
         let (became, reverted) = classify(&mut p, &mut bonds, &nb, &n_water, &rules);
         assert_eq!(p.kind[0], Kind::Film);
         assert_eq!(p.kind[1], Kind::Surface, "rule 1: no air within 3 l0");
-        assert_eq!(
-            p.kind[2],
-            Kind::Surface,
-            "rule 2: below the mean surface height"
-        );
+        assert_eq!(p.kind[2], Kind::Surface, "rule 2: below the mean surface height");
         assert_eq!((became, reverted), (0, 2));
     }
 }

@@ -78,12 +78,7 @@ pub struct ThinFilm {
 impl ThinFilm {
     /// A film `thickness` (m) thick with every other key at its default.
     pub fn with_thickness(thickness: f64) -> Self {
-        Self {
-            thickness,
-            break_strain: default_break_strain(),
-            bond_radius: default_bond_radius(),
-            viscosity: None,
-        }
+        Self { thickness, break_strain: default_break_strain(), bond_radius: default_bond_radius(), viscosity: None }
     }
 
     /// Range checks at spacing `l0` (m): `Err((key, message))`.
@@ -112,18 +107,13 @@ impl Thin {
     pub fn new(params: &ThinFilm, scene: &FilmScene) -> Self {
         let l0 = scene.l0;
         let mechanics = Mechanics {
-            springs: Springs::Tension {
-                force: thin_film_bond_force(scene.sigma, l0, scene.bond_distance, scene.layers),
-            },
+            springs: Springs::Tension { force: thin_film_bond_force(scene.sigma, l0, scene.bond_distance, scene.layers) },
             normal: scene.normal,
             film_mass: scene.density * params.thickness * l0 * l0 / scene.layers as f64,
             water_mass: scene.density * l0.powi(3),
             areal_density: scene.density * params.thickness,
         };
-        Self {
-            params: params.clone(),
-            mechanics,
-        }
+        Self { params: params.clone(), mechanics }
     }
 }
 
@@ -141,9 +131,7 @@ impl FilmModel for Thin {
     }
 
     fn coupling(&self) -> Coupling {
-        Coupling::Membrane {
-            gather: FILM_GATHER,
-        }
+        Coupling::Membrane { gather: FILM_GATHER }
     }
 
     fn break_strain(&self) -> f64 {
@@ -166,13 +154,7 @@ impl FilmModel for Thin {
     /// Torn-free fragments leave as spray; whatever left the film keeps its momentum (its
     /// velocity scales by the film's mass over the water's) and is removed
     /// ([`absorb_gathered`]).
-    fn after_rules(
-        &self,
-        sim: &mut Simulation,
-        nb: &Neighbours,
-        was_film: &[bool],
-        reverted: usize,
-    ) -> Option<Neighbours> {
+    fn after_rules(&self, sim: &mut Simulation, nb: &Neighbours, was_film: &[bool], reverted: usize) -> Option<Neighbours> {
         let fragments = sim.bonds.detach_fragments(&mut sim.particles.kind);
         sim.counters.film_to_water += fragments as u64;
         if reverted + fragments == 0 {
@@ -180,15 +162,11 @@ impl FilmModel for Thin {
         }
         let ratio = self.mechanics.film_mass / self.mechanics.water_mass;
         let p = &mut sim.particles;
-        p.velocity
-            .par_iter_mut()
-            .zip(&p.kind)
-            .zip(was_film)
-            .for_each(|((u, k), &was)| {
-                if was && *k != Kind::Film {
-                    *u *= ratio;
-                }
-            });
+        p.velocity.par_iter_mut().zip(&p.kind).zip(was_film).for_each(|((u, k), &was)| {
+            if was && *k != Kind::Film {
+                *u *= ratio;
+            }
+        });
         (absorb_gathered(sim, nb, was_film) > 0).then(|| sim.neighbours())
     }
 
@@ -217,13 +195,7 @@ pub fn absorb_gathered(sim: &mut Simulation, nb: &Neighbours, was_film: &[bool])
         }
         remove[i] = true;
         let (idx, dist) = nb.of(i);
-        let nearest = idx
-            .iter()
-            .zip(dist)
-            .filter(|(&j, _)| {
-                matches!(p.kind[j as usize], Kind::Water | Kind::Surface) && !was_film[j as usize]
-            })
-            .min_by(|a, b| a.1.total_cmp(b.1));
+        let nearest = idx.iter().zip(dist).filter(|(&j, _)| matches!(p.kind[j as usize], Kind::Water | Kind::Surface) && !was_film[j as usize]).min_by(|a, b| a.1.total_cmp(b.1));
         match nearest {
             Some((&j, _)) => gifts.push((j as usize, p.velocity[i])),
             None => spray += 1,
@@ -297,21 +269,9 @@ pub fn thin_film_bond_force(sigma: f64, l0: f64, bond_distance: f64, layers: u32
 /// once a hole has opened: in the video the film retreats over a dome that keeps its shape
 /// (its air vents through the hole slower than the rim runs), and the remaining film,
 /// without it, would fall onto the cavity in ~2 ms.
-pub fn quasi_static_air_pressure(
-    a_bonds: &[DVec3],
-    normals: &[Option<DVec3>],
-    areal_density: f64,
-) -> f64 {
-    let (s, n) = a_bonds
-        .iter()
-        .zip(normals)
-        .filter_map(|(a, n)| n.map(|n| -a.dot(n)))
-        .fold((0.0, 0usize), |(s, k), v| (s + v, k + 1));
-    if n == 0 {
-        0.0
-    } else {
-        (s / n as f64).max(0.0) * areal_density
-    }
+pub fn quasi_static_air_pressure(a_bonds: &[DVec3], normals: &[Option<DVec3>], areal_density: f64) -> f64 {
+    let (s, n) = a_bonds.iter().zip(normals).filter_map(|(a, n)| n.map(|n| -a.dot(n))).fold((0.0, 0usize), |(s, k), v| (s + v, k + 1));
+    if n == 0 { 0.0 } else { (s / n as f64).max(0.0) * areal_density }
 }
 
 #[cfg(test)]
@@ -338,9 +298,7 @@ mod tests {
         let mut fx = 0.0;
         // Particles at x = (i + 1/2) l0; a bond from i < 0 to j >= 0 crosses x = 0.
         for (i, k) in (-m..0).flat_map(|i| (0..2).map(move |k| (i, k))) {
-            for (a, b, c) in
-                (0..=m).flat_map(|a| (-m..=m).flat_map(move |b| (-1..=1).map(move |c| (a, b, c))))
-            {
+            for (a, b, c) in (0..=m).flat_map(|a| (-m..=m).flat_map(move |b| (-1..=1).map(move |c| (a, b, c)))) {
                 let (j, kk) = (i + a, k + c);
                 if j < 0 || !(0..2).contains(&kk) {
                     continue;

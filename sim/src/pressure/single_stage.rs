@@ -42,23 +42,15 @@ impl PressureSolver for SingleStage {
         let p = &mut sim.particles;
         free_surface::classify(&mut p.kind, &n_star, beta_n0);
         let rho = |k: Kind| if k == Kind::Air { rho_a } else { rho_w };
-        let unknown: Vec<bool> = p
-            .kind
-            .iter()
-            .zip(&n_star)
-            .map(|(k, &n)| {
-                matches!(k, Kind::Water) || (matches!(k, Kind::Air | Kind::Wall) && n >= beta_n0)
-            })
-            .collect();
+        let unknown: Vec<bool> =
+            p.kind.iter().zip(&n_star).map(|(k, &n)| matches!(k, Kind::Water) || (matches!(k, Kind::Air | Kind::Wall) && n >= beta_n0)).collect();
         let rows = Rows::new(&unknown);
         let c = 2.0 * ops.dim as f64 / (ops.lambda * ops.n0);
         let cfg = &sim.spec.numerics.ppe;
         let kind = &p.kind;
         let system = Laplacian {
             rows: &rows,
-            pair: |_, j: usize, d: f64| {
-                (kind[j] != Kind::Dummy).then(|| c * ops.kernel.w(d, ops.re))
-            },
+            pair: |_, j: usize, d: f64| (kind[j] != Kind::Dummy).then(|| c * ops.kernel.w(d, ops.re)),
             own: |i: usize| rho(kind[i]) * cfg.compressibility / (dt * dt),
             // eq. (9), each fluid at its own density
             rhs: |_, i: usize| rho(kind[i]) / (dt * dt) * (n_star[i] - ops.n0) / ops.n0,
@@ -74,21 +66,14 @@ impl PressureSolver for SingleStage {
             p.pressure[i as usize] = v.max(0.0);
         }
         let fluid = |k: Kind| k.is_water() || k == Kind::Air;
-        let grad = ops.pressure_gradient_over(nb, &p.kind, &p.position, &p.pressure, fluid, |k| {
-            k == Kind::Dummy
+        let grad = ops.pressure_gradient_over(nb, &p.kind, &p.position, &p.pressure, fluid, |k| k == Kind::Dummy);
+        p.velocity.par_iter_mut().zip(&mut p.position).zip(&p.kind).zip(&grad).for_each(|(((u, r), k), gp)| {
+            if fluid(*k) {
+                let du = *gp * (-dt / rho(*k));
+                *u += du;
+                *r += du * dt;
+            }
         });
-        p.velocity
-            .par_iter_mut()
-            .zip(&mut p.position)
-            .zip(&p.kind)
-            .zip(&grad)
-            .for_each(|(((u, r), k), gp)| {
-                if fluid(*k) {
-                    let du = *gp * (-dt / rho(*k));
-                    *u += du;
-                    *r += du * dt;
-                }
-            });
         sim.guard_solve("single-stage", sim.last_solve);
         if let Some(a) = &sim.spec.air {
             let fragment_fraction = a.fragment_fraction;

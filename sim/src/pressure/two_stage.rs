@@ -11,11 +11,11 @@ use rayon::prelude::*;
 
 use super::PressureSolver;
 use crate::air::{self, AirSolve};
-use crate::deflation::TwoLevel;
 use crate::film::Coupling;
 use crate::free_surface::{water_sees, FreeSurface};
 use crate::grid::Neighbours;
-use crate::params::{PpeSource, Preconditioner};
+use crate::deflation::TwoLevel;
+use crate::params::{Preconditioner, PpeSource};
 use crate::particles::Kind;
 use crate::ppe::{self, Csr};
 use crate::simulation::Simulation;
@@ -33,11 +33,7 @@ impl PressureSolver for TwoStage {
     }
 
     fn summary(&self, with_air: bool) -> &'static str {
-        if with_air {
-            "water PPE, then compressible air PPE (eq. 10): two-stage pressure solve"
-        } else {
-            "water PPE"
-        }
+        if with_air { "water PPE, then compressible air PPE (eq. 10): two-stage pressure solve" } else { "water PPE" }
     }
 
     fn solve(&self, sim: &mut Simulation, nb: &Neighbours) {
@@ -66,25 +62,13 @@ fn water_stage(sim: &mut Simulation, nb: &Neighbours) {
     let p = &mut sim.particles;
     surface.classify(&mut p.kind, &n_star, beta_n0, &p.position, nb, &ops, l0);
     let solved_wall = |k: Kind, n: f64| !mirrored && k == Kind::Wall && n >= beta_n0;
-    let unknown: Vec<bool> = p
-        .kind
-        .par_iter()
-        .zip(&n_star)
-        .map(|(k, &n)| matches!(k, Kind::Water) || solved_wall(*k, n))
-        .collect();
+    let unknown: Vec<bool> = p.kind.par_iter().zip(&n_star).map(|(k, &n)| matches!(k, Kind::Water) || solved_wall(*k, n)).collect();
     let rows = Rows::new(&unknown);
     let outside = dirichlet_pressures(sim, nb, &unknown);
     let p = &sim.particles;
     let mut dirichlet = surface.dirichlet(outside, &p.kind, &p.position, &p.pressure, nb, &ops, l0);
-    if let Some(jump) = sim
-        .surface_tension
-        .as_ref()
-        .and_then(|st| st.surface_pressure(p, nb))
-    {
-        dirichlet
-            .par_iter_mut()
-            .zip(&jump)
-            .for_each(|(d, j)| *d += j);
+    if let Some(jump) = sim.surface_tension.as_ref().and_then(|st| st.surface_pressure(p, nb)) {
+        dirichlet.par_iter_mut().zip(&jump).for_each(|(d, j)| *d += j);
     }
     let (matrix, rhs) = assemble_water_ppe(sim, nb, &n_star, &rows, &dirichlet);
     let t0 = sim.timings.add(Stage::PpeAssembly, t0);
@@ -92,15 +76,8 @@ fn water_stage(sim: &mut Simulation, nb: &Neighbours) {
     let mut x = rows.gather(&sim.particles.pressure);
     let cfg = &sim.spec.numerics.ppe;
     sim.last_solve = match cfg.preconditioner {
-        Preconditioner::TwoLevel {
-            aggregate,
-            min_rows,
-        } if rows.len() >= min_rows => {
-            let at: Vec<DVec3> = rows
-                .of
-                .iter()
-                .map(|&i| sim.particles.position[i as usize])
-                .collect();
+        Preconditioner::TwoLevel { aggregate, min_rows } if rows.len() >= min_rows => {
+            let at: Vec<DVec3> = rows.of.iter().map(|&i| sim.particles.position[i as usize]).collect();
             let m = TwoLevel::new(&matrix, &at, aggregate * l0);
             ppe::pcg_with(&matrix, &rhs, &mut x, cfg.tolerance, cfg.max_iterations, &m)
         }
@@ -109,15 +86,11 @@ fn water_stage(sim: &mut Simulation, nb: &Neighbours) {
     sim.total_iterations += sim.last_solve.iterations as u64;
     sim.guard_solve("water", sim.last_solve);
     let p = &mut sim.particles;
-    p.pressure
-        .par_iter_mut()
-        .zip(&p.kind)
-        .zip(&dirichlet)
-        .for_each(|((v, k), d)| {
-            if *k != Kind::Air {
-                *v = *d;
-            }
-        });
+    p.pressure.par_iter_mut().zip(&p.kind).zip(&dirichlet).for_each(|((v, k), d)| {
+        if *k != Kind::Air {
+            *v = *d;
+        }
+    });
     for (&i, &v) in rows.of.iter().zip(&x) {
         // Negative pressures are clamped: MPS water cannot carry tension.
         p.pressure[i as usize] = v.max(0.0);
@@ -126,10 +99,7 @@ fn water_stage(sim: &mut Simulation, nb: &Neighbours) {
 
     // A membrane film is not moved by the water's pressure gradient, scaled for water's
     // mass (its load is the air's pressure, in the film stage).
-    let membrane = sim
-        .film
-        .as_ref()
-        .is_some_and(|f| matches!(f.coupling(), Coupling::Membrane { .. }));
+    let membrane = sim.film.as_ref().is_some_and(|f| matches!(f.coupling(), Coupling::Membrane { .. }));
     let moved = |k: Kind| k.is_water() && !(membrane && k == Kind::Film);
     let (dt, rho) = (sim.dt, sim.spec.physics.density);
     let p = &mut sim.particles;
@@ -138,29 +108,20 @@ fn water_stage(sim: &mut Simulation, nb: &Neighbours) {
     let seen = |i: usize, j: usize| match (kind[j], &mirror) {
         (Kind::Air, _) | (Kind::Dummy, None) => None,
         // No tension: a wall does not pull a particle that leaves it.
-        (k, Some(m)) if WallPressure::is_wall(k) => {
-            Some((pr[i] + m.increment(r, u, i, j)).max(0.0))
-        }
+        (k, Some(m)) if WallPressure::is_wall(k) => Some((pr[i] + m.increment(r, u, i, j)).max(0.0)),
         _ => Some(pr[j]),
     };
-    let grad = ops.pressure_gradient_seen(nb, kind, r, pr, moved, seen, |i| {
-        corrected_surface && kind[i] == Kind::Surface
-    });
+    let grad = ops.pressure_gradient_seen(nb, kind, r, pr, moved, seen, |i| corrected_surface && kind[i] == Kind::Surface);
     if let Some(m) = &mirror {
         mirror_onto_walls(p, nb, ops.kernel, ops.re, m);
     }
-    p.velocity
-        .par_iter_mut()
-        .zip(&mut p.position)
-        .zip(&p.kind)
-        .zip(&grad)
-        .for_each(|(((u, r), k), gp)| {
-            if moved(*k) {
-                let du = *gp * (-dt / rho);
-                *u += du;
-                *r += du * dt;
-            }
-        });
+    p.velocity.par_iter_mut().zip(&mut p.position).zip(&p.kind).zip(&grad).for_each(|(((u, r), k), gp)| {
+        if moved(*k) {
+            let du = *gp * (-dt / rho);
+            *u += du;
+            *r += du * dt;
+        }
+    });
     sim.timings.add(Stage::Correction, t0);
 }
 
@@ -171,25 +132,13 @@ fn dirichlet_pressures(sim: &Simulation, nb: &Neighbours, unknown: &[bool]) -> V
     if sim.spec.air.is_none() {
         return vec![0.0; sim.particles.len()];
     }
-    let mut d = air::interface_pressures(
-        &sim.particles,
-        nb,
-        unknown,
-        sim.ops.re,
-        1.5 * sim.spec.numerics.l0,
-    );
-    if sim
-        .film
-        .as_ref()
-        .is_some_and(|f| matches!(f.coupling(), Coupling::Membrane { .. }))
-    {
-        d.par_iter_mut()
-            .zip(&sim.particles.kind)
-            .for_each(|(v, k)| {
-                if *k == Kind::Film {
-                    *v = 0.0;
-                }
-            });
+    let mut d = air::interface_pressures(&sim.particles, nb, unknown, sim.ops.re, 1.5 * sim.spec.numerics.l0);
+    if sim.film.as_ref().is_some_and(|f| matches!(f.coupling(), Coupling::Membrane { .. })) {
+        d.par_iter_mut().zip(&sim.particles.kind).for_each(|(v, k)| {
+            if *k == Kind::Film {
+                *v = 0.0;
+            }
+        });
     }
     d
 }
@@ -198,13 +147,7 @@ fn dirichlet_pressures(sim: &Simulation, nb: &Neighbours, unknown: &[bool]) -> V
 /// `numerics.ppe.source` (eq. 9, or the mixed source of Tanaka & Masunaga 2010) and the
 /// artificial compressibility on the diagonal; known neighbours with a non-zero
 /// `dirichlet` pressure move to the right-hand side.
-fn assemble_water_ppe(
-    sim: &Simulation,
-    nb: &Neighbours,
-    n_star: &[f64],
-    rows: &Rows,
-    dirichlet: &[f64],
-) -> (Csr, Vec<f64>) {
+fn assemble_water_ppe(sim: &Simulation, nb: &Neighbours, n_star: &[f64], rows: &Rows, dirichlet: &[f64]) -> (Csr, Vec<f64>) {
     let p = &sim.particles;
     let ops = sim.ops;
     let cfg = &sim.spec.numerics.ppe;
@@ -213,13 +156,7 @@ fn assemble_water_ppe(
     let mirrored = mirror.is_some();
     let div = match (cfg.source, mirrored) {
         (PpeSource::Mixed, false) => Some(ops.divergence(nb, &p.kind, &p.position, &p.velocity)),
-        (PpeSource::Mixed, true) => {
-            Some(
-                ops.divergence_over(nb, &p.kind, &p.position, &p.velocity, |k| {
-                    k == Kind::Air || WallPressure::is_wall(k)
-                }),
-            )
-        }
+        (PpeSource::Mixed, true) => Some(ops.divergence_over(nb, &p.kind, &p.position, &p.velocity, |k| k == Kind::Air || WallPressure::is_wall(k))),
         (PpeSource::NumberDensity, _) => None,
     };
     let c = 2.0 * ops.dim as f64 / (ops.lambda * ops.n0);
@@ -232,9 +169,7 @@ fn assemble_water_ppe(
         idx.iter()
             .zip(dist)
             .filter(|(&j, _)| WallPressure::is_wall(p.kind[j as usize]))
-            .map(|(&j, &d)| {
-                c * ops.kernel.w(d, ops.re) * m.increment(&p.position, &p.velocity, i, j as usize)
-            })
+            .map(|(&j, &d)| c * ops.kernel.w(d, ops.re) * m.increment(&p.position, &p.velocity, i, j as usize))
             .sum()
     };
     let system = Laplacian {
@@ -267,13 +202,7 @@ fn mirror(sim: &Simulation) -> Option<Mirror> {
 
 /// The pressure (Pa) a mirrored wall particle shows in the frames: the weighted mean of
 /// what its water neighbours see in it (the walls take no part in the step's pressure).
-fn mirror_onto_walls(
-    p: &mut crate::particles::Particles,
-    nb: &Neighbours,
-    kernel: crate::kernel::Kernel,
-    re: f64,
-    m: &Mirror,
-) {
+fn mirror_onto_walls(p: &mut crate::particles::Particles, nb: &Neighbours, kernel: crate::kernel::Kernel, re: f64, m: &Mirror) {
     let (r, u, kind, pr) = (&p.position, &p.velocity, &p.kind, &p.pressure);
     let wall: Vec<f64> = (0..kind.len())
         .into_par_iter()
@@ -291,11 +220,7 @@ fn mirror_onto_walls(
                     ws += w;
                 }
             }
-            if ws > 0.0 {
-                (s / ws).max(0.0)
-            } else {
-                0.0
-            }
+            if ws > 0.0 { (s / ws).max(0.0) } else { 0.0 }
         })
         .collect();
     p.pressure = wall;
@@ -303,9 +228,7 @@ fn mirror_onto_walls(
 
 /// Stage 2: the air, with the water frozen as walls (eq. 10); escaped air leaves.
 fn air_stage(sim: &mut Simulation, nb: &Neighbours) {
-    let Some(a) = sim.spec.air.clone() else {
-        return;
-    };
+    let Some(a) = sim.spec.air.clone() else { return };
     let num = &sim.spec.numerics;
     let s = AirSolve {
         density: a.density,

@@ -109,11 +109,7 @@ impl Default for Bubble {
 impl Bubble {
     /// The point of the bubble's axis on the still level (m): mid-tank.
     pub fn axis(&self) -> DVec3 {
-        DVec3::new(
-            0.5 * self.tank_width,
-            0.5 * self.tank_width,
-            self.water_depth,
-        )
+        DVec3::new(0.5 * self.tank_width, 0.5 * self.tank_width, self.water_depth)
     }
 
     /// Centre of the bubble's sphere (m): the sphere of air, on the still surface, for the
@@ -127,13 +123,8 @@ impl Bubble {
         match self.shape {
             BubbleShape::Hemisphere => (self.axis(), self.radius),
             BubbleShape::Floating => {
-                let p = self
-                    .profile()
-                    .unwrap_or_else(|e| panic!("{e} (Bubble::check reports this before a build)"));
-                (
-                    self.axis() + DVec3::new(0.0, 0.0, p.cap_centre_height),
-                    p.cap_radius,
-                )
+                let p = self.profile().unwrap_or_else(|e| panic!("{e} (Bubble::check reports this before a build)"));
+                (self.axis() + DVec3::new(0.0, 0.0, p.cap_centre_height), p.cap_radius)
             }
         }
     }
@@ -172,15 +163,7 @@ impl Bubble {
         let half = 0.5 * self.tank_width;
         match self.shape {
             BubbleShape::Hemisphere => {
-                if let Some(key) = [
-                    ("sigma", self.sigma),
-                    ("density", self.density),
-                    ("gravity", self.gravity),
-                ]
-                .iter()
-                .find(|(_, v)| v.is_some())
-                .map(|(k, _)| k)
-                {
+                if let Some(key) = [("sigma", self.sigma), ("density", self.density), ("gravity", self.gravity)].iter().find(|(_, v)| v.is_some()).map(|(k, _)| k) {
                     return Err(format!("geometry.{key}: only the floating shape uses it (set shape = \"floating\" or remove it)"));
                 }
                 if self.radius + self.film_thickness >= half {
@@ -238,11 +221,7 @@ impl Bubble {
     }
 
     fn build_hemisphere(&self, g: &Lattice) -> Particles {
-        let n = [
-            g.count(self.tank_width),
-            g.count(self.tank_width),
-            g.count(self.tank_height),
-        ];
+        let n = [g.count(self.tank_width), g.count(self.tank_width), g.count(self.tank_height)];
         let c = self.axis();
         let (r_air, r_film) = (self.radius, self.radius + self.film_thickness);
         let mut p = Particles::default();
@@ -274,14 +253,8 @@ impl Bubble {
     /// `Rc <= |x - C| < Rc + film_thickness` within the cap's cone (polar angle from `C` at
     /// most `theta_f`), where it is not water: beyond the foot lies the meniscus.
     fn build_floating(&self, g: &Lattice) -> Particles {
-        let prof = self
-            .profile()
-            .unwrap_or_else(|e| panic!("{e} (Bubble::check reports this before a build)"));
-        let n = [
-            g.count(self.tank_width),
-            g.count(self.tank_width),
-            g.count(self.tank_height),
-        ];
+        let prof = self.profile().unwrap_or_else(|e| panic!("{e} (Bubble::check reports this before a build)"));
+        let n = [g.count(self.tank_width), g.count(self.tank_width), g.count(self.tank_height)];
         let axis = self.axis();
         let (rc, r_film) = (prof.cap_radius, prof.cap_radius + self.film_thickness);
         let centre = axis + DVec3::new(0.0, 0.0, prof.cap_centre_height);
@@ -325,12 +298,7 @@ mod tests {
     fn bubble_counts_match_the_paper() {
         let p = Geometry::Bubble(Bubble::default()).build(1e-3, 3.1e-3);
         let c = p.count_by_frame_code();
-        for (got, paper, what) in [
-            (c[0], 72_820, "water"),
-            (c[3], 4_224, "air"),
-            (c[2], 1_360, "film"),
-            (c[4], 57_952, "wall"),
-        ] {
+        for (got, paper, what) in [(c[0], 72_820, "water"), (c[3], 4_224, "air"), (c[2], 1_360, "film"), (c[4], 57_952, "wall")] {
             let err = (got as f64 / paper as f64 - 1.0).abs();
             assert!(err < 0.05, "{what}: {got} against the paper's {paper}");
         }
@@ -341,15 +309,8 @@ mod tests {
     /// The paper's hemisphere written out on its own, with no shape dispatch, to pin the
     /// default shape's particles.
     fn hemisphere_before_floating(b: &Bubble, l0: f64, re: f64) -> Particles {
-        let g = Lattice {
-            l0,
-            layers: wall_layers(l0, re),
-        };
-        let n = [
-            g.count(b.tank_width),
-            g.count(b.tank_width),
-            g.count(b.tank_height),
-        ];
+        let g = Lattice { l0, layers: wall_layers(l0, re) };
+        let n = [g.count(b.tank_width), g.count(b.tank_width), g.count(b.tank_height)];
         let c = DVec3::new(0.5 * b.tank_width, 0.5 * b.tank_width, b.water_depth);
         let (r_air, r_film) = (b.radius, b.radius + b.film_thickness);
         let mut p = Particles::default();
@@ -377,10 +338,7 @@ mod tests {
     }
 
     fn floating() -> Bubble {
-        Bubble {
-            shape: BubbleShape::Floating,
-            ..Bubble::default()
-        }
+        Bubble { shape: BubbleShape::Floating, ..Bubble::default() }
     }
 
     /// The default shape is the hemisphere, its particles bit for bit those of the builder
@@ -390,43 +348,18 @@ mod tests {
     fn hemisphere_is_unchanged() {
         for (b, l0) in [
             (Bubble::default(), 1e-3),
-            (
-                Bubble {
-                    film_thickness: 0.0036,
-                    ..Bubble::default()
-                },
-                2e-3,
-            ),
+            (Bubble { film_thickness: 0.0036, ..Bubble::default() }, 2e-3),
         ] {
             let want = hemisphere_before_floating(&b, l0, 3.1 * l0);
             let got = Geometry::Bubble(b.clone()).build(l0, 3.1 * l0);
             assert_eq!(got.kind, want.kind, "kinds at l0 = {l0}");
-            assert!(
-                got.position
-                    .iter()
-                    .zip(&want.position)
-                    .all(|(a, b)| a.to_array().map(f64::to_bits) == b.to_array().map(f64::to_bits)),
-                "positions at l0 = {l0}"
-            );
-            assert_eq!(
-                Geometry::Bubble(b.clone()).bubble(),
-                Some((DVec3::new(0.025, 0.025, 0.03), 0.01))
-            );
+            assert!(got.position.iter().zip(&want.position).all(|(a, b)| a.to_array().map(f64::to_bits) == b.to_array().map(f64::to_bits)), "positions at l0 = {l0}");
+            assert_eq!(Geometry::Bubble(b.clone()).bubble(), Some((DVec3::new(0.025, 0.025, 0.03), 0.01)));
             assert_eq!(Geometry::Bubble(b.clone()).film_radius(), Some(0.01));
         }
         let json = serde_json::to_value(Geometry::Bubble(Bubble::default())).unwrap();
         let keys: Vec<&String> = json.as_object().unwrap().keys().collect();
-        assert_eq!(
-            keys,
-            [
-                "film_thickness",
-                "kind",
-                "radius",
-                "tank_height",
-                "tank_width",
-                "water_depth"
-            ]
-        );
+        assert_eq!(keys, ["film_thickness", "kind", "radius", "tank_height", "tank_width", "water_depth"]);
         let back: Geometry = serde_json::from_value(json).unwrap();
         assert_eq!(back, Geometry::Bubble(Bubble::default()));
     }
@@ -440,15 +373,9 @@ mod tests {
         )
         .unwrap();
         let Geometry::Bubble(b) = &g else { panic!() };
-        assert_eq!(
-            (b.shape, b.sigma, b.density, b.gravity),
-            (BubbleShape::Floating, Some(0.0727), None, None)
-        );
+        assert_eq!((b.shape, b.sigma, b.density, b.gravity), (BubbleShape::Floating, Some(0.0727), None, None));
         assert!(g.check().is_ok());
-        let bad = Bubble {
-            sigma: Some(0.07),
-            ..Bubble::default()
-        };
+        let bad = Bubble { sigma: Some(0.07), ..Bubble::default() };
         assert!(bad.check().unwrap_err().contains("geometry.sigma"));
         assert!(serde_json::from_str::<Geometry>(r#"{"kind": "bubble", "tank_width": 0.05, "tank_height": 0.076, "water_depth": 0.03, "radius": 0.01, "film_thickness": 0.0018, "shape": "round"}"#).is_err());
     }
@@ -457,37 +384,15 @@ mod tests {
     /// for the meniscus, walls too low for the cap, a floor too close to the cavity.
     #[test]
     fn floating_must_fit() {
-        assert_eq!(
-            floating().check(),
-            Ok(()),
-            "the paper's tank holds the 10 mm floating bubble"
-        );
-        let narrow = Bubble {
-            tank_width: 0.04,
-            ..floating()
-        };
+        assert_eq!(floating().check(), Ok(()), "the paper's tank holds the 10 mm floating bubble");
+        let narrow = Bubble { tank_width: 0.04, ..floating() };
         let e = narrow.check().unwrap_err();
-        assert!(
-            e.starts_with("geometry.tank_width") && e.contains("capillary length"),
-            "{e}"
-        );
-        let low = Bubble {
-            tank_height: 0.04,
-            ..floating()
-        };
+        assert!(e.starts_with("geometry.tank_width") && e.contains("capillary length"), "{e}");
+        let low = Bubble { tank_height: 0.04, ..floating() };
         assert!(low.check().unwrap_err().starts_with("geometry.tank_height"));
-        let shallow = Bubble {
-            water_depth: 0.004,
-            ..floating()
-        };
-        assert!(shallow
-            .check()
-            .unwrap_err()
-            .starts_with("geometry.water_depth"));
-        let odd = Bubble {
-            gravity: Some(0.0),
-            ..floating()
-        };
+        let shallow = Bubble { water_depth: 0.004, ..floating() };
+        assert!(shallow.check().unwrap_err().starts_with("geometry.water_depth"));
+        let odd = Bubble { gravity: Some(0.0), ..floating() };
         assert!(odd.check().unwrap_err().contains("gravity"));
     }
 
@@ -503,21 +408,11 @@ mod tests {
         let (c, rc) = Geometry::Bubble(b.clone()).bubble().unwrap();
         assert_eq!(rc, prof.cap_radius);
         assert!((c - DVec3::new(0.025, 0.025, 0.03 + prof.cap_centre_height)).length() < 1e-15);
-        assert_eq!(
-            Geometry::Bubble(b.clone()).film_radius(),
-            Some(prof.cap_radius)
-        );
+        assert_eq!(Geometry::Bubble(b.clone()).film_radius(), Some(prof.cap_radius));
         // The shell of the film over the cap: its sphere's shell within the cap's cone.
-        let shell = |t: f64| {
-            2.0 * std::f64::consts::PI / 3.0
-                * ((prof.cap_radius + t).powi(3) - prof.cap_radius.powi(3))
-                * (1.0 - prof.foot_angle.cos())
-        };
+        let shell = |t: f64| 2.0 * std::f64::consts::PI / 3.0 * ((prof.cap_radius + t).powi(3) - prof.cap_radius.powi(3)) * (1.0 - prof.foot_angle.cos());
         for (l0, film_thickness, air_tol) in [(1e-3, 0.0018, 0.02), (2e-3, 0.0036, 0.05)] {
-            let b = Bubble {
-                film_thickness,
-                ..floating()
-            };
+            let b = Bubble { film_thickness, ..floating() };
             let p = Geometry::Bubble(b.clone()).build(l0, 3.1 * l0);
             let n = p.count_by_frame_code();
             let cell = l0.powi(3);
@@ -529,35 +424,12 @@ mod tests {
                 "l0 = {l0}: water {}, air {}, film {}, wall {}; air {:.4e} m^3 against {:.4e}; water {:.4e} against the flat tank's {:.4e}; film {:.4e} against the shell's {:.4e}",
                 n[0], n[3], n[2], n[4], air, prof.volume(), water, flat, film, shell(film_thickness)
             );
-            assert!(
-                (air / prof.volume() - 1.0).abs() < air_tol,
-                "l0 = {l0}: air {air} m^3 against {}",
-                prof.volume()
-            );
-            assert!(
-                (water / flat - 1.0).abs() < 0.01,
-                "l0 = {l0}: water {water} m^3 against {flat}"
-            );
-            assert!(
-                (film / shell(film_thickness) - 1.0).abs() < 0.1,
-                "l0 = {l0}: film {film} m^3 against {}",
-                shell(film_thickness)
-            );
+            assert!((air / prof.volume() - 1.0).abs() < air_tol, "l0 = {l0}: air {air} m^3 against {}", prof.volume());
+            assert!((water / flat - 1.0).abs() < 0.01, "l0 = {l0}: water {water} m^3 against {flat}");
+            assert!((film / shell(film_thickness) - 1.0).abs() < 0.1, "l0 = {l0}: film {film} m^3 against {}", shell(film_thickness));
             let first_air = p.kind.iter().position(|k| *k == Kind::Air).unwrap();
             assert!(p.kind[first_air..].iter().all(|k| *k == Kind::Air));
-            assert_eq!(
-                n[4],
-                hemisphere_before_floating(
-                    &Bubble {
-                        film_thickness,
-                        ..Bubble::default()
-                    },
-                    l0,
-                    3.1 * l0
-                )
-                .count_by_frame_code()[4],
-                "walls as the hemisphere's"
-            );
+            assert_eq!(n[4], hemisphere_before_floating(&Bubble { film_thickness, ..Bubble::default() }, l0, 3.1 * l0).count_by_frame_code()[4], "walls as the hemisphere's");
             // No air below the cavity's bottom or above the cap; all film outside the cap.
             for (x, k) in p.position.iter().zip(&p.kind) {
                 let z = x.z - b.water_depth;

@@ -42,14 +42,8 @@ impl Geometry {
     /// The tank's inside as (min, max) corners (m).
     pub fn tank(&self) -> (DVec3, DVec3) {
         match self {
-            Geometry::DamBreak(d) => (
-                DVec3::ZERO,
-                DVec3::new(d.tank_length, d.tank_depth, d.tank_height),
-            ),
-            Geometry::Bubble(b) => (
-                DVec3::ZERO,
-                DVec3::new(b.tank_width, b.tank_width, b.tank_height),
-            ),
+            Geometry::DamBreak(d) => (DVec3::ZERO, DVec3::new(d.tank_length, d.tank_depth, d.tank_height)),
+            Geometry::Bubble(b) => (DVec3::ZERO, DVec3::new(b.tank_width, b.tank_width, b.tank_height)),
             Geometry::Drop(d) => (DVec3::splat(-2.0 * d.radius), DVec3::splat(2.0 * d.radius)),
             Geometry::FlatFilm(f) => (DVec3::splat(-f.width), DVec3::splat(f.width)),
         }
@@ -70,22 +64,13 @@ impl Geometry {
     /// the polar angle of the water line about the sphere's centre (90 degrees for the
     /// hemisphere, the cap's foot for the floating shape).
     pub fn dome(&self) -> Option<crate::events::Dome> {
-        let Geometry::Bubble(b) = self else {
-            return None;
-        };
+        let Geometry::Bubble(b) = self else { return None };
         let (centre, radius) = b.sphere();
         let water_line = match b.shape {
             BubbleShape::Hemisphere => std::f64::consts::FRAC_PI_2,
-            BubbleShape::Floating => b
-                .profile()
-                .map_or(std::f64::consts::FRAC_PI_2, |p| p.foot_angle),
+            BubbleShape::Floating => b.profile().map_or(std::f64::consts::FRAC_PI_2, |p| p.foot_angle),
         };
-        Some(crate::events::Dome {
-            centre,
-            radius,
-            water_line,
-            level: b.water_depth,
-        })
+        Some(crate::events::Dome { centre, radius, water_line, level: b.water_depth })
     }
 
     /// The radius `R` (m) of the film's spring coefficient `2 R sigma / n0` (eq. 4): the
@@ -121,10 +106,7 @@ impl Geometry {
 
     /// Places the particles for spacing `l0` (m) and influence radius `re` (m).
     pub fn build(&self, l0: f64, re: f64) -> Particles {
-        let lattice = Lattice {
-            l0,
-            layers: wall_layers(l0, re),
-        };
+        let lattice = Lattice { l0, layers: wall_layers(l0, re) };
         match self {
             Geometry::DamBreak(d) => d.build(&lattice),
             Geometry::Bubble(b) => b.build(&lattice),
@@ -225,25 +207,14 @@ impl Lattice {
 
     /// Walls and floor of an open-topped box of `n` cells inside.
     fn walls(&self, p: &mut Particles, n: [i64; 3]) {
-        let out = |v: i64, n: i64| {
-            if v < 0 {
-                -v
-            } else if v >= n {
-                v - n + 1
-            } else {
-                0
-            }
-        };
+        let out = |v: i64, n: i64| if v < 0 { -v } else if v >= n { v - n + 1 } else { 0 };
         let l = self.layers;
         for k in -l..n[2] {
             for j in -l..n[1] + l {
                 for i in -l..n[0] + l {
                     let depth = out(i, n[0]).max(out(j, n[1])).max(out(k, n[2]));
                     if depth > 0 {
-                        p.push(
-                            self.at(i, j, k),
-                            if depth == 1 { Kind::Wall } else { Kind::Dummy },
-                        );
+                        p.push(self.at(i, j, k), if depth == 1 { Kind::Wall } else { Kind::Dummy });
                     }
                 }
             }
@@ -271,11 +242,7 @@ pub struct DamBreak {
 
 impl DamBreak {
     fn build(&self, g: &Lattice) -> Particles {
-        let n = [
-            g.count(self.tank_length),
-            g.count(self.tank_depth),
-            g.count(self.tank_height),
-        ];
+        let n = [g.count(self.tank_length), g.count(self.tank_depth), g.count(self.tank_height)];
         let (wx, wz) = (g.count(self.column_width), g.count(self.column_height));
         let mut p = Particles::default();
         for k in 0..wz.min(n[2]) {
@@ -296,13 +263,7 @@ mod tests {
 
     #[test]
     fn dam_break_counts() {
-        let g = DamBreak {
-            column_width: 0.1,
-            column_height: 0.2,
-            tank_length: 0.4,
-            tank_depth: 0.05,
-            tank_height: 0.25,
-        };
+        let g = DamBreak { column_width: 0.1, column_height: 0.2, tank_length: 0.4, tank_depth: 0.05, tank_height: 0.25 };
         let l0 = 0.01;
         let p = Geometry::DamBreak(g).build(l0, 3.1 * l0);
         let c = p.count_by_frame_code();
@@ -312,13 +273,7 @@ mod tests {
         let mut keys: Vec<_> = p
             .position
             .iter()
-            .map(|v| {
-                (
-                    (v.x / l0).floor() as i64,
-                    (v.y / l0).floor() as i64,
-                    (v.z / l0).floor() as i64,
-                )
-            })
+            .map(|v| ((v.x / l0).floor() as i64, (v.y / l0).floor() as i64, (v.z / l0).floor() as i64))
             .collect();
         keys.sort();
         keys.dedup();

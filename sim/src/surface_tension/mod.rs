@@ -55,25 +55,11 @@ pub trait SurfaceTensionModel: Send + Sync + std::fmt::Debug {
 
 /// The model `spec` names, for water of density `rho` (kg/m^3) at spacing `l0` and
 /// influence radius `re` (m).
-pub fn build(
-    spec: &crate::params::SurfaceTension,
-    rho: f64,
-    l0: f64,
-    re: f64,
-) -> Arc<dyn SurfaceTensionModel> {
+pub fn build(spec: &crate::params::SurfaceTension, rho: f64, l0: f64, re: f64) -> Arc<dyn SurfaceTensionModel> {
     match spec.model {
-        SurfaceTensionMethod::ParticleCount => Arc::new(ParticleCount {
-            curvature: Curvature::new(spec.curvature_radius, l0),
-            sigma: spec.sigma,
-            rho,
-            re,
-            l0,
-        }),
-        SurfaceTensionMethod::PressureJump => Arc::new(PressureJump {
-            sigma: spec.sigma,
-            re,
-            l0,
-            depth: spec.surface_depth,
-        }),
+        SurfaceTensionMethod::ParticleCount => {
+            Arc::new(ParticleCount { curvature: Curvature::new(spec.curvature_radius, l0), sigma: spec.sigma, rho, re, l0 })
+        }
+        SurfaceTensionMethod::PressureJump => Arc::new(PressureJump { sigma: spec.sigma, re, l0, depth: spec.surface_depth }),
     }
 }

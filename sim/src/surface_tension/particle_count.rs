@@ -66,11 +66,7 @@ pub struct Curvature {
 impl Curvature {
     pub fn new(radius_in_l0: f64, l0: f64) -> Self {
         let (full, f_flat) = lattice_fractions(radius_in_l0);
-        Self {
-            radius: radius_in_l0 * l0,
-            full,
-            f_flat,
-        }
+        Self { radius: radius_in_l0 * l0, full, f_flat }
     }
 
     /// Mean curvature `kappa = 2/R` (1/m) from the liquid share `f`.
@@ -100,29 +96,13 @@ impl SurfaceTensionModel for ParticleCount {
     }
 
     fn accelerations(&self, p: &Particles, nb: &Neighbours) -> Option<Vec<DVec3>> {
-        Some(accelerations(
-            p,
-            nb,
-            &self.curvature,
-            self.re,
-            self.sigma,
-            self.rho,
-            self.l0,
-        ))
+        Some(accelerations(p, nb, &self.curvature, self.re, self.sigma, self.rho, self.l0))
     }
 }
 
 /// Accelerations (m/s^2) of surface tension on the `Surface` particles; the liquid counted
 /// is every particle but air (walls count as liquid: no tension along a wall).
-pub fn accelerations(
-    p: &Particles,
-    nb: &Neighbours,
-    curv: &Curvature,
-    re: f64,
-    sigma: f64,
-    rho: f64,
-    l0: f64,
-) -> Vec<DVec3> {
+pub fn accelerations(p: &Particles, nb: &Neighbours, curv: &Curvature, re: f64, sigma: f64, rho: f64, l0: f64) -> Vec<DVec3> {
     let c = sigma / (rho * l0);
     (0..p.len())
         .into_par_iter()
@@ -183,10 +163,7 @@ mod tests {
             }
         }
         let f = inside as f64 / total as f64;
-        assert!(
-            (f - (0.5 - 3.0 * r / (16.0 * big_r))).abs() < 2e-3,
-            "f = {f}"
-        );
+        assert!((f - (0.5 - 3.0 * r / (16.0 * big_r))).abs() < 2e-3, "f = {f}");
     }
 
     /// A lattice slab: a particle of its top layer reads a flat surface (no force); one
@@ -203,17 +180,8 @@ mod tests {
                 }
             }
         }
-        let at = |p: &Particles, x: DVec3| {
-            p.position
-                .iter()
-                .position(|r| (*r - x * l0).length() < 1e-9)
-                .unwrap()
-        };
-        let (top, deep, corner) = (
-            at(&p, DVec3::ZERO),
-            at(&p, DVec3::new(0.0, 0.0, -2.0)),
-            at(&p, DVec3::new(8.0, 8.0, 0.0)),
-        );
+        let at = |p: &Particles, x: DVec3| p.position.iter().position(|r| (*r - x * l0).length() < 1e-9).unwrap();
+        let (top, deep, corner) = (at(&p, DVec3::ZERO), at(&p, DVec3::new(0.0, 0.0, -2.0)), at(&p, DVec3::new(8.0, 8.0, 0.0)));
         for i in [top, deep, corner] {
             p.kind[i] = Kind::Surface;
         }
@@ -224,11 +192,7 @@ mod tests {
         assert!(a[top].length() < 1e-9, "flat top {:?}", a[top]);
         assert_eq!(a[deep], DVec3::ZERO);
         // The corner is pulled back into the cube (towards -x, -y, -z).
-        assert!(
-            a[corner].x < 0.0 && a[corner].y < 0.0 && a[corner].z < 0.0,
-            "corner {:?}",
-            a[corner]
-        );
+        assert!(a[corner].x < 0.0 && a[corner].y < 0.0 && a[corner].z < 0.0, "corner {:?}", a[corner]);
     }
 
     #[test]

@@ -63,10 +63,7 @@ impl SurfaceTensionModel for PressureJump {
 /// The smoothed mean curvature `kappa` (1/m) at every `Surface` particle (zero elsewhere),
 /// the centres lying `depth` (in units of `l0`) inside the surface.
 pub fn curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64) -> Vec<f64> {
-    let raw: Vec<Option<f64>> = (0..p.len())
-        .into_par_iter()
-        .map(|i| fitted_curvature(p, nb, i, re, l0, depth))
-        .collect();
+    let raw: Vec<Option<f64>> = (0..p.len()).into_par_iter().map(|i| fitted_curvature(p, nb, i, re, l0, depth)).collect();
     smooth(&raw, nb, re)
 }
 
@@ -109,14 +106,7 @@ fn normal(p: &Particles, nb: &Neighbours, i: usize, re: f64) -> Option<DVec3> {
 
 /// The curvature (1/m) of the quadric fitted at surface particle `i`, carried out to the
 /// surface; `None` where there is no surface to fit.
-fn fitted_curvature(
-    p: &Particles,
-    nb: &Neighbours,
-    i: usize,
-    re: f64,
-    l0: f64,
-    depth: f64,
-) -> Option<f64> {
+fn fitted_curvature(p: &Particles, nb: &Neighbours, i: usize, re: f64, l0: f64, depth: f64) -> Option<f64> {
     if p.kind[i] != Kind::Surface {
         return None;
     }
@@ -128,8 +118,7 @@ fn fitted_curvature(
     let mut atb = [0.0f64; 6];
     let mut count = 0;
     let (idx, dist) = nb.of(i);
-    let points =
-        std::iter::once((i, 0.0)).chain(idx.iter().zip(dist).map(|(&j, &d)| (j as usize, d)));
+    let points = std::iter::once((i, 0.0)).chain(idx.iter().zip(dist).map(|(&j, &d)| (j as usize, d)));
     for (j, d) in points {
         if p.kind[j] != Kind::Surface {
             continue;
@@ -154,10 +143,7 @@ fn fitted_curvature(
     // |grad h|^2), G = I + grad h grad h^T; its eigenvalues are the principal curvatures.
     let (hxx, hxy, hyy) = (2.0 * a, b, 2.0 * c);
     let q = 1.0 + hx * hx + hy * hy; // det G
-    let gi = [
-        [(1.0 + hy * hy) / q, -hx * hy / q],
-        [-hx * hy / q, (1.0 + hx * hx) / q],
-    ];
+    let gi = [[(1.0 + hy * hy) / q, -hx * hy / q], [-hx * hy / q, (1.0 + hx * hx) / q]];
     let s = |r: usize, c: usize| -> f64 {
         let hess = [[hxx, hxy], [hxy, hyy]];
         -(gi[r][0] * hess[0][c] + gi[r][1] * hess[1][c]) / q.sqrt()
@@ -222,18 +208,10 @@ mod tests {
         }
         let re = 3.1 * l0;
         let nb = Neighbours::build(&p.position, re, |_| true);
-        let n: Vec<f64> = (0..p.len())
-            .map(|i| nb.of(i).1.iter().map(|&d| weight(d, re)).sum())
-            .collect();
+        let n: Vec<f64> = (0..p.len()).map(|i| nb.of(i).1.iter().map(|&d| weight(d, re)).sum()).collect();
         let n0 = crate::kernel::lattice_constants(l0, re, 3).0;
         let surface = crate::free_surface::FreeSurface::Centroid { offset: 0.25 };
-        let ops = crate::operators::Operators {
-            dim: 3,
-            re,
-            n0,
-            lambda: 0.0,
-            kernel: crate::kernel::Kernel::Paper,
-        };
+        let ops = crate::operators::Operators { dim: 3, re, n0, lambda: 0.0, kernel: crate::kernel::Kernel::Paper };
         surface.classify(&mut p.kind, &n, 0.97 * n0, &p.position, &nb, &ops, l0);
         let surface: Vec<bool> = p.kind.iter().map(|k| *k == Kind::Surface).collect();
         // The lattice's terraces are flat over the fit's reach (the pole's spans 3.1 l0):
@@ -244,19 +222,12 @@ mod tests {
         }
         let nb = Neighbours::build(&p.position, re, |_| true);
         let kappa = curvatures(&p, &nb, re, l0, 0.5);
-        let on: Vec<f64> = (0..p.len())
-            .filter(|&i| surface[i])
-            .map(|i| kappa[i])
-            .collect();
+        let on: Vec<f64> = (0..p.len()).filter(|&i| surface[i]).map(|i| kappa[i]).collect();
         let mean = on.iter().sum::<f64>() / on.len() as f64;
         let want = 2.0 / (big_r * l0);
         eprintln!("mean kappa {mean:.2} 1/m against {want:.2}");
-        assert!(
-            (mean / want - 1.0).abs() < 0.05,
-            "mean kappa {mean:.2} 1/m against {want:.2}"
-        );
-        let spread =
-            on.iter().map(|k| (k - mean).powi(2)).sum::<f64>().sqrt() / (on.len() as f64).sqrt();
+        assert!((mean / want - 1.0).abs() < 0.05, "mean kappa {mean:.2} 1/m against {want:.2}");
+        let spread = on.iter().map(|k| (k - mean).powi(2)).sum::<f64>().sqrt() / (on.len() as f64).sqrt();
         assert!(spread < 0.2 * want, "kappa spread {spread:.2} 1/m");
     }
 
@@ -267,10 +238,7 @@ mod tests {
         for k in -4..=0 {
             for j in -6..=6 {
                 for i in -6..=6 {
-                    p.push(
-                        DVec3::new(i as f64, j as f64, k as f64) * l0,
-                        if k == 0 { Kind::Surface } else { Kind::Water },
-                    );
+                    p.push(DVec3::new(i as f64, j as f64, k as f64) * l0, if k == 0 { Kind::Surface } else { Kind::Water });
                 }
             }
         }

@@ -140,22 +140,10 @@ pub struct FloatingProfile {
 
 /// Solves the floating bubble of equivalent radius `radius` (m) under surface tension
 /// `sigma` (N/m), water density `density` (kg/m^3) and gravity `gravity` (m/s^2).
-pub fn solve(
-    radius: f64,
-    sigma: f64,
-    density: f64,
-    gravity: f64,
-) -> Result<FloatingProfile, String> {
-    for (v, what) in [
-        (radius, "radius"),
-        (sigma, "sigma"),
-        (density, "density"),
-        (gravity, "gravity"),
-    ] {
+pub fn solve(radius: f64, sigma: f64, density: f64, gravity: f64) -> Result<FloatingProfile, String> {
+    for (v, what) in [(radius, "radius"), (sigma, "sigma"), (density, "density"), (gravity, "gravity")] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(format!(
-                "floating bubble: {what} must be finite and > 0 (got {v})"
-            ));
+            return Err(format!("floating bubble: {what} must be finite and > 0 (got {v})"));
         }
     }
     let a2 = sigma / (density * gravity);
@@ -215,20 +203,10 @@ pub fn solve(
 }
 
 /// [`solve`], memoised by its arguments: scenes ask for the profile at every step.
-pub fn cached(
-    radius: f64,
-    sigma: f64,
-    density: f64,
-    gravity: f64,
-) -> Result<Arc<FloatingProfile>, String> {
+pub fn cached(radius: f64, sigma: f64, density: f64, gravity: f64) -> Result<Arc<FloatingProfile>, String> {
     type Memo = Mutex<Vec<([u64; 4], Arc<FloatingProfile>)>>;
     static MEMO: OnceLock<Memo> = OnceLock::new();
-    let key = [
-        radius.to_bits(),
-        sigma.to_bits(),
-        density.to_bits(),
-        gravity.to_bits(),
-    ];
+    let key = [radius.to_bits(), sigma.to_bits(), density.to_bits(), gravity.to_bits()];
     let memo = MEMO.get_or_init(|| Mutex::new(Vec::new()));
     if let Some((_, p)) = memo.lock().unwrap().iter().find(|(k, _)| *k == key) {
         return Ok(p.clone());
@@ -262,11 +240,7 @@ impl FloatingProfile {
         }
         let i = c.partition_point(|p| p[2] <= z).clamp(1, c.len() - 1);
         let (p, q) = (c[i - 1], c[i]);
-        let t = if q[2] > p[2] {
-            (z - p[2]) / (q[2] - p[2])
-        } else {
-            0.0
-        };
+        let t = if q[2] > p[2] { (z - p[2]) / (q[2] - p[2]) } else { 0.0 };
         Some(p[1] + t * (q[1] - p[1]))
     }
 
@@ -282,11 +256,7 @@ impl FloatingProfile {
         }
         let i = m.partition_point(|p| p[1] <= r).clamp(1, m.len() - 1);
         let (p, q) = (m[i - 1], m[i]);
-        let t = if q[1] > p[1] {
-            (r - p[1]) / (q[1] - p[1])
-        } else {
-            0.0
-        };
+        let t = if q[1] > p[1] { (r - p[1]) / (q[1] - p[1]) } else { 0.0 };
         Some(p[2] + t * (q[2] - p[2]))
     }
 
@@ -322,21 +292,13 @@ impl FloatingProfile {
             let mut s = 0.0;
             let n = pts.len();
             for k in 1..n {
-                let (p, q) = if backward {
-                    (pts[n - k], pts[n - k - 1])
-                } else {
-                    (pts[k - 1], pts[k])
-                };
+                let (p, q) = if backward { (pts[n - k], pts[n - k - 1]) } else { (pts[k - 1], pts[k]) };
                 s += (q[1] - p[1]).hypot(q[2] - p[2]);
                 if s >= span {
                     return q;
                 }
             }
-            if backward {
-                pts[0]
-            } else {
-                pts[n - 1]
-            }
+            if backward { pts[0] } else { pts[n - 1] }
         };
         let p0 = along(&self.cavity, span, true);
         let p1 = along(&self.meniscus, span, false);
@@ -345,12 +307,7 @@ impl FloatingProfile {
         let mut best = (p0[1], p0[2]);
         for k in 0..=2000 {
             let u = k as f64 / 2000.0;
-            let (h00, h10, h01, h11) = (
-                2.0 * u.powi(3) - 3.0 * u * u + 1.0,
-                u.powi(3) - 2.0 * u * u + u,
-                -2.0 * u.powi(3) + 3.0 * u * u,
-                u.powi(3) - u * u,
-            );
+            let (h00, h10, h01, h11) = (2.0 * u.powi(3) - 3.0 * u * u + 1.0, u.powi(3) - 2.0 * u * u + u, -2.0 * u.powi(3) + 3.0 * u * u, u.powi(3) - u * u);
             let r = h00 * p0[1] + h10 * chord * t0[0] + h01 * p1[1] + h11 * chord * t1[0];
             let z = h00 * p0[2] + h10 * chord * t0[1] + h01 * p1[2] + h11 * chord * t1[1];
             if z > best.1 {
@@ -392,18 +349,11 @@ mod tests {
             p.cavity_volume * 1e9, p.cap_volume * 1e9
         );
         assert!((p.bond() - 13.5).abs() < 0.1, "Bo = {}", p.bond());
-        assert!(
-            (p.depth / 2.06e-3 - 1.0).abs() < 0.05,
-            "depth {} m",
-            p.depth
-        );
+        assert!((p.depth / 2.06e-3 - 1.0).abs() < 0.05, "depth {} m", p.depth);
         assert!((z / 1.33e-3 - 1.0).abs() < 0.05, "open crest {z} m high");
         assert!((r / 13.4e-3 - 1.0).abs() < 0.05, "open crest at r = {r} m");
         let z_static = p.meniscus_height(13.4e-3).unwrap();
-        assert!(
-            (1.4e-3..1.6e-3).contains(&z_static),
-            "static meniscus at r = 13.4 mm: {z_static} m"
-        );
+        assert!((1.4e-3..1.6e-3).contains(&z_static), "static meniscus at r = 13.4 mm: {z_static} m");
         // The static shape itself (documented in the module).
         for (got, want, what) in [
             (p.foot_radius, 12.430e-3, "foot radius"),
@@ -413,16 +363,9 @@ mod tests {
             (p.overpressure, 21.62, "overpressure"),
             (p.foot_angle.to_degrees(), 67.52, "foot angle"),
         ] {
-            assert!(
-                (got / want - 1.0).abs() < 1e-3,
-                "{what}: {got} against {want}"
-            );
+            assert!((got / want - 1.0).abs() < 1e-3, "{what}: {got} against {want}");
         }
-        assert!(
-            (p.volume() / (4.0 / 3.0 * PI * 1e-6) - 1.0).abs() < 1e-9,
-            "volume {}",
-            p.volume()
-        );
+        assert!((p.volume() / (4.0 / 3.0 * PI * 1e-6) - 1.0).abs() < 1e-9, "volume {}", p.volume());
     }
 
     /// Pressure at the bottom: the water's hydrostatic pressure there is the air's less the
@@ -433,32 +376,16 @@ mod tests {
         let p = ten_mm();
         let water = p.density * p.gravity * p.depth;
         let air = p.overpressure - 2.0 * p.sigma / p.bottom_radius;
-        assert!(
-            (water - air).abs() < 1e-9 * air,
-            "{water} Pa against {air} Pa"
-        );
+        assert!((water - air).abs() < 1e-9 * air, "{water} Pa against {air} Pa");
         assert!((p.overpressure - 4.0 * p.sigma / p.cap_radius).abs() < 1e-12);
         let m = p.meniscus();
         let far = m[m.len() - 2];
-        assert!(
-            far[1] > p.foot_radius + 7.9 * p.capillary_length,
-            "meniscus resolved to r = {}",
-            far[1]
-        );
-        assert!(
-            far[2] < 1e-3 * p.foot_height && far[0].abs() < 1e-3,
-            "meniscus ends at {far:?}"
-        );
-        assert!(
-            m.windows(2)
-                .all(|w| w[1][2] <= w[0][2] && w[1][1] > w[0][1]),
-            "meniscus not monotonic"
-        );
+        assert!(far[1] > p.foot_radius + 7.9 * p.capillary_length, "meniscus resolved to r = {}", far[1]);
+        assert!(far[2] < 1e-3 * p.foot_height && far[0].abs() < 1e-3, "meniscus ends at {far:?}");
+        assert!(m.windows(2).all(|w| w[1][2] <= w[0][2] && w[1][1] > w[0][1]), "meniscus not monotonic");
         // Four capillary lengths beyond the foot (scene::MENISCUS_ROOM) it is below 2% of
         // its height at the foot.
-        let z4 = p
-            .meniscus_height(p.foot_radius + 4.0 * p.capillary_length)
-            .unwrap();
+        let z4 = p.meniscus_height(p.foot_radius + 4.0 * p.capillary_length).unwrap();
         assert!(z4 < 0.02 * p.foot_height, "{z4} m at 4 a");
         // The cavity's bottom is the lowest point of the air.
         assert!(p.cavity().iter().all(|q| q[2] >= -p.depth - 1e-12));
@@ -483,36 +410,15 @@ mod tests {
                 })
                 .sum();
             let pull = 2.0 * PI * p.foot_radius * p.sigma * p.foot_angle.sin();
-            let buoyancy = p.density
-                * p.gravity
-                * (p.cavity_volume - PI * p.foot_radius.powi(2) * p.foot_height);
-            assert!(
-                (lift - pull).abs() < 1e-4 * pull,
-                "R = {radius}: lift {lift} N, pull {pull} N"
-            );
-            assert!(
-                (buoyancy - pull).abs() < 1e-4 * pull,
-                "R = {radius}: buoyancy {buoyancy} N, pull {pull} N"
-            );
+            let buoyancy = p.density * p.gravity * (p.cavity_volume - PI * p.foot_radius.powi(2) * p.foot_height);
+            assert!((lift - pull).abs() < 1e-4 * pull, "R = {radius}: lift {lift} N, pull {pull} N");
+            assert!((buoyancy - pull).abs() < 1e-4 * pull, "R = {radius}: buoyancy {buoyancy} N, pull {pull} N");
             assert!((p.volume() / (4.0 / 3.0 * PI * radius.powi(3)) - 1.0).abs() < 1e-9);
             // The meniscus carries that pull to the water it raises above the level (to
             // 0.5%: its samples stop 8 capillary lengths out).
             let m = p.meniscus();
-            let raised: f64 = m
-                .windows(2)
-                .map(|w| {
-                    p.density
-                        * p.gravity
-                        * 0.5
-                        * (w[0][2] + w[1][2])
-                        * PI
-                        * (w[1][1].powi(2) - w[0][1].powi(2))
-                })
-                .sum();
-            assert!(
-                (raised - pull).abs() < 5e-3 * pull,
-                "R = {radius}: raised water weighs {raised} N, pull {pull} N"
-            );
+            let raised: f64 = m.windows(2).map(|w| p.density * p.gravity * 0.5 * (w[0][2] + w[1][2]) * PI * (w[1][1].powi(2) - w[0][1].powi(2))).sum();
+            assert!((raised - pull).abs() < 5e-3 * pull, "R = {radius}: raised water weighs {raised} N, pull {pull} N");
         }
     }
 
@@ -522,16 +428,8 @@ mod tests {
     #[test]
     fn small_bubble_is_nearly_a_sphere() {
         let p = solve(3e-4, SIGMA, DENSITY, GRAVITY).unwrap();
-        assert!(
-            (p.bottom_radius / p.radius - 1.0).abs() < 0.02,
-            "Rb / R = {}",
-            p.bottom_radius / p.radius
-        );
+        assert!((p.bottom_radius / p.radius - 1.0).abs() < 0.02, "Rb / R = {}", p.bottom_radius / p.radius);
         let alpha = p.cap_radius / (2.0 * 3f64.sqrt() * p.capillary_length);
-        assert!(
-            (p.foot_angle / alpha - 1.0).abs() < 0.1,
-            "opening {} rad against {alpha}",
-            p.foot_angle
-        );
+        assert!((p.foot_angle / alpha - 1.0).abs() < 0.1, "opening {} rad against {alpha}", p.foot_angle);
     }
 }

@@ -52,12 +52,7 @@ impl Shooter {
     fn cavity_rhs(&self, rb: f64) -> impl Fn(&[f64; 4]) -> [f64; 4] + '_ {
         move |y: &[f64; 4]| {
             let (psi, r, z) = (y[0], y[1], y[2]);
-            [
-                2.0 / rb + z / self.a2 - psi.sin() / r,
-                psi.cos(),
-                psi.sin(),
-                PI * r * r * psi.sin(),
-            ]
+            [2.0 / rb + z / self.a2 - psi.sin() / r, psi.cos(), psi.sin(), PI * r * r * psi.sin()]
         }
     }
 
@@ -74,12 +69,7 @@ impl Shooter {
         let f = self.cavity_rhs(rb);
         // Series about the bottom: psi = s / Rb, r = s - s^3 / (6 Rb^2), y = s^2 / (2 Rb).
         let s = ds;
-        let mut y = [
-            s / rb,
-            s - s.powi(3) / (6.0 * rb * rb),
-            s * s / (2.0 * rb),
-            PI * s.powi(4) / (4.0 * rb),
-        ];
+        let mut y = [s / rb, s - s.powi(3) / (6.0 * rb * rb), s * s / (2.0 * rb), PI * s.powi(4) / (4.0 * rb)];
         let mut samples = vec![[0.0, 0.0, 0.0, 0.0], y];
         let max = (400.0 * (rb + self.a) / ds) as usize;
         while y[0] < PI - 1e-6 && y[1] > 0.0 && samples.len() < max {
@@ -87,9 +77,7 @@ impl Shooter {
             samples.push(y);
         }
         if samples.iter().all(|p| p[0] <= 0.5 * PI) {
-            return Err(format!(
-                "floating bubble: the cavity for Rb = {rb:.4e} m never turns past the vertical"
-            ));
+            return Err(format!("floating bubble: the cavity for Rb = {rb:.4e} m never turns past the vertical"));
         }
         Ok(Cavity { rb, samples })
     }
@@ -98,18 +86,10 @@ impl Shooter {
     fn foot(&self, c: &Cavity, s: f64) -> Foot {
         let k = ((s / self.ds) as usize).min(c.samples.len() - 1);
         let h = s - k as f64 * self.ds;
-        let state = if h > 0.0 && k > 0 {
-            rk4(c.samples[k], h, self.cavity_rhs(c.rb))
-        } else {
-            c.samples[k]
-        };
+        let state = if h > 0.0 && k > 0 { rk4(c.samples[k], h, self.cavity_rhs(c.rb)) } else { c.samples[k] };
         let cap_radius = state[1] / state[0].sin();
         let depth = self.a2 * (4.0 / cap_radius - 2.0 / c.rb);
-        Foot {
-            state,
-            cap_radius,
-            depth,
-        }
+        Foot { state, cap_radius, depth }
     }
 
     /// Integrates the meniscus from `foot` outward; calls `keep` with each sample while it
@@ -141,11 +121,7 @@ impl Shooter {
     /// its arc length.
     fn foot_arc(&self, c: &Cavity) -> Result<f64, String> {
         let ds = self.ds;
-        let first = c
-            .samples
-            .iter()
-            .position(|p| p[0] > 0.5 * PI + 1e-6)
-            .ok_or("floating bubble: cavity never turns")?;
+        let first = c.samples.iter().position(|p| p[0] > 0.5 * PI + 1e-6).ok_or("floating bubble: cavity never turns")?;
         let (mut lo, mut hi) = (first as f64 * ds, (c.samples.len() - 1) as f64 * ds);
         let class = |s: f64| self.meniscus(&self.foot(c, s), |_| {});
         let (c_lo, c_hi) = (class(lo), class(hi));
@@ -173,23 +149,13 @@ impl Shooter {
         Ok(foot.state[3] + cap_volume(foot.cap_radius, PI - foot.state[0]))
     }
 
-    pub(super) fn profile(
-        &self,
-        rb: f64,
-        radius: f64,
-        sigma: f64,
-        density: f64,
-        gravity: f64,
-    ) -> Result<FloatingProfile, String> {
+    pub(super) fn profile(&self, rb: f64, radius: f64, sigma: f64, density: f64, gravity: f64) -> Result<FloatingProfile, String> {
         let c = self.cavity(rb)?;
         let s_f = self.foot_arc(&c)?;
         let foot = self.foot(&c, s_f);
         let d = foot.depth;
         let k = ((s_f / self.ds) as usize).min(c.samples.len() - 1);
-        let mut cavity: Vec<[f64; 3]> = c.samples[..=k]
-            .iter()
-            .map(|p| [p[0], p[1], p[2] - d])
-            .collect();
+        let mut cavity: Vec<[f64; 3]> = c.samples[..=k].iter().map(|p| [p[0], p[1], p[2] - d]).collect();
         cavity.push([foot.state[0], foot.state[1], foot.state[2] - d]);
         let z_f = foot.state[2] - d;
         let mut meniscus = Vec::new();

@@ -43,38 +43,17 @@ pub struct Figure {
 impl Figure {
     /// A relative error (dimensionless).
     pub fn error(name: &'static str, about: &'static str, value: f64) -> Self {
-        Figure {
-            name,
-            value,
-            unit: "",
-            about,
-            is_error: true,
-            is_flag: false,
-        }
+        Figure { name, value, unit: "", about, is_error: true, is_flag: false }
     }
 
     /// A quantity in `unit`.
     pub fn value(name: &'static str, unit: &'static str, about: &'static str, value: f64) -> Self {
-        Figure {
-            name,
-            value,
-            unit,
-            about,
-            is_error: false,
-            is_flag: false,
-        }
+        Figure { name, value, unit, about, is_error: false, is_flag: false }
     }
 
     /// A yes/no answer.
     pub fn flag(name: &'static str, about: &'static str, yes: bool) -> Self {
-        Figure {
-            name,
-            value: if yes { 1.0 } else { 0.0 },
-            unit: "",
-            about,
-            is_error: false,
-            is_flag: true,
-        }
+        Figure { name, value: if yes { 1.0 } else { 0.0 }, unit: "", about, is_error: false, is_flag: true }
     }
 
     /// The value as the report writes it.
@@ -114,10 +93,7 @@ pub struct Input<'a> {
 impl Input<'_> {
     /// The run's scene, for the metrics that need one.
     pub fn scene(&self) -> Result<SceneSpec> {
-        self.run
-            .scene
-            .clone()
-            .ok_or_else(|| anyhow!("this metric needs a scene: give the case a `base`"))
+        self.run.scene.clone().ok_or_else(|| anyhow!("this metric needs a scene: give the case a `base`"))
     }
 
     /// The run's length (s), the scene's `end_time`.
@@ -127,9 +103,7 @@ impl Input<'_> {
 
     /// The metric's parameters read as `T` (unknown keys refused).
     pub fn params<T: DeserializeOwned>(&self) -> Result<T> {
-        toml::Value::Table(self.run.params.clone())
-            .try_into()
-            .map_err(|e: toml::de::Error| anyhow!("params: {}", e.message()))
+        toml::Value::Table(self.run.params.clone()).try_into().map_err(|e: toml::de::Error| anyhow!("params: {}", e.message()))
     }
 }
 
@@ -142,46 +116,16 @@ pub struct Metric {
 
 /// Every metric, by name.
 pub const METRICS: &[Metric] = &[
-    Metric {
-        name: "lattice_constants",
-        measure: validation::lattice_constants,
-    },
-    Metric {
-        name: "hydrostatic_pressure",
-        measure: validation::hydrostatic_pressure,
-    },
-    Metric {
-        name: "dam_break_front",
-        measure: validation::dam_break_front,
-    },
-    Metric {
-        name: "laplace_pressure",
-        measure: validation::laplace_pressure,
-    },
-    Metric {
-        name: "rayleigh_period",
-        measure: validation::rayleigh_period,
-    },
-    Metric {
-        name: "taylor_culick_rim",
-        measure: validation::taylor_culick_rim,
-    },
-    Metric {
-        name: "bubble_events",
-        measure: validation::bubble_events,
-    },
-    Metric {
-        name: "bubble_events_recorded",
-        measure: validation::bubble_events_recorded,
-    },
-    Metric {
-        name: "stability",
-        measure: stability::stability,
-    },
-    Metric {
-        name: "near_contact",
-        measure: stability::near_contact,
-    },
+    Metric { name: "lattice_constants", measure: validation::lattice_constants },
+    Metric { name: "hydrostatic_pressure", measure: validation::hydrostatic_pressure },
+    Metric { name: "dam_break_front", measure: validation::dam_break_front },
+    Metric { name: "laplace_pressure", measure: validation::laplace_pressure },
+    Metric { name: "rayleigh_period", measure: validation::rayleigh_period },
+    Metric { name: "taylor_culick_rim", measure: validation::taylor_culick_rim },
+    Metric { name: "bubble_events", measure: validation::bubble_events },
+    Metric { name: "bubble_events_recorded", measure: validation::bubble_events_recorded },
+    Metric { name: "stability", measure: stability::stability },
+    Metric { name: "near_contact", measure: stability::near_contact },
 ];
 
 pub fn find(name: &str) -> Option<&'static Metric> {

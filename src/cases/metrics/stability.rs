@@ -50,67 +50,19 @@ impl Watch {
         self.steps = sim.step;
         let (drift, ke) = density_and_energy(sim);
         let figures = vec![
-            Figure::flag(
-                "stable",
-                "ran to its end without a blow-up, below the case's speed bound",
-                self.stable,
-            ),
+            Figure::flag("stable", "ran to its end without a blow-up, below the case's speed bound", self.stable),
             Figure::value("steps", "", "steps run", self.steps as f64),
-            Figure::value(
-                "planned_steps",
-                "",
-                "steps planned",
-                self.planned_steps as f64,
-            ),
-            Figure::value(
-                "max_speed",
-                "m/s",
-                "largest water (and film) speed",
-                self.max_speed,
-            ),
-            Figure::value(
-                "max_air_speed",
-                "m/s",
-                "largest air speed",
-                self.max_air_speed,
-            ),
-            Figure::value(
-                "density_drift",
-                "",
-                "mean n/n0 - 1 of the interior water at the end",
-                drift,
-            ),
-            Figure::value(
-                "kinetic_energy",
-                "J",
-                "kinetic energy of the water at the end",
-                ke,
-            ),
+            Figure::value("planned_steps", "", "steps planned", self.planned_steps as f64),
+            Figure::value("max_speed", "m/s", "largest water (and film) speed", self.max_speed),
+            Figure::value("max_air_speed", "m/s", "largest air speed", self.max_air_speed),
+            Figure::value("density_drift", "", "mean n/n0 - 1 of the interior water at the end", drift),
+            Figure::value("kinetic_energy", "J", "kinetic energy of the water at the end", ke),
             Figure::flag("nan", "a non-finite position or velocity", self.nan),
-            Figure::value(
-                "wall_penetrations",
-                "",
-                "wall corrections",
-                sim.counters.wall_penetrations as f64,
-            ),
-            Figure::value(
-                "ppe_iterations",
-                "",
-                "CG iterations in all",
-                sim.total_iterations as f64,
-            ),
-            Figure::value(
-                "residual",
-                "",
-                "relative residual of the last solve",
-                sim.last_solve.residual,
-            ),
+            Figure::value("wall_penetrations", "", "wall corrections", sim.counters.wall_penetrations as f64),
+            Figure::value("ppe_iterations", "", "CG iterations in all", sim.total_iterations as f64),
+            Figure::value("residual", "", "relative residual of the last solve", sim.last_solve.residual),
         ];
-        Outcome {
-            figures,
-            detail: self.note,
-            timed: true,
-        }
+        Outcome { figures, detail: self.note, timed: true }
     }
 }
 
@@ -123,30 +75,12 @@ fn density_and_energy(sim: &Simulation) -> (f64, f64) {
     let (mut s, mut n) = (0.0, 0usize);
     for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Water) {
         let (idx, dist) = nb.of(i);
-        s += idx
-            .iter()
-            .zip(dist)
-            .filter(|(&j, _)| p.kind[j as usize] != Kind::Air)
-            .map(|(_, &d)| sim.ops.kernel.w(d, re))
-            .sum::<f64>();
+        s += idx.iter().zip(dist).filter(|(&j, _)| p.kind[j as usize] != Kind::Air).map(|(_, &d)| sim.ops.kernel.w(d, re)).sum::<f64>();
         n += 1;
     }
     let m = sim.spec.physics.density * sim.spec.numerics.l0.powi(3);
-    let ke: f64 = p
-        .velocity
-        .iter()
-        .zip(&p.kind)
-        .filter(|(_, k)| k.is_water())
-        .map(|(u, _)| 0.5 * m * u.length_squared())
-        .sum();
-    (
-        if n > 0 {
-            s / n as f64 / sim.ops.n0 - 1.0
-        } else {
-            0.0
-        },
-        ke,
-    )
+    let ke: f64 = p.velocity.iter().zip(&p.kind).filter(|(_, k)| k.is_water()).map(|(u, _)| 0.5 * m * u.length_squared()).sum();
+    (if n > 0 { s / n as f64 / sim.ops.n0 - 1.0 } else { 0.0 }, ke)
 }
 
 /// Parameters of `stability`.
@@ -166,11 +100,7 @@ pub fn stability(input: &Input) -> Result<Option<Outcome>> {
     let p: StabilityParams = input.params()?;
     let spec = input.scene()?;
     let duration = input.end_time()?;
-    let mut w = Watch {
-        stable: true,
-        planned_steps: (duration / spec.numerics.dt).round() as u64,
-        ..Default::default()
-    };
+    let mut w = Watch { stable: true, planned_steps: (duration / spec.numerics.dt).round() as u64, ..Default::default() };
     let mut sim = match Simulation::new(spec) {
         Ok(s) => s,
         Err(e) => return Err(anyhow!("the scene does not build: {e}")),
@@ -199,10 +129,7 @@ pub fn stability(input: &Input) -> Result<Option<Outcome>> {
     }
     if w.stable && w.max_speed > p.speed_bound {
         w.stable = false;
-        w.note = format!(
-            "water speed {:.3} m/s above the case's bound {} m/s",
-            w.max_speed, p.speed_bound
-        );
+        w.note = format!("water speed {:.3} m/s above the case's bound {} m/s", w.max_speed, p.speed_bound);
     }
     Ok(Some(w.outcome(&sim)))
 }
@@ -225,48 +152,24 @@ pub fn near_contact(input: &Input) -> Result<Option<Outcome>> {
     let l0 = spec.numerics.l0;
     let mut sim = Simulation::new(spec)?;
     let parts = &mut sim.particles;
-    let water: Vec<usize> = (0..parts.len())
-        .filter(|&i| parts.kind[i] == Kind::Water)
-        .collect();
+    let water: Vec<usize> = (0..parts.len()).filter(|&i| parts.kind[i] == Kind::Water).collect();
     // The centre of the water's bounding box.
-    let (lo, hi) = water
-        .iter()
-        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &i| {
-            (lo.min(parts.position[i]), hi.max(parts.position[i]))
-        });
+    let (lo, hi) = water.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &i| (lo.min(parts.position[i]), hi.max(parts.position[i])));
     let c = 0.5 * (lo + hi);
     let nearest = |to: DVec3, skip: Option<usize>| {
-        water
-            .iter()
-            .copied()
-            .filter(|&j| Some(j) != skip)
-            .min_by(|&a, &b| {
-                parts.position[a]
-                    .distance(to)
-                    .total_cmp(&parts.position[b].distance(to))
-            })
+        water.iter().copied().filter(|&j| Some(j) != skip).min_by(|&a, &b| parts.position[a].distance(to).total_cmp(&parts.position[b].distance(to)))
     };
     let i = nearest(c, None).ok_or_else(|| anyhow!("near_contact needs water"))?;
-    let j = nearest(parts.position[i], Some(i))
-        .ok_or_else(|| anyhow!("near_contact needs two water particles"))?;
+    let j = nearest(parts.position[i], Some(i)).ok_or_else(|| anyhow!("near_contact needs two water particles"))?;
     let dir = (parts.position[j] - parts.position[i]).normalize();
     parts.position[j] = parts.position[i] + dir * p.gap * l0;
     let res = sim.step();
-    let mut w = Watch {
-        stable: res.is_ok(),
-        planned_steps: 1,
-        note: res.err().map(|e| e.to_string()).unwrap_or_default(),
-        ..Default::default()
-    };
+    let mut w = Watch { stable: res.is_ok(), planned_steps: 1, note: res.err().map(|e| e.to_string()).unwrap_or_default(), ..Default::default() };
     w.observe(&sim);
     if w.max_speed > p.speed_bound {
         w.stable = false;
     }
     let pmax = sim.particles.pressure.iter().cloned().fold(0.0, f64::max);
-    w.note = format!(
-        "{}{}largest pressure {pmax:.3e} Pa",
-        w.note,
-        if w.note.is_empty() { "" } else { "; " }
-    );
+    w.note = format!("{}{}largest pressure {pmax:.3e} Pa", w.note, if w.note.is_empty() { "" } else { "; " });
     Ok(Some(w.outcome(&sim)))
 }

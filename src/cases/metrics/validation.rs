@@ -17,16 +17,8 @@ pub fn lattice_constants(_: &Input) -> Result<Option<Outcome>> {
     let (n0, lambda) = sim::kernel::lattice_constants(1.0, 3.1, 3);
     Ok(Some(Outcome {
         figures: vec![
-            Figure::error(
-                "n0_error",
-                "relative error of n0 at re = 3.1 l0 (3D) against 11.659",
-                (n0 / N0_REFERENCE - 1.0).abs(),
-            ),
-            Figure::error(
-                "lambda_error",
-                "relative error of lambda at re = 3.1 l0 (3D) against 2.935 l0^2",
-                (lambda / LAMBDA_REFERENCE - 1.0).abs(),
-            ),
+            Figure::error("n0_error", "relative error of n0 at re = 3.1 l0 (3D) against 11.659", (n0 / N0_REFERENCE - 1.0).abs()),
+            Figure::error("lambda_error", "relative error of lambda at re = 3.1 l0 (3D) against 2.935 l0^2", (lambda / LAMBDA_REFERENCE - 1.0).abs()),
         ],
         detail: format!("n0 = {n0:.6}, lambda = {lambda:.6} l0^2"),
         timed: false,
@@ -41,9 +33,7 @@ pub fn lattice_constants(_: &Input) -> Result<Option<Outcome>> {
 pub fn hydrostatic_pressure(input: &Input) -> Result<Option<Outcome>> {
     let spec = input.scene()?;
     let duration = input.end_time()?;
-    let Geometry::DamBreak(_) = &spec.geometry else {
-        bail!("hydrostatic_pressure needs a dam_break geometry (its column is the still water)")
-    };
+    let Geometry::DamBreak(_) = &spec.geometry else { bail!("hydrostatic_pressure needs a dam_break geometry (its column is the still water)") };
     let (l0, dt) = (spec.numerics.l0, spec.numerics.dt);
     // Gravity (m/s^2) along -z.
     let g = -spec.physics.gravity[2];
@@ -51,15 +41,7 @@ pub fn hydrostatic_pressure(input: &Input) -> Result<Option<Outcome>> {
     // The water's depth H (m) as built: its top layer's centres lie l0/2 below the top of
     // the particles' volume, whose height is a whole number of spacings (0.039 m for the
     // 0.04 m column at l0 = 3 mm), not the column_height asked for.
-    let depth = s
-        .particles
-        .position
-        .iter()
-        .zip(&s.particles.kind)
-        .filter(|(_, k)| k.is_water())
-        .map(|(r, _)| r.z)
-        .fold(f64::MIN, f64::max)
-        + 0.5 * l0;
+    let depth = s.particles.position.iter().zip(&s.particles.kind).filter(|(_, k)| k.is_water()).map(|(r, _)| r.z).fold(f64::MIN, f64::max) + 0.5 * l0;
     let n = s.particles.len();
     let (mut sum, mut count, mut umax) = (vec![0.0; n], 0usize, 0.0f64);
     let steps = (duration / dt).ceil() as usize;
@@ -71,14 +53,7 @@ pub fn hydrostatic_pressure(input: &Input) -> Result<Option<Outcome>> {
             }
             count += 1;
             let p = &s.particles;
-            umax = umax.max(
-                p.velocity
-                    .iter()
-                    .zip(&p.kind)
-                    .filter(|(_, k)| k.is_water())
-                    .map(|(u, _)| u.length())
-                    .fold(0.0, f64::max),
-            );
+            umax = umax.max(p.velocity.iter().zip(&p.kind).filter(|(_, k)| k.is_water()).map(|(u, _)| u.length()).fold(0.0, f64::max));
         }
     }
     let rho = s.spec.physics.density;
@@ -134,9 +109,7 @@ const DAM_BREAK_T_END: f64 = 3.2;
 /// the shift of the simulated curve in [0, 0.5] of T that minimises it (the gate's release).
 pub fn dam_break_front(input: &Input) -> Result<Option<Outcome>> {
     let spec = input.scene()?;
-    let Geometry::DamBreak(d) = &spec.geometry else {
-        bail!("dam_break_front needs a dam_break geometry")
-    };
+    let Geometry::DamBreak(d) = &spec.geometry else { bail!("dam_break_front needs a dam_break geometry") };
     let (a, l0, dt) = (d.column_width, spec.numerics.l0, spec.numerics.dt);
     let t_scale = (2.0 * -spec.physics.gravity[2] / a).sqrt();
     let t_end = DAM_BREAK_T_END / t_scale;
@@ -144,14 +117,7 @@ pub fn dam_break_front(input: &Input) -> Result<Option<Outcome>> {
     let mut curve = vec![(0.0, 1.0)];
     while s.time < t_end {
         s.step()?;
-        let front = s
-            .particles
-            .position
-            .iter()
-            .zip(&s.particles.kind)
-            .filter(|(_, k)| k.is_water())
-            .map(|(p, _)| p.x)
-            .fold(0.0, f64::max);
+        let front = s.particles.position.iter().zip(&s.particles.kind).filter(|(_, k)| k.is_water()).map(|(p, _)| p.x).fold(0.0, f64::max);
         curve.push((s.time * t_scale, (front + 0.5 * l0) / a));
     }
     let z_at = |t: f64| {
@@ -160,35 +126,14 @@ pub fn dam_break_front(input: &Input) -> Result<Option<Outcome>> {
         z0 + (z1 - z0) * ((t - t0) / (t1 - t0)).clamp(0.0, 1.0)
     };
     let data = ko_experiment();
-    let rms = |shift: f64| {
-        (data
-            .iter()
-            .map(|&(t, z)| ((z_at((t - shift).max(0.0)) - z) / z).powi(2))
-            .sum::<f64>()
-            / data.len() as f64)
-            .sqrt()
-    };
-    let (best_shift, best) = (0..=50)
-        .map(|k| k as f64 * 0.01)
-        .map(|s| (s, rms(s)))
-        .fold((0.0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
+    let rms = |shift: f64| (data.iter().map(|&(t, z)| ((z_at((t - shift).max(0.0)) - z) / z).powi(2)).sum::<f64>() / data.len() as f64).sqrt();
+    let (best_shift, best) = (0..=50).map(|k| k as f64 * 0.01).map(|s| (s, rms(s))).fold((0.0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
     Ok(Some(Outcome {
         figures: vec![
-            Figure::error(
-                "error",
-                "RMS relative error of the front against Koshizuka & Oka, no time shift",
-                rms(0.0),
-            ),
-            Figure::error(
-                "shifted_error",
-                "RMS relative error of the front against Koshizuka & Oka, best time shift",
-                best,
-            ),
+            Figure::error("error", "RMS relative error of the front against Koshizuka & Oka, no time shift", rms(0.0)),
+            Figure::error("shifted_error", "RMS relative error of the front against Koshizuka & Oka, best time shift", best),
         ],
-        detail: format!(
-            "{} particles, dt = {dt:.2e} s; best shift {best_shift:.2} in T = t sqrt(2g/a)",
-            s.particles.len()
-        ),
+        detail: format!("{} particles, dt = {dt:.2e} s; best shift {best_shift:.2} in T = t sqrt(2g/a)", s.particles.len()),
         timed: true,
     }))
 }
@@ -215,12 +160,7 @@ fn drop_radius(spec: &sim::SceneSpec) -> Result<f64> {
 pub fn laplace_pressure(input: &Input) -> Result<Option<Outcome>> {
     let spec = input.scene()?;
     let duration = input.end_time()?;
-    let (radius, sigma, l0, dt) = (
-        drop_radius(&spec)?,
-        sigma(&spec)?,
-        spec.numerics.l0,
-        spec.numerics.dt,
-    );
+    let (radius, sigma, l0, dt) = (drop_radius(&spec)?, sigma(&spec)?, spec.numerics.l0, spec.numerics.dt);
     let mut s = Simulation::new(spec)?;
     let steps = (duration / dt).ceil() as usize;
     let (mut p_sum, mut p_n, mut umax) = (0.0, 0usize, 0.0f64);
@@ -242,11 +182,7 @@ pub fn laplace_pressure(input: &Input) -> Result<Option<Outcome>> {
     // Intact: every particle within R + 3 l0 of the water's centre of mass at the end.
     let p = &s.particles;
     let centre = p.position.iter().fold(glam::DVec3::ZERO, |a, r| a + *r) / p.len() as f64;
-    let farthest = p
-        .position
-        .iter()
-        .map(|r| (*r - centre).length())
-        .fold(0.0, f64::max);
+    let farthest = p.position.iter().map(|r| (*r - centre).length()).fold(0.0, f64::max);
     let intact = farthest < radius + 3.0 * l0;
     Ok(Some(Outcome {
         figures: vec![
@@ -275,12 +211,7 @@ const OSCILLATION_AMPLITUDE: f64 = 0.05;
 /// stopped). Lamb's decay time `tau = R^2 / ((l - 1)(2l + 1) nu)` goes in the detail.
 pub fn rayleigh_period(input: &Input) -> Result<Option<Outcome>> {
     let spec = input.scene()?;
-    let (radius, sigma, l0, dt) = (
-        drop_radius(&spec)?,
-        sigma(&spec)?,
-        spec.numerics.l0,
-        spec.numerics.dt,
-    );
+    let (radius, sigma, l0, dt) = (drop_radius(&spec)?, sigma(&spec)?, spec.numerics.l0, spec.numerics.dt);
     let (rho, nu) = (spec.physics.density, spec.physics.viscosity);
     let omega = (8.0 * sigma / (rho * radius.powi(3))).sqrt();
     let period = std::f64::consts::TAU / omega;
@@ -310,22 +241,11 @@ pub fn rayleigh_period(input: &Input) -> Result<Option<Outcome>> {
         }
         trace.push((s.time, aspect(&s)));
     }
-    let (t_max, a_max) = trace
-        .iter()
-        .cloned()
-        .fold((0.0, 0.0), |b, x| if x.1 > b.1 { x } else { b });
-    let (t_min, a_min) = trace
-        .iter()
-        .filter(|(t, _)| *t > t_max)
-        .cloned()
-        .fold((t_max, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
+    let (t_max, a_max) = trace.iter().cloned().fold((0.0, 0.0), |b, x| if x.1 > b.1 { x } else { b });
+    let (t_min, a_min) = trace.iter().filter(|(t, _)| *t > t_max).cloned().fold((t_max, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
     let half = t_min - t_max;
     let measured = 2.0 * half;
-    let error = if broke.is_some() || half <= 0.0 {
-        1.0
-    } else {
-        (measured / period - 1.0).abs()
-    };
+    let error = if broke.is_some() || half <= 0.0 { 1.0 } else { (measured / period - 1.0).abs() };
     Ok(Some(Outcome {
         figures: vec![Figure::error("error", "relative error of the mode-2 period against Rayleigh's", error)],
         detail: format!(
@@ -366,13 +286,7 @@ pub fn taylor_culick_rim(input: &Input) -> Result<Option<Outcome>> {
     let spec = input.scene()?;
     let p: RimParams = input.params()?;
     let r = sim::retraction::run(spec, p.prestrain, p.fit_from, p.fit_to, p.max_steps)?;
-    let reached = if r.by_sweep {
-        r.swept.last()
-    } else {
-        r.inner.last()
-    }
-    .copied()
-    .unwrap_or(0.0);
+    let reached = if r.by_sweep { r.swept.last() } else { r.inner.last() }.copied().unwrap_or(0.0);
     let speed = if r.speed.is_finite() { r.speed } else { 0.0 };
     Ok(Some(Outcome {
         figures: vec![
@@ -394,11 +308,7 @@ pub fn taylor_culick_rim(input: &Input) -> Result<Option<Outcome>> {
 
 /// The high-speed video's events (s): the hole opens, its edge reaches the water line, the
 /// film is gone (the paper's high-speed video; ../shared/reference/README.md).
-const VIDEO_EVENTS: [(&str, f64); 3] = [
-    ("hole_opened", 0.002),
-    ("hole_at_water_line", 0.006),
-    ("film_gone", 0.010),
-];
+const VIDEO_EVENTS: [(&str, f64); 3] = [("hole_opened", 0.002), ("hole_at_water_line", 0.006), ("film_gone", 0.010)];
 
 /// The three events against the video's: the mean relative difference (an event that never
 /// came counts 1) and a description.
@@ -410,11 +320,7 @@ fn events_error(e: &sim::events::Events) -> (f64, String) {
         match t {
             Some(t) => {
                 err += ((t - video) / video).abs();
-                detail.push(format!(
-                    "{key} {:.1} ms (video {:.0})",
-                    t * 1e3,
-                    video * 1e3
-                ));
+                detail.push(format!("{key} {:.1} ms (video {:.0})", t * 1e3, video * 1e3));
             }
             None => {
                 err += 1.0;
@@ -425,19 +331,14 @@ fn events_error(e: &sim::events::Events) -> (f64, String) {
     (err / 3.0, detail.join(", "))
 }
 
-const EVENTS_ABOUT: &str =
-    "mean relative difference of the hole, water-line and film-gone times from the video's";
+const EVENTS_ABOUT: &str = "mean relative difference of the hole, water-line and film-gone times from the video's";
 
 /// A bubble scene run here to `end_time`: its events (sim::events) against the video's.
 pub fn bubble_events(input: &Input) -> Result<Option<Outcome>> {
     let mut s = Simulation::new(input.scene()?)?;
     s.advance_to(input.end_time()?)?;
     let (error, detail) = events_error(&s.events);
-    Ok(Some(Outcome {
-        figures: vec![Figure::error("error", EVENTS_ABOUT, error)],
-        detail,
-        timed: true,
-    }))
+    Ok(Some(Outcome { figures: vec![Figure::error("error", EVENTS_ABOUT, error)], detail, timed: true }))
 }
 
 /// Parameters of `bubble_events_recorded`.
@@ -453,11 +354,8 @@ struct RecordedParams {
 pub fn bubble_events_recorded(input: &Input) -> Result<Option<Outcome>> {
     let p: RecordedParams = input.params()?;
     let path = input.out.join(&p.scene).join("events.json");
-    let Ok(bytes) = std::fs::read(&path) else {
-        return Ok(None);
-    };
-    let j: serde_json::Value =
-        serde_json::from_slice(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let Ok(bytes) = std::fs::read(&path) else { return Ok(None) };
+    let j: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let e = &j["events_s"];
     let events = sim::events::Events {
         hole_opened: e["hole_opened"].as_f64(),
@@ -468,11 +366,7 @@ pub fn bubble_events_recorded(input: &Input) -> Result<Option<Outcome>> {
     let (error, detail) = events_error(&events);
     Ok(Some(Outcome {
         figures: vec![Figure::error("error", EVENTS_ABOUT, error)],
-        detail: format!(
-            "{} (simulated to {:.3} s): {detail}",
-            path.display(),
-            j["simulated_until_s"].as_f64().unwrap_or(0.0)
-        ),
+        detail: format!("{} (simulated to {:.3} s): {detail}", path.display(), j["simulated_until_s"].as_f64().unwrap_or(0.0)),
         timed: false,
     }))
 }
