@@ -138,15 +138,7 @@ fn guide_albedo(
         if let Some((_, albedo, _)) = terminal(scene, dir, &hit) {
             return transmittance * albedo;
         }
-        let Hit::Water {
-            t,
-            point,
-            geometric,
-            shading,
-        } = hit
-        else {
-            unreachable!()
-        };
+        let Hit::Water { t, point, geometric, shading } = hit else { unreachable!("terminal() took every other hit") };
         let s = scatter(scene, params, dir, t, point, geometric, shading);
         transmittance *= s.attenuation;
         (origin, dir) = s.refracted.unwrap_or(s.reflected);
@@ -185,15 +177,7 @@ fn trace(
                 rays,
             };
         }
-        let Hit::Water {
-            t,
-            point,
-            geometric,
-            shading,
-        } = hit
-        else {
-            unreachable!()
-        };
+        let Hit::Water { t, point, geometric, shading } = hit else { unreachable!("terminal() took every other hit") };
         let normal = *normal.get_or_insert(shading);
         let s = scatter(scene, params, dir, t, point, geometric, shading);
         throughput *= s.attenuation;
