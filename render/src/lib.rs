@@ -202,13 +202,7 @@ struct Traced {
 /// pixel's samples depend only on its coordinates, the sample index and the seed. With
 /// `denoise`, the image is denoised ([`denoise`]), guided by the albedo and normal that
 /// the same paths gather ([`integrator::PathSample`]).
-pub fn render_frame(
-    mesh: &Mesh,
-    camera: &Camera,
-    stage: &Stage,
-    params: &RenderParams,
-    environment: &Environment,
-) -> Result<LinearImage, RenderError> {
+pub fn render_frame(mesh: &Mesh, camera: &Camera, stage: &Stage, params: &RenderParams, environment: &Environment) -> Result<LinearImage, RenderError> {
     let clock = std::time::Instant::now();
     let scene = RenderScene::new(mesh, stage, params, environment)?;
     let build_s = clock.elapsed().as_secs_f64();
@@ -219,11 +213,7 @@ pub fn render_frame(
 
 /// Renders a scene already built (see [`render_frame`]): the cameras of one frame share
 /// its acceleration structure. The timings' `build_s` is zero.
-pub fn render_scene(
-    scene: &RenderScene,
-    camera: &Camera,
-    params: &RenderParams,
-) -> Result<LinearImage, RenderError> {
+pub fn render_scene(scene: &RenderScene, camera: &Camera, params: &RenderParams) -> Result<LinearImage, RenderError> {
     let (w, h) = (params.width, params.height);
     if w == 0 || h == 0 || w.checked_mul(h).is_none() {
         return Err(RenderError::Size(w, h));
@@ -274,17 +264,7 @@ pub fn render_scene(
         denoise::denoise(&mut pixels, &albedo, &normal, w, h, params.denoise_quality)?;
     }
     let denoise_s = clock.elapsed().as_secs_f64() - trace_s;
-    Ok(LinearImage {
-        width: w,
-        height: h,
-        pixels,
-        rays,
-        timings: RenderTimings {
-            build_s: 0.0,
-            trace_s,
-            denoise_s,
-        },
-    })
+    Ok(LinearImage { width: w, height: h, pixels, rays, timings: RenderTimings { build_s: 0.0, trace_s, denoise_s } })
 }
 
 /// Writes an 8-bit RGB PNG with `text` as tEXt chunks, via a temporary file that no error

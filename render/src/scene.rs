@@ -109,14 +109,9 @@ impl<'a> RenderScene<'a> {
             scene.attach_geometry(&geometry).map_err(|e| RenderError::Embree(e.to_string()))?;
             Some(scene.commit().map_err(|e| RenderError::Embree(e.to_string()))?)
         };
-        let extent = mesh
-            .bounds()
-            .map_or(1.0, |(lo, hi)| (hi - lo).max_element().max(1e-3));
+        let extent = mesh.bounds().map_or(1.0, |(lo, hi)| (hi - lo).max_element().max(1e-3));
         let corner_normals = if mesh.normals.len() == mesh.positions.len() {
-            mesh.triangles
-                .iter()
-                .map(|t| t.map(|i| mesh.normals[i as usize]))
-                .collect()
+            mesh.triangles.iter().map(|t| t.map(|i| mesh.normals[i as usize])).collect()
         } else {
             Vec::new()
         };
@@ -161,8 +156,7 @@ impl<'a> RenderScene<'a> {
             };
             if let Ok(Some(rh)) = scene.intersect_1(ray, None) {
                 // Embree's geometric normal is (b - a) x (c - a) of the triangle (a, b, c).
-                let geometric =
-                    Vec3::new(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z).normalize_or_zero();
+                let geometric = Vec3::new(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z).normalize_or_zero();
                 let (u, v) = (rh.hit.u, rh.hit.v);
                 let shading = match self.corner_normals.get(rh.hit.primID as usize) {
                     Some([na, nb, nc]) => {
