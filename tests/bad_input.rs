@@ -228,17 +228,22 @@ fn command_line_values_are_checked() {
     assert!(snapshot(&d.path().join("out/d/frames")) == before, "a refused command changed the frames");
 }
 
+/// Scene values that no run can do (a column taller than its tank, a tank thinner than a
+/// neighbourhood, a negative settling time, a shift of half a spacing a step) are refused
+/// before anything runs, naming the key and its line.
 #[test]
-fn scenes_that_do_not_fit_their_tank_are_refused() {
-    for (from, to, key) in [
-        ("column_height = 0.08", "column_height = 0.2", "scenes.d.geometry.column_height"),
-        ("tank_depth = 0.04", "tank_depth = 0.02", "scenes.d.geometry.tank_depth"),
+fn scene_values_that_no_run_can_do_are_refused() {
+    for (from, to, key, at) in [
+        ("column_height = 0.08", "column_height = 0.2", "scenes.d.geometry.column_height", "column_height = 0.2"),
+        ("tank_depth = 0.04", "tank_depth = 0.02", "scenes.d.geometry.tank_depth", "tank_depth = 0.02"),
+        ("[scenes.d.numerics]", "[scenes.d.settle]\ntime = -0.1\nviscosity = 1e-4\n[scenes.d.numerics]", "scenes.d.settle.time", "time = -0.1"),
+        ("dt = 1.5e-3", "dt = 1.5e-3\nshifting = { model = \"inverse_square\", strength = 0.5 }", "scenes.d.numerics.shifting.strength", "shifting = {"),
     ] {
         let text = dam(from, to);
         let d = dir_with(&text);
         let e = refused(d.path(), &["sim", "--until", "0.05"]);
-        assert!(e.contains(&format!("{key} (line {})", line_of(&text, to))), "{to}: {e}");
-        assert!(!d.path().join("out").exists());
+        assert!(e.contains(&format!("{key} (line {})", line_of(&text, at))), "{to}: {e}");
+        assert!(!d.path().join("out").exists(), "{to}: something was written");
     }
 }
 

@@ -22,6 +22,9 @@
 //!   tension ([`surface_tension`]: the force of eq. 2, or the Young-Laplace jump as the
 //!   surface's pressure), the viscosity solve ([`viscosity`]) and the two-stage
 //!   pressure solve with compressible air ([`pressure`], [`air`], eq. 10);
+//! - particle shifting after the step, which keeps the water's arrangement regular
+//!   ([`shifting`], off by default), and the settling of a scene's start by dynamic
+//!   relaxation ([`settle`]);
 //! - scene builders ([`scene`]) and HDF5 frames ([`frame`]).
 //!
 //! PPE source term: the default is the mixed source of Tanaka & Masunaga (2010) (velocity
@@ -51,6 +54,8 @@ pub mod ppe;
 pub mod pressure;
 pub mod retraction;
 pub mod scene;
+pub mod settle;
+pub mod shifting;
 pub mod simulation;
 pub mod stage;
 pub mod step;

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 pub use crate::film::FilmSpec;
 pub use crate::pressure::PressureSolve;
 pub use crate::free_surface::FreeSurface;
+pub use crate::shifting::Shifting;
 pub use crate::viscosity::ViscositySolve;
 pub use crate::wall_pressure::WallPressure;
 
@@ -168,6 +169,14 @@ pub struct Numerics {
     /// "number_density" }` (eq. 3, the default) or `{ model = "centroid", offset = 0.25 }`.
     #[serde(default, skip_serializing_if = "is_number_density")]
     pub free_surface: FreeSurface,
+    /// Particle shifting after each step ([`crate::shifting`]): `{ model = "none" }` (the
+    /// default) or `{ model = "inverse_square", strength = 0.003 }`.
+    #[serde(default, skip_serializing_if = "is_unshifted")]
+    pub shifting: Shifting,
+}
+
+fn is_unshifted(s: &Shifting) -> bool {
+    *s == Shifting::None
 }
 
 fn is_solved(w: &WallPressure) -> bool {
@@ -248,6 +257,7 @@ impl Numerics {
             viscosity_solve: ViscositySolve::Explicit,
             wall_pressure: WallPressure::Solved,
             free_surface: FreeSurface::NumberDensity,
+            shifting: Shifting::None,
         }
     }
 

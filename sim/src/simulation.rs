@@ -47,6 +47,10 @@ pub struct SceneSpec {
     /// The film model and its parameters (eq. 4-6).
     #[serde(default)]
     pub film: Option<FilmSpec>,
+    /// The start settled by dynamic relaxation before t = 0 ([`crate::settle`]); left out,
+    /// the run starts from the builder's lattice.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settle: Option<crate::settle::Settle>,
 }
 
 /// Counters of the film and the air over the run.
@@ -164,10 +168,14 @@ pub struct Simulation {
 const SKIN_L0: f64 = 0.3;
 
 impl Simulation {
-    /// Builds the scene's initial particles, the operator constants and the initial bonds.
+    /// Builds the scene's initial particles (settled, where the scene asks: [`crate::settle`]),
+    /// the operator constants and the initial bonds.
     pub fn new(spec: SceneSpec) -> Result<Self, SimError> {
         let particles = spec.geometry.build(spec.numerics.l0, spec.numerics.re());
         let mut sim = Self::with_particles(spec, particles)?;
+        if let Some(settle) = sim.spec.settle.clone() {
+            sim.settle(&settle)?;
+        }
         sim.bond_initial_film();
         if let Some(f) = &sim.film {
             let m = f.mechanics().film_mass;
@@ -276,6 +284,12 @@ impl Simulation {
         }
         if let Some(f) = &self.film {
             v.push(format!("film `{}`: {}", f.name(), f.summary()));
+        }
+        if let crate::shifting::Shifting::InverseSquare { strength } = self.spec.numerics.shifting {
+            v.push(format!("particle shifting (inverse_square, strength {strength})"));
+        }
+        if let Some(s) = &self.spec.settle {
+            v.push(format!("start settled for {} s at {} m^2/s", s.time, s.viscosity));
         }
         v
     }

@@ -25,12 +25,14 @@ pub enum Stage {
     Correction,
     /// The air's compressible PPE (eq. 10) and its correction; escaped air leaves.
     AirPressure,
+    /// Particle shifting ([`crate::shifting`]).
+    Shifting,
     /// Wall guard, clock, blow-up check and the bubble's events.
     EndOfStep,
 }
 
 impl Stage {
-    pub const ALL: [Stage; 10] = [
+    pub const ALL: [Stage; 11] = [
         Stage::Neighbours,
         Stage::Film,
         Stage::ExplicitForces,
@@ -40,6 +42,7 @@ impl Stage {
         Stage::PpeSolve,
         Stage::Correction,
         Stage::AirPressure,
+        Stage::Shifting,
         Stage::EndOfStep,
     ];
 
@@ -55,6 +58,7 @@ impl Stage {
             Stage::PpeSolve => "ppe_solve",
             Stage::Correction => "correction",
             Stage::AirPressure => "air_pressure",
+            Stage::Shifting => "shifting",
             Stage::EndOfStep => "end_of_step",
         }
     }

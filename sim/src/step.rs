@@ -9,7 +9,8 @@
 //! 5. neighbour lists at r*, the collision model and the wall guard;
 //! 6. the pressure step — the pressure solver's ([`crate::pressure`]): the water's PPE
 //!    (eq. 9) and its correction, then the air's (eq. 10);
-//! 7. the end of the step: wall guard, clock, blow-up check and the bubble's events.
+//! 7. particle shifting, where the scene asks for it ([`crate::shifting`]);
+//! 8. the end of the step: wall guard, clock, blow-up check and the bubble's events.
 //!
 //! Each stage is timed under its own name ([`Stage`]).
 
@@ -39,6 +40,7 @@ impl Simulation {
         self.timed(Stage::Collisions, |s| s.collisions(&nb))?;
         let pressure = self.pressure.clone();
         pressure.solve(self, &nb);
+        self.timed(Stage::Shifting, |s| s.shift(&nb))?;
         self.timed(Stage::EndOfStep, |s| s.end_of_step())
     }
 
@@ -114,7 +116,20 @@ impl Simulation {
         self.check("collision model")
     }
 
-    /// Stage 7: the wall guard after the pressure's correction, the clock, the blow-up
+    /// Stage 7: the shifting model's displacements, over the lists made at r* (the
+    /// correction moved the particles by `dt^2 |grad P| / rho`, a small part of `l0`), the
+    /// free surface as the pressure step marked it. Air the air's stage took out has left
+    /// the end of the arrays; the lists' entries past it are ignored.
+    fn shift(&mut self, nb: &Neighbours) -> Result<(), SimError> {
+        let (shifting, re, l0) = (self.spec.numerics.shifting, self.ops.re, self.spec.numerics.l0);
+        if shifting == crate::shifting::Shifting::None {
+            return Ok(());
+        }
+        shifting.apply(&mut self.particles, nb, re, l0);
+        self.check("particle shifting")
+    }
+
+    /// Stage 8: the wall guard after the pressure's correction, the clock, the blow-up
     /// check and the bubble's events.
     fn end_of_step(&mut self) -> Result<(), SimError> {
         self.contain();

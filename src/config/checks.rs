@@ -262,6 +262,14 @@ impl Config {
                 }
                 Geometry::Drop(_) | Geometry::FlatFilm(_) => {}
             }
+            if let Some(settle) = &s.settle {
+                need(settle.time > 0.0, k("settle.time"), "must be > 0 (s): how long the start settles");
+                need(settle.viscosity >= 0.0, k("settle.viscosity"), "must be >= 0 (m^2/s)");
+                need(s.film.is_none(), k("settle"), "cannot go with a [film] table: the film's bonds are made at t = 0 between the particles where the builder put them; remove the settle table");
+            }
+            if let sim::params::Shifting::InverseSquare { strength } = s.numerics.shifting {
+                need(strength > 0.0 && strength <= 0.1, k("numerics.shifting.strength"), "must lie in (0, 0.1] (the shift per step in units of l0; 0.003 is the default)");
+            }
             if let Some(a) = &s.air {
                 need(a.ambient_pressure > 0.0, k("air.ambient_pressure"), "must be > 0 (Pa)");
                 need(a.free_surface_beta > 0.0 && a.free_surface_beta <= 1.0, k("air.free_surface_beta"), "must lie in (0, 1] (fraction of n0)");

@@ -71,6 +71,10 @@ pub struct SceneConfig {
     /// Film springs and rules; no springs without this table.
     #[serde(default)]
     pub film: Option<FilmSpec>,
+    /// The start settled before t = 0 (`time`, s; `viscosity`, m^2/s: sim::settle); none
+    /// without this table.
+    #[serde(default)]
+    pub settle: Option<sim::settle::Settle>,
     /// The set around the water in the render stage.
     #[serde(default)]
     pub stage: Stage,
@@ -88,6 +92,7 @@ impl SceneConfig {
             surface_tension: self.surface_tension.clone(),
             air: self.air.clone(),
             film: self.film.clone(),
+            settle: self.settle.clone(),
         }
     }
 
