@@ -123,6 +123,16 @@ fn line_of(text: &str, pat: &str) -> usize {
     text[..text.find(pat).unwrap()].lines().count() + 1
 }
 
+/// `pipeline sim` on `DAM` with `from` replaced by `to`, which must be refused before
+/// anything is written; the config's text and the message.
+fn sim_refused(from: &str, to: &str) -> (String, String) {
+    let text = dam(from, to);
+    let d = dir_with(&text);
+    let e = refused(d.path(), &["sim", "--until", "0.05"]);
+    assert!(!d.path().join("out").exists(), "{to}: something was written");
+    (text, e)
+}
+
 #[test]
 fn non_finite_numbers_are_refused_naming_key_line_and_unit() {
     for (from, to, key, unit) in [
@@ -135,15 +145,12 @@ fn non_finite_numbers_are_refused_naming_key_line_and_unit() {
         ("l0 = 0.01", "l0 = inf", "scenes.d.numerics.l0", "(m)"),
         ("dt = 1.5e-3", "dt = -inf", "scenes.d.numerics.dt", "(s)"),
     ] {
-        let text = dam(from, to);
         let value = to.lines().find(|l| l.contains(key.rsplit('.').next().unwrap().split('[').next().unwrap())).unwrap();
-        let d = dir_with(&text);
-        let e = refused(d.path(), &["sim", "--until", "0.05"]);
+        let (text, e) = sim_refused(from, to);
         let at = format!("{key} (line {}): must be a finite number", line_of(&text, value));
         assert!(e.contains(&at) && e.contains(unit), "{to}: {e}");
         // Only that key: an infinite l0 or dt is not reported as another key's error.
         assert_eq!(e.matches("scenes.d.").count() + e.matches("render.").count(), 1, "{to}: {e}");
-        assert!(!d.path().join("out").exists(), "{to}: something was written");
     }
 }
 
@@ -239,11 +246,8 @@ fn scene_values_that_no_run_can_do_are_refused() {
         ("[scenes.d.numerics]", "[scenes.d.settle]\ntime = -0.1\nviscosity = 1e-4\n[scenes.d.numerics]", "scenes.d.settle.time", "time = -0.1"),
         ("dt = 1.5e-3", "dt = 1.5e-3\nshifting = { model = \"inverse_square\", strength = 0.5 }", "scenes.d.numerics.shifting.strength", "shifting = {"),
     ] {
-        let text = dam(from, to);
-        let d = dir_with(&text);
-        let e = refused(d.path(), &["sim", "--until", "0.05"]);
+        let (text, e) = sim_refused(from, to);
         assert!(e.contains(&format!("{key} (line {})", line_of(&text, at))), "{to}: {e}");
-        assert!(!d.path().join("out").exists(), "{to}: something was written");
     }
 }
 
