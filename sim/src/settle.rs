@@ -56,14 +56,12 @@ impl Simulation {
         }
         let nu = self.spec.physics.viscosity;
         self.spec.physics.viscosity = settle.viscosity;
-        let outcome = (|| {
-            while self.time < settle.time - 1e-9 * settle.time {
-                self.step()?;
-            }
-            Ok(())
-        })();
+        let mut outcome = Ok(());
+        while outcome.is_ok() && self.time < settle.time - 1e-9 * settle.time {
+            outcome = self.step();
+        }
         self.spec.physics.viscosity = nu;
-        outcome.map_err(|e: SimError| SimError::Invalid(format!("while the start settled (settle.time = {} s): {e}", settle.time)))?;
+        outcome.map_err(|e| SimError::Invalid(format!("while the start settled (settle.time = {} s): {e}", settle.time)))?;
         self.particles.velocity.iter_mut().for_each(|u| *u = glam::DVec3::ZERO);
         self.time = 0.0;
         self.step = 0;
