@@ -31,13 +31,13 @@ fn main() -> anyhow::Result<()> {
             s.spec.physics.viscosity = 1e-4;
             for _ in 0..relax { s.step()?; }
             s.spec.physics.viscosity = nu;
-            if std::env::var("ZERO").is_ok() { s.particles.velocity.iter_mut().for_each(|u| *u = glam::DVec3::ZERO); }
+            if std::env::var("ZERO").is_ok() { s.state.particles.velocity.iter_mut().for_each(|u| *u = glam::DVec3::ZERO); }
             println!("relaxed {relax} steps at nu 1e-4");
         }
         for k in 0..steps {
             s.step()?;
             if k % 50 == 49 {
-                let p = &s.particles;
+                let p = &s.state.particles;
                 let c = p.position.iter().fold(glam::DVec3::ZERO, |a, r| a + *r) / p.len() as f64;
                 let rmax = p.position.iter().map(|r| (*r - c).length()).fold(0.0, f64::max);
                 let mut sp: Vec<(f64, usize)> = p.velocity.iter().enumerate().map(|(i, u)| (u.length(), i)).collect();
@@ -51,7 +51,7 @@ fn main() -> anyhow::Result<()> {
                 let low: Vec<f64> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Water && p.pressure[i] < 14.0).map(|i| (p.position[i] - c).length() / l0).collect();
                 let low_s = (0..p.len()).filter(|&i| p.kind[i] == Kind::Surface && p.pressure[i] < 14.0).count();
                 println!("  low-p water {} at mean r {:.2} l0 (min {:.2}); low-p surface {}", low.len(), low.iter().sum::<f64>() / low.len().max(1) as f64, low.iter().cloned().fold(99.0, f64::min), low_s);
-                println!("t {:.4} max {:.4} ({:?}, r {:.2} l0, p {:.1}) 2nd {:.4} 10th {:.4} mean {:.5} inner-max {:.4} >0.01: {} surf {} rmax/l0 {:.2}", s.time, sp[0].0, p.kind[top], rtop, p.pressure[top], sp[1].0, sp[9].0, mean, inner_fast, n_fast, nsurf, rmax / l0);
+                println!("t {:.4} max {:.4} ({:?}, r {:.2} l0, p {:.1}) 2nd {:.4} 10th {:.4} mean {:.5} inner-max {:.4} >0.01: {} surf {} rmax/l0 {:.2}", s.state.clock.time, sp[0].0, p.kind[top], rtop, p.pressure[top], sp[1].0, sp[9].0, mean, inner_fast, n_fast, nsurf, rmax / l0);
             }
         }
     }

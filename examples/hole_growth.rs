@@ -10,13 +10,13 @@ fn main() {
     let (c, radius) = (DVec3::new(0.025, 0.025, 0.03), 0.01);
     let mut last: Option<(f64, f64)> = None;
     for k in (0..=300).step_by(every) {
-        let Ok(f) = sim::frame::read(&dir.join(format!("frame_{k:06}.h5"))) else { break };
+        let Ok(f) = sim::output::frame::read(&dir.join(format!("frame_{k:06}.h5"))) else { break };
         let mut p = Particles::default();
         for (r, &code) in f.position.iter().zip(&f.kind) {
             let kind = match code { 0 => Kind::Water, 1 => Kind::Surface, 2 => Kind::Film, 3 => Kind::Air, _ => Kind::Wall };
             p.push(DVec3::from_array(*r), kind);
         }
-        let (w, at_line) = sim::events::widest_hole(&p, sim::events::Dome { centre: c, radius, water_line: std::f64::consts::FRAC_PI_2, level: 0.03 }, f.meta.l0);
+        let (w, at_line) = sim::state::events::widest_hole(&p, sim::state::events::Dome { centre: c, radius, water_line: std::f64::consts::FRAC_PI_2, level: 0.03 }, f.meta.l0);
         let film = f.kind.iter().filter(|&&k| k == 2).count();
         let zs: Vec<f64> = f.position.iter().zip(&f.kind).filter(|(_, k)| **k == 2).map(|(r, _)| r[2]).collect();
         let vs: Vec<f64> = f.velocity.as_ref().map(|v| v.iter().zip(&f.kind).filter(|(_, k)| **k == 2).map(|(u, _)| (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt()).collect()).unwrap_or_default();

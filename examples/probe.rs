@@ -10,8 +10,8 @@ fn main() {
     let every: u64 = a.get(3).and_then(|v| v.parse().ok()).unwrap_or(1);
     for _ in 0..steps {
         s.step().unwrap();
-        if s.step % every != 0 { continue; }
-        let p = &s.particles;
+        if s.state.clock.step % every != 0 { continue; }
+        let p = &s.state.particles;
         let (mut pa, mut na, mut vf, mut nf, mut vmax) = (0.0, 0, 0.0, 0, 0.0f64);
         for i in 0..p.len() {
             if p.kind[i] == Kind::Air { pa += p.pressure[i]; na += 1; }
@@ -21,9 +21,9 @@ fn main() {
             if let Some(i) = p.id.iter().position(|&x| x == id) {
                 let close: Vec<_> = p.position.iter().enumerate().filter(|(j, r)| *j != i && r.distance(p.position[i]) < 3.1 * scene.numerics.l0).map(|(j, r)| (format!("{:?}", p.kind[j]), (r.distance(p.position[i]) / scene.numerics.l0 * 100.0).round() / 100.0, (p.pressure[j]).round())).collect();
                 println!("  neighbours {close:?}");
-                println!("  id {id}: {:?} at {:.4?} v {:.3?} p {:.1} Pa, {} bonds", p.kind[i], p.position[i], p.velocity[i], p.pressure[i], s.bonds.of[i].len());
+                println!("  id {id}: {:?} at {:.4?} v {:.3?} p {:.1} Pa, {} bonds", p.kind[i], p.position[i], p.velocity[i], p.pressure[i], s.state.bonds.of[i].len());
             }
         }
-        println!("step {:4} t {:.4}: air {} mean p {:.1} Pa | film {} mean |v| {:.3} max {:.3} m/s | bonds {} | {:?}", s.step, s.time, na, pa / na.max(1) as f64, nf, vf / nf.max(1) as f64, vmax, s.bonds.count(), s.counters);
+        println!("step {:4} t {:.4}: air {} mean p {:.1} Pa | film {} mean |v| {:.3} max {:.3} m/s | bonds {} | {:?}", s.state.clock.step, s.state.clock.time, na, pa / na.max(1) as f64, nf, vf / nf.max(1) as f64, vmax, s.state.bonds.count(), s.state.counters);
     }
 }

@@ -6,7 +6,7 @@ fn main() {
     let dir = std::path::Path::new(&a[1]).join("frames");
     let every: usize = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(25);
     for k in (0..=300).step_by(every) {
-        let Ok(f) = sim::frame::read(&dir.join(format!("frame_{k:06}.h5"))) else { break };
+        let Ok(f) = sim::output::frame::read(&dir.join(format!("frame_{k:06}.h5"))) else { break };
         let l0 = f.meta.l0;
         let water: Vec<[f64; 3]> = f.position.iter().zip(&f.kind).filter(|(_, k)| **k <= 1).map(|(r, _)| *r).collect();
         let n = water.len() as f64;

@@ -92,35 +92,35 @@ fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     let t0 = Instant::now();
     sim.step()?;
     let first_step = t0.elapsed().as_secs_f64();
-    let (warm, warm_iterations) = (sim.timings, sim.total_iterations);
+    let (warm, warm_iterations) = (sim.state.timings, sim.state.solves.iterations);
     let t0 = Instant::now();
     for _ in 0..args.steps {
         sim.step()?;
     }
     let wall = t0.elapsed().as_secs_f64();
-    let timings = sim.timings.since(&warm);
+    let timings = sim.state.timings.since(&warm);
     let steps = args.steps.max(1) as f64;
     // Neighbours within re of each particle at the end (the pairs every operator sums
     // over), counted apart from the timed steps.
     let re = ctx.scene.numerics.re();
-    let pairs = sim::grid::Neighbours::build(&sim.particles.position, re, |_| true).pairs();
+    let pairs = sim::numerics::grid::Neighbours::build(&sim.state.particles.position, re, |_| true).pairs();
     // Fluid (water, film, air) against boundary particles (walls and their dummy layers):
     // the first grow as l0^-3, the second as l0^-2.
-    let fluid = sim.particles.kind.iter().filter(|k| !matches!(k, sim::Kind::Wall | sim::Kind::Dummy)).count();
+    let fluid = sim.state.particles.kind.iter().filter(|k| !matches!(k, sim::Kind::Wall | sim::Kind::Dummy)).count();
     let mut out = json!({
         "stage": "sim",
         "scene": ctx.name,
-        "particles": sim.particles.len(),
+        "particles": sim.state.particles.len(),
         "fluid_particles": fluid,
         "l0_m": ctx.scene.numerics.l0,
         "re_m": re,
-        "neighbours_per_particle": pairs as f64 / sim.particles.len().max(1) as f64,
+        "neighbours_per_particle": pairs as f64 / sim.state.particles.len().max(1) as f64,
         "steps": args.steps,
         "s_per_step": wall / steps,
         "first_step_s": first_step,
-        "ppe_iterations_per_step": (sim.total_iterations - warm_iterations) as f64 / steps,
-        "neighbour_searches": sim.neighbour_searches(),
-        "ppe_last_residual": sim.last_solve.residual,
+        "ppe_iterations_per_step": (sim.state.solves.iterations - warm_iterations) as f64 / steps,
+        "neighbour_searches": sim.state.neighbour_searches(),
+        "ppe_last_residual": sim.state.solves.water.residual,
         "peak_rss_mb": peak_rss_mb(),
         "threads": rayon::current_num_threads(),
     });
@@ -138,13 +138,13 @@ fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
 fn first_frame_points(ctx: &Ctx) -> Result<(Vec<Vec3>, Vec<f32>, f64)> {
     let mp = &ctx.cfg.mesh;
     if ctx.frames_available().map(|n| n > 0).unwrap_or(false) {
-        if let Ok(f) = sim::frame::read(&ctx.layout.frame(0)) {
+        if let Ok(f) = sim::output::frame::read(&ctx.layout.frame(0)) {
             let (pts, w) = mesh_stage::surface_particles(&f, mp);
             return Ok((pts, w, f.meta.l0));
         }
     }
     let sim = Simulation::new(ctx.scene.spec())?;
-    let p = &sim.particles;
+    let p = &sim.state.particles;
     let (pts, w) = p
         .position
         .iter()

@@ -118,7 +118,7 @@ pub struct SimSize {
     pub bytes: f64,
 }
 
-/// Lattice cells along a length (m) at spacing `l0` (m), as `sim::scene` counts them.
+/// Lattice cells along a length (m) at spacing `l0` (m), as `sim::scenes` counts them.
 fn cells(len: f64, l0: f64) -> f64 {
     (len / l0).round().max(1.0)
 }
@@ -127,7 +127,7 @@ fn cells(len: f64, l0: f64) -> f64 {
 pub fn sim_size(scene: &SceneConfig) -> SimSize {
     let n = &scene.numerics;
     let (l0, re) = (n.l0, n.re());
-    // The walls' layers, as sim::scene::wall_layers counts them.
+    // The walls' layers, as sim::scenes::wall_layers counts them.
     let layers = (re / l0 - 1.0).ceil().max(1.0);
     // A tank's walls and dummy layers, and the fluid in the lower `filled` cells of its
     // inside.

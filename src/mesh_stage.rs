@@ -27,7 +27,7 @@ pub fn surface_weight(code: u8, p: &MeshParams) -> Option<f32> {
 
 /// The positions (m, single precision) and weights of the particles the mesher's density
 /// field uses: a real film's rim particles are left to [`rim_thread`].
-pub fn surface_particles(f: &sim::frame::Frame, p: &MeshParams) -> (Vec<Vec3>, Vec<f32>) {
+pub fn surface_particles(f: &sim::output::frame::Frame, p: &MeshParams) -> (Vec<Vec3>, Vec<f32>) {
     let rim = |i: usize| f.film.as_ref().is_some_and(|film| film.rim[i]);
     f.position
         .iter()
@@ -43,7 +43,7 @@ const RIM_LINK: f64 = 4.0;
 
 /// The thread of a real film's rim (see [`mesher::thread`]), its particles' volumes their
 /// mass over the water's `density` (kg/m^3); empty without one.
-pub fn rim_thread(f: &sim::frame::Frame, density: f64) -> Mesh {
+pub fn rim_thread(f: &sim::output::frame::Frame, density: f64) -> Mesh {
     let Some(film) = &f.film else { return Mesh::default() };
     let (points, volumes): (Vec<Vec3>, Vec<f64>) = (0..f.position.len())
         .filter(|&i| film.rim[i])
@@ -63,7 +63,7 @@ pub fn up_to_date(ctx: &Ctx, k: usize) -> bool {
 /// the machine's memory.
 pub fn mesh_frame(ctx: &Ctx, k: usize) -> Result<(Mesh, f64, usize)> {
     let path = ctx.layout.frame(k);
-    let f = sim::frame::read(&path).map_err(|e| {
+    let f = sim::output::frame::read(&path).map_err(|e| {
         anyhow::anyhow!(
             "{e}\n  to write frame {k} again, re-simulate up to it (the later frames are kept): `{} --until {}`",
             ctx.command("sim"),

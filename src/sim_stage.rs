@@ -3,8 +3,8 @@
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use sim::checkpoint;
-use sim::frame::{self, FrameMeta};
+use sim::output::checkpoint;
+use sim::output::frame::{self, FrameMeta};
 use sim::Simulation;
 
 use crate::cache::{write_atomic, FrameRecord, SimManifest, VERSION};
@@ -59,7 +59,7 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
     };
     let kept = if resume { Vec::new() } else { later_frames(ctx, n_frames) };
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create the output folder {}", dir.display()))?;
-    let counts = sim.particles.count_by_frame_code();
+    let counts = sim.state.particles.count_by_frame_code();
     let ppe = &scene.numerics.ppe;
     ctx.rep.line(
         None,
@@ -68,12 +68,12 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
              l0 = {} m, dt = {} s, {} frames to t = {} s\n    sim: active: {} ({:?} PPE source, PCG to {:.0e})",
             ctx.name,
             scene.geometry.kind_name(),
-            sim.particles.len(),
+            sim.state.particles.len(),
             counts[0] + counts[1],
             counts[2],
             counts[3],
             counts[4],
-            sim.bonds.count(),
+            sim.state.bonds.count(),
             scene.numerics.l0,
             scene.numerics.dt,
             n_frames,
@@ -111,15 +111,15 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
             });
         }
         let meta = FrameMeta {
-            time: sim.time,
-            step: sim.step,
+            time: sim.state.clock.time,
+            step: sim.state.clock.step,
             l0: scene.numerics.l0,
             scene: ctx.name.to_string(),
             config_hash: ctx.hashes.sim.clone(),
             version: VERSION.into(),
         };
         if k == 0 && n_frames > 1 {
-            held = Some((sim.particles.clone(), sim.film_mass(), meta));
+            held = Some((sim.state.particles.clone(), sim.film_mass(), meta));
             bar.inc(1);
             continue;
         }
@@ -128,29 +128,29 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
             manifest.frames.push(record(&meta, particles.len(), film.is_some()));
         }
         let film = sim.film_mass();
-        frame::write(&ctx.layout.frame(k), &sim.particles, film.as_ref(), &meta)?;
+        frame::write(&ctx.layout.frame(k), &sim.state.particles, film.as_ref(), &meta)?;
         written += 1;
-        manifest.frames.push(record(&meta, sim.particles.len(), film.is_some()));
+        manifest.frames.push(record(&meta, sim.state.particles.len(), film.is_some()));
         if k + 1 == n_frames {
             manifest.frames.extend(kept.iter().cloned());
         }
         manifest.complete = manifest.frames.len() == complete_at;
         manifest.write(&ctx.layout.sim_manifest())?;
         write_atomic(&ctx.layout.xdmf(), xdmf::series(&manifest.frames).as_bytes())?;
-        checkpoint::write(&ctx.layout.checkpoint(k), &sim, k, &ctx.hashes.sim)?;
+        checkpoint::write(&ctx.layout.checkpoint(k), &sim.state, k, &ctx.hashes.sim)?;
         let wall = t0.elapsed().as_secs_f64();
         bar.set_message(format!(
             "t = {:.4} s, {:.1} steps/s, PPE {} it",
-            sim.time,
-            sim.step as f64 / wall.max(1e-9),
-            sim.last_solve.iterations
+            sim.state.clock.time,
+            sim.state.clock.step as f64 / wall.max(1e-9),
+            sim.state.solves.water.iterations
         ));
         bar.inc(1);
         ctx.rep.detail(
             Some(&bar),
             &format!(
                 "    sim: frame {k} t = {:.5} s step {} PPE {} it residual {:.1e}",
-                sim.time, sim.step, sim.last_solve.iterations, sim.last_solve.residual
+                sim.state.clock.time, sim.state.clock.step, sim.state.solves.water.iterations, sim.state.solves.water.residual
             ),
         );
     }
@@ -162,19 +162,19 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
         ctx.rep.line(None, &text);
     }
     let wall = t0.elapsed().as_secs_f64();
-    let tm = sim.timings;
+    let tm = sim.state.timings;
     Ok(summary("sim", n_frames, "frames",
         0,
         wall,
         &format!(
             "; {} steps, {:.4} s/step (neighbours {:.0}%, PPE assembly {:.0}%, PPE solve {:.0}%, mean {:.1} PCG it), {} particles",
-            sim.step,
-            tm.total() / sim.step.max(1) as f64,
+            sim.state.clock.step,
+            tm.total() / sim.state.clock.step.max(1) as f64,
             100.0 * tm.get(sim::Stage::Neighbours) / tm.total().max(1e-12),
             100.0 * tm.get(sim::Stage::PpeAssembly) / tm.total().max(1e-12),
             100.0 * tm.get(sim::Stage::PpeSolve) / tm.total().max(1e-12),
-            sim.total_iterations as f64 / sim.step.max(1) as f64,
-            sim.particles.len()
+            sim.state.solves.iterations as f64 / sim.state.clock.step.max(1) as f64,
+            sim.state.particles.len()
         ),
     ))
 }
@@ -196,7 +196,7 @@ fn resume_state(ctx: &Ctx) -> Result<(Simulation, SimManifest, usize)> {
         bail!("the frames in {} were simulated with other settings than the config's; they cannot be resumed: {again}", ctx.layout.frames_dir().display());
     }
     // The newer of the two slots that is intact and belongs to the listed frames.
-    let mut best: Option<checkpoint::State> = None;
+    let mut best: Option<checkpoint::Saved> = None;
     let mut why = Vec::new();
     for slot in 0..2 {
         let path = ctx.layout.checkpoint(slot);
@@ -217,7 +217,7 @@ fn resume_state(ctx: &Ctx) -> Result<(Simulation, SimManifest, usize)> {
     m.frames.truncate(first);
     m.complete = false;
     let sim = Simulation::from_state(ctx.scene.spec(), state)?;
-    ctx.rep.line(None, &format!("    sim: resuming after frame {} (t = {:.5} s, step {})", first - 1, sim.time, sim.step));
+    ctx.rep.line(None, &format!("    sim: resuming after frame {} (t = {:.5} s, step {})", first - 1, sim.state.clock.time, sim.state.clock.step));
     Ok((sim, m, first))
 }
 
@@ -229,13 +229,13 @@ fn write_events(ctx: &Ctx, sim: &Simulation) -> Result<Option<String>> {
     if ctx.scene.geometry.bubble().is_none() {
         return Ok(None);
     }
-    let e = &sim.events;
+    let e = &sim.state.events;
     let ours = [e.hole_opened, e.hole_at_water_line, e.film_gone, e.axis_rise];
     let json = serde_json::json!({
         "scene": ctx.name,
-        "simulated_until_s": sim.time,
+        "simulated_until_s": sim.state.clock.time,
         "events_s": e,
-        "counters": sim.counters,
+        "counters": sim.state.counters,
         "video_s": VIDEO.iter().map(|(k, v)| (k.to_string(), *v)).collect::<std::collections::BTreeMap<_, _>>(),
     });
     let path = ctx.layout.root.join("events.json");

@@ -5,8 +5,8 @@
 use std::process::Command;
 
 use glam::DVec3;
-use sim::grid::Neighbours;
-use sim::kernel::{lattice_constants, weight};
+use sim::numerics::grid::Neighbours;
+use sim::numerics::kernel::{lattice_constants, weight};
 
 /// Runs the real binary's `sim` stage on `scene` of the shipped config in a fresh folder;
 /// returns the folder (kept alive), the scene's output folder and its events.json.
@@ -41,8 +41,8 @@ fn bubble_coarse_ruptures_and_keeps_its_water() {
     }
     assert!(e["hole_opened"].as_f64() < e["film_gone"].as_f64());
 
-    let frames: Vec<_> = (0..=300).step_by(50).map(|k| sim::frame::read(&root.join(format!("frames/frame_{k:06}.h5"))).unwrap()).collect();
-    let water = |f: &sim::frame::Frame| f.kind.iter().filter(|&&k| k <= 2).count();
+    let frames: Vec<_> = (0..=300).step_by(50).map(|k| sim::output::frame::read(&root.join(format!("frames/frame_{k:06}.h5"))).unwrap()).collect();
+    let water = |f: &sim::output::frame::Frame| f.kind.iter().filter(|&&k| k <= 2).count();
     let first = &frames[0];
     assert!(first.kind.contains(&2) && first.kind.contains(&3), "the scene starts with film and air");
     for f in &frames {
@@ -86,9 +86,9 @@ fn bubble_real_film_coarse_opens_fast_and_keeps_its_water() {
     assert!(t("hole_at_water_line") < 0.03, "{e}");
     assert!(t("film_gone") < 0.03, "{e}");
     let absorbed = (events["counters"]["film_absorbed"].as_u64().unwrap() + events["counters"]["film_spray"].as_u64().unwrap()) as usize;
-    let first = sim::frame::read(&root.join("frames/frame_000000.h5")).unwrap();
-    let last = sim::frame::read(&root.join("frames/frame_000300.h5")).unwrap();
-    let count = |f: &sim::frame::Frame, codes: &[u8]| f.kind.iter().filter(|k| codes.contains(k)).count();
+    let first = sim::output::frame::read(&root.join("frames/frame_000000.h5")).unwrap();
+    let last = sim::output::frame::read(&root.join("frames/frame_000300.h5")).unwrap();
+    let count = |f: &sim::output::frame::Frame, codes: &[u8]| f.kind.iter().filter(|k| codes.contains(k)).count();
     assert_eq!(count(&last, &[2]) + absorbed, count(&first, &[2]), "film particles unaccounted for");
     assert_eq!(count(&last, &[0, 1]), count(&first, &[0, 1]), "water particles were lost or made");
     assert!(last.position.iter().flatten().all(|v| v.is_finite()));
@@ -106,7 +106,7 @@ fn bubble_real_film_coarse_opens_fast_and_keeps_its_water() {
 fn bubble_video_coarse_bursts_once_at_taylor_culick() {
     let config = pipeline::config::Config::load(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml").as_ref()).unwrap();
     let spec = config.scene(Some("bubble_video_coarse")).unwrap().1.spec();
-    let Some(sim::film::FilmSpec::Rim(rim)) = &spec.film else { panic!("the video scene has the rim film") };
+    let Some(sim::models::film::FilmSpec::Rim(rim)) = &spec.film else { panic!("the video scene has the rim film") };
     let rupture = rim.rupture.clone().expect("the video scene's hole");
     let dome = spec.geometry.dome().unwrap();
     let l0 = spec.numerics.l0;
@@ -125,8 +125,8 @@ fn bubble_video_coarse_bursts_once_at_taylor_culick() {
     assert!((t("hole_at_water_line") - near).abs() < slack(near), "edge at the water line at {} s, expected {near} s", t("hole_at_water_line"));
     assert!((t("film_gone") - far).abs() < slack(far), "film gone at {} s, expected {far} s", t("film_gone"));
 
-    let frames: Vec<_> = (0..=70).map(|k| sim::frame::read(&root.join(format!("frames/frame_{k:06}.h5"))).unwrap()).collect();
-    let water = |f: &sim::frame::Frame| f.kind.iter().filter(|&&k| k <= 1).count();
+    let frames: Vec<_> = (0..=70).map(|k| sim::output::frame::read(&root.join(format!("frames/frame_{k:06}.h5"))).unwrap()).collect();
+    let water = |f: &sim::output::frame::Frame| f.kind.iter().filter(|&&k| k <= 1).count();
     let mut swept_mass = None;
     for f in &frames {
         assert_eq!(water(f), water(&frames[0]), "water particles at t = {} s", f.meta.time);

@@ -1,4 +1,4 @@
-//! The rim-driven film (`sim::film::rim`) on the floating bubble of the shipped video
+//! The rim-driven film (`sim::models::film::rim`) on the floating bubble of the shipped video
 //! scenes: held intact (`bubble_video_coarse`, l0 = 2 mm), the cap and the water around it stay at
 //! rest (the Young-Laplace equilibrium with the air at the cap's Laplace pressure); with a
 //! hole at the apex (`bubble_video`, l0 = 1 mm), one hole grows concentrically to the
@@ -8,7 +8,7 @@
 //! within 10% of the time the rim needs at `V` from where it was first seen.
 
 use pipeline::config::Config;
-use sim::film::{FilmSpec, Rupture};
+use sim::models::film::{FilmSpec, Rupture};
 use sim::{Kind, SceneSpec, Simulation};
 
 fn video(scene: &str, rupture: Option<Rupture>) -> SceneSpec {
@@ -21,7 +21,7 @@ fn video(scene: &str, rupture: Option<Rupture>) -> SceneSpec {
 }
 
 fn rms_speed(s: &Simulation, kind: impl Fn(Kind) -> bool) -> f64 {
-    let p = &s.particles;
+    let p = &s.state.particles;
     let (sum, n) = p.velocity.iter().zip(&p.kind).filter(|(_, k)| kind(**k)).fold((0.0, 0usize), |(s, n), (u, _)| (s + u.length_squared(), n + 1));
     (sum / n.max(1) as f64).sqrt()
 }
@@ -29,18 +29,18 @@ fn rms_speed(s: &Simulation, kind: impl Fn(Kind) -> bool) -> f64 {
 #[test]
 fn intact_floating_cap_stays_at_rest_for_5_ms() {
     let mut s = Simulation::new(video("bubble_video_coarse", None)).unwrap();
-    let (film0, bonds0) = (s.particles.kind.iter().filter(|k| **k == Kind::Film).count(), s.bonds.count());
+    let (film0, bonds0) = (s.state.particles.kind.iter().filter(|k| **k == Kind::Film).count(), s.state.bonds.count());
     let (mut water_rms, mut film_rms) = (0.0f64, 0.0f64);
-    while s.time < 5e-3 - 1e-9 {
+    while s.state.clock.time < 5e-3 - 1e-9 {
         s.step().unwrap();
         water_rms = water_rms.max(rms_speed(&s, |k| k.is_water() && k != Kind::Film));
         film_rms = film_rms.max(rms_speed(&s, |k| k == Kind::Film));
     }
     assert!(water_rms < 0.02, "the water's rms speed reached {water_rms} m/s");
     assert!(film_rms < 0.02, "the film's rms speed reached {film_rms} m/s");
-    assert_eq!(s.particles.kind.iter().filter(|k| **k == Kind::Film).count(), film0, "film particles changed");
-    assert_eq!(s.bonds.count(), bonds0, "bonds changed");
-    assert!(s.events.hole_opened.is_none(), "a hole opened: {:?}", s.events);
+    assert_eq!(s.state.particles.kind.iter().filter(|k| **k == Kind::Film).count(), film0, "film particles changed");
+    assert_eq!(s.state.bonds.count(), bonds0, "bonds changed");
+    assert!(s.state.events.hole_opened.is_none(), "a hole opened: {:?}", s.state.events);
 }
 
 #[test]
@@ -55,21 +55,21 @@ fn apex_hole_runs_down_the_dome_at_taylor_culick() {
     let (h, l0) = (spec.film.as_ref().unwrap().thickness().unwrap(), spec.numerics.l0);
     let v_tc = (2.0 * spec.surface_tension.as_ref().unwrap().sigma / (spec.physics.density * h)).sqrt();
     let mut s = Simulation::new(spec).unwrap();
-    let water0 = s.particles.kind.iter().filter(|k| matches!(k, Kind::Water | Kind::Surface)).count();
-    while s.events.hole_at_water_line.is_none() && s.time < 0.02 {
+    let water0 = s.state.particles.kind.iter().filter(|k| matches!(k, Kind::Water | Kind::Surface)).count();
+    while s.state.events.hole_at_water_line.is_none() && s.state.clock.time < 0.02 {
         s.step().unwrap();
-        assert!(s.events.most_holes <= 1, "{} holes at t = {} s", s.events.most_holes, s.time);
+        assert!(s.state.events.most_holes <= 1, "{} holes at t = {} s", s.state.events.most_holes, s.state.clock.time);
     }
-    let e = &s.events;
-    let arrival = e.hole_at_water_line.unwrap_or_else(|| panic!("the hole did not reach the water line by {} s", s.time));
+    let e = &s.state.events;
+    let arrival = e.hole_at_water_line.unwrap_or_else(|| panic!("the hole did not reach the water line by {} s", s.state.clock.time));
     // The edge is at the water line when the rim is 1.5 l0 of arc above the foot
-    // (sim::events): from where the rim was first seen, at Taylor-Culick's speed.
+    // (sim::state::events): from where the rim was first seen, at Taylor-Culick's speed.
     let [t0, s0] = e.rim_growth[0];
     let expected = t0 + (dome.radius * dome.water_line - 1.5 * l0 - s0) / v_tc;
     assert!((arrival / expected - 1.0).abs() < 0.10, "the edge at the water line at {arrival} s, at Taylor-Culick's speed {expected} s");
     let speed = e.edge_arc_speed(l0).unwrap();
     eprintln!("apex hole: rim from {s0} m at {t0} s, at the water line {arrival} s (Taylor-Culick {expected} s), arc speed {speed} m/s (V = {v_tc} m/s)");
     assert!((speed / v_tc - 1.0).abs() < 0.05, "the rim's arc speed {speed} m/s against Taylor-Culick {v_tc} m/s");
-    let water = s.particles.kind.iter().filter(|k| matches!(k, Kind::Water | Kind::Surface)).count();
+    let water = s.state.particles.kind.iter().filter(|k| matches!(k, Kind::Water | Kind::Surface)).count();
     assert_eq!(water, water0, "the water's particles are kept");
 }

@@ -109,7 +109,7 @@ fn all_writes_frames_meshes_and_a_film_of_the_collapse() {
 
     // Frames: every output time, the expected kinds and counts, water kept in the tank.
     for k in 0..FRAMES {
-        let f = sim::frame::read(&out.join(format!("frames/frame_{k:06}.h5"))).unwrap();
+        let f = sim::output::frame::read(&out.join(format!("frames/frame_{k:06}.h5"))).unwrap();
         let water = f.kind.iter().filter(|&&c| c <= 2).count();
         let wall = f.kind.iter().filter(|&&c| c == 4).count();
         assert_eq!((water, wall), (WATER, WALL), "frame {k}");
@@ -120,9 +120,9 @@ fn all_writes_frames_meshes_and_a_film_of_the_collapse() {
             }
         }
     }
-    let first = sim::frame::read(&out.join("frames/frame_000000.h5")).unwrap();
-    let last = sim::frame::read(&out.join(format!("frames/frame_{:06}.h5", FRAMES - 1))).unwrap();
-    let front = |f: &sim::frame::Frame| f.position.iter().zip(&f.kind).filter(|(_, &c)| c <= 2).map(|(p, _)| p[0]).fold(0.0, f64::max);
+    let first = sim::output::frame::read(&out.join("frames/frame_000000.h5")).unwrap();
+    let last = sim::output::frame::read(&out.join(format!("frames/frame_{:06}.h5", FRAMES - 1))).unwrap();
+    let front = |f: &sim::output::frame::Frame| f.position.iter().zip(&f.kind).filter(|(_, &c)| c <= 2).map(|(p, _)| p[0]).fold(0.0, f64::max);
     assert!(front(&last) > front(&first) + 0.04, "the column did not collapse: front {} -> {}", front(&first), front(&last));
     let xdmf = std::fs::read_to_string(out.join("frames/frames.xdmf")).unwrap();
     assert!(xdmf.contains(&format!("frame_{:06}.h5:/position", FRAMES - 1)));

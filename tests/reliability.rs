@@ -101,7 +101,7 @@ fn killed_simulation_resumes_bit_for_bit() {
     // Every frame on disk under its final name is complete and sealed.
     for f in files(&cut.path().join("out/b/frames"), "h5") {
         if !f.file_name().unwrap().to_string_lossy().starts_with("checkpoint") {
-            sim::frame::read(&f).unwrap_or_else(|e| panic!("{e}"));
+            sim::output::frame::read(&f).unwrap_or_else(|e| panic!("{e}"));
         }
     }
     assert!(files(&cut.path().join("out/b/frames"), "h5").len() >= kept);
@@ -110,7 +110,7 @@ fn killed_simulation_resumes_bit_for_bit() {
     assert_eq!(frames_listed(cut.path()), n);
     for k in 0..n {
         let name = format!("out/b/frames/frame_{k:06}.h5");
-        let (a, b) = (sim::frame::read(&whole.path().join(&name)).unwrap(), sim::frame::read(&cut.path().join(&name)).unwrap());
+        let (a, b) = (sim::output::frame::read(&whole.path().join(&name)).unwrap(), sim::output::frame::read(&cut.path().join(&name)).unwrap());
         assert_eq!(a, b, "frame {k} differs after the resume");
     }
     let ev = |d: &Path| std::fs::read_to_string(d.join("out/b/events.json")).unwrap();
@@ -200,7 +200,7 @@ fn a_blow_up_is_diagnosed_and_earlier_frames_kept() {
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("blow-up at step") && e.contains("particle id") && e.contains("after "), "{e}");
     assert!(e.contains("are kept"), "{e}");
-    let f = sim::frame::read(&d.path().join("out/b/frames/frame_000000.h5")).unwrap();
+    let f = sim::output::frame::read(&d.path().join("out/b/frames/frame_000000.h5")).unwrap();
     assert!(!f.position.is_empty());
 }
 

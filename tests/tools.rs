@@ -198,7 +198,7 @@ fn paraview_reads_the_frame_series_and_vtk_the_meshes() {
     let times = nums(&xdmf["times"]);
     assert_eq!(times.len(), TINY_FRAMES, "time steps {times:?}");
     for (k, f) in xdmf["frames"].as_array().unwrap().iter().enumerate() {
-        let h5 = sim::frame::read(&out.join(format!("frames/frame_{k:06}.h5"))).unwrap();
+        let h5 = sim::output::frame::read(&out.join(format!("frames/frame_{k:06}.h5"))).unwrap();
         let n = h5.position.len();
         assert!(close(times[k], h5.meta.time), "frame {k}: VTK's time {} against {}", times[k], h5.meta.time);
         assert_eq!(f["points"].as_u64(), Some(n as u64), "frame {k}: points");

@@ -1,6 +1,6 @@
 //! Flat-film retraction against Taylor-Culick: `cargo run --release -p sim --example
 //! retraction -- [h_film in m | paper] [nu] [dt] [layers]`.
-use sim::retraction;
+use sim::cases::retraction;
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();

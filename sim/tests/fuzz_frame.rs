@@ -8,7 +8,7 @@ use std::path::Path;
 
 use glam::DVec3;
 use proptest::prelude::*;
-use sim::frame::{self, FrameMeta};
+use sim::output::frame::{self, FrameMeta};
 use sim::{Kind, Particles};
 
 fn valid_frame(path: &Path) -> Vec<u8> {
@@ -35,7 +35,7 @@ fn check(bytes: &[u8], original: &[u8]) {
     if let Err(e) = frame::read(&path) {
         assert!(e.to_string().contains("frame_000007.h5"), "{e}");
     }
-    if let Err(e) = sim::checkpoint::read(&path) {
+    if let Err(e) = sim::output::checkpoint::read(&path) {
         assert!(e.to_string().contains("frame_000007.h5"), "{e}");
     }
 }

@@ -1,10 +1,10 @@
-//! The two-level preconditioner ([`sim::deflation`]) against Jacobi on a dam break in
+//! The two-level preconditioner ([`sim::numerics::deflation`]) against Jacobi on a dam break in
 //! motion: both solve the water's PPE to the same tolerance, so after many steps the
 //! pressures and positions agree to within what that tolerance leaves, and the two-level
 //! solve takes far fewer iterations.
 
 use sim::params::{Numerics, Preconditioner};
-use sim::scene::{DamBreak, Geometry};
+use sim::scenes::{DamBreak, Geometry};
 use sim::{SceneSpec, Simulation};
 
 const L0: f64 = 0.004; // m
@@ -32,7 +32,7 @@ fn two_level_gives_jacobis_flow_in_fewer_iterations() {
         jacobi.step().unwrap();
         two_level.step().unwrap();
     }
-    let (a, b) = (&jacobi.particles, &two_level.particles);
+    let (a, b) = (&jacobi.state.particles, &two_level.state.particles);
     assert_eq!(a.len(), b.len());
     let p_max = a.pressure.iter().cloned().fold(0.0, f64::max);
     let dp = a.pressure.iter().zip(&b.pressure).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
@@ -42,6 +42,6 @@ fn two_level_gives_jacobis_flow_in_fewer_iterations() {
     assert!(u_max > 0.3, "largest speed {u_max} m/s");
     assert!(dp < 1e-5 * p_max, "pressures differ by {dp} Pa (largest {p_max} Pa)");
     assert!(dr < 1e-6 * L0, "positions differ by {dr} m");
-    let (ij, it) = (jacobi.total_iterations, two_level.total_iterations);
+    let (ij, it) = (jacobi.state.solves.iterations, two_level.state.solves.iterations);
     assert!(2 * it < ij, "two-level {it} iterations, Jacobi {ij}");
 }

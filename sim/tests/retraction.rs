@@ -1,11 +1,11 @@
 //! The thin film's hole opens at Taylor-Culick's speed, `sqrt(2 sigma / (rho h_film))`
 //! (Taylor 1959; Culick 1960; ../shared/reference/README.md), at two thicknesses, at the
 //! bubble scene's time step: a 100 mm film with a 5 mm hole, the rim speed (the speed at
-//! which the intact film is swept into the rim, `sim::retraction`) fitted while the hole
+//! which the intact film is swept into the rim, `sim::cases::retraction`) fitted while the hole
 //! grows from 25 to 45 mm, within 5%. Measured when the test was written: 0.985 (10 um)
 //! and 0.991 (20 um) of Taylor-Culick; the rim band's inner edge 0.930 and 0.952.
 
-use sim::retraction;
+use sim::cases::retraction;
 
 fn check(h: f64, dt: f64) {
     let spec = retraction::spec(1e-3, 0.1, 2, 0.005, Some(h), 1e-6, dt, 0.0727);

@@ -1,12 +1,12 @@
-//! The rim-driven thin film (`sim::film::rim`): on a flat film its hole opens at
+//! The rim-driven thin film (`sim::models::film::rim`): on a flat film its hole opens at
 //! Taylor-Culick's speed `sqrt(2 sigma / (rho h_film))` (Taylor 1959; Culick 1960;
 //! ../shared/reference/README.md) by Culick's momentum balance, with no fitted constant.
 //! A 100 mm film, a 5 mm hole nucleated at its centre at t = 0, the speed at which the
 //! intact film is swept into the rim fitted while the hole grows from 25 to 45 mm, within
 //! 5% of Taylor-Culick's speed.
 
-use sim::film::{FilmSpec, RimFilm, Rupture};
-use sim::retraction;
+use sim::models::film::{FilmSpec, RimFilm, Rupture};
+use sim::cases::retraction;
 
 fn rim_speed(h: f64, dt: f64) -> retraction::Retraction {
     let mut spec = retraction::spec(1e-3, 0.1, 2, 0.0, Some(h), 1e-6, dt, 0.0727);

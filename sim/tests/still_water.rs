@@ -8,7 +8,7 @@
 //! the still water stays still.
 
 use sim::params::{FreeSurface, Numerics, WallPressure};
-use sim::scene::{DamBreak, Geometry};
+use sim::scenes::{DamBreak, Geometry};
 use sim::{Kind, SceneSpec, Simulation};
 
 const L0: f64 = 0.004; // m
@@ -38,7 +38,7 @@ fn tank(wall: WallPressure, surface: FreeSurface) -> Simulation {
 fn first_step(wall: WallPressure, surface: FreeSurface) -> (f64, f64) {
     let mut s = tank(wall, surface);
     s.step().unwrap();
-    let p = &s.particles;
+    let p = &s.state.particles;
     let (mut e, mut u) = (0.0f64, 0.0f64);
     for i in (0..p.len()).filter(|&i| p.kind[i].is_water() && p.position[i].z < H - 2.0 * L0) {
         let want = 1000.0 * G * (H - 0.5 * L0 - p.position[i].z);
@@ -68,7 +68,7 @@ fn the_centroid_test_marks_one_layer_of_a_flat_surface() {
     for (surface, layers) in [(FreeSurface::NumberDensity, 2.0), (FreeSurface::Centroid { offset: 0.25 }, 1.0)] {
         let mut s = tank(WallPressure::Mirrored, surface);
         s.step().unwrap();
-        let p = &s.particles;
+        let p = &s.state.particles;
         let marked = (0..p.len()).filter(|&i| p.kind[i] == Kind::Surface).count() as f64;
         let per_layer = (H / L0).powi(2);
         assert!((marked / per_layer - layers).abs() < 0.1, "{surface:?}: {marked} surface particles, {per_layer} per layer");

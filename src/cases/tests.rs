@@ -64,7 +64,7 @@ fn base_overrides_quick_and_points_merge_in_order() {
     let s = full[1].scene.as_ref().unwrap();
     // From pipeline.toml's dam_break, the file's tank, the overrides, the knobs.
     assert!(matches!(s.geometry, sim::Geometry::DamBreak(ref d) if d.column_width == 0.146));
-    assert_eq!((s.numerics.l0, s.numerics.dt, s.numerics.kernel), (0.02, 1e-3, sim::kernel::Kernel::Classic));
+    assert_eq!((s.numerics.l0, s.numerics.dt, s.numerics.kernel), (0.02, 1e-3, sim::numerics::kernel::Kernel::Classic));
     assert_eq!(full[1].end_time, Some(0.1));
     assert_eq!(full[0].params.get("speed_bound").and_then(Value::as_float), Some(2.0));
     assert_eq!(full[1].params.get("speed_bound").and_then(Value::as_float), Some(3.0));

@@ -30,7 +30,7 @@ struct Watch {
 impl Watch {
     /// Largest speeds and non-finite values of the particles now.
     fn observe(&mut self, sim: &Simulation) {
-        let p = &sim.particles;
+        let p = &sim.state.particles;
         for i in 0..p.len() {
             let u = p.velocity[i];
             if !u.is_finite() || !p.position[i].is_finite() {
@@ -47,7 +47,7 @@ impl Watch {
 
     /// The figures, with the simulation's counters and end state.
     fn outcome(mut self, sim: &Simulation) -> Outcome {
-        self.steps = sim.step;
+        self.steps = sim.state.clock.step;
         let (drift, ke) = density_and_energy(sim);
         let figures = vec![
             Figure::flag("stable", "ran to its end without a blow-up, below the case's speed bound", self.stable),
@@ -58,9 +58,9 @@ impl Watch {
             Figure::value("density_drift", "", "mean n/n0 - 1 of the interior water at the end", drift),
             Figure::value("kinetic_energy", "J", "kinetic energy of the water at the end", ke),
             Figure::flag("nan", "a non-finite position or velocity", self.nan),
-            Figure::value("wall_penetrations", "", "wall corrections", sim.counters.wall_penetrations as f64),
-            Figure::value("ppe_iterations", "", "CG iterations in all", sim.total_iterations as f64),
-            Figure::value("residual", "", "relative residual of the last solve", sim.last_solve.residual),
+            Figure::value("wall_penetrations", "", "wall corrections", sim.state.counters.wall_penetrations as f64),
+            Figure::value("ppe_iterations", "", "CG iterations in all", sim.state.solves.iterations as f64),
+            Figure::value("residual", "", "relative residual of the last solve", sim.state.solves.water.residual),
         ];
         Outcome { figures, detail: self.note, timed: true }
     }
@@ -69,9 +69,9 @@ impl Watch {
 /// Mean `n/n0 - 1` over the interior water (air not counted) and the water's kinetic
 /// energy (J).
 fn density_and_energy(sim: &Simulation) -> (f64, f64) {
-    let p = &sim.particles;
+    let p = &sim.state.particles;
     let re = sim.ops.re;
-    let nb = sim::grid::Neighbours::build(&p.position, re, |i| p.kind[i] == Kind::Water);
+    let nb = sim::numerics::grid::Neighbours::build(&p.position, re, |i| p.kind[i] == Kind::Water);
     let (mut s, mut n) = (0.0, 0usize);
     for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Water) {
         let (idx, dist) = nb.of(i);
@@ -107,7 +107,7 @@ pub fn stability(input: &Input) -> Result<Option<Outcome>> {
     };
     let adaptive = sim.spec.numerics.adaptive.is_some();
     let mut k = 0u64;
-    while sim.time < duration - 1e-12 {
+    while sim.state.clock.time < duration - 1e-12 {
         let res = if adaptive {
             let next = ((k + 1) as f64 * ADAPTIVE_FRAME_STEPS * sim.spec.numerics.dt).min(duration);
             k += 1;
@@ -151,7 +151,7 @@ pub fn near_contact(input: &Input) -> Result<Option<Outcome>> {
     let spec = input.scene()?;
     let l0 = spec.numerics.l0;
     let mut sim = Simulation::new(spec)?;
-    let parts = &mut sim.particles;
+    let parts = &mut sim.state.particles;
     let water: Vec<usize> = (0..parts.len()).filter(|&i| parts.kind[i] == Kind::Water).collect();
     // The centre of the water's bounding box.
     let (lo, hi) = water.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &i| (lo.min(parts.position[i]), hi.max(parts.position[i])));
@@ -169,7 +169,7 @@ pub fn near_contact(input: &Input) -> Result<Option<Outcome>> {
     if w.max_speed > p.speed_bound {
         w.stable = false;
     }
-    let pmax = sim.particles.pressure.iter().cloned().fold(0.0, f64::max);
+    let pmax = sim.state.particles.pressure.iter().cloned().fold(0.0, f64::max);
     w.note = format!("{}{}largest pressure {pmax:.3e} Pa", w.note, if w.note.is_empty() { "" } else { "; " });
     Ok(Some(w.outcome(&sim)))
 }

@@ -14,7 +14,7 @@ const LAMBDA_REFERENCE: f64 = 2.935;
 
 /// The lattice constants of the weight function of eq. (7) against the reference.
 pub fn lattice_constants(_: &Input) -> Result<Option<Outcome>> {
-    let (n0, lambda) = sim::kernel::lattice_constants(1.0, 3.1, 3);
+    let (n0, lambda) = sim::numerics::kernel::lattice_constants(1.0, 3.1, 3);
     Ok(Some(Outcome {
         figures: vec![
             Figure::error("n0_error", "relative error of n0 at re = 3.1 l0 (3D) against 11.659", (n0 / N0_REFERENCE - 1.0).abs()),
@@ -41,23 +41,23 @@ pub fn hydrostatic_pressure(input: &Input) -> Result<Option<Outcome>> {
     // The water's depth H (m) as built: its top layer's centres lie l0/2 below the top of
     // the particles' volume, whose height is a whole number of spacings (0.039 m for the
     // 0.04 m column at l0 = 3 mm), not the column_height asked for.
-    let depth = s.particles.position.iter().zip(&s.particles.kind).filter(|(_, k)| k.is_water()).map(|(r, _)| r.z).fold(f64::MIN, f64::max) + 0.5 * l0;
-    let n = s.particles.len();
+    let depth = s.state.particles.position.iter().zip(&s.state.particles.kind).filter(|(_, k)| k.is_water()).map(|(r, _)| r.z).fold(f64::MIN, f64::max) + 0.5 * l0;
+    let n = s.state.particles.len();
     let (mut sum, mut count, mut umax) = (vec![0.0; n], 0usize, 0.0f64);
     let steps = (duration / dt).ceil() as usize;
     for k in 0..steps {
         s.step()?;
         if k >= steps / 2 {
-            for (a, p) in sum.iter_mut().zip(&s.particles.pressure) {
+            for (a, p) in sum.iter_mut().zip(&s.state.particles.pressure) {
                 *a += p;
             }
             count += 1;
-            let p = &s.particles;
+            let p = &s.state.particles;
             umax = umax.max(p.velocity.iter().zip(&p.kind).filter(|(_, k)| k.is_water()).map(|(u, _)| u.length()).fold(0.0, f64::max));
         }
     }
     let rho = s.spec.physics.density;
-    let p = &s.particles;
+    let p = &s.state.particles;
     // L2 relative error and largest error (Pa) against rho g (top - z).
     let against = |top: f64| {
         let (mut e2, mut r2, mut emax) = (0.0, 0.0, 0.0f64);
@@ -115,10 +115,10 @@ pub fn dam_break_front(input: &Input) -> Result<Option<Outcome>> {
     let t_end = DAM_BREAK_T_END / t_scale;
     let mut s = Simulation::new(spec)?;
     let mut curve = vec![(0.0, 1.0)];
-    while s.time < t_end {
+    while s.state.clock.time < t_end {
         s.step()?;
-        let front = s.particles.position.iter().zip(&s.particles.kind).filter(|(_, k)| k.is_water()).map(|(p, _)| p.x).fold(0.0, f64::max);
-        curve.push((s.time * t_scale, (front + 0.5 * l0) / a));
+        let front = s.state.particles.position.iter().zip(&s.state.particles.kind).filter(|(_, k)| k.is_water()).map(|(p, _)| p.x).fold(0.0, f64::max);
+        curve.push((s.state.clock.time * t_scale, (front + 0.5 * l0) / a));
     }
     let z_at = |t: f64| {
         let k = curve.partition_point(|c| c.0 < t).clamp(1, curve.len() - 1);
@@ -133,7 +133,7 @@ pub fn dam_break_front(input: &Input) -> Result<Option<Outcome>> {
             Figure::error("error", "RMS relative error of the front against Koshizuka & Oka, no time shift", rms(0.0)),
             Figure::error("shifted_error", "RMS relative error of the front against Koshizuka & Oka, best time shift", best),
         ],
-        detail: format!("{} particles, dt = {dt:.2e} s; best shift {best_shift:.2} in T = t sqrt(2g/a)", s.particles.len()),
+        detail: format!("{} particles, dt = {dt:.2e} s; best shift {best_shift:.2} in T = t sqrt(2g/a)", s.state.particles.len()),
         timed: true,
     }))
 }
@@ -167,7 +167,7 @@ pub fn laplace_pressure(input: &Input) -> Result<Option<Outcome>> {
     for k in 0..steps {
         s.step()?;
         if k >= steps / 2 {
-            let p = &s.particles;
+            let p = &s.state.particles;
             for i in 0..p.len() {
                 if p.kind[i] == Kind::Water && p.position[i].length() < 0.5 * radius {
                     p_sum += p.pressure[i];
@@ -180,7 +180,7 @@ pub fn laplace_pressure(input: &Input) -> Result<Option<Outcome>> {
     let laplace = 2.0 * sigma / radius;
     let mean = p_sum / p_n.max(1) as f64;
     // Intact: every particle within R + 3 l0 of the water's centre of mass at the end.
-    let p = &s.particles;
+    let p = &s.state.particles;
     let centre = p.position.iter().fold(glam::DVec3::ZERO, |a, r| a + *r) / p.len() as f64;
     let farthest = p.position.iter().map(|r| (*r - centre).length()).fold(0.0, f64::max);
     let intact = farthest < radius + 3.0 * l0;
@@ -194,7 +194,7 @@ pub fn laplace_pressure(input: &Input) -> Result<Option<Outcome>> {
             "R = {:.0} l0; mean {mean:.2} Pa against {laplace:.2} Pa, largest spurious speed {umax:.4} m/s, farthest particle {:.2} R from the centre at {:.3} s, {} particles, dt = {dt:.1e} s",
             radius / l0,
             farthest / radius,
-            s.time,
+            s.state.clock.time,
             p.len()
         ),
         timed: true,
@@ -218,12 +218,12 @@ pub fn rayleigh_period(input: &Input) -> Result<Option<Outcome>> {
     let tau = radius * radius / (5.0 * nu);
     let mut s = Simulation::new(spec)?;
     let a = OSCILLATION_AMPLITUDE * omega;
-    for (u, r) in s.particles.velocity.iter_mut().zip(&s.particles.position) {
+    for (u, r) in s.state.particles.velocity.iter_mut().zip(&s.state.particles.position) {
         *u = glam::DVec3::new(-r.x, -r.y, 2.0 * r.z) * a;
     }
     let aspect = |s: &Simulation| {
         let (mut zx, mut xy) = (0.0f64, 0.0f64);
-        for r in &s.particles.position {
+        for r in &s.state.particles.position {
             zx = zx.max(r.z.abs());
             xy = xy.max(r.x.abs().max(r.y.abs()));
         }
@@ -239,7 +239,7 @@ pub fn rayleigh_period(input: &Input) -> Result<Option<Outcome>> {
             broke = Some(e.to_string());
             break;
         }
-        trace.push((s.time, aspect(&s)));
+        trace.push((s.state.clock.time, aspect(&s)));
     }
     let (t_max, a_max) = trace.iter().cloned().fold((0.0, 0.0), |b, x| if x.1 > b.1 { x } else { b });
     let (t_min, a_min) = trace.iter().filter(|(t, _)| *t > t_max).cloned().fold((t_max, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
@@ -277,7 +277,7 @@ struct RimParams {
     max_steps: u64,
 }
 
-/// A flat film with a hole (a `flat_film` geometry, [`sim::retraction`]): the rim speed
+/// A flat film with a hole (a `flat_film` geometry, [`sim::cases::retraction`]): the rim speed
 /// fitted while the hole grows from `fit_from` to `fit_to` (the swept radius for the thin
 /// film, the inner edge for the paper's springs) against Taylor-Culick's
 /// `sqrt(2 sigma / (rho h))` (Taylor 1959; Culick 1960), `h` the thin film's `h_film` or the
@@ -285,7 +285,7 @@ struct RimParams {
 pub fn taylor_culick_rim(input: &Input) -> Result<Option<Outcome>> {
     let spec = input.scene()?;
     let p: RimParams = input.params()?;
-    let r = sim::retraction::run(spec, p.prestrain, p.fit_from, p.fit_to, p.max_steps)?;
+    let r = sim::cases::retraction::run(spec, p.prestrain, p.fit_from, p.fit_to, p.max_steps)?;
     let reached = if r.by_sweep { r.swept.last() } else { r.inner.last() }.copied().unwrap_or(0.0);
     let speed = if r.speed.is_finite() { r.speed } else { 0.0 };
     Ok(Some(Outcome {
@@ -312,7 +312,7 @@ const VIDEO_EVENTS: [(&str, f64); 3] = [("hole_opened", 0.002), ("hole_at_water_
 
 /// The three events against the video's: the mean relative difference (an event that never
 /// came counts 1) and a description.
-fn events_error(e: &sim::events::Events) -> (f64, String) {
+fn events_error(e: &sim::state::events::Events) -> (f64, String) {
     let times = [e.hole_opened, e.hole_at_water_line, e.film_gone];
     let mut err = 0.0;
     let mut detail = Vec::new();
@@ -333,11 +333,11 @@ fn events_error(e: &sim::events::Events) -> (f64, String) {
 
 const EVENTS_ABOUT: &str = "mean relative difference of the hole, water-line and film-gone times from the video's";
 
-/// A bubble scene run here to `end_time`: its events (sim::events) against the video's.
+/// A bubble scene run here to `end_time`: its events (sim::state::events) against the video's.
 pub fn bubble_events(input: &Input) -> Result<Option<Outcome>> {
     let mut s = Simulation::new(input.scene()?)?;
     s.advance_to(input.end_time()?)?;
-    let (error, detail) = events_error(&s.events);
+    let (error, detail) = events_error(&s.state.events);
     Ok(Some(Outcome { figures: vec![Figure::error("error", EVENTS_ABOUT, error)], detail, timed: true }))
 }
 
@@ -357,7 +357,7 @@ pub fn bubble_events_recorded(input: &Input) -> Result<Option<Outcome>> {
     let Ok(bytes) = std::fs::read(&path) else { return Ok(None) };
     let j: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let e = &j["events_s"];
-    let events = sim::events::Events {
+    let events = sim::state::events::Events {
         hole_opened: e["hole_opened"].as_f64(),
         hole_at_water_line: e["hole_at_water_line"].as_f64(),
         film_gone: e["film_gone"].as_f64(),

@@ -1,0 +1,212 @@
+//! Particle shifting, by name (`numerics.shifting`): a small displacement of the water
+//! particles after each step's pressure correction that keeps their arrangement regular,
+//! without which MPS particles at low viscosity drift into layers and clumps whose
+//! pressure noise stirs the flow (a settled drop at rest at water's viscosity, R = 10 l0 at l0 = 0.5 mm, grows
+//! spurious currents from 0.004 to 0.08 m/s within 60 ms; shifted, they stay below 0.007
+//! m/s for 0.1 s).
+//!
+//! - `none` (the default, and the paper's): particles move with the flow alone.
+//! - `inverse_square`: the shift of Xu, Stansby & Laurence (2009), "Accuracy and stability
+//!   in incompressible SPH (ISPH) based on the projection method and a new approach",
+//!   J. Comput. Phys. 228:6703, doi 10.1016/j.jcp.2009.05.032, eq. (25):
+//!   `dr_i = s l0 sum_j (l0 / r_ij)^2 (r_i - r_j) / r_ij` over the neighbours within `re`
+//!   (air left out), pushing each particle away from the nearest. Its size is tied to the
+//!   spacing (`s l0`, `s` the `strength`) rather than to Xu's `U_max dt`, so that it also acts
+//!   in still water. Near the free surface the truncated neighbourhood would push the
+//!   particles out of the water: there, as in Lind, Xu, Stansby & Rogers (2012), "Incompressible
+//!   smoothed particle hydrodynamics for free-surface flows", J. Comput. Phys. 231:1499,
+//!   doi 10.1016/j.jcp.2011.10.027, only the shift's part along the surface is kept, for
+//!   surface particles and every particle with a surface particle within `re` (the normal is
+//!   that of the number density). A shift never exceeds a tenth of `l0`.
+//!
+//! Only water that the pressure moves (`Water`, `Surface`) is shifted; walls, air and film
+//! particles are neighbours that push, and stay. Velocities are carried unchanged: the
+//! shifts are a few thousandths of `l0` a step.
+
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::numerics::grid::Neighbours;
+use crate::numerics::kernel::weight;
+use crate::particles::{Kind, Particles};
+
+/// The shifting model, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Shifting {
+    /// No shift (the paper's).
+    #[default]
+    None,
+    /// Xu et al.'s (2009) inverse-square shift with Lind et al.'s (2012) free-surface rule.
+    InverseSquare {
+        /// The shift per step in units of `l0` per unit of the inverse-square sum
+        /// (dimensionless, > 0). Default 0.003: 0.006 left a drop at rest twice as stirred.
+        #[serde(default = "default_strength")]
+        strength: f64,
+    },
+}
+
+fn default_strength() -> f64 {
+    0.003
+}
+
+/// A shift is at most this fraction of `l0`.
+const MAX_SHIFT: f64 = 0.1;
+
+impl Shifting {
+    /// The model's displacements (m) of every particle, at neighbour lists `nb` (zero where
+    /// a particle is not shifted); `None` for `none`.
+    pub fn displacements(&self, p: &Particles, nb: &Neighbours, re: f64, l0: f64) -> Option<Vec<DVec3>> {
+        let Shifting::InverseSquare { strength } = *self else { return None };
+        Some((0..p.len()).into_par_iter().map(|i| inverse_square(p, nb, i, re, l0, strength)).collect())
+    }
+
+    /// Moves the water by [`Shifting::displacements`].
+    pub fn apply(&self, p: &mut Particles, nb: &Neighbours, re: f64, l0: f64) {
+        if let Some(d) = self.displacements(p, nb, re, l0) {
+            p.position.par_iter_mut().zip(&d).for_each(|(r, dr)| *r += *dr);
+        }
+    }
+}
+
+/// Particle `i`'s inverse-square shift (m), along the surface near it, over the neighbours
+/// of the lists `nb` that are still there and lie within `re` where the particles are now.
+fn inverse_square(p: &Particles, nb: &Neighbours, i: usize, re: f64, l0: f64, strength: f64) -> DVec3 {
+    if !matches!(p.kind[i], Kind::Water | Kind::Surface) {
+        return DVec3::ZERO;
+    }
+    let (mut push, mut towards, mut near_surface) = (DVec3::ZERO, DVec3::ZERO, p.kind[i] == Kind::Surface);
+    for &j in nb.of(i).0 {
+        let j = j as usize;
+        if j >= p.len() {
+            continue; // air taken out since the lists were made (air sits at the arrays' end)
+        }
+        let away = p.position[i] - p.position[j];
+        let d = away.length();
+        if p.kind[j] == Kind::Air || d == 0.0 || d >= re {
+            continue;
+        }
+        near_surface |= p.kind[j] == Kind::Surface;
+        push += away * (l0 * l0 / (d * d * d)); // eq. (25) of Xu et al. (2009)
+        towards -= away * weight(d, re);
+    }
+    let mut dr = push * (strength * l0);
+    if near_surface {
+        // The outward normal: away from the neighbours' weighted centre.
+        let n = -towards.normalize_or_zero();
+        dr -= n * n.dot(dr);
+    }
+    let cap = MAX_SHIFT * l0;
+    if dr.length() > cap {
+        dr = dr.normalize() * cap;
+    }
+    dr
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A cube of `m^3` lattice water particles at spacing `l0`, the outer layer `Surface`.
+    fn block(m: i64, l0: f64) -> Particles {
+        let mut p = Particles::default();
+        for k in 0..m {
+            for j in 0..m {
+                for i in 0..m {
+                    let outer = [i, j, k].iter().any(|&c| c == 0 || c == m - 1);
+                    p.push(DVec3::new(i as f64, j as f64, k as f64) * l0, if outer { Kind::Surface } else { Kind::Water });
+                }
+            }
+        }
+        p
+    }
+
+    fn model() -> Shifting {
+        Shifting::InverseSquare { strength: default_strength() }
+    }
+
+    /// On a regular lattice every interior particle's neighbours balance: nothing moves.
+    #[test]
+    fn a_lattice_interior_stays() {
+        let l0 = 1e-3;
+        let re = 3.1 * l0;
+        let p = block(11, l0);
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let d = model().displacements(&p, &nb, re, l0).unwrap();
+        let centre = p.position.iter().position(|r| (*r - DVec3::splat(5.0 * l0)).length() < 1e-12).unwrap();
+        assert!(d[centre].length() < 1e-12 * l0, "the centre moved {:e} m", d[centre].length());
+    }
+
+    /// A particle pushed off its lattice site is shifted back towards it, away from the
+    /// neighbour it came close to, by `strength l0` times the imbalance.
+    #[test]
+    fn a_displaced_particle_is_pushed_back() {
+        let l0 = 1e-3;
+        let re = 3.1 * l0;
+        let mut p = block(11, l0);
+        let centre = p.position.iter().position(|r| (*r - DVec3::splat(5.0 * l0)).length() < 1e-12).unwrap();
+        let off = DVec3::new(0.2, 0.0, 0.0) * l0;
+        p.position[centre] += off;
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let d = model().displacements(&p, &nb, re, l0).unwrap()[centre];
+        assert!(d.x < 0.0, "shift {d:?} does not point back to the site");
+        assert!(d.y.abs() < 1e-9 * l0 && d.z.abs() < 1e-9 * l0, "shift {d:?} leaves the axis");
+        // The nearest neighbour, 0.8 l0 away, alone pushes by strength l0 / 0.8^2.
+        assert!(d.x.abs() > 0.5 * default_strength() * l0 && d.length() < MAX_SHIFT * l0, "shift {d:?}");
+    }
+
+    /// On the free surface (and within `re` of it) the shift keeps only its part along the
+    /// surface: a flat top face and the layer under it, which their truncated neighbourhood
+    /// would push out of the water, stay where they are; a top-face particle nudged along
+    /// the face is pushed back along it.
+    #[test]
+    fn the_surface_is_shifted_only_along_itself() {
+        let l0 = 1e-3;
+        let re = 3.1 * l0;
+        let mut p = block(11, l0);
+        let at = |p: &Particles, x: DVec3| p.position.iter().position(|r| (*r - x * l0).length() < 1e-12).unwrap();
+        let (top, below) = (at(&p, DVec3::new(5.0, 5.0, 10.0)), at(&p, DVec3::new(5.0, 5.0, 9.0)));
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let d = model().displacements(&p, &nb, re, l0).unwrap();
+        for i in [top, below] {
+            assert!(d[i].length() < 1e-9 * l0, "particle {i} shifted out of a flat surface: {:?}", d[i]);
+        }
+        // Without the rule, the push out of the top face.
+        let mut interior = p.clone();
+        interior.kind.iter_mut().for_each(|k| *k = Kind::Water);
+        let out = model().displacements(&interior, &nb, re, l0).unwrap()[top];
+        assert!(out.z > 0.5 * default_strength() * l0, "the truncated face pushes {out:?}");
+        p.position[top].x += 0.05 * l0;
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let d = model().displacements(&p, &nb, re, l0).unwrap()[top];
+        assert!(d.x < 0.0 && d.z.abs() < 0.2 * d.x.abs(), "the nudged particle's shift {d:?}");
+    }
+
+    /// Air taken off the arrays' end after the lists were made (the air stage's escaped air)
+    /// is skipped, as air is: the water's shifts are those with the air still there.
+    #[test]
+    fn air_taken_out_after_the_lists_is_skipped() {
+        let l0 = 1e-3;
+        let re = 3.1 * l0;
+        let mut p = block(8, l0);
+        let water = p.len();
+        p.position[10].x += 0.2 * l0;
+        for k in 0..20 {
+            p.push(DVec3::new(k as f64 * 0.4, 3.0, 8.0) * l0, Kind::Air);
+        }
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let with_air = model().displacements(&p, &nb, re, l0).unwrap();
+        p.retain(&(0..p.len()).map(|i| i < water).collect::<Vec<_>>());
+        let without = model().displacements(&p, &nb, re, l0).unwrap();
+        assert_eq!(&with_air[..water], &without[..], "the shifts changed when the air left");
+    }
+
+    #[test]
+    fn none_moves_nothing() {
+        let l0 = 1e-3;
+        let p = block(4, l0);
+        let nb = Neighbours::build(&p.position, 3.1 * l0, |_| true);
+        assert!(Shifting::None.displacements(&p, &nb, 3.1 * l0, l0).is_none());
+    }
+}

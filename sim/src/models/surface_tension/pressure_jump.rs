@@ -1,0 +1,251 @@
+//! `"pressure_jump"`: surface tension as the free surface's dynamic boundary condition.
+//! The Young-Laplace jump `P_s = P_out + sigma kappa` is the Dirichlet pressure of the
+//! surface particles in the water's PPE (eq. 9), the jump condition of Kang, Fedkiw & Liu
+//! (2000), "A boundary condition capturing method for multiphase incompressible flow",
+//! J. Sci. Comput. 15:323, doi 10.1023/A:1011178417620, on a free surface. There is no body
+//! force: the pressure carries the tension, so a drop at rest has a uniform pressure and
+//! nothing stirs it, and a deformed one is driven by the pressure differences along its
+//! surface (the capillary waves of Rayleigh and Lamb).
+//!
+//! The curvature at each surface particle: a quadric
+//! `h = a x^2 + b xy + c y^2 + d x + e y + f` is fitted, weighted by `w(r)` (eq. 7), to the surface particles within `re` in the
+//! frame of the particle's outward normal (that of the number density); its principal
+//! curvatures, from the shape operator of the graph, are those of the particles' centres,
+//! which lie a depth `delta` inside the surface, and are carried out to it, `k_s = k_c /
+//! (1 + delta k_c)` (exact for a sphere or a cylinder). `kappa = k_1 + k_2` (positive
+//! where the water is convex), then averaged once over the surface neighbours (weights
+//! `w`). `delta` is `surface_tension.surface_depth` (default 0.8 l0): a lattice's top
+//! layer lies half a spacing under its surface, but a surface that has settled packs its
+//! outer layer deeper (a drop of 4,224 particles at rest: the outer layer at a mean radius
+//! of 4.61 mm, the sphere of its volume 5.01 mm, at l0 = 0.5 mm).
+//! Where fewer than eight surface particles lie within `re`, or they do not span a surface
+//! (spray, a thread), the jump is zero.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::SurfaceTensionModel;
+use crate::numerics::grid::Neighbours;
+use crate::numerics::kernel::weight;
+use crate::particles::{Kind, Particles};
+
+/// The pressure-jump model at one resolution.
+#[derive(Debug, Clone, Copy)]
+pub struct PressureJump {
+    /// `sigma` (N/m); `re` and `l0` (m).
+    pub sigma: f64,
+    pub re: f64,
+    pub l0: f64,
+    /// The depth of the outer particles' centres below the surface, in units of `l0`
+    /// (`surface_tension.surface_depth`).
+    pub depth: f64,
+}
+
+impl SurfaceTensionModel for PressureJump {
+    fn name(&self) -> &'static str {
+        "pressure_jump"
+    }
+
+    fn sigma(&self) -> f64 {
+        self.sigma
+    }
+
+    fn accelerations(&self, _p: &Particles, _nb: &Neighbours) -> Option<Vec<DVec3>> {
+        None
+    }
+
+    fn surface_pressure(&self, p: &Particles, nb: &Neighbours) -> Option<Vec<f64>> {
+        let kappa = curvatures(p, nb, self.re, self.l0, self.depth);
+        Some(kappa.into_iter().map(|k| self.sigma * k).collect())
+    }
+}
+
+/// The smoothed mean curvature `kappa` (1/m) at every `Surface` particle (zero elsewhere),
+/// the centres lying `depth` (in units of `l0`) inside the surface.
+pub fn curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64) -> Vec<f64> {
+    let raw: Vec<Option<f64>> = (0..p.len()).into_par_iter().map(|i| fitted_curvature(p, nb, i, re, l0, depth)).collect();
+    smooth(&raw, nb, re)
+}
+
+/// One weighted average of the curvatures over the surface neighbours. One pass: more
+/// quiet a drop at rest but slow its oscillation (two passes lengthened the mode-2 period
+/// at R = 10 l0 by a fifth).
+fn smooth(raw: &[Option<f64>], nb: &Neighbours, re: f64) -> Vec<f64> {
+    (0..raw.len())
+        .into_par_iter()
+        .map(|i| {
+            if raw[i].is_none() {
+                return 0.0;
+            }
+            let (idx, dist) = nb.of(i);
+            let (mut s, mut ws) = (raw[i].unwrap_or(0.0), 1.0);
+            for (&j, &d) in idx.iter().zip(dist) {
+                if let Some(k) = raw[j as usize] {
+                    let w = weight(d, re);
+                    s += w * k;
+                    ws += w;
+                }
+            }
+            s / ws
+        })
+        .collect()
+}
+
+/// The outward unit normal of the number density at `i` (neighbours but air), if any.
+fn normal(p: &Particles, nb: &Neighbours, i: usize, re: f64) -> Option<DVec3> {
+    let (idx, dist) = nb.of(i);
+    let mut g = DVec3::ZERO;
+    for (&j, &d) in idx.iter().zip(dist) {
+        if p.kind[j as usize] != Kind::Air {
+            g += (p.position[j as usize] - p.position[i]) * weight(d, re);
+        }
+    }
+    let n = -g.normalize_or_zero();
+    (n != DVec3::ZERO).then_some(n)
+}
+
+/// The curvature (1/m) of the quadric fitted at surface particle `i`, carried out to the
+/// surface; `None` where there is no surface to fit.
+fn fitted_curvature(p: &Particles, nb: &Neighbours, i: usize, re: f64, l0: f64, depth: f64) -> Option<f64> {
+    if p.kind[i] != Kind::Surface {
+        return None;
+    }
+    let n = normal(p, nb, i, re)?;
+    let t1 = n.any_orthonormal_vector();
+    let t2 = n.cross(t1);
+    // Weighted normal equations of the fit, the particle itself included (w(0) = 1).
+    let mut ata = [[0.0f64; 6]; 6];
+    let mut atb = [0.0f64; 6];
+    let mut count = 0;
+    let (idx, dist) = nb.of(i);
+    let points = std::iter::once((i, 0.0)).chain(idx.iter().zip(dist).map(|(&j, &d)| (j as usize, d)));
+    for (j, d) in points {
+        if p.kind[j] != Kind::Surface {
+            continue;
+        }
+        let r = p.position[j] - p.position[i];
+        let (x, y, h) = (r.dot(t1) / l0, r.dot(t2) / l0, r.dot(n) / l0);
+        let row = [x * x, x * y, y * y, x, y, 1.0];
+        let w = weight(d, re);
+        for a in 0..6 {
+            atb[a] += w * row[a] * h;
+            for b in 0..6 {
+                ata[a][b] += w * row[a] * row[b];
+            }
+        }
+        count += 1;
+    }
+    if count < 8 {
+        return None;
+    }
+    let [a, b, c, hx, hy, _] = solve6(ata, atb)?;
+    // Shape operator of the graph h(x, y) at the origin (units of 1/l0): -G^-1 H / sqrt(1 +
+    // |grad h|^2), G = I + grad h grad h^T; its eigenvalues are the principal curvatures.
+    let (hxx, hxy, hyy) = (2.0 * a, b, 2.0 * c);
+    let q = 1.0 + hx * hx + hy * hy; // det G
+    let gi = [[(1.0 + hy * hy) / q, -hx * hy / q], [-hx * hy / q, (1.0 + hx * hx) / q]];
+    let s = |r: usize, c: usize| -> f64 {
+        let hess = [[hxx, hxy], [hxy, hyy]];
+        -(gi[r][0] * hess[0][c] + gi[r][1] * hess[1][c]) / q.sqrt()
+    };
+    let (tr, det) = (s(0, 0) + s(1, 1), s(0, 0) * s(1, 1) - s(0, 1) * s(1, 0));
+    let disc = (0.25 * tr * tr - det).max(0.0).sqrt();
+    let (k1, k2) = (0.5 * tr + disc, 0.5 * tr - disc);
+    // Out by `depth`, to the surface; a curvature tighter than that is not resolved.
+    let out = |k: f64| k / (1.0 + depth * k).max(0.5);
+    Some((out(k1) + out(k2)) / l0)
+}
+
+/// Solves the symmetric 6 x 6 system `m x = v` by Gaussian elimination with partial
+/// pivoting; `None` when it is singular (the points do not span a surface).
+fn solve6(mut m: [[f64; 6]; 6], mut v: [f64; 6]) -> Option<[f64; 6]> {
+    let scale = (0..6).map(|k| m[k][k].abs()).fold(0.0, f64::max);
+    for col in 0..6 {
+        let piv = (col..6).max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs()))?;
+        if m[piv][col].abs() <= 1e-10 * scale {
+            return None;
+        }
+        m.swap(col, piv);
+        v.swap(col, piv);
+        for r in col + 1..6 {
+            let f = m[r][col] / m[col][col];
+            for c in col..6 {
+                m[r][c] -= f * m[col][c];
+            }
+            v[r] -= f * v[col];
+        }
+    }
+    let mut x = [0.0; 6];
+    for r in (0..6).rev() {
+        let s: f64 = (r + 1..6).map(|c| m[r][c] * x[c]).sum();
+        x[r] = (v[r] - s) / m[r][r];
+    }
+    Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A ball of radius 10 l0, its free surface marked by the centroid test and its centres
+    /// on the sphere half a spacing inside the surface: the fitted curvature is 2 / R within
+    /// 5%, and varies by less than a fifth of it.
+    #[test]
+    fn a_lattice_ball_reads_two_over_its_radius() {
+        let l0 = 1e-3;
+        let big_r = 10.0;
+        let mut p = Particles::default();
+        let m = big_r as i64 + 1;
+        for k in -m..=m {
+            for j in -m..=m {
+                for i in -m..=m {
+                    let x = DVec3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5);
+                    if x.length() < big_r {
+                        p.push(x * l0, Kind::Water);
+                    }
+                }
+            }
+        }
+        let re = 3.1 * l0;
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let n: Vec<f64> = (0..p.len()).map(|i| nb.of(i).1.iter().map(|&d| weight(d, re)).sum()).collect();
+        let n0 = crate::numerics::kernel::lattice_constants(l0, re, 3).0;
+        let surface = crate::models::free_surface::FreeSurface::Centroid { offset: 0.25 };
+        let ops = crate::numerics::operators::Operators { dim: 3, re, n0, lambda: 0.0, kernel: crate::numerics::kernel::Kernel::Paper };
+        surface.classify(&mut p.kind, &n, 0.97 * n0, &p.position, &nb, &ops, l0);
+        let surface: Vec<bool> = p.kind.iter().map(|k| *k == Kind::Surface).collect();
+        // The lattice's terraces are flat over the fit's reach (the pole's spans 3.1 l0):
+        // the fit is checked on the sphere they approximate, the shell's centres moved onto
+        // the radius R - l0/2.
+        for i in (0..p.len()).filter(|&i| surface[i]) {
+            p.position[i] = p.position[i].normalize() * (big_r - 0.5) * l0;
+        }
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let kappa = curvatures(&p, &nb, re, l0, 0.5);
+        let on: Vec<f64> = (0..p.len()).filter(|&i| surface[i]).map(|i| kappa[i]).collect();
+        let mean = on.iter().sum::<f64>() / on.len() as f64;
+        let want = 2.0 / (big_r * l0);
+        eprintln!("mean kappa {mean:.2} 1/m against {want:.2}");
+        assert!((mean / want - 1.0).abs() < 0.05, "mean kappa {mean:.2} 1/m against {want:.2}");
+        let spread = on.iter().map(|k| (k - mean).powi(2)).sum::<f64>().sqrt() / (on.len() as f64).sqrt();
+        assert!(spread < 0.2 * want, "kappa spread {spread:.2} 1/m");
+    }
+
+    #[test]
+    fn a_flat_surface_reads_zero() {
+        let l0 = 1e-3;
+        let mut p = Particles::default();
+        for k in -4..=0 {
+            for j in -6..=6 {
+                for i in -6..=6 {
+                    p.push(DVec3::new(i as f64, j as f64, k as f64) * l0, if k == 0 { Kind::Surface } else { Kind::Water });
+                }
+            }
+        }
+        let re = 3.1 * l0;
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let centre = p.position.iter().position(|r| r.length() < 1e-12).unwrap();
+        let k = curvatures(&p, &nb, re, l0, 0.5)[centre];
+        assert!(k.abs() < 1e-6, "kappa {k}");
+    }
+}
