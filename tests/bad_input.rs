@@ -158,7 +158,7 @@ fn non_finite_numbers_are_refused_naming_key_line_and_unit() {
 fn work_or_memory_beyond_the_machine_is_refused_with_the_figures() {
     // Memory: the figure needed, and the machine's.
     for (config, what) in [
-        (dam("width = 32\nheight = 24", "width = 200000\nheight = 200000"), "rendering an image of 200000 x 200000 px"),
+        (dam("width = 32\nheight = 24", "width = 200000\nheight = 200000\ndenoise = false"), "rendering an image of 200000 x 200000 px"),
         (dam("l0 = 0.01", "l0 = 1.0e-6"), "particles at numerics.l0 = 0.000001 m"),
         (
             dam("tank_length = 0.16\ntank_depth = 0.04\ntank_height = 0.1", "tank_length = 10.0\ntank_depth = 10.0\ntank_height = 10.0")
@@ -208,10 +208,35 @@ fn meshes_that_are_not_what_they_say_are_refused() {
         assert!(e.contains("bad.ply") && e.contains(want), "{want}: {e}");
         assert!(!d.path().join("bad.png").exists(), "{want}: an image was written");
     }
+    // A header that declares no vertex and 2^64 - 1 elements of an unknown kind, with
+    // nothing after it: refused, naming what it declares against what the file holds.
+    std::fs::write(d.path().join("lie.ply"), "ply\nformat binary_little_endian 1.0\nelement junk 18446744073709551615\nend_header\n").unwrap();
+    let e = refused(d.path(), &["render", "--mesh", "lie.ply"]);
+    assert!(e.contains("lie.ply") && e.contains("18446744073709551615 `junk`") && e.contains("0 bytes"), "{e}");
+    assert!(!d.path().join("lie.png").exists(), "an image was written");
     // The same mesh, valid, renders.
     std::fs::write(d.path().join("good.ply"), format!("{head}0.07 0.02 0.02\n0.09 0.02 0.02\n0.08 0.02 0.03\n3 0 1 2\n")).unwrap();
     ok(d.path(), &["render", "--mesh", "good.ply"]);
     assert!(d.path().join("good.png").exists());
+}
+
+/// An image wider than the denoiser takes (100,000 x 1) is refused before any work,
+/// naming `render.width`, its line and the denoiser's limit; without the denoiser it renders.
+#[test]
+fn an_image_too_wide_for_the_denoiser_is_refused_before_it_renders() {
+    let text = dam("width = 32\nheight = 24", "width = 100000\nheight = 1\ndenoise = true");
+    let d = dir_with(&text);
+    let head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+                element face 1\nproperty list uchar int vertex_indices\nend_header\n0.07 0.02 0.02\n0.09 0.02 0.02\n0.08 0.02 0.03\n3 0 1 2\n";
+    std::fs::write(d.path().join("m.ply"), head).unwrap();
+    let t0 = Instant::now();
+    let e = refused(d.path(), &["render", "--mesh", "m.ply"]);
+    assert!(e.contains(&format!("render.width (line {})", line_of(&text, "width = 100000"))) && e.contains("65536") && e.contains("render.denoise = false"), "{e}");
+    assert!(t0.elapsed() < Duration::from_secs(10) && !d.path().join("m.png").exists(), "it rendered first");
+    let d = dir_with(&dam("width = 32\nheight = 24", "width = 100000\nheight = 1\ndenoise = false"));
+    std::fs::write(d.path().join("m.ply"), head).unwrap();
+    ok(d.path(), &["render", "--mesh", "m.ply"]);
+    assert!(d.path().join("m.png").exists());
 }
 
 #[test]

@@ -252,6 +252,14 @@ pub fn read(path: &Path) -> Result<PlyFile, PlyError> {
     let mut rest = Vec::new();
     r.take(size).read_to_end(&mut rest).map_err(|e| err(e.to_string()))?;
     check_counts(binary, &elements, rest.len()).map_err(err)?;
+    if !elements.iter().any(|e| e.name == "vertex") {
+        let declared: Vec<String> = elements.iter().map(|e| format!("{} `{}`", e.count, e.name)).collect();
+        return Err(err(format!(
+            "the header declares no `vertex` element (it declares {}), and the body holds {} bytes: a mesh's PLY declares `element vertex N` with x, y and z",
+            if declared.is_empty() { "none".to_string() } else { declared.join(", ") },
+            rest.len()
+        )));
+    }
     let mut src = Source { binary, bytes: &rest, pos: 0, words: None };
     let mut mesh = Mesh::default();
     for e in &elements {
@@ -265,7 +273,14 @@ pub fn read(path: &Path) -> Result<PlyFile, PlyError> {
             return Err(err(format!("faces must have one list of vertex indices, not {lists}")));
         }
         if e.props.is_empty() {
-            // Nothing to read, however many there are.
+            if e.count > 0 {
+                return Err(err(format!(
+                    "the header declares {} `{}` elements with no properties, which say nothing, and the body holds {} bytes: its header is wrong",
+                    e.count,
+                    e.name,
+                    rest.len()
+                )));
+            }
             continue;
         }
         for index in 0..e.count {

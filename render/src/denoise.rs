@@ -40,8 +40,12 @@ impl Quality {
     }
 }
 
+/// The largest side (px) of an image the denoiser takes: Open Image Denoise 2.5 refuses a
+/// wider or taller one ("image size is too large"), whatever its area.
+pub const MAX_SIDE: u32 = 65_536;
+
 /// Denoises `color` (linear HDR radiance, `w x h`, row-major) in place, guided by `albedo`
-/// and `normal` of the same size.
+/// and `normal` of the same size; an image with a side over [`MAX_SIDE`] is refused.
 pub fn denoise(color: &mut [Vec3], albedo: &[Vec3], normal: &[Vec3], w: u32, h: u32, quality: Quality) -> Result<(), RenderError> {
     let err = |what: String| RenderError::Denoise(what);
     let flat = |v: &[Vec3]| -> Vec<f32> { v.iter().flat_map(|p| p.to_array()).collect() };
@@ -84,5 +88,21 @@ mod tests {
         denoise(&mut img, &albedo, &normal, w, h, Quality::High).unwrap();
         let after = rms(&img);
         assert!(after < 0.25 * before, "rms {before} -> {after}");
+    }
+
+    /// [`MAX_SIDE`] is the library's: a line of that many pixels is denoised, one more is
+    /// refused, across or down.
+    #[test]
+    fn max_side_is_the_denoisers_limit() {
+        let run = |w: u32, h: u32| {
+            let n = (w * h) as usize;
+            let mut c = vec![Vec3::splat(0.5); n];
+            denoise(&mut c, &vec![Vec3::splat(0.5); n], &vec![Vec3::Z; n], w, h, Quality::Fast)
+        };
+        assert!(run(MAX_SIDE, 1).is_ok() && run(1, MAX_SIDE).is_ok());
+        for (w, h) in [(MAX_SIDE + 1, 1), (1, MAX_SIDE + 1)] {
+            let e = run(w, h).unwrap_err().to_string();
+            assert!(e.contains("too large"), "{w} x {h}: {e}");
+        }
     }
 }

@@ -27,6 +27,11 @@ impl Config {
         need(m.iso > 0.0 && m.iso < 1.0, "mesh.iso".into(), "must lie in (0, 1)");
         let r = &self.render;
         need(r.width >= 1 && r.height >= 1, "render.width/height".into(), "must be >= 1 px");
+        let side = render::denoise::MAX_SIDE;
+        if r.denoise {
+            need(r.width <= side, "render.width".into(), &format!("must be at most {side} px with render.denoise = true (Open Image Denoise takes no wider image); set render.denoise = false to render it without the denoiser"));
+            need(r.height <= side, "render.height".into(), &format!("must be at most {side} px with render.denoise = true (Open Image Denoise takes no taller image); set render.denoise = false to render it without the denoiser"));
+        }
         need(r.spp >= 1, "render.spp".into(), "must be >= 1");
         need(r.max_depth >= 1, "render.max_depth".into(), "must be >= 1");
         need(r.ior >= 1.0, "render.ior".into(), "must be >= 1");
