@@ -105,7 +105,8 @@ pub struct SuiteArgs {
     /// Where the results file and its plots go (committed: docs/).
     #[arg(long, default_value = "docs")]
     pub results: PathBuf,
-    /// Only the named cases (repeatable); the results file is then left as it is.
+    /// Only the named cases (repeatable); the results file is then left as it is, and each
+    /// case's own goes to RESULTS/results/cases/NAME.md (with its plots beside it).
     #[arg(long)]
     pub only: Vec<String>,
 }
@@ -140,8 +141,8 @@ fn execute(cli: &Cli) -> Result<()> {
         // The cases are the cases file's; the config only lends them its scenes.
         let cfg = Config::load(&c.config)?;
         let cases = Cases::load(&a.cases, &cfg)?.only(suite, &a.only)?;
-        let results = a.only.is_empty().then_some(a.results.as_path());
-        println!("{}", runner::run_suite(&cases, suite, a.quick, &Dest { out: &c.out, results }, rep)?);
+        let dest = Dest { out: &c.out, results: Some(a.results.as_path()), partial: !a.only.is_empty() };
+        println!("{}", runner::run_suite(&cases, suite, a.quick, &dest, rep)?);
         return Ok(());
     }
     let cfg = Config::load(&c.config)?;

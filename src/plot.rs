@@ -38,6 +38,8 @@ pub struct Series {
     /// A second figure of the same runs: dashed, with smaller points, so that it shows
     /// where it lies on the first.
     pub secondary: bool,
+    /// A densely sampled curve (a time series): its line without a mark at each point.
+    pub dense: bool,
 }
 
 /// A chart.
@@ -235,7 +237,9 @@ where
             c.draw_series(LineSeries::new(xy.clone(), style)).map_err(|e| err(&e))?;
         }
         let radius = if s.secondary { 2 } else { 5 };
-        c.draw_series(xy.iter().map(|&q| Circle::new(q, radius, colour.filled()))).map_err(|e| err(&e))?;
+        if !s.dense {
+            c.draw_series(xy.iter().map(|&q| Circle::new(q, radius, colour.filled()))).map_err(|e| err(&e))?;
+        }
         for q in &p {
             let at = (q.x, q.y);
             for (on, kind) in [(q.default, 0), (q.paper, 1)] {
@@ -316,7 +320,9 @@ fn legend_marks(chart: &Chart, area: &DrawingArea<BitMapBackend, Shift>) -> Resu
         } else {
             area.draw(&PathElement::new(line, colour.stroke_width(2))).map_err(|e| err(&e))?;
         }
-        area.draw(&Circle::new((44, y), if s.secondary { 2 } else { 5 }, colour.filled())).map_err(|e| err(&e))?;
+        if !s.dense {
+            area.draw(&Circle::new((44, y), if s.secondary { 2 } else { 5 }, colour.filled())).map_err(|e| err(&e))?;
+        }
     }
     let y = row_y(chart.series.len());
     for (x, (_, kind, _)) in key_positions(chart) {
@@ -406,7 +412,7 @@ mod tests {
             y_label: "y".into(),
             log_x: log,
             log_y: log,
-            series: vec![Series { label: "a".into(), points: vec![p(1.0, 1.0), p(10.0, 0.1), p(100.0, 0.01)], secondary: false }],
+            series: vec![Series { label: "a".into(), points: vec![p(1.0, 1.0), p(10.0, 0.1), p(100.0, 0.01)], secondary: false, dense: false }],
             failed_label: "unstable".into(),
         }
     }

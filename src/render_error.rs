@@ -198,6 +198,7 @@ fn chart_image(rows: &[Row], base: &RenderParams) -> Result<image::RgbImage> {
                 .map(|r| plot::Point { x: r.seconds, y: r.rel_rmse, default: r.spp == base.spp && r.denoise == base.denoise, paper: false, failed: false })
                 .collect(),
             secondary: false,
+            dense: false,
         })
         .collect();
     let chart = plot::Chart {

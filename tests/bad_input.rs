@@ -331,3 +331,27 @@ fn messages_lead_with_the_cause_and_the_cheapest_fix() {
     other.kill().unwrap();
     other.wait().unwrap();
 }
+
+/// An open cavity is water only: an air or a film table with it is refused before anything
+/// runs, naming the table and its line.
+#[test]
+fn an_open_cavity_with_air_or_film_is_refused() {
+    let scene = |extra: &str| {
+        format!(
+            "default_scene = \"o\"\n[scenes.o]\nend_time = 0.01\nframe_rate = 1000.0\n[scenes.o.geometry]\nkind = \"bubble\"\nshape = \"open_cavity\"\ntank_width = 0.05\ntank_height = 0.045\nwater_depth = 0.02\nradius = 0.01\nfilm_thickness = 0.004\n[scenes.o.numerics]\nl0 = 0.004\ndt = 2.0e-4\n{extra}[scenes.o.cameras.side]\nposition = [0.025, -0.06, 0.033]\ntarget = [0.025, 0.025, 0.033]\n"
+        )
+    };
+    for (extra, key, table) in [
+        ("[scenes.o.air]\ndensity = 1.25\nspeed_of_sound = 340.0\nviscosity = 1.5e-5\n", "scenes.o.air", "[scenes.o.air]"),
+        ("[scenes.o.film]\nmodel = \"paper\"\n", "scenes.o.film", "[scenes.o.film]"),
+    ] {
+        let text = scene(extra);
+        let d = dir_with(&text);
+        let e = refused(d.path(), &["sim", "--until", "0"]);
+        assert!(!d.path().join("out").exists(), "{key}: something was written");
+        assert!(e.contains("open cavity") && e.contains(&format!("{key} (line {})", line_of(&text, table))), "{key}: {e}");
+    }
+    // Without them it runs.
+    let d = dir_with(&scene(""));
+    ok(d.path(), &["sim", "--until", "0"]);
+}

@@ -89,7 +89,12 @@ impl Config {
                     need(b.water_depth < b.tank_height, k("geometry.water_depth"), "must be below geometry.tank_height");
                     need(2.0 * (b.radius + b.film_thickness) < b.tank_width, k("geometry.radius"), "the bubble and its film must fit in the tank");
                     need(b.water_depth + b.radius + b.film_thickness < b.tank_height, k("geometry.radius"), "the dome must stay below the walls' top");
-                    need(s.air.is_some(), k("air"), "a bubble needs its air: add [scenes.NAME.air]");
+                    if b.shape == sim::scenes::BubbleShape::OpenCavity {
+                        need(s.air.is_none(), k("air"), "an open cavity has no air (its cap is gone at t = 0): remove [scenes.NAME.air]");
+                        need(s.film.is_none(), k("film"), "an open cavity has no film (its cap is gone at t = 0): remove [scenes.NAME.film]");
+                    } else {
+                        need(s.air.is_some(), k("air"), "a bubble needs its air: add [scenes.NAME.air]");
+                    }
                     vec![("tank_width", b.tank_width), ("tank_height", b.tank_height), ("water_depth", b.water_depth), ("radius", b.radius), ("film_thickness", b.film_thickness)]
                 }
             };

@@ -1,5 +1,6 @@
-//! The bubble scene: the paper's hemisphere on still water, or the floating equilibrium of
-//! [`crate::scenes::young_laplace`].
+//! The bubble scene: the paper's hemisphere on still water, the floating equilibrium of
+//! [`crate::scenes::young_laplace`], or that equilibrium's cavity left open by a film gone
+//! at t = 0.
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -24,6 +25,11 @@ use crate::scenes::young_laplace::{self, FloatingProfile};
 ///   `density` and `gravity` (defaults 0.0727 N/m, 1000 kg/m^3, 9.81 m/s^2: the paper's
 ///   Table 1 and standard gravity); they belong to the shape only, since a geometry does
 ///   not see the scene's physics, and should agree with it.
+/// - `"open_cavity"`: the floating shape's cavity and meniscus with the cap and its film
+///   gone at t = 0, the lip where they met rounded by a circle of `lip_radius` (default
+///   0.15 R, 1.5 mm at R = 10 mm), as the axisymmetric reference of the cavity's collapse
+///   starts (../shared/reference/basilisk_floating/; [`young_laplace::OpenSurface`]): water
+///   only, no film and no air (`film_thickness` is not used).
 ///
 /// Particles sit on the lattice: air inside the bubble (last in the arrays), water below
 /// the water's surface and outside the air, film outside the bubble's sphere (the cap's,
@@ -54,7 +60,7 @@ pub struct Bubble {
     /// Thickness of the film over the dome (m). Default: 1.8 l0 at l0 = 1 mm, 0.0018,
     /// which gives 1,324 film particles against the paper's 1,360.
     pub film_thickness: f64,
-    /// `"hemisphere"` (default) or `"floating"`.
+    /// `"hemisphere"` (default), `"floating"` or `"open_cavity"`.
     #[serde(default, skip_serializing_if = "BubbleShape::is_hemisphere")]
     pub shape: BubbleShape,
     /// Floating shape: surface tension sigma (N/m) of its equilibrium. Default 0.0727.
@@ -66,6 +72,9 @@ pub struct Bubble {
     /// Floating shape: gravity g (m/s^2, a magnitude) of its equilibrium. Default 9.81.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravity: Option<f64>,
+    /// Open cavity: radius (m) of the circle that rounds the lip. Default `0.15 radius`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lip_radius: Option<f64>,
 }
 
 /// The shape of a bubble's air and water at t = 0 (see [`Bubble`]).
@@ -77,6 +86,8 @@ pub enum BubbleShape {
     Hemisphere,
     /// The static equilibrium under surface tension and gravity (Young-Laplace).
     Floating,
+    /// The floating equilibrium's cavity with the cap gone, its lip rounded.
+    OpenCavity,
 }
 
 impl BubbleShape {
@@ -102,9 +113,13 @@ impl Default for Bubble {
             sigma: None,
             density: None,
             gravity: None,
+            lip_radius: None,
         }
     }
 }
+
+/// The reference's lip: a circle of `0.15 R`.
+pub const LIP_RADIUS_OVER_R: f64 = 0.15;
 
 impl Bubble {
     /// The point of the bubble's axis on the still level (m): mid-tank.
@@ -122,11 +137,16 @@ impl Bubble {
     pub fn sphere(&self) -> (DVec3, f64) {
         match self.shape {
             BubbleShape::Hemisphere => (self.axis(), self.radius),
-            BubbleShape::Floating => {
+            BubbleShape::Floating | BubbleShape::OpenCavity => {
                 let p = self.profile().unwrap_or_else(|e| panic!("{e} (Bubble::check reports this before a build)"));
                 (self.axis() + DVec3::new(0.0, 0.0, p.cap_centre_height), p.cap_radius)
             }
         }
+    }
+
+    /// The open cavity's lip radius (m): `lip_radius`, or `0.15 R`.
+    pub fn lip(&self) -> f64 {
+        self.lip_radius.unwrap_or(LIP_RADIUS_OVER_R * self.radius)
     }
 
     /// The air's gauge pressure at rest (Pa), the pressure at which its number density is
@@ -135,15 +155,16 @@ impl Bubble {
     /// cap are in equilibrium with the air at that pressure.
     pub fn air_rest_pressure(&self) -> f64 {
         match self.shape {
-            BubbleShape::Hemisphere => 0.0,
+            BubbleShape::Hemisphere | BubbleShape::OpenCavity => 0.0,
             BubbleShape::Floating => self.profile().map_or(0.0, |p| p.overpressure),
         }
     }
 
-    /// The floating shape's equilibrium (memoised), at this bubble's `radius`, `sigma`,
-    /// `density` and `gravity`; an error for the hemisphere shape or when it has none.
+    /// The floating shape's equilibrium (memoised; the open cavity's too), at this
+    /// bubble's `radius`, `sigma`, `density` and `gravity`; an error for the hemisphere
+    /// shape or when it has none.
     pub fn profile(&self) -> Result<std::sync::Arc<FloatingProfile>, String> {
-        if self.shape != BubbleShape::Floating {
+        if self.shape == BubbleShape::Hemisphere {
             return Err("the hemisphere shape has no floating profile".into());
         }
         young_laplace::cached(
@@ -158,9 +179,13 @@ impl Bubble {
     /// The floating shape's meniscus decays over the capillary length `a` (2.7 mm for
     /// water): the wall must lie [`MENISCUS_ROOM`] capillary lengths beyond the foot, the
     /// cap's top and its film below the walls' top, and the floor one capillary length
-    /// below the cavity's bottom. The hemisphere's sphere and film must fit the tank.
+    /// below the cavity's bottom. The hemisphere's sphere and film must fit the tank. The
+    /// open cavity's lip circle must fit its lip, and its crest lie below the walls' top.
     pub fn check(&self) -> Result<(), String> {
         let half = 0.5 * self.tank_width;
+        if self.lip_radius.is_some() && self.shape != BubbleShape::OpenCavity {
+            return Err("geometry.lip_radius: only the open_cavity shape uses it (set shape = \"open_cavity\" or remove it)".into());
+        }
         match self.shape {
             BubbleShape::Hemisphere => {
                 if let Some(key) = [("sigma", self.sigma), ("density", self.density), ("gravity", self.gravity)].iter().find(|(_, v)| v.is_some()).map(|(k, _)| k) {
@@ -177,7 +202,7 @@ impl Bubble {
                 }
                 Ok(())
             }
-            BubbleShape::Floating => {
+            BubbleShape::Floating | BubbleShape::OpenCavity => {
                 let p = self.profile().map_err(|e| format!("geometry: {e}"))?;
                 let a = p.capillary_length;
                 let need = p.foot_radius + MENISCUS_ROOM * a;
@@ -192,8 +217,15 @@ impl Bubble {
                         self.tank_width
                     ));
                 }
+                if self.shape == BubbleShape::OpenCavity {
+                    let open = p.open_surface(self.lip()).map_err(|e| format!("geometry.lip_radius: {e}"))?;
+                    let top = self.water_depth + open.crest()[1];
+                    if top >= self.tank_height {
+                        return Err(format!("geometry.tank_height: the open cavity's lip reaches {top:.4} m, above the walls' top {} m", self.tank_height));
+                    }
+                }
                 let top = self.water_depth + p.apex_height + self.film_thickness;
-                if top >= self.tank_height {
+                if self.shape == BubbleShape::Floating && top >= self.tank_height {
                     return Err(format!(
                         "geometry.tank_height: the floating bubble's cap and film reach {top:.4} m ({:.2} mm above the level), above the walls' top {} m",
                         (p.apex_height + self.film_thickness) * 1e3,
@@ -217,7 +249,29 @@ impl Bubble {
         match self.shape {
             BubbleShape::Hemisphere => self.build_hemisphere(g),
             BubbleShape::Floating => self.build_floating(g),
+            BubbleShape::OpenCavity => self.build_open(g),
         }
+    }
+
+    /// The open cavity: water below the open surface's height `h(r)`, then the walls.
+    fn build_open(&self, g: &Lattice) -> Particles {
+        let prof = self.profile().unwrap_or_else(|e| panic!("{e} (Bubble::check reports this before a build)"));
+        let open = prof.open_surface(self.lip()).unwrap_or_else(|e| panic!("{e} (Bubble::check reports this before a build)"));
+        let n = [g.count(self.tank_width), g.count(self.tank_width), g.count(self.tank_height)];
+        let axis = self.axis();
+        let mut p = Particles::default();
+        for k in 0..n[2] {
+            for j in 0..n[1] {
+                for i in 0..n[0] {
+                    let x = g.at(i, j, k);
+                    if x.z - axis.z < open.height((x.x - axis.x).hypot(x.y - axis.y)) {
+                        p.push(x, Kind::Water);
+                    }
+                }
+            }
+        }
+        g.walls(&mut p, n);
+        p
     }
 
     fn build_hemisphere(&self, g: &Lattice) -> Particles {
@@ -304,6 +358,34 @@ mod tests {
         }
         let first_air = p.kind.iter().position(|k| *k == Kind::Air).unwrap();
         assert!(p.kind[first_air..].iter().all(|k| *k == Kind::Air));
+    }
+
+    /// The open cavity at l0 = 0.5 mm is water and walls only, and holds the flat tank's
+    /// water to 0.3%: the floating cavity displaces none on balance (the meniscus raises what
+    /// the cavity takes; module young_laplace), and the lip's rounding takes 59 mm^3 (0.08%,
+    /// the reference's figure). The cavity alone is 1,872 mm^3 (2.5%): a cavity built the
+    /// wrong way round, or the meniscus left out, is far outside.
+    #[test]
+    fn the_open_cavity_is_water_only_and_keeps_the_tanks_volume() {
+        let b = Bubble { shape: BubbleShape::OpenCavity, water_depth: 0.02, tank_height: 0.03, ..Bubble::default() };
+        b.check().unwrap();
+        let l0 = 5e-4;
+        let p = Geometry::Bubble(b.clone()).build(l0, 3.1 * l0);
+        let c = p.count_by_frame_code();
+        assert_eq!((c[1], c[2], c[3]), (0, 0, 0), "surface, film, air: {c:?}");
+        let volume = c[0] as f64 * l0.powi(3);
+        let flat = b.tank_width * b.tank_width * b.water_depth;
+        assert!((volume / flat - 1.0).abs() < 3e-3, "water {:.1} mm^3 against the flat tank's {:.1} mm^3", volume * 1e9, flat * 1e9);
+    }
+
+    /// The open cavity's lip radius is refused on another shape, and where the lip cannot
+    /// hold it, naming the key.
+    #[test]
+    fn a_lip_radius_is_the_open_cavitys_and_must_fit() {
+        let floating = Bubble { shape: BubbleShape::Floating, lip_radius: Some(1e-3), ..Bubble::default() };
+        assert!(floating.check().unwrap_err().contains("geometry.lip_radius"));
+        let huge = Bubble { shape: BubbleShape::OpenCavity, lip_radius: Some(0.05), ..Bubble::default() };
+        assert!(huge.check().unwrap_err().contains("geometry.lip_radius"));
     }
 
     /// The paper's hemisphere written out on its own, with no shape dispatch, to pin the

@@ -69,7 +69,7 @@ impl Geometry {
         let (centre, radius) = b.sphere();
         let water_line = match b.shape {
             BubbleShape::Hemisphere => std::f64::consts::FRAC_PI_2,
-            BubbleShape::Floating => b.profile().map_or(std::f64::consts::FRAC_PI_2, |p| p.foot_angle),
+            BubbleShape::Floating | BubbleShape::OpenCavity => b.profile().map_or(std::f64::consts::FRAC_PI_2, |p| p.foot_angle),
         };
         Some(crate::state::events::Dome { centre, radius, water_line, level: b.water_depth })
     }

@@ -69,9 +69,9 @@ pub struct Events {
     /// the opening to the water line; empty for a film model without a rim.
     #[serde(default)]
     pub rim_growth: Vec<[f64; 2]>,
-    /// The surface on the bubble's axis after the hole opened: when it first rose a
-    /// quarter spacing above the still level (s), and the highest it rose above the level
-    /// (m) and when (s). The surface is half a spacing above the highest water particle
+    /// The surface on the bubble's axis after the hole opened (from the start for an open
+    /// cavity): when it first rose a quarter spacing above the still level (s), and the
+    /// highest it rose above the level (m) and when (s). The surface is [`axis_height`]
     /// within `1.5 l0` of the axis.
     #[serde(default)]
     pub axis_rise: Option<f64>,
@@ -157,15 +157,9 @@ impl Events {
                 }
             }
         }
-        if self.hole_opened.is_some() {
-            let axis = p
-                .position
-                .iter()
-                .zip(&p.kind)
-                .filter(|(r, k)| matches!(k, Kind::Water | Kind::Surface) && (r.x - c.x).hypot(r.y - c.y) < 1.5 * l0)
-                .map(|(r, _)| r.z + 0.5 * l0 - dome.level)
-                .fold(f64::NEG_INFINITY, f64::max);
-            if axis.is_finite() {
+        // An open cavity (a bubble with no film) is open from the start.
+        if self.hole_opened.is_some() || self.initial_film_particles == 0 {
+            if let Some(axis) = axis_height(p, c, 1.5 * l0, l0, dome.level) {
                 if self.axis_rise.is_none() && axis > 0.25 * l0 {
                     self.axis_rise = Some(t);
                 }
@@ -188,6 +182,21 @@ impl Events {
             }
         }
     }
+}
+
+/// The surface's height (m) above the still `level` (m) on the vertical through `axis`
+/// (m; its x and y): half a spacing `l0` (m) above the highest water particle within
+/// `within` (m) of it (a particle's centre lies half a spacing inside the surface it
+/// makes). `None` where no water is that near.
+pub fn axis_height(p: &Particles, axis: DVec3, within: f64, l0: f64, level: f64) -> Option<f64> {
+    let h = p
+        .position
+        .iter()
+        .zip(&p.kind)
+        .filter(|(r, k)| matches!(k, Kind::Water | Kind::Surface) && (r.x - axis.x).hypot(r.y - axis.y) < within)
+        .map(|(r, _)| r.z + 0.5 * l0 - level)
+        .fold(f64::NEG_INFINITY, f64::max);
+    h.is_finite().then_some(h)
 }
 
 /// A hole in the film: its centre, its area on the sphere (m^2), the width of the circle of

@@ -10,10 +10,12 @@
 //! | `rayleigh_period` | `error` | Rayleigh's mode-2 period |
 //! | `taylor_culick_rim` | `error` | `sqrt(2 sigma / (rho h))` (Taylor 1959; Culick 1960) |
 //! | `bubble_events`, `bubble_events_recorded` | `error` | the video's 2, 6 and 10 ms |
+//! | `open_cavity_axis` | `rise_ms`, `peak_mm`, `peak_ms`, `below_ms`, `rms_mm`, ... | Basilisk's axisymmetric collapse (R/128) |
 //! | `stability`, `near_contact` | `stable`, `max_speed`, ... | a blow-up or a speed bound |
 //!
 //! Every `*error` figure is a relative error (dimensionless, 1 = 100%).
 
+pub mod collapse;
 pub mod stability;
 pub mod validation;
 
@@ -75,6 +77,20 @@ pub struct Outcome {
     /// Whether the run's wall time means anything (false for a lattice sum or figures read
     /// from files): untimed runs are left out of the error-against-time plot.
     pub timed: bool,
+    /// A measured curve to plot beside its references (the case's own plot), if any.
+    pub curve: Option<Curve>,
+}
+
+/// A run's measured curve and the reference curves it is held against.
+#[derive(Debug, Clone, Default)]
+pub struct Curve {
+    /// Axis titles, with their units.
+    pub x_label: String,
+    pub y_label: String,
+    /// The run's points `(x, y)`.
+    pub points: Vec<(f64, f64)>,
+    /// The references' points, by label.
+    pub references: Vec<(String, Vec<(f64, f64)>)>,
 }
 
 impl Outcome {
@@ -124,6 +140,7 @@ pub const METRICS: &[Metric] = &[
     Metric { name: "taylor_culick_rim", measure: validation::taylor_culick_rim },
     Metric { name: "bubble_events", measure: validation::bubble_events },
     Metric { name: "bubble_events_recorded", measure: validation::bubble_events_recorded },
+    Metric { name: "open_cavity_axis", measure: collapse::open_cavity_axis },
     Metric { name: "stability", measure: stability::stability },
     Metric { name: "near_contact", measure: stability::near_contact },
 ];

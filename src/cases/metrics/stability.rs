@@ -62,7 +62,7 @@ impl Watch {
             Figure::value("ppe_iterations", "", "CG iterations in all", sim.state.solves.iterations as f64),
             Figure::value("residual", "", "relative residual of the last solve", sim.state.solves.water.residual),
         ];
-        Outcome { figures, detail: self.note, timed: true }
+        Outcome { figures, detail: self.note, timed: true, curve: None }
     }
 }
 

@@ -22,6 +22,7 @@ pub fn lattice_constants(_: &Input) -> Result<Option<Outcome>> {
         ],
         detail: format!("n0 = {n0:.6}, lambda = {lambda:.6} l0^2"),
         timed: false,
+        curve: None,
     }))
 }
 
@@ -83,6 +84,7 @@ pub fn hydrostatic_pressure(input: &Input) -> Result<Option<Outcome>> {
             100.0 * emax / pmax
         ),
         timed: true,
+        curve: None,
     }))
 }
 
@@ -135,6 +137,7 @@ pub fn dam_break_front(input: &Input) -> Result<Option<Outcome>> {
         ],
         detail: format!("{} particles, dt = {dt:.2e} s; best shift {best_shift:.2} in T = t sqrt(2g/a)", s.state.particles.len()),
         timed: true,
+        curve: None,
     }))
 }
 
@@ -198,6 +201,7 @@ pub fn laplace_pressure(input: &Input) -> Result<Option<Outcome>> {
             p.len()
         ),
         timed: true,
+        curve: None,
     }))
 }
 
@@ -259,6 +263,7 @@ pub fn rayleigh_period(input: &Input) -> Result<Option<Outcome>> {
             broke.map(|b| format!("; stopped: {b}")).unwrap_or_default()
         ),
         timed: true,
+        curve: None,
     }))
 }
 
@@ -303,6 +308,7 @@ pub fn taylor_culick_rim(input: &Input) -> Result<Option<Outcome>> {
             r.steps
         ),
         timed: true,
+        curve: None,
     }))
 }
 
@@ -338,7 +344,7 @@ pub fn bubble_events(input: &Input) -> Result<Option<Outcome>> {
     let mut s = Simulation::new(input.scene()?)?;
     s.advance_to(input.end_time()?)?;
     let (error, detail) = events_error(&s.state.events);
-    Ok(Some(Outcome { figures: vec![Figure::error("error", EVENTS_ABOUT, error)], detail, timed: true }))
+    Ok(Some(Outcome { figures: vec![Figure::error("error", EVENTS_ABOUT, error)], detail, timed: true, curve: None }))
 }
 
 /// Parameters of `bubble_events_recorded`.
@@ -368,5 +374,6 @@ pub fn bubble_events_recorded(input: &Input) -> Result<Option<Outcome>> {
         figures: vec![Figure::error("error", EVENTS_ABOUT, error)],
         detail: format!("{} (simulated to {:.3} s): {detail}", path.display(), j["simulated_until_s"].as_f64().unwrap_or(0.0)),
         timed: false,
+        curve: None,
     }))
 }

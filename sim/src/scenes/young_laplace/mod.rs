@@ -81,17 +81,18 @@
 //! apex 11.06 mm above it, dP = 21.6 Pa; 1,872 mm^3 of the air below the foot's plane,
 //! 2,317 mm^3 above (see the tests; unchanged to four digits at a quarter of the step).
 //!
-//! The reference's "rim crest, 1.33 mm above the level at r = 13.4 mm" is not the foot: it
-//! is the crest of the open cavity (the film removed) as the Basilisk case regularises its
-//! neck, a C1 cubic Hermite blend between the cavity and the meniscus over 0.22 R of arc
-//! each side of the foot. [`FloatingProfile::open_crest`] reproduces it: 1.34 mm at
-//! r = 13.44 mm. The static meniscus itself passes r = 13.4 mm about 1.5 mm above the
-//! level; the water's highest point is the foot.
+//! The reference's "rim crest, 1.34 mm above the level at r = 13.36 mm" is not the foot: it
+//! is the crest of the open cavity (the film removed) with its lip rounded by a circle of
+//! 0.15 R, as the reference starts its burst ([`OpenSurface`], module [`open`]). The static
+//! meniscus itself passes r = 13.4 mm about 1.5 mm above the level; the water's highest
+//! point is the foot.
 
 use std::f64::consts::PI;
 use std::sync::{Arc, Mutex, OnceLock};
 
+pub mod open;
 mod shooting;
+pub use open::OpenSurface;
 use shooting::Shooter;
 
 /// Standard surface tension of water against air (N/m), the paper's Table 1.
@@ -282,41 +283,6 @@ impl FloatingProfile {
         }
     }
 
-    /// The crest `(r, z)` of the open cavity, the film removed and the neck regularised as
-    /// the Basilisk bursting-bubble case does: a C1 cubic Hermite curve from the cavity's
-    /// point `span` (m) of arc below the foot to the meniscus's point `span` of arc beyond
-    /// it, matching positions and unit tangents (scaled by the chord). The reference's
-    /// figures use `span = 0.22 R`.
-    pub fn open_crest(&self, span: f64) -> (f64, f64) {
-        let along = |pts: &[[f64; 3]], span: f64, backward: bool| -> [f64; 3] {
-            let mut s = 0.0;
-            let n = pts.len();
-            for k in 1..n {
-                let (p, q) = if backward { (pts[n - k], pts[n - k - 1]) } else { (pts[k - 1], pts[k]) };
-                s += (q[1] - p[1]).hypot(q[2] - p[2]);
-                if s >= span {
-                    return q;
-                }
-            }
-            if backward { pts[0] } else { pts[n - 1] }
-        };
-        let p0 = along(&self.cavity, span, true);
-        let p1 = along(&self.meniscus, span, false);
-        let chord = (p1[1] - p0[1]).hypot(p1[2] - p0[2]);
-        let (t0, t1) = ([p0[0].cos(), p0[0].sin()], [p1[0].cos(), p1[0].sin()]);
-        let mut best = (p0[1], p0[2]);
-        for k in 0..=2000 {
-            let u = k as f64 / 2000.0;
-            let (h00, h10, h01, h11) = (2.0 * u.powi(3) - 3.0 * u * u + 1.0, u.powi(3) - 2.0 * u * u + u, -2.0 * u.powi(3) + 3.0 * u * u, u.powi(3) - u * u);
-            let r = h00 * p0[1] + h10 * chord * t0[0] + h01 * p1[1] + h11 * chord * t1[0];
-            let z = h00 * p0[2] + h10 * chord * t0[1] + h01 * p1[2] + h11 * chord * t1[1];
-            if z > best.1 {
-                best = (r, z);
-            }
-        }
-        best
-    }
-
     /// The cavity's samples `(psi, r, z)`, bottom to foot.
     pub fn cavity(&self) -> &[[f64; 3]] {
         &self.cavity
@@ -337,11 +303,11 @@ mod tests {
     }
 
     /// The reference's floating cavity at R = 10 mm (Bo = 13.5): 2.06 mm deep; the open
-    /// cavity's crest 1.33 mm above the level at r = 13.4 mm (within 5%).
+    /// cavity's crest 1.34 mm above the level at r = 13.36 mm (within 5%).
     #[test]
     fn ten_mm_matches_the_reference() {
         let p = ten_mm();
-        let (r, z) = p.open_crest(0.22 * p.radius);
+        let [r, z] = p.open_surface(0.15 * p.radius).unwrap().crest();
         eprintln!(
             "R = 10 mm, Bo = {:.3}: depth {:.4} mm, Rb {:.3} mm; foot r {:.4} mm, z {:.4} mm, theta_f {:.3} deg; cap Rc {:.4} mm, centre {:.4} mm, apex {:.4} mm, height {:.4} mm; dP {:.3} Pa; open crest r {:.3} mm, z {:.4} mm; V cavity {:.1} mm^3, cap {:.1} mm^3",
             p.bond(), p.depth * 1e3, p.bottom_radius * 1e3, p.foot_radius * 1e3, p.foot_height * 1e3, p.foot_angle.to_degrees(),
@@ -350,7 +316,7 @@ mod tests {
         );
         assert!((p.bond() - 13.5).abs() < 0.1, "Bo = {}", p.bond());
         assert!((p.depth / 2.06e-3 - 1.0).abs() < 0.05, "depth {} m", p.depth);
-        assert!((z / 1.33e-3 - 1.0).abs() < 0.05, "open crest {z} m high");
+        assert!((z / 1.34e-3 - 1.0).abs() < 0.05, "open crest {z} m high");
         assert!((r / 13.4e-3 - 1.0).abs() < 0.05, "open crest at r = {r} m");
         let z_static = p.meniscus_height(13.4e-3).unwrap();
         assert!((1.4e-3..1.6e-3).contains(&z_static), "static meniscus at r = 13.4 mm: {z_static} m");
