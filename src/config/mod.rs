@@ -71,8 +71,8 @@ pub struct SceneConfig {
     /// Film springs and rules; no springs without this table.
     #[serde(default)]
     pub film: Option<FilmSpec>,
-    /// The start settled before t = 0 (`time`, s; `viscosity`, m^2/s: sim::simulation::settle); none
-    /// without this table.
+    /// The start settled before t = 0 (`time`, s; `viscosity`, m^2/s:
+    /// sim::simulation::settle); none without this table.
     #[serde(default)]
     pub settle: Option<sim::params::Settle>,
     /// The set around the water in the render stage.

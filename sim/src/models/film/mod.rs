@@ -180,35 +180,35 @@ pub trait FilmModel: Send + Sync + std::fmt::Debug {
     /// break, then the accelerations (m/s^2) of the springs (eq. 4) and of the pressure on
     /// the film (eq. 6, and the model's own load). Returns the neighbour lists (rebuilt if
     /// particles were removed) and the film accelerations.
-    fn stage(&self, sim: &mut State, nb: Neighbours) -> (Neighbours, Vec<DVec3>) {
+    fn stage(&self, state: &mut State, nb: Neighbours) -> (Neighbours, Vec<DVec3>) {
         let mut nb = nb;
         let scene = *self.scene();
         if scene.air_density.is_some() {
             let ops = scene.ops;
             let beta_n0 = scene.beta * ops.n0;
-            let n_water = ops.number_density(&nb, &sim.particles.kind, free_surface::water_sees);
+            let n_water = ops.number_density(&nb, &state.particles.kind, free_surface::water_sees);
             // The free surface at r^n (eq. 3), so that rule 2's mean surface height counts
             // it from the first step on (the scene is built as interior water).
-            free_surface::classify(&mut sim.particles.kind, &n_water, beta_n0);
+            free_surface::classify(&mut state.particles.kind, &n_water, beta_n0);
             let rules = self.rules(scene.l0, ops.re, beta_n0);
-            let was_film: Vec<bool> = sim.particles.kind.iter().map(|k| *k == Kind::Film).collect();
-            let (became, reverted) = rules::classify(&mut sim.particles, &mut sim.bonds, &nb, &n_water, &rules);
-            sim.counters.became_film += became as u64;
-            sim.counters.film_to_water += reverted as u64;
-            if let Some(rebuilt) = self.after_rules(sim, &nb, &was_film, reverted) {
+            let was_film: Vec<bool> = state.particles.kind.iter().map(|k| *k == Kind::Film).collect();
+            let (became, reverted) = rules::classify(&mut state.particles, &mut state.bonds, &nb, &n_water, &rules);
+            state.counters.became_film += became as u64;
+            state.counters.film_to_water += reverted as u64;
+            if let Some(rebuilt) = self.after_rules(state, &nb, &was_film, reverted) {
                 nb = rebuilt;
             }
         }
-        let broken = sim.bonds.break_stretched(&sim.particles.position, self.break_strain());
-        sim.counters.bonds_broken += broken as u64;
+        let broken = state.bonds.break_stretched(&state.particles.position, self.break_strain());
+        state.counters.bonds_broken += broken as u64;
         if broken > 0 {
-            sim.events.bond_broken(sim.clock.time);
+            state.events.bond_broken(state.clock.time);
         }
-        let mut a_film = spring_accelerations(&sim.particles.position, &sim.particles.kind, &sim.bonds, self.mechanics());
+        let mut a_film = spring_accelerations(&state.particles.position, &state.particles.kind, &state.bonds, self.mechanics());
         if let Some(air_density) = scene.air_density {
-            let n_mean = mean_air_density_ratio(&sim.particles, &nb, &scene.ops);
-            let normals = air_normals(&sim.particles, &nb);
-            let load = internal_pressure(&sim.particles, air_density * n_mean) + self.extra_air_load(&a_film, &normals);
+            let n_mean = mean_air_density_ratio(&state.particles, &nb, &scene.ops);
+            let normals = air_normals(&state.particles, &nb);
+            let load = internal_pressure(&state.particles, air_density * n_mean) + self.extra_air_load(&a_film, &normals);
             let push = pressure_load_accelerations(&normals, load, self.mechanics().areal_density);
             a_film.par_iter_mut().zip(&push).for_each(|(a, b)| *a += *b);
         }

@@ -159,20 +159,20 @@ impl FilmModel for Thin {
     /// Torn-free fragments leave as spray; whatever left the film keeps its momentum (its
     /// velocity scales by the film's mass over the water's) and is removed
     /// ([`absorb_gathered`]).
-    fn after_rules(&self, sim: &mut State, nb: &Neighbours, was_film: &[bool], reverted: usize) -> Option<Neighbours> {
-        let fragments = sim.bonds.detach_fragments(&mut sim.particles.kind);
-        sim.counters.film_to_water += fragments as u64;
+    fn after_rules(&self, state: &mut State, nb: &Neighbours, was_film: &[bool], reverted: usize) -> Option<Neighbours> {
+        let fragments = state.bonds.detach_fragments(&mut state.particles.kind);
+        state.counters.film_to_water += fragments as u64;
         if reverted + fragments == 0 {
             return None;
         }
         let ratio = self.mechanics.film_mass / self.mechanics.water_mass;
-        let p = &mut sim.particles;
+        let p = &mut state.particles;
         p.velocity.par_iter_mut().zip(&p.kind).zip(was_film).for_each(|((u, k), &was)| {
             if was && *k != Kind::Film {
                 *u *= ratio;
             }
         });
-        (absorb_gathered(sim, nb, was_film) > 0).then(|| sim.neighbours())
+        (absorb_gathered(state, nb, was_film) > 0).then(|| state.neighbours())
     }
 
     fn extra_air_load(&self, a_bonds: &[DVec3], normals: &[Option<DVec3>]) -> f64 {
@@ -189,8 +189,8 @@ impl FilmModel for Thin {
 /// passes to the nearest water particle within `re` (`film_absorbed`), or, with no water
 /// that near, leaves with it as unresolved spray (`film_spray`). The water particles are
 /// all kept. Returns how many were removed.
-pub fn absorb_gathered(sim: &mut State, nb: &Neighbours, was_film: &[bool]) -> usize {
-    let p = &sim.particles;
+pub fn absorb_gathered(state: &mut State, nb: &Neighbours, was_film: &[bool]) -> usize {
+    let p = &state.particles;
     let mut remove = vec![false; p.len()];
     let mut gifts = Vec::new();
     let mut spray = 0u64;
@@ -212,12 +212,12 @@ pub fn absorb_gathered(sim: &mut State, nb: &Neighbours, was_film: &[bool]) -> u
     let absorbed = gifts.len() as u64;
     for (j, u) in gifts {
         // u is already the film velocity times m_film / m_water.
-        sim.particles.velocity[j] += u;
+        state.particles.velocity[j] += u;
     }
     let n = remove.iter().filter(|&&r| r).count();
-    sim.remove_particles(&remove);
-    sim.counters.film_absorbed += absorbed;
-    sim.counters.film_spray += spray;
+    state.remove_particles(&remove);
+    state.counters.film_absorbed += absorbed;
+    state.counters.film_spray += spray;
     n
 }
 

@@ -34,16 +34,16 @@ impl PressureSolver for SingleStage {
         "one PPE over water and air (single-stage, a stability study's)"
     }
 
-    fn solve(&self, sim: &mut State, nb: &Neighbours, _tension: Option<&dyn SurfaceTensionModel>) {
+    fn solve(&self, state: &mut State, nb: &Neighbours, _tension: Option<&dyn SurfaceTensionModel>) {
         let t0 = Instant::now();
         let scene = &self.scene;
         let ops = scene.ops;
-        let dt = sim.clock.dt;
+        let dt = state.clock.dt;
         let rho_w = scene.density;
         let rho_a = scene.air.as_ref().map_or(rho_w, |a| a.air.density);
         let beta_n0 = scene.beta * ops.n0;
-        let n_star = ops.number_density(nb, &sim.particles.kind, |_, _| true);
-        let p = &mut sim.particles;
+        let n_star = ops.number_density(nb, &state.particles.kind, |_, _| true);
+        let p = &mut state.particles;
         free_surface::classify(&mut p.kind, &n_star, beta_n0);
         let rho = |k: Kind| if k == Kind::Air { rho_a } else { rho_w };
         let unknown: Vec<bool> =
@@ -63,8 +63,8 @@ impl PressureSolver for SingleStage {
         let (m, rhs) = system.assemble(nb);
         let mut x = rows.gather(&p.pressure);
         let solved = ppe::pcg(&m, &rhs, &mut x, cfg.tolerance, cfg.max_iterations);
-        sim.record_solve(Solve::SingleStage, solved, cfg);
-        let p = &mut sim.particles;
+        state.record_solve(Solve::SingleStage, solved, cfg);
+        let p = &mut state.particles;
         p.pressure.iter_mut().for_each(|v| *v = 0.0);
         for (&i, &v) in rows.of.iter().zip(&x) {
             p.pressure[i as usize] = v.max(0.0);
@@ -79,8 +79,8 @@ impl PressureSolver for SingleStage {
             }
         });
         if let Some(a) = &scene.air {
-            a.delete_escaped(sim, nb);
+            a.delete_escaped(state, nb);
         }
-        sim.timings.add(Stage::PpeSolve, t0);
+        state.timings.add(Stage::PpeSolve, t0);
     }
 }

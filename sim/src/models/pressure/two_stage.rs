@@ -52,40 +52,40 @@ impl PressureSolver for TwoStage {
 /// (eq. 3); interface water and film take their air neighbours' pressure as Dirichlet
 /// value. Then the pressure gradient (eq. 2, first term): `u' = -dt/rho grad P`,
 /// `u = u* + u'`, `r = r* + dt u'`.
-fn water_stage(scene: &PressureScene, sim: &mut State, nb: &Neighbours, tension: Option<&dyn SurfaceTensionModel>) {
+fn water_stage(scene: &PressureScene, state: &mut State, nb: &Neighbours, tension: Option<&dyn SurfaceTensionModel>) {
     let t0 = Instant::now();
     let ops = scene.ops;
     let beta_n0 = scene.beta * ops.n0;
-    let n_star = ops.number_density(nb, &sim.particles.kind, water_sees);
+    let n_star = ops.number_density(nb, &state.particles.kind, water_sees);
     let (surface, l0) = (scene.free_surface, scene.l0);
-    let mirror = scene.mirror(sim.clock.dt);
+    let mirror = scene.mirror(state.clock.dt);
     let mirrored = mirror.is_some();
-    let p = &mut sim.particles;
+    let p = &mut state.particles;
     surface.classify(&mut p.kind, &n_star, beta_n0, &p.position, nb, &ops, l0);
     let solved_wall = |k: Kind, n: f64| !mirrored && k == Kind::Wall && n >= beta_n0;
     let unknown: Vec<bool> = p.kind.par_iter().zip(&n_star).map(|(k, &n)| matches!(k, Kind::Water) || solved_wall(*k, n)).collect();
     let rows = Rows::new(&unknown);
-    let outside = dirichlet_pressures(scene, sim, nb, &unknown);
-    let p = &sim.particles;
+    let outside = dirichlet_pressures(scene, state, nb, &unknown);
+    let p = &state.particles;
     let mut dirichlet = surface.dirichlet(outside, &p.kind, &p.position, &p.pressure, nb, &ops, l0);
     if let Some(jump) = tension.and_then(|st| st.surface_pressure(p, nb)) {
         dirichlet.par_iter_mut().zip(&jump).for_each(|(d, j)| *d += j);
     }
-    let (matrix, rhs) = assemble_water_ppe(scene, sim, nb, &n_star, &rows, &dirichlet);
-    let t0 = sim.timings.add(Stage::PpeAssembly, t0);
+    let (matrix, rhs) = assemble_water_ppe(scene, state, nb, &n_star, &rows, &dirichlet);
+    let t0 = state.timings.add(Stage::PpeAssembly, t0);
 
-    let mut x = rows.gather(&sim.particles.pressure);
+    let mut x = rows.gather(&state.particles.pressure);
     let cfg = &scene.ppe;
     let solved = match cfg.preconditioner {
         Preconditioner::TwoLevel { aggregate, min_rows } if rows.len() >= min_rows => {
-            let at: Vec<DVec3> = rows.of.iter().map(|&i| sim.particles.position[i as usize]).collect();
+            let at: Vec<DVec3> = rows.of.iter().map(|&i| state.particles.position[i as usize]).collect();
             let m = TwoLevel::new(&matrix, &at, aggregate * l0);
             ppe::pcg_with(&matrix, &rhs, &mut x, cfg.tolerance, cfg.max_iterations, &m)
         }
         _ => ppe::pcg(&matrix, &rhs, &mut x, cfg.tolerance, cfg.max_iterations),
     };
-    sim.record_solve(Solve::Water, solved, cfg);
-    let p = &mut sim.particles;
+    state.record_solve(Solve::Water, solved, cfg);
+    let p = &mut state.particles;
     p.pressure.par_iter_mut().zip(&p.kind).zip(&dirichlet).for_each(|((v, k), d)| {
         if *k != Kind::Air {
             *v = *d;
@@ -95,14 +95,14 @@ fn water_stage(scene: &PressureScene, sim: &mut State, nb: &Neighbours, tension:
         // Negative pressures are clamped: MPS water cannot carry tension.
         p.pressure[i as usize] = v.max(0.0);
     }
-    let t0 = sim.timings.add(Stage::PpeSolve, t0);
+    let t0 = state.timings.add(Stage::PpeSolve, t0);
 
     // A membrane film is not moved by the water's pressure gradient, scaled for water's
     // mass (its load is the air's pressure, in the film stage).
     let membrane = scene.membrane;
     let moved = |k: Kind| k.is_water() && !(membrane && k == Kind::Film);
-    let (dt, rho) = (sim.clock.dt, scene.density);
-    let p = &mut sim.particles;
+    let (dt, rho) = (state.clock.dt, scene.density);
+    let p = &mut state.particles;
     let corrected_surface = surface != FreeSurface::NumberDensity;
     let (r, u, pr, kind) = (&p.position, &p.velocity, &p.pressure, &p.kind);
     let seen = |i: usize, j: usize| match (kind[j], &mirror) {
@@ -122,19 +122,19 @@ fn water_stage(scene: &PressureScene, sim: &mut State, nb: &Neighbours, tension:
             *r += du * dt;
         }
     });
-    sim.timings.add(Stage::Correction, t0);
+    state.timings.add(Stage::Correction, t0);
 }
 
 /// The Dirichlet pressures of stage 1 (see [`air::interface_pressures`]); all zero
 /// without air. A membrane film carries the air's pressure itself: to the water beside
 /// it, it is a free surface at the atmosphere's pressure.
-fn dirichlet_pressures(scene: &PressureScene, sim: &State, nb: &Neighbours, unknown: &[bool]) -> Vec<f64> {
+fn dirichlet_pressures(scene: &PressureScene, state: &State, nb: &Neighbours, unknown: &[bool]) -> Vec<f64> {
     if scene.air.is_none() {
-        return vec![0.0; sim.particles.len()];
+        return vec![0.0; state.particles.len()];
     }
-    let mut d = air::interface_pressures(&sim.particles, nb, unknown, scene.ops.re, 1.5 * scene.l0);
+    let mut d = air::interface_pressures(&state.particles, nb, unknown, scene.ops.re, 1.5 * scene.l0);
     if scene.membrane {
-        d.par_iter_mut().zip(&sim.particles.kind).for_each(|(v, k)| {
+        d.par_iter_mut().zip(&state.particles.kind).for_each(|(v, k)| {
             if *k == Kind::Film {
                 *v = 0.0;
             }
@@ -147,11 +147,11 @@ fn dirichlet_pressures(scene: &PressureScene, sim: &State, nb: &Neighbours, unkn
 /// `numerics.ppe.source` (eq. 9, or the mixed source of Tanaka & Masunaga 2010) and the
 /// artificial compressibility on the diagonal; known neighbours with a non-zero
 /// `dirichlet` pressure move to the right-hand side.
-fn assemble_water_ppe(scene: &PressureScene, sim: &State, nb: &Neighbours, n_star: &[f64], rows: &Rows, dirichlet: &[f64]) -> (Csr, Vec<f64>) {
-    let p = &sim.particles;
+fn assemble_water_ppe(scene: &PressureScene, state: &State, nb: &Neighbours, n_star: &[f64], rows: &Rows, dirichlet: &[f64]) -> (Csr, Vec<f64>) {
+    let p = &state.particles;
     let ops = scene.ops;
     let cfg = &scene.ppe;
-    let (rho, dt) = (scene.density, sim.clock.dt);
+    let (rho, dt) = (scene.density, state.clock.dt);
     let mirror = scene.mirror(dt);
     let mirrored = mirror.is_some();
     let div = match (cfg.source, mirrored) {

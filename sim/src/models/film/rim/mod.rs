@@ -201,13 +201,13 @@ impl Rim {
     }
 
     /// Opens the hole once its time has come: removes the film within its radius.
-    fn nucleate(&self, sim: &mut State) -> bool {
+    fn nucleate(&self, state: &mut State) -> bool {
         let Some(r) = &self.params.rupture else { return false };
-        if sim.counters.holes_nucleated > 0 || sim.clock.time + 0.5 * sim.clock.dt < r.time {
+        if state.counters.holes_nucleated > 0 || state.clock.time + 0.5 * state.clock.dt < r.time {
             return false;
         }
-        sim.counters.holes_nucleated += 1;
-        let p = &sim.particles;
+        state.counters.holes_nucleated += 1;
+        let p = &state.particles;
         let film: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Film).collect();
         let centroid = film.iter().map(|&i| p.position[i]).sum::<DVec3>() / film.len().max(1) as f64;
         let at = self.nucleation_point(r, centroid);
@@ -223,8 +223,8 @@ impl Rim {
             }
         };
         let remove: Vec<bool> = (0..p.len()).map(|i| p.kind[i] == Kind::Film && inside(p.position[i])).collect();
-        let removed = sim.remove_particles(&remove);
-        sim.counters.film_spray += removed as u64;
+        let removed = state.remove_particles(&remove);
+        state.counters.film_spray += removed as u64;
         removed > 0
     }
 
@@ -236,14 +236,14 @@ impl Rim {
 
 /// The neighbour lists after particles were removed: the old ones go first, so that the
 /// step never holds two sets.
-fn renewed(nb: Neighbours, sim: &mut State) -> Neighbours {
+fn renewed(nb: Neighbours, state: &mut State) -> Neighbours {
     drop(nb);
-    sim.neighbours()
+    state.neighbours()
 }
 
 /// A film particle's role in the rim model.
-fn is_rim(sim: &State, i: usize) -> bool {
-    sim.particles.kind[i] == Kind::Film && sim.bonds.of[i].is_empty()
+fn is_rim(state: &State, i: usize) -> bool {
+    state.particles.kind[i] == Kind::Film && state.bonds.of[i].is_empty()
 }
 
 impl FilmModel for Rim {
@@ -271,8 +271,8 @@ impl FilmModel for Rim {
         f64::INFINITY
     }
 
-    fn in_hole(&self, sim: &State, i: usize) -> bool {
-        is_rim(sim, i)
+    fn in_hole(&self, state: &State, i: usize) -> bool {
+        is_rim(state, i)
     }
 
     fn real_film(&self) -> bool {
@@ -287,25 +287,25 @@ impl FilmModel for Rim {
     /// sweep (Culick's balance), the rim's arrival at the water, then the accelerations:
     /// the rim's pull `2 sigma L_i` along the film, and for the intact film the
     /// equilibrium that cancels its weight.
-    fn stage(&self, sim: &mut State, nb: Neighbours) -> (Neighbours, Vec<DVec3>) {
+    fn stage(&self, state: &mut State, nb: Neighbours) -> (Neighbours, Vec<DVec3>) {
         let mut nb = nb;
-        if self.nucleate(sim) {
-            nb = renewed(nb, sim);
+        if self.nucleate(state) {
+            nb = renewed(nb, state);
         }
         // The film's own neighbour lists serve the join and the sweep: joining moves no
         // particle and changes no kind.
-        let film_nb = self.film_reach(sim);
-        self.join_edge(sim, &film_nb);
-        if self.sweep(sim, &film_nb) > 0 {
-            nb = renewed(nb, sim);
+        let film_nb = self.film_reach(state);
+        self.join_edge(state, &film_nb);
+        if self.sweep(state, &film_nb) > 0 {
+            nb = renewed(nb, state);
         }
-        if self.gather(sim, &nb) > 0 {
-            nb = renewed(nb, sim);
+        if self.gather(state, &nb) > 0 {
+            nb = renewed(nb, state);
         }
-        if self.reach_water(sim, &nb) > 0 {
-            nb = renewed(nb, sim);
+        if self.reach_water(state, &nb) > 0 {
+            nb = renewed(nb, state);
         }
-        let a = self.accelerations(sim);
+        let a = self.accelerations(state);
         (nb, a)
     }
 }
