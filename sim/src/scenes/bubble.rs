@@ -253,44 +253,21 @@ impl Bubble {
         }
     }
 
-    /// The open cavity: water below the open surface's height `h(r)`, then the walls.
-    fn build_open(&self, g: &Lattice) -> Particles {
-        let prof = self.profile().unwrap_or_else(|e| panic!("{e} (Bubble::check reports this before a build)"));
-        let open = prof.open_surface(self.lip()).unwrap_or_else(|e| panic!("{e} (Bubble::check reports this before a build)"));
+    /// The particles of the tank's lattice sites as `kind_at` classifies them (`None`: no
+    /// particle), then the tank's walls, then the air (last in the arrays, so that deleting
+    /// escaped air moves no other particle).
+    fn build_sites(&self, g: &Lattice, kind_at: impl Fn(DVec3) -> Option<Kind>) -> Particles {
         let n = [g.count(self.tank_width), g.count(self.tank_width), g.count(self.tank_height)];
-        let axis = self.axis();
-        let mut p = Particles::default();
-        for k in 0..n[2] {
-            for j in 0..n[1] {
-                for i in 0..n[0] {
-                    let x = g.at(i, j, k);
-                    if x.z - axis.z < open.height((x.x - axis.x).hypot(x.y - axis.y)) {
-                        p.push(x, Kind::Water);
-                    }
-                }
-            }
-        }
-        g.walls(&mut p, n);
-        p
-    }
-
-    fn build_hemisphere(&self, g: &Lattice) -> Particles {
-        let n = [g.count(self.tank_width), g.count(self.tank_width), g.count(self.tank_height)];
-        let c = self.axis();
-        let (r_air, r_film) = (self.radius, self.radius + self.film_thickness);
         let mut p = Particles::default();
         let mut air = Vec::new();
         for k in 0..n[2] {
             for j in 0..n[1] {
                 for i in 0..n[0] {
                     let x = g.at(i, j, k);
-                    let r = x.distance(c);
-                    if r < r_air {
-                        air.push(x);
-                    } else if x.z < self.water_depth {
-                        p.push(x, Kind::Water);
-                    } else if r < r_film {
-                        p.push(x, Kind::Film);
+                    match kind_at(x) {
+                        Some(Kind::Air) => air.push(x),
+                        Some(kind) => p.push(x, kind),
+                        None => {}
                     }
                 }
             }
@@ -300,6 +277,29 @@ impl Bubble {
             p.push(x, Kind::Air);
         }
         p
+    }
+
+    /// The open cavity: water below the open surface's height `h(r)`.
+    fn build_open(&self, g: &Lattice) -> Particles {
+        let prof = self.profile().unwrap_or_else(|e| panic!("{e} (Bubble::check reports this before a build)"));
+        let open = prof.open_surface(self.lip()).unwrap_or_else(|e| panic!("{e} (Bubble::check reports this before a build)"));
+        let axis = self.axis();
+        self.build_sites(g, |x| (x.z - axis.z < open.height((x.x - axis.x).hypot(x.y - axis.y))).then_some(Kind::Water))
+    }
+
+    fn build_hemisphere(&self, g: &Lattice) -> Particles {
+        let c = self.axis();
+        let (r_air, r_film) = (self.radius, self.radius + self.film_thickness);
+        self.build_sites(g, |x| {
+            let r = x.distance(c);
+            if r < r_air {
+                Some(Kind::Air)
+            } else if x.z < self.water_depth {
+                Some(Kind::Water)
+            } else {
+                (r < r_film).then_some(Kind::Film)
+            }
+        })
     }
 
     /// The floating shape: each lattice site is classified by its distance from the axis
@@ -308,36 +308,21 @@ impl Bubble {
     /// most `theta_f`), where it is not water: beyond the foot lies the meniscus.
     fn build_floating(&self, g: &Lattice) -> Particles {
         let prof = self.profile().unwrap_or_else(|e| panic!("{e} (Bubble::check reports this before a build)"));
-        let n = [g.count(self.tank_width), g.count(self.tank_width), g.count(self.tank_height)];
         let axis = self.axis();
         let (rc, r_film) = (prof.cap_radius, prof.cap_radius + self.film_thickness);
         let centre = axis + DVec3::new(0.0, 0.0, prof.cap_centre_height);
         let cos_foot = prof.foot_angle.cos();
-        let mut p = Particles::default();
-        let mut air = Vec::new();
-        for k in 0..n[2] {
-            for j in 0..n[1] {
-                for i in 0..n[0] {
-                    let x = g.at(i, j, k);
-                    let (r, z) = ((x.x - axis.x).hypot(x.y - axis.y), x.z - axis.z);
-                    if prof.is_air(r, z) {
-                        air.push(x);
-                    } else if prof.is_water(r, z) {
-                        p.push(x, Kind::Water);
-                    } else {
-                        let d = x.distance(centre);
-                        if d >= rc && d < r_film && x.z - centre.z >= d * cos_foot {
-                            p.push(x, Kind::Film);
-                        }
-                    }
-                }
+        self.build_sites(g, |x| {
+            let (r, z) = ((x.x - axis.x).hypot(x.y - axis.y), x.z - axis.z);
+            if prof.is_air(r, z) {
+                Some(Kind::Air)
+            } else if prof.is_water(r, z) {
+                Some(Kind::Water)
+            } else {
+                let d = x.distance(centre);
+                (d >= rc && d < r_film && x.z - centre.z >= d * cos_foot).then_some(Kind::Film)
             }
-        }
-        g.walls(&mut p, n);
-        for x in air {
-            p.push(x, Kind::Air);
-        }
-        p
+        })
     }
 }
 
