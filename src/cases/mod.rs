@@ -51,6 +51,23 @@ impl Suite {
             Suite::Stability => "stability",
         }
     }
+
+    /// The stem of its results file and plot folder: `results` (`RESULTS/results.md`,
+    /// `RESULTS/results/`) or `stability`.
+    pub fn results_stem(self) -> &'static str {
+        match self {
+            Suite::Validation => "results",
+            Suite::Stability => "stability",
+        }
+    }
+
+    /// The `pipeline` command that runs it.
+    pub fn command(self) -> &'static str {
+        match self {
+            Suite::Validation => "validate",
+            Suite::Stability => "stability",
+        }
+    }
 }
 
 /// The cases file, as written.
