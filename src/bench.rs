@@ -39,6 +39,14 @@ pub struct BenchArgs {
     /// Samples per pixel of the reference image of --error, at least 64.
     #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(64..))]
     pub reference_spp: u32,
+    /// mesh: also measure how smooth the surface is (the pool's height and tilt RMS, the
+    /// cap's RMS off its sphere, the volume against the particles'), ours beside splashsurf
+    /// with and without its smoothing, on cached frame --frame ([`crate::roughness`]).
+    #[arg(long)]
+    pub roughness: bool,
+    /// The cached frame --roughness measures.
+    #[arg(long, default_value_t = 0)]
+    pub frame: usize,
     /// With --error, also write render_error.md and its plot into this folder (e.g. docs).
     #[arg(long)]
     pub results: Option<std::path::PathBuf>,
@@ -169,6 +177,7 @@ fn best_of<T>(repeat: u32, mut f: impl FnMut() -> Result<T>) -> Result<(T, f64)>
 fn bench_mesh(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     let (pts, w, l0) = first_frame_points(ctx)?;
     let (mesh, s) = best_of(args.repeat, || Ok(mesher::reconstruct(&pts, &w, l0, &ctx.cfg.mesh)))?;
+    let roughness = if args.roughness { Some(crate::roughness::run(ctx, args.frame, args.repeat)?) } else { None };
     Ok(json!({
         "stage": "mesh",
         "scene": ctx.name,
@@ -176,6 +185,7 @@ fn bench_mesh(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
         "triangles": mesh.triangles.len(),
         "grid_spacing_l0": ctx.cfg.mesh.grid_spacing,
         "s_per_frame": s,
+        "roughness": roughness,
         "threads": rayon::current_num_threads(),
     }))
 }

@@ -176,6 +176,7 @@ fn execute(cli: &Cli) -> Result<()> {
             }
             rep.line(None, &mesh_stage::run(&ctx, &Selection::default(), true)?);
             rep.line(None, &render_stage::run(&ctx, &Selection::default(), true)?);
+            rep.line(None, &crate::movie::run(&ctx)?);
         }
         Command::Sim { until, resume } => rep.line(None, &sim_stage::run(&ctx, *until, *resume)?),
         Command::Mesh { frames, shard } => rep.line(None, &mesh_stage::run(&ctx, &selection(frames, shard), false)?),

@@ -149,6 +149,15 @@ fn all_writes_frames_meshes_and_a_film_of_the_collapse() {
         for k in 0..FRAMES {
             assert!(out.join(format!("png/{cam}/frame_{k:06}.png")).exists());
         }
+        // The film of the camera: every frame, at the config's playback rate (30 fps).
+        let mp4 = out.join(format!("film_{cam}.mp4"));
+        let probe = std::process::Command::new("ffprobe")
+            .args(["-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries", "stream=nb_read_frames,r_frame_rate,codec_name", "-of", "csv=p=0"])
+            .arg(&mp4)
+            .output()
+            .expect("ffprobe (scripts/setup.sh installs ffmpeg)");
+        let said = String::from_utf8_lossy(&probe.stdout).trim().to_string();
+        assert_eq!(said, format!("h264,30/1,{FRAMES}"), "{}: {said}", mp4.display());
     }
 }
 

@@ -21,6 +21,7 @@ pub mod marching_cubes;
 pub mod mesh;
 pub mod ply;
 pub mod reconstruct;
+pub mod roughness;
 pub mod thread;
 
 pub use mesh::Mesh;

@@ -56,6 +56,20 @@ impl Mesh {
         m
     }
 
+    /// Area-weighted vertex normals of the triangles `triangles` over `positions`, wound
+    /// outwards (the geometry's own normals, whatever normals a mesh carries).
+    pub fn face_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
+        let mut n = vec![Vec3::ZERO; positions.len()];
+        for t in triangles {
+            let [a, b, c] = t.map(|i| positions[i as usize]);
+            let f = (b - a).cross(c - a);
+            for &i in t {
+                n[i as usize] += f;
+            }
+        }
+        n.into_iter().map(|v| v.normalize_or_zero()).collect()
+    }
+
     /// Total area (m^2).
     pub fn area(&self) -> f64 {
         self.triangles

@@ -414,7 +414,7 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
         // Smoothed geometry gets the normals of its own faces, or the smoothing would not
         // show in the shading.
         taubin(&mut positions, &triangles, params.smoothing_iterations);
-        let normals = face_normals(&positions, &triangles);
+        let normals = Mesh::face_normals(&positions, &triangles);
         return Mesh { positions, normals, triangles };
     }
 
@@ -435,19 +435,6 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
         })
         .collect();
     Mesh { positions, normals, triangles }
-}
-
-/// Area-weighted vertex normals of a mesh wound outwards.
-fn face_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
-    let mut n = vec![Vec3::ZERO; positions.len()];
-    for t in triangles {
-        let [a, b, c] = t.map(|i| positions[i as usize]);
-        let f = (b - a).cross(c - a);
-        for &i in t {
-            n[i as usize] += f;
-        }
-    }
-    n.into_iter().map(|v| v.normalize_or_zero()).collect()
 }
 
 /// Taubin's lambda|mu smoothing with uniform (umbrella) weights over the mesh's edges.

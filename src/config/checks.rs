@@ -37,6 +37,8 @@ impl Config {
         need(r.ior >= 1.0, "render.ior".into(), "must be >= 1");
         need(r.absorption.iter().all(|&a| a >= 0.0), "render.absorption".into(), "must be >= 0 (1/m)");
         need(r.exposure > 0.0, "render.exposure".into(), "must be > 0");
+        let fps = self.movie.fps;
+        need(fps.is_finite() && fps > 0.0 && fps <= 1000.0, "movie.fps".into(), "must be a playback rate in (0, 1000] frames per second of film (e.g. 30)");
         for (name, s) in &self.scenes {
             let k = |key: &str| format!("scenes.{name}.{key}");
             let n = &s.numerics;

@@ -38,6 +38,9 @@ pub struct Config {
     /// Ceilings on each stage's work and memory.
     #[serde(default)]
     pub limits: Limits,
+    /// The MP4 per camera that `pipeline all` ends with.
+    #[serde(default)]
+    pub movie: crate::movie::Movie,
     /// Where the file was read from (for messages).
     #[serde(skip)]
     pub path: PathBuf,
