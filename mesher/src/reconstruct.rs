@@ -15,8 +15,17 @@
 //! manner of per-kind radii): one layer then peaks near 1.0 and stays above the iso level
 //! up to a spacing of about 1.35 l0, while an intact sheet is about 1.6 l0 thick in the
 //! mesh. The film tears in the mesh where the simulation tore it, not where the field is
-//! merely thin. (Anisotropic kernels, Yu & Turk 2013, ACM TOG 32(1), doi
-//! 10.1145/2421636.2421641, would flatten the sheet further at several times the cost.)
+//! merely thin.
+//!
+//! **Smoothing.** The field of jittered particles carries their jitter: a pool of moving
+//! particles is a surface of millimetre dimples. The weighted Laplacian smoothing of the
+//! mesh (Loschner, Bottcher, Jeske & Bender 2023; [`MeshParams::laplacian_iterations`])
+//! irons them out where many particles stand near a vertex (the flat water) and leaves a
+//! vertex with few (a drop, a thread, the film's edge) where it is; the surface, which every
+//! smoothing pulls inwards, is then offset along its normals to the particles' volume
+//! ([`MeshParams::keep_volume`]). On `bubble_video`'s frames this wins over anisotropic
+//! kernels (Yu & Turk 2013, ACM TOG 32(1)), which took three times the time for half the
+//! gain (`pipeline bench mesh --roughness` gives the figures).
 //!
 //! **The sparse grid.** Grid nodes are grouped in blocks of `B^3` cells; only blocks
 //! within `h` of a particle exist, so memory grows with the water's volume near the
@@ -60,6 +69,20 @@ pub struct MeshParams {
     /// design", SIGGRAPH '95), each a shrink step (lambda = 0.5) and an inflate step
     /// (mu = -0.53). Default 0: off.
     pub smoothing_iterations: u32,
+    /// Weighted Laplacian smoothing passes (Loschner, Bottcher, Jeske & Bender 2023,
+    /// "Weighted Laplacian smoothing for surface reconstruction of particle-based fluids",
+    /// VMV 2023): each vertex moves to its neighbours' mean by the weight
+    /// `min(1, n / laplacian_normalisation)`, `n` the particles within the kernel radius
+    /// of it, so that the flat water smooths over a few spacings while a drop or a thread,
+    /// with few particles about it, keeps its shape; pair with `keep_volume`. Default 0.
+    pub laplacian_iterations: u32,
+    /// Particles within the kernel radius of a vertex for the full smoothing weight.
+    /// Default 13.
+    pub laplacian_normalisation: f64,
+    /// Offset the surface along its normals so that the mesh encloses the particles'
+    /// volume, `l0^3` each (the water is incompressible; smoothing moves a surface inwards by
+    /// a fraction of `l0`). Default false.
+    pub keep_volume: bool,
     /// Also mesh the air particles (for debugging; the film's inside then closes over the
     /// air). Default false.
     pub include_air: bool,
@@ -75,6 +98,9 @@ impl Default for MeshParams {
             iso: 0.5,
             film_weight: 1.6,
             smoothing_iterations: 0,
+            laplacian_iterations: 0,
+            laplacian_normalisation: 13.0,
+            keep_volume: false,
             include_air: false,
             include_wall: false,
         }
@@ -108,7 +134,8 @@ struct Buckets {
     inv: f32,
     dims: [i32; 3],
     start: Vec<u32>,
-    sorted: Vec<(Vec3, f32)>,
+    /// Position, weight and index of each particle, cell by cell.
+    sorted: Vec<(Vec3, f32, u32)>,
 }
 
 impl Buckets {
@@ -130,17 +157,18 @@ impl Buckets {
             start[c + 1] += start[c];
         }
         let mut fill = start.clone();
-        let mut sorted = vec![(Vec3::ZERO, 0.0); points.len()];
-        for (p, w) in points.iter().zip(weights) {
+        let mut sorted = vec![(Vec3::ZERO, 0.0, 0); points.len()];
+        for (i, (p, w)) in points.iter().zip(weights).enumerate() {
             let c = cell(*p);
-            sorted[fill[c] as usize] = (*p, *w);
+            sorted[fill[c] as usize] = (*p, *w, i as u32);
             fill[c] += 1;
         }
         Self { origin, inv, dims, start, sorted }
     }
 
-    /// Calls `f` with every particle in the cells overlapping the box `lo..hi`.
-    fn in_box(&self, lo: Vec3, hi: Vec3, mut f: impl FnMut(Vec3, f32)) {
+    /// Calls `f(position, weight, index)` with every particle in the cells overlapping the
+    /// box `lo..hi`.
+    fn in_box(&self, lo: Vec3, hi: Vec3, mut f: impl FnMut(Vec3, f32, u32)) {
         let a = ((lo - self.origin) * self.inv).floor();
         let b = ((hi - self.origin) * self.inv).floor();
         let clamp = |v: f32, d: i32| (v as i32).clamp(0, d - 1);
@@ -149,8 +177,8 @@ impl Buckets {
             for y in clamp(a.y, self.dims[1])..=clamp(b.y, self.dims[1]) {
                 let row = self.dims[0] * (y + self.dims[1] * z);
                 let (s, e) = (self.start[(row + x0) as usize] as usize, self.start[(row + x1 + 1) as usize] as usize);
-                for &(p, w) in &self.sorted[s..e] {
-                    f(p, w);
+                for &(p, w, i) in &self.sorted[s..e] {
+                    f(p, w, i);
                 }
             }
         }
@@ -255,7 +283,7 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
     let scale = 1.0 / (lattice_mean(params.kernel_radius) as f32);
     let iso = params.iso as f32;
     let inv_h2 = 1.0 / (h * h);
-    let (lo, hi) = points.iter().fold((points[0], points[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    let (lo, hi) = bounds(points);
     let buckets = Buckets::new(points, weights, lo, hi, h);
     // The grid is anchored to world multiples of a block, not to the particles' bounds, so
     // that from frame to frame the same points of space are grid nodes and still water
@@ -290,7 +318,7 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
             let p0 = grid.node(n0);
             let mut field = vec![0.0f32; (NB1 * NB1 * NB1) as usize];
             let ext = Vec3::splat(B as f32 * dx);
-            buckets.in_box(p0 - Vec3::splat(h), p0 + ext + Vec3::splat(h), |p, w| {
+            buckets.in_box(p0 - Vec3::splat(h), p0 + ext + Vec3::splat(h), |p, w, _| {
                 let q = (p - p0) / dx;
                 let lo = (q - Vec3::splat(reach)).to_array().map(|v| ceil_i(v).max(0));
                 let hi = (q + Vec3::splat(reach)).to_array().map(|v| floor_i(v).min(B));
@@ -410,12 +438,33 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
         .collect();
     let triangles: Vec<[u32; 3]> = tri_chunks.into_iter().flatten().collect();
     let mut positions: Vec<Vec3> = blocks.into_iter().flat_map(|b| b.vertices).collect();
-    if params.smoothing_iterations > 0 {
+    if params.smoothing_iterations > 0 || params.laplacian_iterations > 0 || params.keep_volume {
         // Smoothed geometry gets the normals of its own faces, or the smoothing would not
         // show in the shading.
-        taubin(&mut positions, &triangles, params.smoothing_iterations);
-        let normals = Mesh::face_normals(&positions, &triangles);
-        return Mesh { positions, normals, triangles };
+        // Each vertex's smoothing weight; without the weighted smoothing, all 1.
+        let mut weights = vec![1.0f32; positions.len()];
+        if params.laplacian_iterations > 0 {
+            let norm = params.laplacian_normalisation.max(1.0) as f32;
+            weights = positions
+                .par_iter()
+                .map(|&x| {
+                    let mut n = 0u32;
+                    buckets.in_box(x - Vec3::splat(h), x + Vec3::splat(h), |p, _, _| n += (p.distance_squared(x) < h * h) as u32);
+                    // 0 up to half the normalisation, 1 from it on, smooth between.
+                    let t = (2.0 * n as f32 / norm - 1.0).clamp(0.0, 1.0);
+                    t * t * (3.0 - 2.0 * t)
+                })
+                .collect();
+            laplacian(&mut positions, &triangles, &weights, params.laplacian_iterations);
+        }
+        if params.smoothing_iterations > 0 {
+            taubin(&mut positions, &triangles, params.smoothing_iterations);
+        }
+        let mut mesh = Mesh { normals: Mesh::face_normals(&positions, &triangles), positions, triangles };
+        if params.keep_volume {
+            keep_volume(&mut mesh, &weights, points.len() as f64 * l0.powi(3));
+        }
+        return mesh;
     }
 
     // 4. Normals: minus the field's gradient at each vertex.
@@ -423,7 +472,7 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
         .par_iter()
         .map(|&x| {
             let mut g = Vec3::ZERO;
-            buckets.in_box(x - Vec3::splat(h), x + Vec3::splat(h), |p, w| {
+            buckets.in_box(x - Vec3::splat(h), x + Vec3::splat(h), |p, w, _| {
                 let d = x - p;
                 let q2 = d.length_squared() * inv_h2;
                 if q2 < 1.0 {
@@ -437,9 +486,39 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
     Mesh { positions, normals, triangles }
 }
 
-/// Taubin's lambda|mu smoothing with uniform (umbrella) weights over the mesh's edges.
-fn taubin(positions: &mut [Vec3], triangles: &[[u32; 3]], iterations: u32) {
-    let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); positions.len()];
+/// The box around `points` (not empty), (min, max).
+fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
+    points.iter().fold((points[0], points[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
+}
+
+/// Moves each vertex `i` along its normal by `weights[i] d`, with the one distance `d`
+/// that makes the mesh enclose `target` (m^3): `(target - V) / sum_i weights[i] A_i` for
+/// the mesh's volume `V` and the vertices' areas `A_i` (a third of their triangles'), twice
+/// (the area changes with the offset). What the smoothing left alone (weight 0) stays.
+fn keep_volume(mesh: &mut Mesh, weights: &[f32], target: f64) {
+    for _ in 0..2 {
+        let mut area = vec![0.0f64; mesh.positions.len()];
+        for t in &mesh.triangles {
+            let [a, b, c] = t.map(|i| mesh.positions[i as usize].as_dvec3());
+            let third = (b - a).cross(c - a).length() / 6.0;
+            t.iter().for_each(|&i| area[i as usize] += third);
+        }
+        let weighted: f64 = area.iter().zip(weights).map(|(a, w)| a * *w as f64).sum();
+        let v = mesh.volume();
+        if weighted <= 0.0 || !v.is_finite() {
+            return;
+        }
+        let d = ((target - v) / weighted) as f32;
+        for ((x, n), w) in mesh.positions.iter_mut().zip(&mesh.normals).zip(weights) {
+            *x += *n * (d * w);
+        }
+        mesh.normals = Mesh::face_normals(&mesh.positions, &mesh.triangles);
+    }
+}
+
+/// Each vertex's neighbours along the mesh's edges.
+fn vertex_neighbours(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); n];
     for t in triangles {
         for k in 0..3 {
             let (a, b) = (t[k] as usize, t[(k + 1) % 3]);
@@ -449,6 +528,32 @@ fn taubin(positions: &mut [Vec3], triangles: &[[u32; 3]], iterations: u32) {
             }
         }
     }
+    nbrs
+}
+
+/// Laplacian smoothing with uniform (umbrella) neighbours, vertex `i` moved by `weights[i]`
+/// (0..1) of the way to its neighbours' mean each pass.
+fn laplacian(positions: &mut [Vec3], triangles: &[[u32; 3]], weights: &[f32], iterations: u32) {
+    let nbrs = vertex_neighbours(positions.len(), triangles);
+    for _ in 0..iterations {
+        let moved: Vec<Vec3> = (0..positions.len())
+            .into_par_iter()
+            .map(|i| {
+                let n = &nbrs[i];
+                if n.is_empty() {
+                    return positions[i];
+                }
+                let mean = n.iter().map(|&j| positions[j as usize]).sum::<Vec3>() / n.len() as f32;
+                positions[i].lerp(mean, weights[i])
+            })
+            .collect();
+        positions.copy_from_slice(&moved);
+    }
+}
+
+/// Taubin's lambda|mu smoothing with uniform (umbrella) weights over the mesh's edges.
+fn taubin(positions: &mut [Vec3], triangles: &[[u32; 3]], iterations: u32) {
+    let nbrs = vertex_neighbours(positions.len(), triangles);
     for _ in 0..iterations {
         for factor in [0.5f32, -0.53] {
             let moved: Vec<Vec3> = (0..positions.len())

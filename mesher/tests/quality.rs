@@ -175,3 +175,57 @@ fn still_surface_barely_changes_between_frames() {
     }
     assert!(worst < 0.05e-3, "the surface moves by {} l0 between frames", worst / 1e-3);
 }
+
+/// A pool of jittered particles (a block 40 x 40 x 8 l0, each moved by up to 0.3 l0 in each
+/// direction, as moving water's particles are): the weighted Laplacian smoothing takes most
+/// of the dimples out of its top (against the plain field's), `keep_volume` holds the mesh
+/// to the particles' volume (N l0^3) to 0.2%, and a lone drop of 7 particles, with few
+/// particles about its vertices, keeps its size (the weights leave it alone).
+#[test]
+fn weighted_laplacian_smooths_a_jittered_pool_and_keeps_volume_and_drops() {
+    let mut rng = 12345u64;
+    let mut next = || {
+        rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((rng >> 33) as f64 / (1u64 << 31) as f64) - 0.5
+    };
+    let mut pts = Vec::new();
+    for k in 0..8 {
+        for j in -20..20 {
+            for i in -20..20 {
+                let x = DVec3::new(i as f64 + 0.5 + 0.6 * next(), j as f64 + 0.5 + 0.6 * next(), k as f64 + 0.5 + 0.6 * next());
+                pts.push((x * L0).as_vec3());
+            }
+        }
+    }
+    let drop_centre = DVec3::new(0.0, 0.0, 14.0);
+    for d in [DVec3::ZERO, DVec3::X, -DVec3::X, DVec3::Y, -DVec3::Y, DVec3::Z, -DVec3::Z] {
+        pts.push(((drop_centre + d) * L0).as_vec3());
+    }
+    let probe = mesher::roughness::Probe {
+        axis: [0.0, 0.0],
+        level: 8.0 * L0,
+        pool_radii: [0.0, 15.0 * L0],
+        pool_band: 2.0 * L0,
+        dimple_radius: 2.0 * L0,
+        cap_above: 1.0,
+        cap_radius: 0.0,
+    };
+    let plain = mesh(&pts, &ones(pts.len()), &MeshParams::default());
+    let params = MeshParams { laplacian_iterations: 50, keep_volume: true, ..Default::default() };
+    let smooth = mesh(&pts, &ones(pts.len()), &params);
+    let (p, s) = (mesher::roughness::pool(&plain, &probe).unwrap(), mesher::roughness::pool(&smooth, &probe).unwrap());
+    assert!(s.dimple_tilt_rms_deg < 0.4 * p.dimple_tilt_rms_deg, "dimples' tilt {:.2} deg smoothed against {:.2} plain", s.dimple_tilt_rms_deg, p.dimple_tilt_rms_deg);
+    assert!(s.dimple_height_rms < 0.4 * p.dimple_height_rms, "dimples' height {:.2e} m smoothed against {:.2e} plain", s.dimple_height_rms, p.dimple_height_rms);
+    let target = pts.len() as f64 * L0.powi(3);
+    assert!((smooth.volume() / target - 1.0).abs() < 2e-3, "volume {:.5e} against {target:.5e}", smooth.volume());
+    assert_eq!(smooth.open_edges(), 0);
+    // The drop: the vertices above the pool's reach, their mean distance from its centre
+    // within 15% of the plain mesh's.
+    let radius = |m: &Mesh| {
+        let c = (drop_centre * L0).as_vec3();
+        let v: Vec<f32> = m.positions.iter().filter(|x| x.z > 11.0 * L0 as f32).map(|x| x.distance(c)).collect();
+        v.iter().sum::<f32>() / v.len().max(1) as f32
+    };
+    let (rp, rs) = (radius(&plain), radius(&smooth));
+    assert!(rp > 0.0 && (rs / rp - 1.0).abs() < 0.15, "drop radius {rs:.3e} smoothed against {rp:.3e}");
+}
