@@ -91,6 +91,10 @@ impl Layout {
     pub fn mesh(&self, k: usize) -> PathBuf {
         self.meshes_dir().join(format!("frame_{k:06}.ply"))
     }
+    /// The sheet of a real film's particles at frame `k`, where the mesher draws one.
+    pub fn film_mesh(&self, k: usize) -> PathBuf {
+        self.meshes_dir().join(format!("film_{k:06}.ply"))
+    }
     pub fn png_dir(&self, camera: &str) -> PathBuf {
         self.root.join("png").join(camera)
     }

@@ -25,17 +25,37 @@ pub fn surface_weight(code: u8, p: &MeshParams) -> Option<f32> {
     }
 }
 
+/// Whether frame `f`'s film is drawn as a sheet under `p`: a real film (its mass in the
+/// frame) with `film_sheet` on.
+pub fn sheet_drawn(f: &sim::output::frame::Frame, p: &MeshParams) -> bool {
+    p.film_sheet && f.film.is_some()
+}
+
 /// The positions (m, single precision) and weights of the particles the mesher's density
-/// field uses: a real film's rim particles are left to [`rim_thread`].
+/// field uses: a real film's rim particles are left to [`rim_thread`], and its other
+/// particles to [`film_sheet`] where that draws them.
 pub fn surface_particles(f: &sim::output::frame::Frame, p: &MeshParams) -> (Vec<Vec3>, Vec<f32>) {
     let rim = |i: usize| f.film.as_ref().is_some_and(|film| film.rim[i]);
+    let sheet = sheet_drawn(f, p);
     f.position
         .iter()
         .zip(&f.kind)
         .enumerate()
-        .filter(|(i, _)| !rim(*i))
+        .filter(|(i, (_, &k))| !rim(*i) && !(sheet && k == Kind::Film as u8))
         .filter_map(|(_, (x, &k))| surface_weight(k, p).map(|w| (Vec3::new(x[0] as f32, x[1] as f32, x[2] as f32), w)))
         .unzip()
+}
+
+/// The sheet of a real film's particles (not its rim's) where `p` draws one
+/// ([`mesher::sheet`]), with the film's thickness (m); `None` where it does not.
+pub fn film_sheet(f: &sim::output::frame::Frame, p: &MeshParams, thickness: Option<f64>) -> Option<(Mesh, f64)> {
+    let film = f.film.as_ref().filter(|_| sheet_drawn(f, p))?;
+    let points: Vec<Vec3> = (0..f.position.len())
+        .filter(|&i| f.kind[i] == Kind::Film as u8 && !film.rim[i])
+        .map(|i| Vec3::from_array(f.position[i].map(|x| x as f32)))
+        .collect();
+    let l0 = f.meta.l0;
+    Some((mesher::sheet::sheet(&points, (p.film_sheet_reach * l0) as f32, (p.grid_spacing * l0) as f32), thickness.unwrap_or(l0)))
 }
 
 /// Reach (in l0) of a rim particle's links to its neighbours along the rim.
@@ -59,9 +79,19 @@ pub fn up_to_date(ctx: &Ctx, k: usize) -> bool {
         && ply::read_comments(&path).ok().and_then(|c| lookup(&c, "input_hash").map(|h| h == ctx.hashes.mesh(k))).unwrap_or(false)
 }
 
-/// Reads frame `k` and reconstructs its water surface, once its needs are checked against
-/// the machine's memory.
-pub fn mesh_frame(ctx: &Ctx, k: usize) -> Result<(Mesh, f64, usize)> {
+/// What the mesh stage makes of one frame: the water's surface (with the rim's thread), the
+/// film's sheet and its thickness (m) where one is drawn, the frame's time (s) and the
+/// particles in the water's field.
+pub struct Surfaces {
+    pub water: Mesh,
+    pub film: Option<(Mesh, f64)>,
+    pub time: f64,
+    pub particles: usize,
+}
+
+/// Reads frame `k` and reconstructs its water surface (and its film's sheet), once its
+/// needs are checked against the machine's memory.
+pub fn mesh_frame(ctx: &Ctx, k: usize) -> Result<Surfaces> {
     let path = ctx.layout.frame(k);
     let f = sim::output::frame::read(&path).map_err(|e| {
         anyhow::anyhow!(
@@ -80,9 +110,10 @@ pub fn mesh_frame(ctx: &Ctx, k: usize) -> Result<(Mesh, f64, usize)> {
         let what = format!("meshing frame {k} ({n} particles over {:.3} x {:.3} x {:.3} m, {} grid cells)", hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], budget::count(e.cells));
         budget::check_mesh_estimate(&ctx.cfg.limits, &what, &e)?;
     }
-    let mut mesh = mesher::reconstruct(&points, &weights, f.meta.l0, &ctx.cfg.mesh);
-    mesher::thread::append(&mut mesh, rim_thread(&f, ctx.scene.physics.density));
-    Ok((mesh, f.meta.time, n))
+    let mut water = mesher::reconstruct(&points, &weights, f.meta.l0, &ctx.cfg.mesh);
+    mesher::thread::append(&mut water, rim_thread(&f, ctx.scene.physics.density));
+    let film = film_sheet(&f, &ctx.cfg.mesh, ctx.scene.film.as_ref().and_then(|s| s.thickness()));
+    Ok(Surfaces { water, film, time: f.meta.time, particles: n })
 }
 
 /// The corners (m) of the box around `points`.
@@ -107,8 +138,15 @@ pub fn run(ctx: &Ctx, sel: &Selection, skip_current: bool) -> Result<String> {
             bar.inc(1);
             continue;
         }
-        let (mesh, time, n) = mesh_frame(ctx, k)?;
-        write_mesh(ctx, &ctx.layout.mesh(k), &mesh, k, time)?;
+        let Surfaces { water: mesh, film, time, particles: n } = mesh_frame(ctx, k)?;
+        // The film's sheet first: the water's mesh, written last, marks the frame done.
+        let film_path = ctx.layout.film_mesh(k);
+        match &film {
+            Some((sheet, thickness)) if !sheet.triangles.is_empty() => write_mesh(ctx, &film_path, sheet, k, time, Some(*thickness))?,
+            _ if film_path.exists() => std::fs::remove_file(&film_path).with_context(|| format!("cannot remove the stale {}", film_path.display()))?,
+            _ => {}
+        }
+        write_mesh(ctx, &ctx.layout.mesh(k), &mesh, k, time, None)?;
         triangles += mesh.triangles.len();
         done += 1;
         bar.set_message(format!("{} triangles from {n} particles", mesh.triangles.len()));
@@ -120,17 +158,20 @@ pub fn run(ctx: &Ctx, sel: &Selection, skip_current: bool) -> Result<String> {
     Ok(summary("mesh", done, "frames", skipped, wall, &format!("; {mean} triangles per frame on average")))
 }
 
-fn write_mesh(ctx: &Ctx, path: &Path, mesh: &Mesh, k: usize, time: f64) -> Result<()> {
-    ply::write(
-        path,
-        mesh,
-        &[
-            ("input_hash", ctx.hashes.mesh(k)),
-            ("frame", k.to_string()),
-            ("time", format!("{time}")),
-            ("scene", ctx.name.to_string()),
-            ("units", "m".into()),
-        ],
-    )?;
+/// Writes a mesh of frame `k` with its header comments; a film's sheet also names its
+/// thickness (`film_thickness`, m), which the renderer and other readers take it at.
+fn write_mesh(ctx: &Ctx, path: &Path, mesh: &Mesh, k: usize, time: f64, film_thickness: Option<f64>) -> Result<()> {
+    let mut comments = vec![
+        ("input_hash", ctx.hashes.mesh(k)),
+        ("frame", k.to_string()),
+        ("time", format!("{time}")),
+        ("scene", ctx.name.to_string()),
+        ("units", "m".into()),
+    ];
+    if let Some(h) = film_thickness {
+        comments.push(("film_thickness", format!("{h}")));
+        comments.push(("surface", "the mid-surface of a thin film of thickness film_thickness (m); open, not a solid".into()));
+    }
+    ply::write(path, mesh, &comments)?;
     Ok(())
 }

@@ -48,9 +48,11 @@ pub fn run(ctx: &Ctx, sel: &Selection, skip_current: bool) -> Result<String> {
             bail!("{} is stale (made from other frames or mesh settings): run `{}`", mesh_path.display(), ctx.command("mesh"));
         }
         let time = lookup(&file.comments, "time").unwrap_or("").to_string();
+        let film = read_film(ctx, k)?;
         // One acceleration structure for every camera of the frame.
+        let sheet = film.as_ref().map(|(m, h)| render::FilmSheet { mesh: m, thickness: *h });
         let scene =
-            render::RenderScene::new(&file.mesh, &stage, params, &env).with_context(|| {
+            render::RenderScene::with_film(&file.mesh, sheet, &stage, params, &env).with_context(|| {
                 format!("building the ray-tracing scene of {}", mesh_path.display())
             })?;
         for cam in todo {
@@ -85,6 +87,25 @@ pub fn run(ctx: &Ctx, sel: &Selection, skip_current: bool) -> Result<String> {
         wall,
         &format!("; {}x{} at {} spp, {mrays:.2} Mrays/s", params.width, params.height, params.spp),
     ))
+}
+
+/// The film's sheet of frame `k` and its thickness (m), where the mesh stage wrote one
+/// (`meshes/film_NNNNNN.ply`, its `film_thickness` comment); an error where it is stale
+/// or names no thickness.
+fn read_film(ctx: &Ctx, k: usize) -> Result<Option<(mesher::Mesh, f32)>> {
+    let path = ctx.layout.film_mesh(k);
+    if !path.exists() {
+        return Ok(None);
+    }
+    let file = read_mesh(ctx, &path)?;
+    if lookup(&file.comments, "input_hash") != Some(ctx.hashes.mesh(k).as_str()) {
+        bail!("{} is stale (made from other frames or mesh settings): run `{} --frames {k}`", path.display(), ctx.command("mesh"));
+    }
+    let h: f32 = lookup(&file.comments, "film_thickness")
+        .and_then(|v| v.parse().ok())
+        .filter(|h: &f32| h.is_finite() && *h > 0.0)
+        .ok_or_else(|| anyhow::anyhow!("{} names no positive `film_thickness` (m) in its header: run `{} --frames {k}`", path.display(), ctx.command("mesh")))?;
+    Ok(Some((file.mesh, h)))
 }
 
 /// Reads a PLY mesh once the memory its header asks for is checked against the machine's.

@@ -10,7 +10,12 @@
 //!   sheet where the mesher draws one, else the water mesh's outer side) against its
 //!   least-squares sphere;
 //! - the water's mesh volume against its particles' (their count times `l0^3`);
-//! - the wall time of each reconstruction (the fastest of `--repeat`).
+//! - the wall time of each reconstruction (the fastest of `--repeat`; ours with the film's
+//!   sheet where the config draws one).
+//!
+//! Ours meshes what the mesh stage meshes (the film apart as a sheet where `[mesh]
+//! film_sheet` draws it); splashsurf gets the water and film particles together, as a
+//! surface reconstructor without a film model would.
 //!
 //! splashsurf runs through `scripts/splashsurf_peer.py` when Python finds its package
 //! (`pip install pysplashsurf==0.14.*`); without it its rows say so.
@@ -74,21 +79,36 @@ pub fn run(ctx: &Ctx, k: usize, repeat: u32) -> Result<Value> {
     }
     let f = sim::output::frame::read(&path)?;
     let (points, weights) = mesh_stage::surface_particles(&f, &ctx.cfg.mesh);
+    // splashsurf meshes the film's particles with the water's, as it would be handed them.
+    let peer_points: Vec<Vec3> = f
+        .position
+        .iter()
+        .zip(&f.kind)
+        .enumerate()
+        .filter(|(i, (_, &k))| k <= sim::Kind::Film as u8 && !f.film.as_ref().is_some_and(|m| m.rim[*i]))
+        .map(|(_, (x, _))| Vec3::from_array(x.map(|v| v as f32)))
+        .collect();
     let l0 = f.meta.l0;
     let particle_volume = points.len() as f64 * l0.powi(3);
     let mut best = f64::INFINITY;
-    let mut mesh = Mesh::default();
+    let (mut mesh, mut film) = (Mesh::default(), None);
+    let thickness = ctx.scene.film.as_ref().and_then(|s| s.thickness());
     for _ in 0..repeat.max(1) {
         let t0 = Instant::now();
         mesh = mesher::reconstruct(&points, &weights, l0, &ctx.cfg.mesh);
+        film = mesh_stage::film_sheet(&f, &ctx.cfg.mesh, thickness).map(|(m, _)| m);
         best = best.min(t0.elapsed().as_secs_f64());
     }
     let dir = ctx.layout.root.join("bench");
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     mesher::ply::write(&dir.join("ours.ply"), &mesh, &[("frame", k.to_string()), ("units", "m".into())])?;
-    let ours = figures(&mesh, None, &probe, particle_volume, best);
-    let (plain, smoothed) = match splashsurf(&points, l0, &dir)? {
-        Some((p, s, tp, ts)) => (figures(&p, None, &probe, particle_volume, tp), figures(&s, None, &probe, particle_volume, ts)),
+    if let Some(sheet) = &film {
+        mesher::ply::write(&dir.join("ours_film.ply"), sheet, &[("frame", k.to_string()), ("units", "m".into())])?;
+    }
+    let ours = figures(&mesh, film.as_ref(), &probe, particle_volume, best);
+    let peer_volume = peer_points.len() as f64 * l0.powi(3);
+    let (plain, smoothed) = match splashsurf(&peer_points, l0, &dir)? {
+        Some((p, s, tp, ts)) => (figures(&p, None, &probe, peer_volume, tp), figures(&s, None, &probe, peer_volume, ts)),
         None => {
             let why = json!("not run: Python's pysplashsurf is not installed (pip install pysplashsurf==0.14.*)");
             (why.clone(), why)

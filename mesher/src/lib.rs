@@ -22,6 +22,7 @@ pub mod mesh;
 pub mod ply;
 pub mod reconstruct;
 pub mod roughness;
+pub mod sheet;
 pub mod thread;
 
 pub use mesh::Mesh;

@@ -83,6 +83,13 @@ pub struct MeshParams {
     /// volume, `l0^3` each (the water is incompressible; smoothing moves a surface inwards by
     /// a fraction of `l0`). Default false.
     pub keep_volume: bool,
+    /// Draw a real thin film (a film model with a thickness `h_film`, whose frames carry
+    /// its mass) as a sheet through its particles ([`crate::sheet`]) of that thickness,
+    /// apart from the water's surface, instead of as water in the density field. Default
+    /// false.
+    pub film_sheet: bool,
+    /// Reach of the sheet's local planes, in units of l0. Default 2.5.
+    pub film_sheet_reach: f64,
     /// Also mesh the air particles (for debugging; the film's inside then closes over the
     /// air). Default false.
     pub include_air: bool,
@@ -101,6 +108,8 @@ impl Default for MeshParams {
             laplacian_iterations: 0,
             laplacian_normalisation: 13.0,
             keep_volume: false,
+            film_sheet: false,
+            film_sheet_reach: 2.5,
             include_air: false,
             include_wall: false,
         }
@@ -516,58 +525,57 @@ fn keep_volume(mesh: &mut Mesh, weights: &[f32], target: f64) {
     }
 }
 
-/// Each vertex's neighbours along the mesh's edges.
-fn vertex_neighbours(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
-    let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for t in triangles {
-        for k in 0..3 {
-            let (a, b) = (t[k] as usize, t[(k + 1) % 3]);
-            if !nbrs[a].contains(&b) {
-                nbrs[a].push(b);
-                nbrs[b as usize].push(a as u32);
-            }
-        }
+/// Each vertex's neighbours along the mesh's edges, in compressed rows: vertex `i`'s are
+/// `adjacency[start[i]..start[i + 1]]`, in increasing order.
+fn vertex_neighbours(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
+    let mut pairs: Vec<(u32, u32)> = triangles.iter().flat_map(|t| (0..3).flat_map(move |k| [(t[k], t[(k + 1) % 3]), (t[(k + 1) % 3], t[k])])).collect();
+    pairs.par_sort_unstable();
+    pairs.dedup();
+    let mut start = vec![0u32; n + 1];
+    for &(a, _) in &pairs {
+        start[a as usize + 1] += 1;
     }
-    nbrs
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    (start, pairs.into_iter().map(|(_, b)| b).collect())
 }
 
 /// Laplacian smoothing with uniform (umbrella) neighbours, vertex `i` moved by `weights[i]`
 /// (0..1) of the way to its neighbours' mean each pass.
 fn laplacian(positions: &mut [Vec3], triangles: &[[u32; 3]], weights: &[f32], iterations: u32) {
-    let nbrs = vertex_neighbours(positions.len(), triangles);
+    let (start, adj) = vertex_neighbours(positions.len(), triangles);
+    let mut next = positions.to_vec();
     for _ in 0..iterations {
-        let moved: Vec<Vec3> = (0..positions.len())
-            .into_par_iter()
-            .map(|i| {
-                let n = &nbrs[i];
-                if n.is_empty() {
-                    return positions[i];
-                }
-                let mean = n.iter().map(|&j| positions[j as usize]).sum::<Vec3>() / n.len() as f32;
+        next.par_iter_mut().enumerate().for_each(|(i, out)| {
+            let (a, b) = (start[i] as usize, start[i + 1] as usize);
+            *out = if a == b {
+                positions[i]
+            } else {
+                let mean = adj[a..b].iter().map(|&j| positions[j as usize]).sum::<Vec3>() / (b - a) as f32;
                 positions[i].lerp(mean, weights[i])
-            })
-            .collect();
-        positions.copy_from_slice(&moved);
+            };
+        });
+        positions.copy_from_slice(&next);
     }
 }
 
 /// Taubin's lambda|mu smoothing with uniform (umbrella) weights over the mesh's edges.
 fn taubin(positions: &mut [Vec3], triangles: &[[u32; 3]], iterations: u32) {
-    let nbrs = vertex_neighbours(positions.len(), triangles);
+    let (start, adj) = vertex_neighbours(positions.len(), triangles);
+    let mut next = positions.to_vec();
     for _ in 0..iterations {
         for factor in [0.5f32, -0.53] {
-            let moved: Vec<Vec3> = (0..positions.len())
-                .into_par_iter()
-                .map(|i| {
-                    let n = &nbrs[i];
-                    if n.is_empty() {
-                        return positions[i];
-                    }
-                    let mean = n.iter().map(|&j| positions[j as usize]).sum::<Vec3>() / n.len() as f32;
+            next.par_iter_mut().enumerate().for_each(|(i, out)| {
+                let (a, b) = (start[i] as usize, start[i + 1] as usize);
+                *out = if a == b {
+                    positions[i]
+                } else {
+                    let mean = adj[a..b].iter().map(|&j| positions[j as usize]).sum::<Vec3>() / (b - a) as f32;
                     positions[i] + (mean - positions[i]) * factor
-                })
-                .collect();
-            positions.copy_from_slice(&moved);
+                };
+            });
+            positions.copy_from_slice(&next);
         }
     }
 }

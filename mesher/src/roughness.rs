@@ -163,19 +163,30 @@ pub fn fit_sphere(points: &[DVec3]) -> Option<(DVec3, f64)> {
     if points.len() < 10 {
         return None;
     }
-    let o = points.iter().sum::<DVec3>() / points.len() as f64;
+    let weighted: Vec<(DVec3, f64)> = points.iter().map(|p| (*p, 1.0)).collect();
+    fit_sphere_weighted(&weighted)
+}
+
+/// The weighted least-squares sphere through `(point, weight)` pairs (see [`fit_sphere`]);
+/// `None` for a degenerate set.
+pub fn fit_sphere_weighted(points: &[(DVec3, f64)]) -> Option<(DVec3, f64)> {
+    let sw: f64 = points.iter().map(|p| p.1).sum();
+    if points.len() < 4 || sw <= 0.0 {
+        return None;
+    }
+    let o = points.iter().map(|(p, w)| *p * *w).sum::<DVec3>() / sw;
     // Unknowns (cx, cy, cz, d) relative to o; rows [2x, 2y, 2z, 1] -> |x|^2.
     let mut ata = [[0.0f64; 4]; 4];
     let mut atb = [0.0f64; 4];
-    for p in points {
+    for (p, w) in points {
         let q = *p - o;
         let row = [2.0 * q.x, 2.0 * q.y, 2.0 * q.z, 1.0];
         let rhs = q.length_squared();
         for i in 0..4 {
             for j in 0..4 {
-                ata[i][j] += row[i] * row[j];
+                ata[i][j] += w * row[i] * row[j];
             }
-            atb[i] += row[i] * rhs;
+            atb[i] += w * row[i] * rhs;
         }
     }
     let s = solve4(ata, atb)?;

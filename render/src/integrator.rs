@@ -13,7 +13,7 @@
 use glam::Vec3;
 
 use crate::sampling::PixelSampler;
-use crate::scattering::{fresnel_dielectric, reflect, refract};
+use crate::scattering::{fresnel_dielectric, reflect, refract, thin_film};
 use crate::scene::{Hit, RenderScene};
 use crate::RenderParams;
 
@@ -106,8 +106,19 @@ fn terminal(scene: &RenderScene, dir: Vec3, hit: &Hit) -> Option<(Vec3, Vec3, Ve
             scene.backdrop_albedo(point),
             Vec3::NEG_Y,
         )),
-        Hit::Water { .. } => None,
+        Hit::Water { .. } | Hit::Film { .. } => None,
     }
+}
+
+/// Hits before which a film's reflected and transmitted branches are both traced (the
+/// camera ray's, and the next one's); deeper, one is chosen at random.
+const FILM_SPLIT_DEPTH: u32 = 2;
+
+/// A thin film's slab at a hit from direction `dir`: the normal on the ray's side and the
+/// slab's reflectance per channel ([`thin_film`]).
+fn film_slab(params: &RenderParams, dir: Vec3, normal: Vec3, thickness: f32) -> (Vec3, Vec3) {
+    let n = if normal.dot(dir) < 0.0 { normal } else { -normal };
+    (n, thin_film((-dir).dot(n), params.ior, thickness))
 }
 
 /// The water surfaces the albedo guide looks through: into one body of water and out of it
@@ -137,6 +148,13 @@ fn guide_albedo(
         let hit = scene.intersect(origin, dir);
         if let Some((_, albedo, _)) = terminal(scene, dir, &hit) {
             return transmittance * albedo;
+        }
+        if let Hit::Film { point, normal, thickness } = hit {
+            // Through the slab, dimmed by what it reflects.
+            let (_, r) = film_slab(params, dir, normal, thickness);
+            transmittance *= Vec3::ONE - r;
+            origin = point + dir * scene.epsilon;
+            continue;
         }
         let Hit::Water { t, point, geometric, shading } = hit else { unreachable!("terminal() took every other hit") };
         let s = scatter(scene, params, dir, t, point, geometric, shading);
@@ -176,6 +194,49 @@ fn trace(
                 normal: normal.unwrap_or(n),
                 rays,
             };
+        }
+        if let Hit::Film { point, normal: n_film, thickness } = hit {
+            // A thin slab: reflected with its reflectance, else on in the same direction
+            // (its two refractions cancel), the choice weighted by the channels' mean.
+            normal.get_or_insert(n_film);
+            let (n, r) = film_slab(params, dir, n_film, thickness);
+            if depth < FILM_SPLIT_DEPTH {
+                // Both branches, weighted: the film's faint, angle-dependent reflection
+                // without the noise of choosing between them.
+                let rf = trace(scene, params, point + n * scene.epsilon, reflect(-dir, n), None, rng, depth + 1);
+                let tr = trace(scene, params, point + dir * scene.epsilon, dir, first_choice, rng, depth + 1);
+                return PathSample {
+                    radiance: throughput * (r * rf.radiance + (Vec3::ONE - r) * tr.radiance),
+                    albedo: albedo.unwrap_or(transmittance * (Vec3::ONE - r) * tr.albedo).clamp(Vec3::ZERO, Vec3::ONE),
+                    normal: normal.unwrap_or(n_film),
+                    rays: rays + rf.rays + tr.rays,
+                };
+            }
+            let p = (r.element_sum() / 3.0).clamp(1e-4, 1.0 - 1e-4);
+            let u = first_choice.take().unwrap_or_else(|| rng.uniform());
+            if u < p {
+                if albedo.is_none() {
+                    albedo = Some(guide_albedo(scene, params, point + dir * scene.epsilon, dir, depth + 1, transmittance * (Vec3::ONE - r), &mut rays));
+                }
+                throughput *= r / p;
+                (origin, dir) = (point + n * scene.epsilon, reflect(-dir, n));
+            } else {
+                throughput *= (Vec3::ONE - r) / (1.0 - p);
+                transmittance *= Vec3::ONE - r;
+                origin = point + dir * scene.epsilon;
+            }
+            depth += 1;
+            if depth >= params.max_depth {
+                let q = throughput.max_element().min(0.95);
+                if rng.uniform() >= q {
+                    return dead(albedo.unwrap_or(Vec3::ONE), normal.unwrap_or(n_film), rays);
+                }
+                throughput /= q;
+            }
+            if depth >= 4 * params.max_depth + 64 {
+                return dead(albedo.unwrap_or(Vec3::ONE), normal.unwrap_or(n_film), rays);
+            }
+            continue;
         }
         let Hit::Water { t, point, geometric, shading } = hit else { unreachable!("terminal() took every other hit") };
         let normal = *normal.get_or_insert(shading);

@@ -8,7 +8,11 @@
 //! The water is a smooth dielectric (index of refraction 1.333): exact unpolarised Fresnel
 //! reflectance, Snell refraction and total internal reflection ([`scattering`], after
 //! pbrt-v4's `Refract`/`FrDielectric`), Beer-Lambert absorption inside
-//! ([`integrator`]). A checker floor under the water makes refraction visible.
+//! ([`integrator`]). A checker floor under the water makes refraction visible. A thin
+//! film's sheet (the mesher's, with its real thickness) is a second Embree geometry drawn
+//! as a thin slab of water: reflected with the slab's reflectance, the multiply reflected
+//! waves summed coherently below 2 um (a soap film's colours) and incoherently above, else
+//! passed straight through ([`scattering::thin_film`]).
 //!
 //! Each pixel's positions and first reflect-or-refract choices are stratified (an
 //! Owen-scrambled Sobol sequence); the other random numbers come from a hash of
@@ -36,7 +40,7 @@ use serde::{Deserialize, Serialize};
 
 pub use camera::{Camera, Projection};
 pub use environment::{Environment, EnvironmentKind};
-pub use scene::{Backdrop, RenderScene, Stage};
+pub use scene::{Backdrop, FilmSheet, RenderScene, Stage};
 
 use mesher::Mesh;
 

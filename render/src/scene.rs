@@ -1,4 +1,5 @@
-//! The scene to trace: the water mesh in Embree, an analytic floor and the sky.
+//! The scene to trace: the water mesh and a thin film's sheet in Embree, an analytic floor
+//! and the sky.
 
 use embree4_rs::geometry::TriangleMeshGeometry;
 use embree4_rs::{CommittedScene, Device, Scene, SceneOptions};
@@ -77,6 +78,24 @@ pub enum Hit {
         /// Interpolated vertex normal (outward).
         shading: Vec3,
     },
+    /// A thin film's sheet: a slab `thickness` (m) thick about the surface, of water's
+    /// index, seen from either side.
+    Film {
+        point: Vec3,
+        /// Unit normal of the sheet (its interpolated vertex normal), either way.
+        normal: Vec3,
+        thickness: f32,
+    },
+}
+
+fn err(e: impl std::fmt::Display) -> RenderError {
+    RenderError::Embree(e.to_string())
+}
+
+/// A thin film to draw as a slab: its mid-surface and its thickness (m).
+pub struct FilmSheet<'a> {
+    pub mesh: &'a Mesh,
+    pub thickness: f32,
 }
 
 pub struct RenderScene<'a> {
@@ -84,6 +103,8 @@ pub struct RenderScene<'a> {
     /// The vertex normals of each triangle's corners, side by side: a hit reads one
     /// triangle's 36 bytes instead of its indices and three scattered vertices.
     corner_normals: Vec<[Vec3; 3]>,
+    /// The film's Embree geometry id, its triangles' corner normals and its thickness (m).
+    film: Option<(u32, Vec<[Vec3; 3]>, f32)>,
     stage: Stage,
     environment: &'a Environment,
     floor_light: Vec3,
@@ -93,31 +114,45 @@ pub struct RenderScene<'a> {
 
 impl<'a> RenderScene<'a> {
     pub fn new(mesh: &'a Mesh, stage: &Stage, params: &RenderParams, environment: &'a Environment) -> Result<Self, RenderError> {
-        let embree = if mesh.triangles.is_empty() {
-            None
+        Self::with_film(mesh, None, stage, params, environment)
+    }
+
+    /// The scene of the water's `mesh` and, where given, a thin film's sheet.
+    pub fn with_film(mesh: &'a Mesh, film: Option<FilmSheet>, stage: &Stage, params: &RenderParams, environment: &'a Environment) -> Result<Self, RenderError> {
+        let film = film.filter(|f| !f.mesh.triangles.is_empty());
+        let corners = |m: &Mesh| -> Vec<[Vec3; 3]> {
+            if m.normals.len() == m.positions.len() {
+                m.triangles.iter().map(|t| t.map(|i| m.normals[i as usize])).collect()
+            } else {
+                Vec::new()
+            }
+        };
+        let (embree, film_id) = if mesh.triangles.is_empty() && film.is_none() {
+            (None, None)
         } else {
-            let device = Device::try_new(None).map_err(|e| RenderError::Embree(e.to_string()))?;
+            let device = Device::try_new(None).map_err(err)?;
             let scene = Scene::try_new(
                 device,
                 SceneOptions { build_quality: RTCBuildQuality::HIGH, flags: RTCSceneFlags::ROBUST },
             )
-            .map_err(|e| RenderError::Embree(e.to_string()))?;
-            let vertices: Vec<(f32, f32, f32)> = mesh.positions.iter().map(|p| (p.x, p.y, p.z)).collect();
-            let indices: Vec<(u32, u32, u32)> = mesh.triangles.iter().map(|t| (t[0], t[1], t[2])).collect();
-            let geometry = TriangleMeshGeometry::try_new(&scene.device, &vertices, &indices)
-                .map_err(|e| RenderError::Embree(e.to_string()))?;
-            scene.attach_geometry(&geometry).map_err(|e| RenderError::Embree(e.to_string()))?;
-            Some(scene.commit().map_err(|e| RenderError::Embree(e.to_string()))?)
+            .map_err(err)?;
+            let attach = |m: &Mesh| -> Result<u32, RenderError> {
+                let vertices: Vec<(f32, f32, f32)> = m.positions.iter().map(|p| (p.x, p.y, p.z)).collect();
+                let indices: Vec<(u32, u32, u32)> = m.triangles.iter().map(|t| (t[0], t[1], t[2])).collect();
+                let geometry = TriangleMeshGeometry::try_new(&scene.device, &vertices, &indices).map_err(err)?;
+                scene.attach_geometry(&geometry).map_err(err)
+            };
+            if !mesh.triangles.is_empty() {
+                attach(mesh)?;
+            }
+            let film_id = film.as_ref().map(|f| attach(f.mesh)).transpose()?;
+            (Some(scene.commit().map_err(err)?), film_id)
         };
         let extent = mesh.bounds().map_or(1.0, |(lo, hi)| (hi - lo).max_element().max(1e-3));
-        let corner_normals = if mesh.normals.len() == mesh.positions.len() {
-            mesh.triangles.iter().map(|t| t.map(|i| mesh.normals[i as usize])).collect()
-        } else {
-            Vec::new()
-        };
         Ok(Self {
             embree,
-            corner_normals,
+            corner_normals: corners(mesh),
+            film: film.zip(film_id).map(|(f, id)| (id, corners(f.mesh), f.thickness)),
             stage: stage.clone(),
             environment,
             floor_light: Vec3::from(params.floor_light),
@@ -158,13 +193,22 @@ impl<'a> RenderScene<'a> {
                 // Embree's geometric normal is (b - a) x (c - a) of the triangle (a, b, c).
                 let geometric = Vec3::new(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z).normalize_or_zero();
                 let (u, v) = (rh.hit.u, rh.hit.v);
+                let t = rh.ray.tfar;
+                if let Some((id, corners, thickness)) = &self.film {
+                    if rh.hit.geomID == *id {
+                        let normal = match corners.get(rh.hit.primID as usize) {
+                            Some([na, nb, nc]) => (*na * (1.0 - u - v) + *nb * u + *nc * v).normalize_or(geometric),
+                            None => geometric,
+                        };
+                        return Hit::Film { point: o + d * t, normal, thickness: *thickness };
+                    }
+                }
                 let shading = match self.corner_normals.get(rh.hit.primID as usize) {
                     Some([na, nb, nc]) => {
                         (*na * (1.0 - u - v) + *nb * u + *nc * v).normalize_or(geometric)
                     }
                     None => geometric,
                 };
-                let t = rh.ray.tfar;
                 return Hit::Water { t, point: o + d * t, geometric, shading };
             }
         }

@@ -1,0 +1,276 @@
+//! A thin film as a sheet: the mid-surface through its particles, an open surface to be
+//! drawn as a film of its real thickness (the renderer's thin slab), not as water a kernel
+//! wide.
+//!
+//! A film of tens of micrometres stands in the simulation as one layer of particles (or a
+//! band a lattice spacing wide, where the lattice cuts a curved cap). Its mid-surface is the
+//! zero set of a smooth signed distance to the particles' local planes (the implicit
+//! surface of Hoppe, DeRose, Duchamp, McDonald & Stuetzle 1992, "Surface reconstruction
+//! from unorganized points", SIGGRAPH '92, with the weighted planes of moving least
+//! squares, Alexa et al. 2003):
+//!
+//! 1. each particle's plane: the centroid and the least-variance axis (PCA) of the film
+//!    particles within `reach` of it, weighted `(1 - (d / reach)^2)^3`;
+//! 2. the normals made to agree, each neighbourhood turned the way of the particle it was
+//!    reached from (a breadth-first walk from the highest particle, whose normal points
+//!    up); a sheet has no inside, so which way they agree does not matter;
+//! 3. on a grid of spacing `dx`, `phi(x) = sum_j w_j n_j . (x - c_j) / sum_j w_j` over the
+//!    planes within `reach` of `x` (weights as above), defined where the weights sum to at
+//!    least [`MIN_WEIGHT`] of a particle's own (near the film, not beyond its edge);
+//! 4. marching cubes on `phi = 0` in the cells whose eight corners are defined: an open,
+//!    welded sheet that ends at the film's edge and at the water line.
+//!
+//! Normals are the field's gradient direction, taken from the faces.
+
+use std::collections::{HashMap, VecDeque};
+
+use glam::{Mat3, Vec3};
+use rayon::prelude::*;
+
+use crate::marching_cubes::{case_triangles, EDGE_CORNER};
+use crate::mesh::Mesh;
+
+/// Weight sum, against a particle's own weight (1 at its centre), below which the field is
+/// undefined: beyond the film's edge by more than about half the reach.
+const MIN_WEIGHT: f32 = 0.5;
+
+/// Particles bucketed by cells of side `reach`.
+struct Near {
+    origin: Vec3,
+    inv: f32,
+    cells: HashMap<(i32, i32, i32), Vec<u32>>,
+}
+
+impl Near {
+    fn new(points: &[Vec3], reach: f32) -> Self {
+        let origin = points.iter().fold(Vec3::splat(f32::MAX), |a, p| a.min(*p));
+        let mut cells: HashMap<(i32, i32, i32), Vec<u32>> = HashMap::new();
+        let inv = 1.0 / reach;
+        for (i, p) in points.iter().enumerate() {
+            let c = ((*p - origin) * inv).floor();
+            cells.entry((c.x as i32, c.y as i32, c.z as i32)).or_default().push(i as u32);
+        }
+        Self { origin, inv, cells }
+    }
+
+    /// Every point index within the cells around `x` (a superset of those within reach),
+    /// in a fixed order.
+    fn around(&self, x: Vec3, mut f: impl FnMut(usize)) {
+        let c = ((x - self.origin) * self.inv).floor();
+        let (cx, cy, cz) = (c.x as i32, c.y as i32, c.z as i32);
+        for z in cz - 1..=cz + 1 {
+            for y in cy - 1..=cy + 1 {
+                for xx in cx - 1..=cx + 1 {
+                    if let Some(v) = self.cells.get(&(xx, y, z)) {
+                        v.iter().for_each(|&i| f(i as usize));
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[inline]
+fn weight(d2: f32, reach2: f32) -> f32 {
+    let s = (1.0 - d2 / reach2).max(0.0);
+    s * s * s
+}
+
+/// The least-variance axis of the symmetric `c` (its smallest eigenvector), by inverse
+/// power iteration on `c + eps I`.
+fn least_axis(c: Mat3) -> Vec3 {
+    let scale = c.x_axis.x + c.y_axis.y + c.z_axis.z;
+    let shifted = c + Mat3::from_diagonal(Vec3::splat(1e-6 * scale.max(1e-30)));
+    if shifted.determinant().abs() < 1e-30 {
+        return Vec3::Z;
+    }
+    let inv = shifted.inverse();
+    let mut v = Vec3::new(0.577, 0.577, 0.577);
+    for _ in 0..24 {
+        v = (inv * v).normalize_or(Vec3::Z);
+    }
+    v
+}
+
+/// The mid-surface of the film particles at `points` (m): planes from the neighbours
+/// within `reach` (m), marching cubes at cells of `dx` (m). Empty for fewer than 3 points.
+pub fn sheet(points: &[Vec3], reach: f32, dx: f32) -> Mesh {
+    if points.len() < 3 {
+        return Mesh::default();
+    }
+    let near = Near::new(points, reach);
+    let r2 = reach * reach;
+    // 1. Planes: (centroid, normal) of each particle's neighbourhood.
+    let planes: Vec<(Vec3, Vec3)> = points
+        .par_iter()
+        .map(|&x| {
+            let (mut sw, mut sx) = (0.0f32, Vec3::ZERO);
+            let mut nb: Vec<(Vec3, f32)> = Vec::with_capacity(32);
+            near.around(x, |j| {
+                let w = weight(points[j].distance_squared(x), r2);
+                if w > 0.0 {
+                    sw += w;
+                    sx += w * points[j];
+                    nb.push((points[j], w));
+                }
+            });
+            let c = sx / sw;
+            let mut cov = Mat3::ZERO;
+            for (p, w) in nb {
+                let d = p - c;
+                cov += Mat3::from_cols(d * d.x, d * d.y, d * d.z) * w;
+            }
+            (c, least_axis(cov))
+        })
+        .collect();
+    // 2. Normals made to agree along a breadth-first walk, each connected part from its
+    // highest particle, turned up.
+    let mut normal: Vec<Vec3> = planes.iter().map(|p| p.1).collect();
+    let mut seen = vec![false; points.len()];
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&a, &b| points[b].z.total_cmp(&points[a].z).then(a.cmp(&b)));
+    let mut queue = VecDeque::new();
+    for &start in &order {
+        if seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        if normal[start].z < 0.0 {
+            normal[start] = -normal[start];
+        }
+        queue.push_back(start);
+        while let Some(i) = queue.pop_front() {
+            let (xi, ni) = (points[i], normal[i]);
+            near.around(xi, |j| {
+                if !seen[j] && points[j].distance_squared(xi) < r2 {
+                    seen[j] = true;
+                    if normal[j].dot(ni) < 0.0 {
+                        normal[j] = -normal[j];
+                    }
+                    queue.push_back(j);
+                }
+            });
+        }
+    }
+    // 3. The signed distance on the grid's nodes near the film, splatted: each particle
+    // adds its weight and its weighted plane distance to the nodes within reach of it.
+    let (lo, hi) = points.iter().fold((points[0], points[0]), |(a, b), p| (a.min(*p), b.max(*p)));
+    let origin = ((lo - Vec3::splat(reach)) / dx).floor() * dx;
+    let n = (((hi + Vec3::splat(reach)) - origin) / dx).ceil().as_ivec3() + 1;
+    let (nx, ny, nz) = (n.x as usize, n.y as usize, n.z as usize);
+    let node = |i: usize, j: usize, k: usize| origin + Vec3::new(i as f32, j as f32, k as f32) * dx;
+    let mut sums = vec![(0.0f32, 0.0f32); nx * ny * nz];
+    let span = (reach / dx).ceil() as i64;
+    for (p, (x, (c, _))) in points.iter().zip(&planes).enumerate() {
+        let q = ((*x - origin) / dx).round().as_i64vec3();
+        for k in (q.z - span).max(0)..=(q.z + span).min(nz as i64 - 1) {
+            for j in (q.y - span).max(0)..=(q.y + span).min(ny as i64 - 1) {
+                for i in (q.x - span).max(0)..=(q.x + span).min(nx as i64 - 1) {
+                    let y = node(i as usize, j as usize, k as usize);
+                    let w = weight(x.distance_squared(y), r2);
+                    if w > 0.0 {
+                        let s = &mut sums[i as usize + nx * (j as usize + ny * k as usize)];
+                        s.0 += w;
+                        s.1 += w * normal[p].dot(y - *c);
+                    }
+                }
+            }
+        }
+    }
+    let phi: Vec<Option<f32>> = sums.into_iter().map(|(sw, sd)| (sw >= MIN_WEIGHT).then(|| sd / sw)).collect();
+    // 4. Marching cubes on phi = 0 where a cell's corners are all defined; one vertex per
+    // crossed edge, keyed by (its first node, its axis).
+    let at = |i: usize, j: usize, k: usize| phi[i + nx * (j + ny * k)];
+    let mut mesh = Mesh::default();
+    let mut vertex: HashMap<(usize, u8), u32> = HashMap::new();
+    for k in 0..nz - 1 {
+        for j in 0..ny - 1 {
+            for i in 0..nx - 1 {
+                let mut v = [0.0f32; 8];
+                let mut ok = true;
+                for (c, slot) in v.iter_mut().enumerate() {
+                    match at(i + (c & 1), j + (c >> 1 & 1), k + (c >> 2 & 1)) {
+                        Some(f) => *slot = f,
+                        None => ok = false,
+                    }
+                }
+                if !ok {
+                    continue;
+                }
+                let case = (0..8).fold(0u8, |m, c| if v[c] >= 0.0 { m | 1 << c } else { m });
+                for tri in case_triangles(case) {
+                    let mut ids = [0u32; 3];
+                    for (slot, &e) in ids.iter_mut().zip(tri) {
+                        let c0 = EDGE_CORNER[e as usize] as usize;
+                        let axis = e / 4;
+                        let c1 = c0 | 1 << axis;
+                        let (a, b) = ((i + (c0 & 1), j + (c0 >> 1 & 1), k + (c0 >> 2 & 1)), (i + (c1 & 1), j + (c1 >> 1 & 1), k + (c1 >> 2 & 1)));
+                        let key = (a.0 + nx * (a.1 + ny * a.2), axis);
+                        *slot = *vertex.entry(key).or_insert_with(|| {
+                            let (fa, fb) = (v[c0], v[c1]);
+                            let t = (fa / (fa - fb)).clamp(0.0, 1.0);
+                            mesh.positions.push(node(a.0, a.1, a.2).lerp(node(b.0, b.1, b.2), t));
+                            (mesh.positions.len() - 1) as u32
+                        });
+                    }
+                    mesh.triangles.push(ids);
+                }
+            }
+        }
+    }
+    mesh.normals = Mesh::face_normals(&mesh.positions, &mesh.triangles);
+    mesh
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::roughness;
+
+    /// The film of a cap as the simulation lays it out: the sites of a cubic lattice of
+    /// spacing `l0` within half a spacing of a sphere of radius `r` about `c`, above `z0`.
+    fn lattice_cap(l0: f32, c: Vec3, r: f32, z0: f32) -> Vec<Vec3> {
+        let n = (r / l0).ceil() as i32 + 2;
+        let mut v = Vec::new();
+        for k in -n..=n {
+            for j in -n..=n {
+                for i in -n..=n {
+                    let x = Vec3::new(i as f32 + 0.5, j as f32 + 0.5, k as f32 + 0.5) * l0;
+                    if (x.distance(c) - r).abs() <= 0.5 * l0 && x.z > z0 {
+                        v.push(x);
+                    }
+                }
+            }
+        }
+        v
+    }
+
+    /// A lattice band 1 l0 wide about a sphere of 14 l0 (the film of bubble_video's cap,
+    /// which lies 0.53 l0 RMS off its sphere): the sheet is one open surface at the band's
+    /// middle, off the sphere by 40% of the band's own scatter at most (the lattice's
+    /// steps are wider than the planes' reach, so some of them stay); the same sites moved
+    /// onto the sphere give a sheet within 10 um of it.
+    #[test]
+    fn a_lattice_band_gives_a_smooth_spherical_sheet() {
+        let l0 = 1e-3f32;
+        let c = Vec3::new(0.0, 0.0, -2e-3);
+        let pts = lattice_cap(l0, c, 14e-3, 3e-3);
+        let off: f32 = (pts.iter().map(|p| (p.distance(c) - 14e-3).powi(2)).sum::<f32>() / pts.len() as f32).sqrt();
+        assert!(off > 0.25 * l0, "the band is {off} m RMS off its sphere");
+        let m = sheet(&pts, 2.5 * l0, 0.5 * l0);
+        assert!(m.triangles.len() > 1000);
+        assert!(m.open_edges() > 0, "a sheet is open");
+        let probe = roughness::Probe { axis: [0.0, 0.0], level: 0.0, pool_radii: [0.0, 0.0], pool_band: 0.0, dimple_radius: 1.0, cap_above: 5e-3, cap_radius: 9e-3 };
+        let cap = roughness::cap(&m, &probe, true).expect("a cap");
+        assert!(cap.rms < 0.4 * off as f64, "the sheet is {:.1} um RMS off its sphere, the band {:.1}", cap.rms * 1e6, off * 1e6);
+        assert!((cap.radius - 14e-3).abs() < 0.2e-3, "radius {}", cap.radius);
+        let on: Vec<Vec3> = pts.iter().map(|p| c + (*p - c).normalize() * 14e-3).collect();
+        let cap_on = roughness::cap(&sheet(&on, 2.5 * l0, 0.5 * l0), &probe, true).expect("a cap");
+        assert!(cap_on.rms < 10e-6 && (cap_on.radius - 14e-3).abs() < 10e-6, "{cap_on:?}");
+        // One sheet: no vertex above another on the same vertical within 3 l0 of the axis.
+        let inner: Vec<&Vec3> = m.positions.iter().filter(|p| p.truncate().length() < 3e-3).collect();
+        let zs: Vec<f32> = inner.iter().map(|p| p.z).collect();
+        let spread = zs.iter().cloned().fold(f32::MIN, f32::max) - zs.iter().cloned().fold(f32::MAX, f32::min);
+        assert!(spread < 0.5 * l0, "vertices near the apex span {spread} m in height");
+    }
+}
