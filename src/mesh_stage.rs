@@ -175,3 +175,66 @@ fn write_mesh(ctx: &Ctx, path: &Path, mesh: &Mesh, k: usize, time: f64, film_thi
     ply::write(path, mesh, &comments)?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sim::output::frame::{FilmMass, Frame, FrameMeta};
+
+    /// A pool 20 x 20 x 4 l0 under a dome of film particles (lattice sites within half a
+    /// spacing of a sphere of 8 l0 about the pool's top), some of them rim.
+    fn frame(with_mass: bool) -> Frame {
+        let l0 = 1e-3;
+        let (mut position, mut kind) = (Vec::new(), Vec::new());
+        let c = [0.0, 0.0, 4e-3];
+        for k in 0..14 {
+            for j in -10..10 {
+                for i in -10..10 {
+                    let x = [(i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0, (k as f64 + 0.5) * l0];
+                    let d = ((x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) + (x[2] - c[2]).powi(2)).sqrt();
+                    if k < 4 {
+                        position.push(x);
+                        kind.push(if k == 3 { Kind::Surface as u8 } else { Kind::Water as u8 });
+                    } else if (d - 8e-3).abs() <= 0.5e-3 {
+                        position.push(x);
+                        kind.push(Kind::Film as u8);
+                    }
+                }
+            }
+        }
+        let n = position.len();
+        let film = with_mass.then(|| FilmMass {
+            mass: kind.iter().map(|&k| if k == Kind::Film as u8 { 2e-8 } else { 0.0 }).collect(),
+            rim: (0..n).map(|i| kind[i] == Kind::Film as u8 && position[i][0] > 6e-3).collect(),
+        });
+        let meta = FrameMeta { time: 0.0, step: 0, l0, scene: "t".into(), config_hash: String::new(), version: String::new() };
+        Frame { meta, position, velocity: None, pressure: None, kind, id: (0..n as u32).collect(), film }
+    }
+
+    /// With `film_sheet`, a real film's particles leave the water's field for their sheet
+    /// (open, over the dome, at the film's thickness), its rim for the thread; a film
+    /// without mass (the paper's, water a particle thick) stays in the field.
+    #[test]
+    fn a_real_film_is_drawn_as_a_sheet_apart_from_the_water() {
+        let p = MeshParams { film_sheet: true, ..Default::default() };
+        let f = frame(true);
+        let water = f.kind.iter().filter(|&&k| k <= Kind::Surface as u8).count();
+        let (points, _) = surface_particles(&f, &p);
+        assert_eq!(points.len(), water, "the water's field holds the water alone");
+        let (sheet, h) = film_sheet(&f, &p, Some(4.5e-5)).expect("a sheet");
+        assert_eq!(h, 4.5e-5);
+        assert!(sheet.triangles.len() > 100 && sheet.open_edges() > 0);
+        let top = sheet.positions.iter().fold(f32::MIN, |m, x| m.max(x.z));
+        assert!((top - 12e-3).abs() < 0.6e-3, "the sheet's top at {top} m, the dome's at 12 mm");
+        // The rim's side (x > 6 mm) is left to the thread.
+        assert!(sheet.positions.iter().all(|x| x.x < 7.6e-3), "the sheet reaches over the rim");
+
+        let off = MeshParams { film_sheet: false, ..Default::default() };
+        assert!(film_sheet(&f, &off, Some(4.5e-5)).is_none());
+        let rim = f.film.as_ref().unwrap().rim.iter().filter(|&&r| r).count();
+        assert_eq!(surface_particles(&f, &off).0.len(), f.kind.len() - rim);
+        let paper = frame(false);
+        assert!(film_sheet(&paper, &p, None).is_none());
+        assert_eq!(surface_particles(&paper, &p).0.len(), paper.kind.len());
+    }
+}

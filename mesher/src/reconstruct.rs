@@ -528,36 +528,60 @@ fn keep_volume(mesh: &mut Mesh, weights: &[f32], target: f64) {
 /// Each vertex's neighbours along the mesh's edges, in compressed rows: vertex `i`'s are
 /// `adjacency[start[i]..start[i + 1]]`, in increasing order.
 fn vertex_neighbours(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
-    let mut pairs: Vec<(u32, u32)> = triangles.iter().flat_map(|t| (0..3).flat_map(move |k| [(t[k], t[(k + 1) % 3]), (t[(k + 1) % 3], t[k])])).collect();
-    pairs.par_sort_unstable();
-    pairs.dedup();
-    let mut start = vec![0u32; n + 1];
-    for &(a, _) in &pairs {
-        start[a as usize + 1] += 1;
+    // Each triangle gives each corner its two others: a neighbour once per shared
+    // triangle, then each short row sorted and its repeats dropped.
+    let mut count = vec![0u32; n + 1];
+    for t in triangles {
+        for &v in t {
+            count[v as usize + 1] += 2;
+        }
     }
     for i in 0..n {
-        start[i + 1] += start[i];
+        count[i + 1] += count[i];
     }
-    (start, pairs.into_iter().map(|(_, b)| b).collect())
+    let mut fill = count.clone();
+    let mut all = vec![0u32; count[n] as usize];
+    for t in triangles {
+        for k in 0..3 {
+            let v = t[k] as usize;
+            all[fill[v] as usize] = t[(k + 1) % 3];
+            all[fill[v] as usize + 1] = t[(k + 2) % 3];
+            fill[v] += 2;
+        }
+    }
+    let mut start = vec![0u32; n + 1];
+    let mut adj = Vec::with_capacity(all.len() / 2 + n);
+    for i in 0..n {
+        let row = &mut all[count[i] as usize..count[i + 1] as usize];
+        row.sort_unstable();
+        let mut last = u32::MAX;
+        for &v in row.iter() {
+            if v != last {
+                adj.push(v);
+                last = v;
+            }
+        }
+        start[i + 1] = adj.len() as u32;
+    }
+    (start, adj)
 }
 
 /// Laplacian smoothing with uniform (umbrella) neighbours, vertex `i` moved by `weights[i]`
 /// (0..1) of the way to its neighbours' mean each pass.
 fn laplacian(positions: &mut [Vec3], triangles: &[[u32; 3]], weights: &[f32], iterations: u32) {
     let (start, adj) = vertex_neighbours(positions.len(), triangles);
-    let mut next = positions.to_vec();
+    let (mut x, mut next) = (positions.to_vec(), positions.to_vec());
     for _ in 0..iterations {
         next.par_iter_mut().enumerate().for_each(|(i, out)| {
             let (a, b) = (start[i] as usize, start[i + 1] as usize);
-            *out = if a == b {
-                positions[i]
-            } else {
-                let mean = adj[a..b].iter().map(|&j| positions[j as usize]).sum::<Vec3>() / (b - a) as f32;
-                positions[i].lerp(mean, weights[i])
-            };
+            if a < b && weights[i] > 0.0 {
+                let mean = adj[a..b].iter().map(|&j| x[j as usize]).sum::<Vec3>() / (b - a) as f32;
+                *out = x[i].lerp(mean, weights[i]);
+            }
         });
-        positions.copy_from_slice(&next);
+        std::mem::swap(&mut x, &mut next);
     }
+    positions.copy_from_slice(&x);
 }
 
 /// Taubin's lambda|mu smoothing with uniform (umbrella) weights over the mesh's edges.

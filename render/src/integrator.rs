@@ -393,4 +393,31 @@ mod tests {
         assert_eq!((reflected.normal, refracted.normal), (Vec3::Z, Vec3::Z));
         assert_eq!((reflected.rays, refracted.rays), (3, 2));
     }
+
+    /// A horizontal film over the floor, seen straight down: the floor comes through dimmed
+    /// by the slab's reflectance at normal incidence, and the sky reflected adds that
+    /// reflectance of its own radiance; a film too thin to reflect (1 nm, the black film)
+    /// passes the floor whole. No random choice is made (both branches are traced).
+    #[test]
+    fn a_thin_film_passes_the_floor_dimmed_by_its_reflectance() {
+        let sheet = sheets(&[0.03]);
+        let water = mesher::Mesh::default();
+        let params = RenderParams::default();
+        let env = params.environment().unwrap();
+        let stage = Stage::default();
+        let (origin, dir) = (Vec3::new(0.013, 0.007, 0.08), Vec3::NEG_Z);
+        for thickness in [45e-6f32, 1e-9] {
+            let film = crate::scene::FilmSheet { mesh: &sheet, thickness };
+            let scene = RenderScene::with_film(&water, Some(film), &stage, &params, &env).unwrap();
+            assert!(matches!(scene.intersect(origin, dir), Hit::Film { .. }));
+            let r = thin_film(1.0, params.ior, thickness);
+            let floor = scene.floor(Vec3::new(origin.x, origin.y, 0.0));
+            let sky = scene.sky(Vec3::Z);
+            let mut rng = PixelSampler::new(0, 0, 0);
+            let s = radiance(&scene, &params, origin, dir, 0.5, &mut rng);
+            let expected = floor * (Vec3::ONE - r) + sky * r;
+            assert!(s.radiance.distance(expected) < 1e-5, "{thickness} m: {} against {expected}", s.radiance);
+            assert!(s.albedo.distance(scene.floor_albedo(Vec3::new(origin.x, origin.y, 0.0)) * (Vec3::ONE - r)) < 1e-5);
+        }
+    }
 }
