@@ -238,6 +238,9 @@ impl Config {
         let m = &self.mesh;
         need(m.film_weight >= 0.0, "mesh.film_weight".into(), "must be >= 0 (a weight against 1 for water)");
         need(m.smoothing_iterations <= 1000, "mesh.smoothing_iterations".into(), "must be at most 1000 passes");
+        need(m.laplacian_iterations <= 1000, "mesh.laplacian_iterations".into(), "must be at most 1000 passes");
+        need(m.laplacian_normalisation.is_finite() && m.laplacian_normalisation >= 1.0, "mesh.laplacian_normalisation".into(), "must be at least 1 particle (13 for a vertex on a flat surface)");
+        need(m.film_sheet_reach.is_finite() && m.film_sheet_reach >= 1.0 && m.film_sheet_reach <= 8.0, "mesh.film_sheet_reach".into(), "must lie in [1, 8] (units of l0; 2.5 by default)");
         let r = &self.render;
         need(r.max_depth <= 1024, "render.max_depth".into(), "must be at most 1024 bounces");
         need(r.split_depth <= 16 && r.split_depth <= r.max_depth, "render.split_depth".into(), "must be at most 16 and at most render.max_depth (each split level doubles the rays)");

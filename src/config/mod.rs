@@ -317,10 +317,11 @@ mod tests {
     fn settings_that_would_run_for_ever_are_refused() {
         let text = shipped()
             .replacen("split_depth = 0 ", "split_depth = 40 ", 1)
-            .replacen("smoothing_iterations = 10 ", "smoothing_iterations = 4000000000 ", 1)
+            .replacen("smoothing_iterations = 0 ", "smoothing_iterations = 4000000000 ", 1)
+            .replacen("laplacian_iterations = 50 ", "laplacian_iterations = 4000000000 ", 1)
             .replacen("tolerance = 1.0e-8 ", "tolerance = 1.0e-300 ", 1);
         let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
-        for key in ["render.split_depth (line", "mesh.smoothing_iterations (line", "scenes.dam_break.numerics.ppe.tolerance (line"] {
+        for key in ["render.split_depth (line", "mesh.smoothing_iterations (line", "mesh.laplacian_iterations (line", "scenes.dam_break.numerics.ppe.tolerance (line"] {
             assert!(e.contains(key), "{key}: {e}");
         }
     }
