@@ -58,6 +58,15 @@ pub fn film_sheet(f: &sim::output::frame::Frame, p: &MeshParams, thickness: Opti
     Some((mesher::sheet::sheet(&points, (p.film_sheet_reach * l0) as f32, (p.grid_spacing * l0) as f32), thickness.unwrap_or(l0)))
 }
 
+/// The positions (m) of the frame's wall particles, near which the mesher's smoothing
+/// holds the surface ([`mesher::reconstruct_against`]); none where `p` meshes the walls.
+pub fn walls(f: &sim::output::frame::Frame, p: &MeshParams) -> Vec<Vec3> {
+    if p.include_wall {
+        return Vec::new();
+    }
+    f.position.iter().zip(&f.kind).filter(|(_, &k)| k == Kind::Wall as u8).map(|(x, _)| Vec3::from_array(x.map(|v| v as f32))).collect()
+}
+
 /// Reach (in l0) of a rim particle's links to its neighbours along the rim.
 const RIM_LINK: f64 = 4.0;
 
@@ -110,7 +119,7 @@ pub fn mesh_frame(ctx: &Ctx, k: usize) -> Result<Surfaces> {
         let what = format!("meshing frame {k} ({n} particles over {:.3} x {:.3} x {:.3} m, {} grid cells)", hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], budget::count(e.cells));
         budget::check_mesh_estimate(&ctx.cfg.limits, &what, &e)?;
     }
-    let mut water = mesher::reconstruct(&points, &weights, f.meta.l0, &ctx.cfg.mesh);
+    let mut water = mesher::reconstruct_against(&points, &weights, &walls(&f, &ctx.cfg.mesh), f.meta.l0, &ctx.cfg.mesh);
     mesher::thread::append(&mut water, rim_thread(&f, ctx.scene.physics.density));
     let film = film_sheet(&f, &ctx.cfg.mesh, ctx.scene.film.as_ref().and_then(|s| s.thickness()));
     Ok(Surfaces { water, film, time: f.meta.time, particles: n })

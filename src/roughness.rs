@@ -90,12 +90,13 @@ pub fn run(ctx: &Ctx, k: usize, repeat: u32) -> Result<Value> {
         .collect();
     let l0 = f.meta.l0;
     let particle_volume = points.len() as f64 * l0.powi(3);
+    let walls = mesh_stage::walls(&f, &ctx.cfg.mesh);
     let mut best = f64::INFINITY;
     let (mut mesh, mut film) = (Mesh::default(), None);
     let thickness = ctx.scene.film.as_ref().and_then(|s| s.thickness());
     for _ in 0..repeat.max(1) {
         let t0 = Instant::now();
-        mesh = mesher::reconstruct(&points, &weights, l0, &ctx.cfg.mesh);
+        mesh = mesher::reconstruct_against(&points, &weights, &walls, l0, &ctx.cfg.mesh);
         film = mesh_stage::film_sheet(&f, &ctx.cfg.mesh, thickness).map(|(m, _)| m);
         best = best.min(t0.elapsed().as_secs_f64());
     }

@@ -26,4 +26,4 @@ pub mod sheet;
 pub mod thread;
 
 pub use mesh::Mesh;
-pub use reconstruct::{reconstruct, MeshParams};
+pub use reconstruct::{reconstruct, reconstruct_against, MeshParams};

@@ -23,7 +23,8 @@
 //! irons them out where many particles stand near a vertex (the flat water) and leaves a
 //! vertex with few (a drop, a thread, the film's edge) where it is; the surface, which every
 //! smoothing pulls inwards, is then offset along its normals to the particles' volume
-//! ([`MeshParams::keep_volume`]). On `bubble_video`'s frames this wins over anisotropic
+//! ([`MeshParams::keep_volume`]). Where the water meets a wall ([`reconstruct_against`])
+//! the surface is the wall's and is held. On `bubble_video`'s frames this wins over anisotropic
 //! kernels (Yu & Turk 2013, ACM TOG 32(1)), which took three times the time for half the
 //! gain (`pipeline bench mesh --roughness` gives the figures).
 //!
@@ -284,6 +285,14 @@ pub fn estimate(n: f64, lo: [f64; 3], hi: [f64; 3], l0: f64, params: &MeshParams
 /// (1 for water; see [`MeshParams::film_weight`]), spaced `l0` (m) apart. Returns an empty
 /// mesh for no particles.
 pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParams) -> Mesh {
+    reconstruct_against(points, weights, &[], l0, params)
+}
+
+/// [`reconstruct`] in a container whose wall particles are at `walls` (m): the surface
+/// within the kernel radius of a wall is the water's contact with it, not a free surface,
+/// and the smoothing leaves it where the field puts it (weight 0), so that the water's
+/// edge along a wall is not rounded off.
+pub fn reconstruct_against(points: &[Vec3], weights: &[f32], walls: &[Vec3], l0: f64, params: &MeshParams) -> Mesh {
     if points.is_empty() {
         return Mesh::default();
     }
@@ -454,9 +463,20 @@ pub fn reconstruct(points: &[Vec3], weights: &[f32], l0: f64, params: &MeshParam
         let mut weights = vec![1.0f32; positions.len()];
         if params.laplacian_iterations > 0 {
             let norm = params.laplacian_normalisation.max(1.0) as f32;
+            let wall = (!walls.is_empty()).then(|| {
+                let (lo, hi) = bounds(walls);
+                Buckets::new(walls, &vec![0.0; walls.len()], lo, hi, h)
+            });
             weights = positions
                 .par_iter()
                 .map(|&x| {
+                    if let Some(w) = &wall {
+                        let mut near = false;
+                        w.in_box(x - Vec3::splat(h), x + Vec3::splat(h), |p, _, _| near |= p.distance_squared(x) < h * h);
+                        if near {
+                            return 0.0;
+                        }
+                    }
                     let mut n = 0u32;
                     buckets.in_box(x - Vec3::splat(h), x + Vec3::splat(h), |p, _, _| n += (p.distance_squared(x) < h * h) as u32);
                     // 0 up to half the normalisation, 1 from it on, smooth between.

@@ -229,3 +229,39 @@ fn weighted_laplacian_smooths_a_jittered_pool_and_keeps_volume_and_drops() {
     let (rp, rs) = (radius(&plain), radius(&smooth));
     assert!(rp > 0.0 && (rs / rp - 1.0).abs() < 0.15, "drop radius {rs:.3e} smoothed against {rp:.3e}");
 }
+
+/// A block of water against a wall (the tank's side at x = 0 and its floor, their particles
+/// beyond them): smoothed alone, its vertices along the wall move (the edge is rounded off as
+/// a free edge would be); smoothed against the wall ([`mesher::reconstruct_against`]), every
+/// vertex within the kernel radius of a wall particle stays where the field put it, and the
+/// free top is still smoothed.
+#[test]
+fn the_smoothing_holds_the_surface_along_a_wall() {
+    let mut pts = Vec::new();
+    let mut walls = Vec::new();
+    for k in -3..8 {
+        for j in -10..10 {
+            for i in -3..20 {
+                let x = (DVec3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * L0).as_vec3();
+                if i < 0 || k < 0 {
+                    walls.push(x);
+                } else {
+                    pts.push(x);
+                }
+            }
+        }
+    }
+    let raw = reconstruct(&pts, &ones(pts.len()), L0, &MeshParams::default());
+    let params = MeshParams { laplacian_iterations: 50, keep_volume: true, ..Default::default() };
+    let free = reconstruct(&pts, &ones(pts.len()), L0, &params);
+    let held = mesher::reconstruct_against(&pts, &ones(pts.len()), &walls, L0, &params);
+    assert_eq!((free.triangles.len(), held.triangles.len()), (raw.triangles.len(), raw.triangles.len()));
+    let h = (2.0 * L0) as f32;
+    let near_wall: Vec<usize> = (0..raw.positions.len()).filter(|&i| walls.iter().any(|w| w.distance(raw.positions[i]) < h)).collect();
+    let moved = |m: &Mesh| near_wall.iter().map(|&i| m.positions[i].distance(raw.positions[i])).fold(0.0f32, f32::max);
+    assert!(moved(&free) > 0.2 * L0 as f32, "free: the wall's vertices moved at most {} m", moved(&free));
+    assert_eq!(moved(&held), 0.0, "held: the wall's vertices moved");
+    // The top's middle, far from the wall, smoothed and offset in both.
+    let mid = raw.positions.iter().position(|x| (x.x - 10e-3).abs() < 0.3e-3 && x.y.abs() < 0.3e-3 && x.z > 7e-3).expect("a vertex on the top");
+    assert!((held.positions[mid].z - free.positions[mid].z).abs() < 0.2 * L0 as f32);
+}
