@@ -11,9 +11,10 @@
 //!
 //! 1. each particle's plane: the centroid and the least-variance axis (PCA) of the film
 //!    particles within `reach` of it, weighted `(1 - (d / reach)^2)^3`;
-//! 2. the normals made to agree, each neighbourhood turned the way of the particle it was
-//!    reached from (a breadth-first walk from the highest particle, whose normal points
-//!    up); a sheet has no inside, so which way they agree does not matter;
+//! 2. the normals made to agree, each turned the way of the neighbour it is most parallel
+//!    to (Hoppe et al.'s spanning tree, from the highest particle, whose normal points up),
+//!    then averaged over their neighbours; a sheet has no inside, so which way they agree
+//!    does not matter;
 //! 3. on a grid of spacing `dx`, `phi(x) = sum_j w_j n_j . (x - c_j) / sum_j w_j` over the
 //!    planes within `reach` of `x` (weights as above), defined where the weights sum to at
 //!    least [`MIN_WEIGHT`] of a particle's own (near the film, not beyond its edge);
@@ -22,7 +23,8 @@
 //!
 //! Normals are the field's gradient direction, taken from the faces.
 
-use std::collections::{HashMap, VecDeque};
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap};
 
 use glam::{Mat3, Vec3};
 use rayon::prelude::*;
@@ -33,6 +35,11 @@ use crate::mesh::Mesh;
 /// Weight sum, against a particle's own weight (1 at its centre), below which the field is
 /// undefined: beyond the film's edge by more than about half the reach.
 const MIN_WEIGHT: f32 = 0.5;
+
+/// Passes of the normals' averaging over their neighbours: on bubble_video's cap, 3 take the
+/// sheet from 69 to 46 um RMS off its sphere and its folds (faces more than 25 degrees off
+/// it) from 9% of its area to 1%; more tilt the normals near the sheet's edge.
+const NORMAL_PASSES: usize = 3;
 
 /// Particles bucketed by cells of side `reach`.
 struct Near {
@@ -123,13 +130,24 @@ pub fn sheet(points: &[Vec3], reach: f32, dx: f32) -> Mesh {
             (c, least_axis(cov))
         })
         .collect();
-    // 2. Normals made to agree along a breadth-first walk, each connected part from its
-    // highest particle, turned up.
+    // 2. Normals made to agree along the most parallel pairs first (Prim's tree on the
+    // cost 1 - |n_i . n_j|, Hoppe et al. 1992, section 3.3), each connected part from its
+    // highest particle, turned up; then each normal averaged with its neighbours' (weights
+    // as the planes'), which takes the lattice's noise out of the planes' tilt.
     let mut normal: Vec<Vec3> = planes.iter().map(|p| p.1).collect();
     let mut seen = vec![false; points.len()];
     let mut order: Vec<usize> = (0..points.len()).collect();
     order.sort_by(|&a, &b| points[b].z.total_cmp(&points[a].z).then(a.cmp(&b)));
-    let mut queue = VecDeque::new();
+    let mut heap: BinaryHeap<(u32, Reverse<usize>, usize)> = BinaryHeap::new();
+    let push = |heap: &mut BinaryHeap<(u32, Reverse<usize>, usize)>, normal: &[Vec3], seen: &[bool], i: usize| {
+        let (xi, ni) = (points[i], normal[i]);
+        near.around(xi, |j| {
+            if !seen[j] && points[j].distance_squared(xi) < r2 {
+                // |cos| in fixed point, so that the order is total and the same everywhere.
+                heap.push(((ni.dot(normal[j]).abs() * 1e6) as u32, Reverse(j), i));
+            }
+        });
+    };
     for &start in &order {
         if seen[start] {
             continue;
@@ -138,19 +156,28 @@ pub fn sheet(points: &[Vec3], reach: f32, dx: f32) -> Mesh {
         if normal[start].z < 0.0 {
             normal[start] = -normal[start];
         }
-        queue.push_back(start);
-        while let Some(i) = queue.pop_front() {
-            let (xi, ni) = (points[i], normal[i]);
-            near.around(xi, |j| {
-                if !seen[j] && points[j].distance_squared(xi) < r2 {
-                    seen[j] = true;
-                    if normal[j].dot(ni) < 0.0 {
-                        normal[j] = -normal[j];
-                    }
-                    queue.push_back(j);
-                }
-            });
+        push(&mut heap, &normal, &seen, start);
+        while let Some((_, Reverse(j), from)) = heap.pop() {
+            if seen[j] {
+                continue;
+            }
+            seen[j] = true;
+            if normal[j].dot(normal[from]) < 0.0 {
+                normal[j] = -normal[j];
+            }
+            push(&mut heap, &normal, &seen, j);
         }
+    }
+    for _ in 0..NORMAL_PASSES {
+        normal = points
+            .par_iter()
+            .enumerate()
+            .map(|(i, &x)| {
+                let mut sum = Vec3::ZERO;
+                near.around(x, |j| sum += weight(points[j].distance_squared(x), r2) * normal[j]);
+                sum.normalize_or(normal[i])
+            })
+            .collect();
     }
     // 3. The signed distance on the grid's nodes near the film, splatted: each particle
     // adds its weight and its weighted plane distance to the nodes within reach of it.
@@ -247,7 +274,7 @@ mod tests {
 
     /// A lattice band 1 l0 wide about a sphere of 14 l0 (the film of bubble_video's cap,
     /// which lies 0.53 l0 RMS off its sphere): the sheet is one open surface at the band's
-    /// middle, off the sphere by 40% of the band's own scatter at most (the lattice's
+    /// middle, without folds, off the sphere by 40% of the band's own scatter at most (the lattice's
     /// steps are wider than the planes' reach, so some of them stay); the same sites moved
     /// onto the sphere give a sheet within 10 um of it.
     #[test]
@@ -264,6 +291,13 @@ mod tests {
         let cap = roughness::cap(&m, &probe, true).expect("a cap");
         assert!(cap.rms < 0.4 * off as f64, "the sheet is {:.1} um RMS off its sphere, the band {:.1}", cap.rms * 1e6, off * 1e6);
         assert!((cap.radius - 14e-3).abs() < 0.2e-3, "radius {}", cap.radius);
+        // No fold: every face within 25 degrees of the sphere's radial direction.
+        let folded = m.triangles.iter().filter(|t| {
+            let [a, b, d] = t.map(|i| m.positions[i as usize]);
+            let n = (b - a).cross(d - a).normalize_or_zero();
+            n.dot(((a + b + d) / 3.0 - c).normalize()).abs() < 0.9
+        });
+        assert_eq!(folded.count(), 0, "faces folded off the sphere");
         let on: Vec<Vec3> = pts.iter().map(|p| c + (*p - c).normalize() * 14e-3).collect();
         let cap_on = roughness::cap(&sheet(&on, 2.5 * l0, 0.5 * l0), &probe, true).expect("a cap");
         assert!(cap_on.rms < 10e-6 && (cap_on.radius - 14e-3).abs() < 10e-6, "{cap_on:?}");
