@@ -13,16 +13,27 @@
 //! Everything runs in parallel chunks of fixed size, so the mesh is the same at any
 //! thread count.
 //!
+//! The mesh is then smoothed where the water is smooth and held to the particles' volume
+//! ([`smoothing`]: weighted Laplacian smoothing, Loschner et al. 2023; held along the
+//! tank's walls).
+//!
 //! A thin film's rim ([`thread`]): where the frame carries a real film's mass, the rim's
 //! particles are a thread whose thickness follows the mass it has gathered, added to the
-//! surface as closed tubes, instead of lumps of the density field.
+//! surface as closed tubes, instead of lumps of the density field. The rest of such a film
+//! is a sheet through its particles ([`sheet`]), an open surface that the renderer draws as
+//! a thin slab of the film's real thickness.
+//!
+//! [`roughness`] measures how smooth a surface is where the water is smooth (a pool's
+//! height and tilt, its dimples, a cap against its sphere).
 
+mod buckets;
 pub mod marching_cubes;
 pub mod mesh;
 pub mod ply;
 pub mod reconstruct;
 pub mod roughness;
 pub mod sheet;
+pub mod smoothing;
 pub mod thread;
 
 pub use mesh::Mesh;

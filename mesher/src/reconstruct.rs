@@ -46,8 +46,10 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::buckets::Buckets;
 use crate::marching_cubes::{case_triangles, EDGE_CORNER};
 use crate::mesh::Mesh;
+use crate::smoothing::{keep_volume, laplacian, taubin};
 
 /// Cells per block edge (see the module doc).
 const B: i64 = 16;
@@ -136,63 +138,6 @@ fn ceil_i(x: f32) -> i64 {
 /// `h^3 * 4 pi * int_0^1 (1 - q^2)^3 q^2 dq = h^3 * 4 pi * 16/315`.
 fn lattice_mean(h: f64) -> f64 {
     h.powi(3) * 4.0 * std::f64::consts::PI * 16.0 / 315.0
-}
-
-/// Weighted particles bucketed by cells of size `h`, in a fixed order.
-struct Buckets {
-    origin: Vec3,
-    inv: f32,
-    dims: [i32; 3],
-    start: Vec<u32>,
-    /// Position, weight and index of each particle, cell by cell.
-    sorted: Vec<(Vec3, f32, u32)>,
-}
-
-impl Buckets {
-    fn new(points: &[Vec3], weights: &[f32], lo: Vec3, hi: Vec3, h: f32) -> Self {
-        let origin = lo - Vec3::splat(h);
-        let inv = 1.0 / h;
-        let ext = ((hi - origin) * inv).floor() + Vec3::splat(2.0);
-        let dims = [ext.x as i32, ext.y as i32, ext.z as i32];
-        let cell = |p: Vec3| {
-            let c = ((p - origin) * inv).floor();
-            (c.x as i32 + dims[0] * (c.y as i32 + dims[1] * c.z as i32)) as usize
-        };
-        let n = (dims[0] * dims[1] * dims[2]) as usize;
-        let mut start = vec![0u32; n + 1];
-        for p in points {
-            start[cell(*p) + 1] += 1;
-        }
-        for c in 0..n {
-            start[c + 1] += start[c];
-        }
-        let mut fill = start.clone();
-        let mut sorted = vec![(Vec3::ZERO, 0.0, 0); points.len()];
-        for (i, (p, w)) in points.iter().zip(weights).enumerate() {
-            let c = cell(*p);
-            sorted[fill[c] as usize] = (*p, *w, i as u32);
-            fill[c] += 1;
-        }
-        Self { origin, inv, dims, start, sorted }
-    }
-
-    /// Calls `f(position, weight, index)` with every particle in the cells overlapping the
-    /// box `lo..hi`.
-    fn in_box(&self, lo: Vec3, hi: Vec3, mut f: impl FnMut(Vec3, f32, u32)) {
-        let a = ((lo - self.origin) * self.inv).floor();
-        let b = ((hi - self.origin) * self.inv).floor();
-        let clamp = |v: f32, d: i32| (v as i32).clamp(0, d - 1);
-        let (x0, x1) = (clamp(a.x, self.dims[0]), clamp(b.x, self.dims[0]));
-        for z in clamp(a.z, self.dims[2])..=clamp(b.z, self.dims[2]) {
-            for y in clamp(a.y, self.dims[1])..=clamp(b.y, self.dims[1]) {
-                let row = self.dims[0] * (y + self.dims[1] * z);
-                let (s, e) = (self.start[(row + x0) as usize] as usize, self.start[(row + x1 + 1) as usize] as usize);
-                for &(p, w, i) in &self.sorted[s..e] {
-                    f(p, w, i);
-                }
-            }
-        }
-    }
 }
 
 /// The grid: node `(i, j, k)` sits at `origin + (i, j, k) dx`; blocks of `B` cells.
@@ -518,108 +463,4 @@ pub fn reconstruct_against(points: &[Vec3], weights: &[f32], walls: &[Vec3], l0:
 /// The box around `points` (not empty), (min, max).
 fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
     points.iter().fold((points[0], points[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
-}
-
-/// Moves each vertex `i` along its normal by `weights[i] d`, with the one distance `d`
-/// that makes the mesh enclose `target` (m^3): `(target - V) / sum_i weights[i] A_i` for
-/// the mesh's volume `V` and the vertices' areas `A_i` (a third of their triangles'), twice
-/// (the area changes with the offset). What the smoothing left alone (weight 0) stays.
-fn keep_volume(mesh: &mut Mesh, weights: &[f32], target: f64) {
-    for _ in 0..2 {
-        let mut area = vec![0.0f64; mesh.positions.len()];
-        for t in &mesh.triangles {
-            let [a, b, c] = t.map(|i| mesh.positions[i as usize].as_dvec3());
-            let third = (b - a).cross(c - a).length() / 6.0;
-            t.iter().for_each(|&i| area[i as usize] += third);
-        }
-        let weighted: f64 = area.iter().zip(weights).map(|(a, w)| a * *w as f64).sum();
-        let v = mesh.volume();
-        if weighted <= 0.0 || !v.is_finite() {
-            return;
-        }
-        let d = ((target - v) / weighted) as f32;
-        for ((x, n), w) in mesh.positions.iter_mut().zip(&mesh.normals).zip(weights) {
-            *x += *n * (d * w);
-        }
-        mesh.normals = Mesh::face_normals(&mesh.positions, &mesh.triangles);
-    }
-}
-
-/// Each vertex's neighbours along the mesh's edges, in compressed rows: vertex `i`'s are
-/// `adjacency[start[i]..start[i + 1]]`, in increasing order.
-fn vertex_neighbours(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
-    // Each triangle gives each corner its two others: a neighbour once per shared
-    // triangle, then each short row sorted and its repeats dropped.
-    let mut count = vec![0u32; n + 1];
-    for t in triangles {
-        for &v in t {
-            count[v as usize + 1] += 2;
-        }
-    }
-    for i in 0..n {
-        count[i + 1] += count[i];
-    }
-    let mut fill = count.clone();
-    let mut all = vec![0u32; count[n] as usize];
-    for t in triangles {
-        for k in 0..3 {
-            let v = t[k] as usize;
-            all[fill[v] as usize] = t[(k + 1) % 3];
-            all[fill[v] as usize + 1] = t[(k + 2) % 3];
-            fill[v] += 2;
-        }
-    }
-    let mut start = vec![0u32; n + 1];
-    let mut adj = Vec::with_capacity(all.len() / 2 + n);
-    for i in 0..n {
-        let row = &mut all[count[i] as usize..count[i + 1] as usize];
-        row.sort_unstable();
-        let mut last = u32::MAX;
-        for &v in row.iter() {
-            if v != last {
-                adj.push(v);
-                last = v;
-            }
-        }
-        start[i + 1] = adj.len() as u32;
-    }
-    (start, adj)
-}
-
-/// Laplacian smoothing with uniform (umbrella) neighbours, vertex `i` moved by `weights[i]`
-/// (0..1) of the way to its neighbours' mean each pass.
-fn laplacian(positions: &mut [Vec3], triangles: &[[u32; 3]], weights: &[f32], iterations: u32) {
-    let (start, adj) = vertex_neighbours(positions.len(), triangles);
-    let (mut x, mut next) = (positions.to_vec(), positions.to_vec());
-    for _ in 0..iterations {
-        next.par_iter_mut().enumerate().for_each(|(i, out)| {
-            let (a, b) = (start[i] as usize, start[i + 1] as usize);
-            if a < b && weights[i] > 0.0 {
-                let mean = adj[a..b].iter().map(|&j| x[j as usize]).sum::<Vec3>() / (b - a) as f32;
-                *out = x[i].lerp(mean, weights[i]);
-            }
-        });
-        std::mem::swap(&mut x, &mut next);
-    }
-    positions.copy_from_slice(&x);
-}
-
-/// Taubin's lambda|mu smoothing with uniform (umbrella) weights over the mesh's edges.
-fn taubin(positions: &mut [Vec3], triangles: &[[u32; 3]], iterations: u32) {
-    let (start, adj) = vertex_neighbours(positions.len(), triangles);
-    let mut next = positions.to_vec();
-    for _ in 0..iterations {
-        for factor in [0.5f32, -0.53] {
-            next.par_iter_mut().enumerate().for_each(|(i, out)| {
-                let (a, b) = (start[i] as usize, start[i + 1] as usize);
-                *out = if a == b {
-                    positions[i]
-                } else {
-                    let mean = adj[a..b].iter().map(|&j| positions[j as usize]).sum::<Vec3>() / (b - a) as f32;
-                    positions[i] + (mean - positions[i]) * factor
-                };
-            });
-            positions.copy_from_slice(&next);
-        }
-    }
 }
