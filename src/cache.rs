@@ -110,6 +110,9 @@ pub struct FrameRecord {
     pub time: f64,
     pub step: u64,
     pub particles: usize,
+    /// The spray's drops in flight (0 without spray).
+    #[serde(default)]
+    pub drops: usize,
     /// The datasets the frame holds.
     pub datasets: Vec<String>,
 }

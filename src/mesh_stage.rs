@@ -81,6 +81,14 @@ pub fn rim_thread(f: &sim::output::frame::Frame, density: f64) -> Mesh {
     mesher::thread::thread(&points, &volumes, (RIM_LINK * f.meta.l0) as f32)
 }
 
+/// The frame's drops as spheres of their diameter ([`mesher::drops`]); empty without spray.
+pub fn drop_spheres(f: &sim::output::frame::Frame) -> Mesh {
+    let Some(d) = &f.drops else { return Mesh::default() };
+    let centres: Vec<Vec3> = d.position.iter().map(|p| Vec3::from_array(p.map(|x| x as f32))).collect();
+    let diameters: Vec<f32> = d.diameter.iter().map(|&x| x as f32).collect();
+    mesher::drops::spheres(&centres, &diameters)
+}
+
 /// Whether the mesh of frame `k` is written under the current config.
 pub fn up_to_date(ctx: &Ctx, k: usize) -> bool {
     let path = ctx.layout.mesh(k);
@@ -121,6 +129,7 @@ pub fn mesh_frame(ctx: &Ctx, k: usize) -> Result<Surfaces> {
     }
     let mut water = mesher::reconstruct_against(&points, &weights, &walls(&f, &ctx.cfg.mesh), f.meta.l0, &ctx.cfg.mesh);
     mesher::thread::append(&mut water, rim_thread(&f, ctx.scene.physics.density));
+    mesher::thread::append(&mut water, drop_spheres(&f));
     let film = film_sheet(&f, &ctx.cfg.mesh, ctx.scene.film.as_ref().and_then(|s| s.thickness()));
     Ok(Surfaces { water, film, time: f.meta.time, particles: n })
 }
@@ -217,7 +226,7 @@ mod tests {
             rim: (0..n).map(|i| kind[i] == Kind::Film as u8 && position[i][0] > 6e-3).collect(),
         });
         let meta = FrameMeta { time: 0.0, step: 0, l0, scene: "t".into(), config_hash: String::new(), version: String::new() };
-        Frame { meta, position, velocity: None, pressure: None, kind, id: (0..n as u32).collect(), film }
+        Frame { meta, position, velocity: None, pressure: None, kind, id: (0..n as u32).collect(), film, drops: None }
     }
 
     /// With `film_sheet`, a real film's particles leave the water's field for their sheet

@@ -22,6 +22,8 @@ pub fn up_to_date(ctx: &Ctx) -> Result<bool> {
 /// [`FILM_DATASETS`] too.
 const DATASETS: [&str; 5] = ["position", "velocity", "pressure", "kind", "id"];
 const FILM_DATASETS: [&str; 2] = ["film_mass", "rim"];
+/// And those of a scene with spray: its drops in flight.
+const DROP_DATASETS: [&str; 4] = ["drop_position", "drop_velocity", "drop_diameter", "drop_id"];
 
 /// The frames an earlier run under the same settings wrote after frame `n - 1`, up to
 /// the scene's end, each still on disk. The solver is deterministic (the same frames bit
@@ -87,7 +89,7 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
     bar.inc(first.min(n_frames) as u64);
     let complete_at = scene.frame_count(scene.end_time);
     // Frame 0 of a fresh run, held until frame 1 is simulated.
-    let mut held: Option<(sim::Particles, Option<frame::FilmMass>, FrameMeta)> = None;
+    let mut held: Option<(sim::Particles, Option<frame::FilmMass>, Option<frame::FrameDrops>, FrameMeta)> = None;
     let mut written = 0usize;
     for k in first..n_frames {
         let advanced = sim.advance_to(scene.frame_time(k));
@@ -119,18 +121,18 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
             version: VERSION.into(),
         };
         if k == 0 && n_frames > 1 {
-            held = Some((sim.state.particles.clone(), sim.film_mass(), meta));
+            held = Some((sim.state.particles.clone(), sim.film_mass(), drops_of(&sim), meta));
             bar.inc(1);
             continue;
         }
-        if let Some((particles, film, meta)) = held.take() {
-            frame::write(&ctx.layout.frame(0), &particles, film.as_ref(), &meta)?;
-            manifest.frames.push(record(&meta, particles.len(), film.is_some()));
+        if let Some((particles, film, drops, meta)) = held.take() {
+            frame::write(&ctx.layout.frame(0), &particles, film.as_ref(), drops.as_ref(), &meta)?;
+            manifest.frames.push(record(&meta, particles.len(), film.is_some(), drops.as_ref()));
         }
-        let film = sim.film_mass();
-        frame::write(&ctx.layout.frame(k), &sim.state.particles, film.as_ref(), &meta)?;
+        let (film, drops) = (sim.film_mass(), drops_of(&sim));
+        frame::write(&ctx.layout.frame(k), &sim.state.particles, film.as_ref(), drops.as_ref(), &meta)?;
         written += 1;
-        manifest.frames.push(record(&meta, sim.state.particles.len(), film.is_some()));
+        manifest.frames.push(record(&meta, sim.state.particles.len(), film.is_some(), drops.as_ref()));
         if k + 1 == n_frames {
             manifest.frames.extend(kept.iter().cloned());
         }
@@ -179,10 +181,23 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
     ))
 }
 
-/// The listing of a frame written with `meta` (with the real film's datasets or not).
-fn record(meta: &FrameMeta, particles: usize, film: bool) -> FrameRecord {
+/// The drops of a scene with spray, for its frames; `None` without spray.
+fn drops_of(sim: &Simulation) -> Option<frame::FrameDrops> {
+    sim.models.spray.as_ref().map(|_| frame::FrameDrops::of(&sim.state))
+}
+
+/// The listing of a frame written with `meta` (with the real film's datasets or not, and
+/// the spray's).
+fn record(meta: &FrameMeta, particles: usize, film: bool, drops: Option<&frame::FrameDrops>) -> FrameRecord {
     let film = if film { &FILM_DATASETS[..] } else { &[] };
-    FrameRecord { time: meta.time, step: meta.step, particles, datasets: DATASETS.iter().chain(film).map(|s| s.to_string()).collect() }
+    let spray = if drops.is_some() { &DROP_DATASETS[..] } else { &[] };
+    FrameRecord {
+        time: meta.time,
+        step: meta.step,
+        particles,
+        drops: drops.map_or(0, |d| d.diameter.len()),
+        datasets: DATASETS.iter().chain(film).chain(spray).map(|s| s.to_string()).collect(),
+    }
 }
 
 /// The simulation, its manifest and the first frame to write, from the checkpoint of an
@@ -238,6 +253,11 @@ fn write_events(ctx: &Ctx, sim: &Simulation) -> Result<Option<String>> {
         "counters": sim.state.counters,
         "video_s": VIDEO.iter().map(|(k, v)| (k.to_string(), *v)).collect::<std::collections::BTreeMap<_, _>>(),
     });
+    let mut json = json;
+    let spray = spray_report(ctx, sim);
+    if let Some((report, _)) = &spray {
+        json["spray"] = report.clone();
+    }
     let path = ctx.layout.root.join("events.json");
     write_atomic(&path, serde_json::to_string_pretty(&json)?.as_bytes())?;
     let ms = |v: Option<f64>| v.map_or("-".to_string(), |t| format!("{:.1} ms", t * 1e3));
@@ -252,5 +272,76 @@ fn write_events(ctx: &Ctx, sim: &Simulation) -> Result<Option<String>> {
     if let Some(h) = e.highest_surface {
         text += &format!("\n         highest water surface {:.2} mm", h * 1e3);
     }
+    if let Some((_, line)) = spray {
+        text += &line;
+    }
     Ok(Some(text))
+}
+
+/// The spray's record for events.json (the drops' count and sizes against Lhuissier &
+/// Villermaux's scaling `R^{3/8} h^{5/8}`, R the cap's radius of curvature, along which the
+/// rim runs, and h the film's thickness, and the film's mass account), with its lines for
+/// the log; `None` without spray.
+fn spray_report(ctx: &Ctx, sim: &Simulation) -> Option<(serde_json::Value, String)> {
+    let spray = sim.models.spray.as_ref()?;
+    let (s, c) = (&sim.state, &sim.state.counters);
+    let mut d: Vec<f64> = s.drops.log.iter().map(|e| e[1]).collect();
+    d.sort_by(f64::total_cmp);
+    let n = d.len();
+    let q = |f: f64| if n == 0 { None } else { Some(d[((f * (n - 1) as f64).round() as usize).min(n - 1)]) };
+    let mean = (n > 0).then(|| d.iter().sum::<f64>() / n as f64);
+    let radius = ctx.scene.geometry.bubble().map(|(_, r)| r).unwrap_or(0.0);
+    let h = ctx.scene.film.as_ref().and_then(|f| f.thickness()).unwrap_or(0.0);
+    let scaling = radius.powf(0.375) * h.powf(0.625);
+    // Sizes in bins of a tenth of the scaling's diameter, to three times it.
+    let edges: Vec<f64> = (0..=30).map(|k| 0.1 * k as f64 * scaling).collect();
+    let mut counts = vec![0usize; edges.len()];
+    for &x in &d {
+        let k = ((x / (0.1 * scaling)).floor() as usize).min(edges.len() - 1);
+        counts[k] += 1;
+    }
+    let rho = ctx.scene.physics.density;
+    let film_left: f64 = (0..s.particles.len()).filter(|&i| s.particles.kind[i] == sim::Kind::Film).map(|i| s.bonds.mass[i]).sum();
+    let in_flight = s.drops.mass(rho);
+    let account = film_left + in_flight + c.film_mass_to_water + c.drop_mass_to_water + c.drop_mass_left;
+    let first = s.drops.log.first().map(|e| e[0]);
+    let report = serde_json::json!({
+        "model": spray.shedding().name(),
+        "drops_shed": c.drops_shed,
+        "drops_landed": c.drops_landed,
+        "drops_left_tank": c.drops_left,
+        "drops_in_flight": s.drops.len(),
+        "first_drop_s": first,
+        "diameter_m": { "mean": mean, "d10": q(0.1), "d50": q(0.5), "d90": q(0.9), "min": d.first(), "max": d.last() },
+        "histogram": { "bin_edges_m": edges, "counts": counts, "note": "the last bin holds everything above its edge" },
+        "lhuissier_villermaux": {
+            "scaling": "<d> ~ R^(3/8) h^(5/8) (Lhuissier & Villermaux 2012, J. Fluid Mech. 696)",
+            "cap_radius_m": radius,
+            "note": "R is the cap's radius of curvature, the radius of the rim's path (a floating cap's sphere, larger than the bubble's equivalent radius)",
+            "film_thickness_m": h,
+            "mean_m": scaling,
+            "ours_over_scaling": mean.map(|m| m / scaling),
+        },
+        "film_mass_kg": {
+            "at_start": c.film_mass_start,
+            "film_and_rim_now": film_left,
+            "drops_in_flight": in_flight,
+            "rim_to_water": c.film_mass_to_water,
+            "drops_to_water": c.drop_mass_to_water,
+            "drops_left_tank": c.drop_mass_left,
+            "account_error": (account - c.film_mass_start) / c.film_mass_start.max(f64::MIN_POSITIVE),
+        },
+    });
+    let mm = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{:.0} um", x * 1e6));
+    let line = format!(
+        "\n         spray: {} drops shed ({} in the water, {} out of the tank), mean {} (d10 {}, d90 {}); Lhuissier & Villermaux R^3/8 h^5/8 = {:.0} um",
+        c.drops_shed,
+        c.drops_landed,
+        c.drops_left,
+        mm(mean),
+        mm(q(0.1)),
+        mm(q(0.9)),
+        scaling * 1e6
+    );
+    Some((report, line))
 }

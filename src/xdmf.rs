@@ -1,5 +1,6 @@
 //! The XDMF sidecar that makes ParaView open the HDF5 frames as one time series of points
-//! (<https://www.xdmf.org/index.php/XDMF_Model_and_Format>).
+//! (<https://www.xdmf.org/index.php/XDMF_Model_and_Format>): the particles, and in a scene
+//! with spray its drops as a second series (`drops`, with their velocity, diameter and id).
 
 use std::fmt::Write;
 
@@ -44,6 +45,40 @@ pub fn series(frames: &[FrameRecord]) -> String {
         }
         s += "   </Grid>\n";
     }
-    s += "  </Grid>\n </Domain>\n</Xdmf>\n";
+    s += "  </Grid>\n";
+    if frames.iter().any(|f| f.datasets.iter().any(|d| d == "drop_diameter")) {
+        s += &drop_series(frames);
+    }
+    s += " </Domain>\n</Xdmf>\n";
+    s
+}
+
+/// The drops of each frame as points (a frame with none gives an empty grid).
+fn drop_series(frames: &[FrameRecord]) -> String {
+    let mut s = String::from("  <Grid Name=\"drops\" GridType=\"Collection\" CollectionType=\"Temporal\">\n");
+    for (k, f) in frames.iter().enumerate() {
+        let m = f.drops;
+        let file = format!("frame_{k:06}.h5");
+        let item = |dims: &str, ty: &str, prec: u32, name: &str| {
+            format!("<DataItem Dimensions=\"{dims}\" NumberType=\"{ty}\" Precision=\"{prec}\" Format=\"HDF\">{file}:/{name}</DataItem>")
+        };
+        let _ = write!(
+            s,
+            "   <Grid Name=\"drops_{k:06}\" GridType=\"Uniform\">\n    <Time Value=\"{}\"/>\n    \
+             <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{m}\" NodesPerElement=\"1\"/>\n    \
+             <Geometry GeometryType=\"XYZ\">{}</Geometry>\n",
+            f.time,
+            item(&format!("{m} 3"), "Float", 8, "drop_position")
+        );
+        for (name, dims, ty, prec, kind) in [
+            ("drop_velocity", format!("{m} 3"), "Float", 8, "Vector"),
+            ("drop_diameter", m.to_string(), "Float", 8, "Scalar"),
+            ("drop_id", m.to_string(), "UInt", 4, "Scalar"),
+        ] {
+            let _ = writeln!(s, "    <Attribute Name=\"{name}\" AttributeType=\"{kind}\" Center=\"Node\">{}</Attribute>", item(&dims, ty, prec, name));
+        }
+        s += "   </Grid>\n";
+    }
+    s += "  </Grid>\n";
     s
 }

@@ -355,3 +355,18 @@ fn an_open_cavity_with_air_or_film_is_refused() {
     let d = dir_with(&scene(""));
     ok(d.path(), &["sim", "--until", "0"]);
 }
+
+/// The spray's keys: a drag law of no known name is refused with its line and the nearest
+/// name; a negative drop diameter, and spray on a scene without a rim film, with their keys
+/// and lines.
+#[test]
+fn spray_keys_that_cannot_be_are_refused() {
+    let spray = "[scenes.d.spray]\ndrag = \"stoke\"\n[scenes.d.spray.shedding]\nmodel = \"rim_rayleigh_taylor\"\n[scenes.d.numerics]";
+    let (text, e) = sim_refused("[scenes.d.numerics]", spray);
+    assert!(e.contains("stoke") && e.contains(&format!("line {}", line_of(&text, "drag = "))) && e.contains("did you mean `stokes`?"), "{e}");
+    let spray = "[scenes.d.spray.shedding]\nmodel = \"rim_rayleigh_taylor\"\nmin_diameter = -1e-5\n[scenes.d.numerics]";
+    let (text, e) = sim_refused("[scenes.d.numerics]", spray);
+    let key = format!("scenes.d.spray.shedding.min_diameter (line {})", line_of(&text, "min_diameter"));
+    assert!(e.contains(&key) && e.contains("(0, 1e-3) m"), "{e}");
+    assert!(e.contains(&format!("scenes.d.spray (line {})", line_of(&text, "[scenes.d.spray.shedding]"))) && e.contains("model = \"rim\""), "{e}");
+}

@@ -23,10 +23,14 @@
 //! is a sheet through its particles ([`sheet`]), an open surface that the renderer draws as
 //! a thin slab of the film's real thickness.
 //!
+//! The spray's drops ([`drops`]), far below the particles' spacing, are closed spheres of
+//! their own diameter, added to the surface.
+//!
 //! [`roughness`] measures how smooth a surface is where the water is smooth (a pool's
 //! height and tilt, its dimples, a cap against its sphere).
 
 mod buckets;
+pub mod drops;
 pub mod marching_cubes;
 pub mod mesh;
 pub mod ply;

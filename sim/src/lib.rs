@@ -12,14 +12,16 @@
 //!   Laplacian-type systems and the preconditioned conjugate-gradient solver (Jacobi, or
 //!   the two-level preconditioner), the time-step limits;
 //! - [`state`]: what a step changes: the particles with the film's bonds and the kept
-//!   neighbour lists, the clock, the counters, the bubble's events, the solves, the
-//!   stages' timings and the guards' warnings;
+//!   neighbour lists, the spray's drops, the clock, the counters, the bubble's events, the
+//!   solves, the stages' timings and the guards' warnings;
 //! - [`models`]: the physics a scene chooses by name, each owning its parameters and acting
 //!   on the state it is handed: the film (the paper's springs, eq. 4-6, the effective thin
 //!   film, the rim-driven film), surface tension (eq. 2, or the Young-Laplace jump as the
 //!   surface's pressure), the viscosity solve, the two-stage pressure solve with
 //!   compressible air (section 2.3, eq. 9-10), the free surface (eq. 3), the walls in the
-//!   pressure step, particle shifting and the collision model;
+//!   pressure step, particle shifting, the collision model, and the spray a real film's rim
+//!   sheds (Lhuissier & Villermaux 2012: drops of their own diameter under gravity and
+//!   drag);
 //! - [`scenes`]: the scene builders (dam break, drop, flat film, the bubble on water with
 //!   its Young-Laplace equilibrium shape);
 //! - [`params`]: the scene's spec as the config gives it ([`SceneSpec`]);

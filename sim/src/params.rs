@@ -211,6 +211,9 @@ pub struct SceneSpec {
     /// The film model and its parameters (eq. 4-6).
     #[serde(default)]
     pub film: Option<FilmSpec>,
+    /// Drops shed by the film's rim ([`crate::models::spray`]); none without this table.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spray: Option<crate::models::spray::SpraySpec>,
     /// The start settled by dynamic relaxation before t = 0
     /// ([`crate::simulation::settle`]); left out, the run starts from the builder's lattice.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -17,7 +17,7 @@ fn valid_frame(path: &Path) -> Vec<u8> {
         p.push(DVec3::new(i as f64 * 1e-3, 0.5e-3, 2e-3), if i % 3 == 0 { Kind::Surface } else { Kind::Water });
     }
     let meta = FrameMeta { time: 0.001, step: 10, l0: 1e-3, scene: "s".into(), config_hash: "h".into(), version: "v".into() };
-    frame::write(path, &p, None, &meta).unwrap();
+    frame::write(path, &p, None, None, &meta).unwrap();
     std::fs::read(path).unwrap()
 }
 

@@ -19,6 +19,7 @@ fn dam_break(preconditioner: Preconditioner) -> Simulation {
         surface_tension: None,
         air: None,
         film: None,
+        spray: None,
         settle: None,
     };
     Simulation::new(spec).unwrap()

@@ -27,6 +27,7 @@ fn tank(wall: WallPressure, surface: FreeSurface) -> Simulation {
         surface_tension: None,
         air: None,
         film: None,
+        spray: None,
         settle: None,
     };
     Simulation::new(spec).unwrap()

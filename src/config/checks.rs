@@ -124,6 +124,12 @@ impl Config {
                 }
                 need(matches!(s.geometry, Geometry::Bubble(_) | Geometry::FlatFilm(_)), k("film"), "a film needs a bubble or flat_film geometry (R of eq. 4)");
             }
+            if let Some(sp) = &s.spray {
+                need(matches!(s.film, Some(FilmSpec::Rim(_))), k("spray"), "spray is shed by a real film's rim: it needs [scenes.NAME.film] with model = \"rim\" (or remove [scenes.NAME.spray])");
+                if let Err((key, why)) = sp.check() {
+                    need(false, k(&format!("spray.{key}")), &why);
+                }
+            }
             let (lo, hi) = s.geometry.tank();
             let size = (hi - lo).max_element();
             let near = |p: [f32; 3], grow: f64| {
@@ -152,7 +158,9 @@ fn unit_of(key: &str) -> &'static str {
     match last {
         "end_time" | "dt" | "dt_min" => " (s)",
         "frame_rate" => " (1/s)",
-        "density" => " (kg/m^3)",
+        "density" | "air_density" => " (kg/m^3)",
+        "air_viscosity" => " (Pa s)",
+        "min_diameter" => " (m)",
         "viscosity" => " (m^2/s)",
         "gravity" => " (m/s^2)",
         "l0" | "thickness" | "column_width" | "column_height" | "tank_length" | "tank_depth" | "tank_height" | "tank_width"

@@ -74,6 +74,9 @@ pub struct SceneConfig {
     /// Film springs and rules; no springs without this table.
     #[serde(default)]
     pub film: Option<FilmSpec>,
+    /// Drops shed by a real film's rim (sim::models::spray); none without this table.
+    #[serde(default)]
+    pub spray: Option<sim::models::spray::SpraySpec>,
     /// The start settled before t = 0 (`time`, s; `viscosity`, m^2/s:
     /// sim::simulation::settle); none without this table.
     #[serde(default)]
@@ -95,6 +98,7 @@ impl SceneConfig {
             surface_tension: self.surface_tension.clone(),
             air: self.air.clone(),
             film: self.film.clone(),
+            spray: self.spray.clone(),
             settle: self.settle.clone(),
         }
     }

@@ -163,6 +163,7 @@ pub fn spec(l0: f64, width: f64, layers: u32, hole: f64, h_film: Option<f64>, nu
             Some(h) => FilmSpec::Thin(ThinFilm::with_thickness(h)),
             None => FilmSpec::Paper(PaperFilm::default()),
         }),
+        spray: None,
         settle: None,
     }
 }

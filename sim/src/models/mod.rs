@@ -7,7 +7,8 @@
 //! ([`viscosity`]), the pressure step ([`pressure`]: the two-stage solve of section 2.3,
 //! with the compressible air of eq. 10 in [`air`]), the free surface ([`free_surface`],
 //! eq. 3), the walls in the pressure step ([`wall_pressure`]), particle shifting
-//! ([`shifting`]) and the collision model with the wall guard ([`collision`]).
+//! ([`shifting`]), the collision model with the wall guard ([`collision`]) and the spray the
+//! rim sheds ([`spray`]).
 
 pub mod air;
 pub mod collision;
@@ -15,6 +16,7 @@ pub mod film;
 pub mod free_surface;
 pub mod pressure;
 pub mod shifting;
+pub mod spray;
 pub mod surface_tension;
 pub mod viscosity;
 pub mod wall_pressure;

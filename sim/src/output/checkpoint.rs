@@ -14,7 +14,7 @@ use hdf5::types::VarLenUnicode;
 
 use crate::output::frame::FrameError;
 use crate::particles::{Kind, Particles};
-use crate::state::{Bonds, Counters, Events, State};
+use crate::state::{Bonds, Counters, Drops, Events, State};
 
 const FORMAT: u32 = 2;
 
@@ -29,6 +29,8 @@ pub struct Saved {
     pub events: Events,
     pub counters: Counters,
     pub total_iterations: u64,
+    /// The spray's drops and their record (empty without spray).
+    pub drops: Drops,
 }
 
 fn wrap(path: &Path) -> impl Fn(hdf5::Error) -> FrameError + '_ {
@@ -75,6 +77,7 @@ fn write_sealed(tmp: &Path, path: &Path, sim: &State, frame: usize, config_hash:
         f.new_dataset::<f64>().shape(n).create("film_mass").and_then(|d| d.write_raw(&sim.bonds.mass[..])).map_err(&e)?;
         let lost: Vec<u8> = sim.bonds.lost.iter().map(|&r| r as u8).collect();
         f.new_dataset::<u8>().shape(n).create("film_lost").and_then(|d| d.write_raw(&lost[..])).map_err(&e)?;
+        write_drops(&f, &sim.drops).map_err(&e)?;
         let text = |name: &str, v: &str| -> hdf5::Result<()> {
             let s: VarLenUnicode = v.parse().map_err(|x| hdf5::Error::from(format!("{x}")))?;
             f.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&s)
@@ -93,6 +96,54 @@ fn write_sealed(tmp: &Path, path: &Path, sim: &State, frame: usize, config_hash:
         f.close().map_err(&e)?;
     }
     crate::output::frame::seal_and_rename(tmp, path)
+}
+
+/// The drops in flight, the record of those shed and each rim particle's count, where there
+/// are any (`drop_*` datasets; `drop_next_id` attribute).
+fn write_drops(f: &hdf5::File, d: &Drops) -> hdf5::Result<()> {
+    if d.next_id == 0 {
+        return Ok(());
+    }
+    let flat = |v: &[DVec3]| -> Vec<f64> { v.iter().flat_map(|x| x.to_array()).collect() };
+    if !d.is_empty() {
+        let m = d.len();
+        f.new_dataset::<f64>().shape((m, 3)).create("drop_position")?.write_raw(&flat(&d.position))?;
+        f.new_dataset::<f64>().shape((m, 3)).create("drop_velocity")?.write_raw(&flat(&d.velocity))?;
+        f.new_dataset::<f64>().shape(m).create("drop_diameter")?.write_raw(&d.diameter)?;
+        f.new_dataset::<u32>().shape(m).create("drop_id")?.write_raw(&d.id)?;
+    }
+    let log: Vec<f64> = d.log.iter().flatten().copied().collect();
+    f.new_dataset::<f64>().shape((d.log.len(), 2)).create("drop_log")?.write_raw(&log)?;
+    let (ids, counts): (Vec<u32>, Vec<u32>) = d.shed_by.iter().map(|(a, b)| (*a, *b)).unzip();
+    f.new_dataset::<u32>().shape(ids.len()).create("drop_shed_ids")?.write_raw(&ids)?;
+    f.new_dataset::<u32>().shape(counts.len()).create("drop_shed_counts")?.write_raw(&counts)?;
+    f.new_attr::<u32>().create("drop_next_id")?.write_scalar(&d.next_id)
+}
+
+/// The drops written by [`write_drops`], or none.
+fn read_drops(f: &hdf5::File, err: &dyn Fn(String) -> FrameError) -> Result<Drops, FrameError> {
+    let Ok(next_id) = f.attr("drop_next_id").and_then(|a| a.read_scalar::<u32>()) else { return Ok(Drops::default()) };
+    let f64s = |name: &str| f.dataset(name).and_then(|d| d.read_raw::<f64>()).map_err(|x| err(format!("dataset `{name}`: {x}")));
+    let u32s = |name: &str| f.dataset(name).and_then(|d| d.read_raw::<u32>()).map_err(|x| err(format!("dataset `{name}`: {x}")));
+    let mut d = Drops { next_id, ..Default::default() };
+    if f.link_exists("drop_position") {
+        let v3 = |v: Vec<f64>| -> Vec<DVec3> { v.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect() };
+        d.position = v3(f64s("drop_position")?);
+        d.velocity = v3(f64s("drop_velocity")?);
+        d.diameter = f64s("drop_diameter")?;
+        d.id = u32s("drop_id")?;
+        let m = d.position.len();
+        if d.velocity.len() != m || d.diameter.len() != m || d.id.len() != m {
+            return Err(err("the `drop_*` datasets have different lengths".into()));
+        }
+    }
+    d.log = f64s("drop_log")?.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
+    let (ids, counts) = (u32s("drop_shed_ids")?, u32s("drop_shed_counts")?);
+    if ids.len() != counts.len() {
+        return Err(err("datasets `drop_shed_ids` and `drop_shed_counts` have different lengths".into()));
+    }
+    d.shed_by = ids.into_iter().zip(counts).collect();
+    Ok(d)
 }
 
 /// Reads a checkpoint back.
@@ -163,5 +214,38 @@ pub fn read(path: &Path) -> Result<Saved, FrameError> {
         events: serde_json::from_str(&text("events")?).map_err(|x| err(format!("attribute `events`: {x}")))?,
         counters: serde_json::from_str(&text("counters")?).map_err(|x| err(format!("attribute `counters`: {x}")))?,
         total_iterations: num_u64("total_iterations")?,
+        drops: read_drops(&f, &err)?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The spray's drops, their record and each rim particle's count come back as written,
+    /// so that a resumed run sheds the same drops.
+    #[test]
+    fn drops_survive_a_checkpoint() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("checkpoint_a.h5");
+        let mut p = Particles::default();
+        p.push(DVec3::new(0.0, 0.0, 1e-3), Kind::Water);
+        let mut s = State::new(p, 3.1e-3, 3e-4, 1e-4);
+        s.drops.push(DVec3::new(1e-3, 2e-3, 3e-3), DVec3::new(1.5, 0.0, -0.25), 3.1e-4, 0.007);
+        s.drops.push(DVec3::new(-1e-3, 0.0, 0.0), DVec3::ZERO, 1.2e-4, 0.008);
+        s.drops.retain(&[false, true]);
+        s.drops.shed_by.insert(41, 2);
+        s.counters.drops_shed = 2;
+        s.counters.drop_mass_to_water = 1.5e-8;
+        write(&path, &s, 3, "hash").unwrap();
+        let back = read(&path).unwrap();
+        assert_eq!(back.drops, s.drops);
+        assert_eq!(back.drops.log.len(), 2, "the record keeps the drop that landed");
+        assert_eq!(back.counters.drops_shed, 2);
+        // A scene without spray writes no drop datasets and reads none back.
+        let mut p = Particles::default();
+        p.push(DVec3::ZERO, Kind::Water);
+        write(&path, &State::new(p, 3.1e-3, 3e-4, 1e-4), 0, "hash").unwrap();
+        assert_eq!(read(&path).unwrap().drops, Drops::default());
+    }
 }

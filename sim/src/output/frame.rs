@@ -16,6 +16,20 @@
 //! film's mass (the rim film, `sim::film::rim`): its intact film is a thin sheet and its
 //! rims a thread whose thickness follows the mass it has gathered.
 //!
+//! A scene with spray ([`crate::models::spray`]) adds its drops in flight (`M` of them,
+//! possibly none):
+//!
+//! | name            | type        | content                                            |
+//! |-----------------|-------------|----------------------------------------------------|
+//! | `drop_position` | f64, M x 3  | m                                                  |
+//! | `drop_velocity` | f64, M x 3  | m/s                                                |
+//! | `drop_diameter` | f64, M      | m                                                  |
+//! | `drop_id`       | u32, M      | in the order the drops were shed                   |
+//!
+//! and the film's mass account as attributes (kg): `film_mass_start`, `film_mass_to_water`
+//! (rim that reached the water), `drop_mass_to_water`, `drop_mass_left` (drops that left
+//! the tank).
+//!
 //! Attributes: `time` (s), `step`, `l0` (m), `scene`, `config_hash`, `version`,
 //! `kind_names`. A dataset that a scene does not produce is left out. A frame is written
 //! under a temporary name and renamed into place, so a killed run never leaves half a frame.
@@ -140,6 +154,36 @@ pub struct FilmMass {
     pub rim: Vec<bool>,
 }
 
+/// The spray's drops in a frame, and the film's mass account (kg; see the module doc).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FrameDrops {
+    pub position: Vec<[f64; 3]>,
+    pub velocity: Vec<[f64; 3]>,
+    pub diameter: Vec<f64>,
+    pub id: Vec<u32>,
+    pub film_mass_start: f64,
+    pub film_mass_to_water: f64,
+    pub drop_mass_to_water: f64,
+    pub drop_mass_left: f64,
+}
+
+impl FrameDrops {
+    /// The drops of `state` and its film's account.
+    pub fn of(state: &crate::state::State) -> Self {
+        let (d, c) = (&state.drops, &state.counters);
+        Self {
+            position: d.position.iter().map(|p| p.to_array()).collect(),
+            velocity: d.velocity.iter().map(|p| p.to_array()).collect(),
+            diameter: d.diameter.clone(),
+            id: d.id.clone(),
+            film_mass_start: c.film_mass_start,
+            film_mass_to_water: c.film_mass_to_water,
+            drop_mass_to_water: c.drop_mass_to_water,
+            drop_mass_left: c.drop_mass_left,
+        }
+    }
+}
+
 /// A frame as read back.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
@@ -151,6 +195,8 @@ pub struct Frame {
     pub id: Vec<u32>,
     /// Present in the frames of a film model with a real film's mass.
     pub film: Option<FilmMass>,
+    /// Present in the frames of a scene with spray.
+    pub drops: Option<FrameDrops>,
 }
 
 fn attr_str(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
@@ -164,12 +210,12 @@ fn flat3(v: &[glam::DVec3]) -> Vec<f64> {
 
 /// Writes `particles` (and the real film's datasets, where the model has them) to `path`
 /// (via `path` + `.tmp` and a rename); on an error no temporary file is left.
-pub fn write(path: &Path, particles: &Particles, film: Option<&FilmMass>, meta: &FrameMeta) -> Result<(), FrameError> {
+pub fn write(path: &Path, particles: &Particles, film: Option<&FilmMass>, drops: Option<&FrameDrops>, meta: &FrameMeta) -> Result<(), FrameError> {
     let tmp = path.with_extension("h5.tmp");
-    discard_on_error(&tmp, path, write_sealed(&tmp, path, particles, film, meta))
+    discard_on_error(&tmp, path, write_sealed(&tmp, path, particles, film, drops, meta))
 }
 
-fn write_sealed(tmp: &Path, path: &Path, particles: &Particles, film: Option<&FilmMass>, meta: &FrameMeta) -> Result<(), FrameError> {
+fn write_sealed(tmp: &Path, path: &Path, particles: &Particles, film: Option<&FilmMass>, drops: Option<&FrameDrops>, meta: &FrameMeta) -> Result<(), FrameError> {
     let wrap = |e: hdf5::Error| write_error(path, e);
     {
         let f = hdf5::File::create(tmp).map_err(wrap)?;
@@ -188,6 +234,9 @@ fn write_sealed(tmp: &Path, path: &Path, particles: &Particles, film: Option<&Fi
             let rim: Vec<u8> = film.rim.iter().map(|&r| r as u8).collect();
             f.new_dataset::<u8>().shape(n).create("rim").and_then(|d| d.write_raw(&rim[..])).map_err(wrap)?;
         }
+        if let Some(d) = drops {
+            write_drops(&f, d).map_err(wrap)?;
+        }
         let attrs = || -> hdf5::Result<()> {
             f.new_attr::<f64>().create("time")?.write_scalar(&meta.time)?;
             f.new_attr::<u64>().create("step")?.write_scalar(&meta.step)?;
@@ -202,6 +251,60 @@ fn write_sealed(tmp: &Path, path: &Path, particles: &Particles, film: Option<&Fi
         f.close().map_err(wrap)?;
     }
     seal_and_rename(tmp, path)
+}
+
+fn write_drops(f: &hdf5::File, d: &FrameDrops) -> hdf5::Result<()> {
+    let m = d.diameter.len();
+    let flat = |v: &[[f64; 3]]| -> Vec<f64> { v.iter().flatten().copied().collect() };
+    f.new_dataset::<f64>().shape((m, 3)).create("drop_position")?.write_raw(&flat(&d.position))?;
+    f.new_dataset::<f64>().shape((m, 3)).create("drop_velocity")?.write_raw(&flat(&d.velocity))?;
+    f.new_dataset::<f64>().shape(m).create("drop_diameter")?.write_raw(&d.diameter)?;
+    f.new_dataset::<u32>().shape(m).create("drop_id")?.write_raw(&d.id)?;
+    for (name, v) in [
+        ("film_mass_start", d.film_mass_start),
+        ("film_mass_to_water", d.film_mass_to_water),
+        ("drop_mass_to_water", d.drop_mass_to_water),
+        ("drop_mass_left", d.drop_mass_left),
+    ] {
+        f.new_attr::<f64>().create(name)?.write_scalar(&v)?;
+    }
+    Ok(())
+}
+
+/// The drops of a frame, where it has them, each diameter checked.
+fn read_drops(f: &hdf5::File, err: &dyn Fn(String) -> FrameError) -> Result<Option<FrameDrops>, FrameError> {
+    if !f.link_exists("drop_diameter") {
+        return Ok(None);
+    }
+    let f64s = |name: &str| f.dataset(name).and_then(|d| d.read_raw::<f64>()).map_err(|e| err(format!("dataset `{name}`: {e}")));
+    let diameter = f64s("drop_diameter")?;
+    let m = diameter.len();
+    let v3 = |name: &str| -> Result<Vec<[f64; 3]>, FrameError> {
+        let raw = f64s(name)?;
+        if raw.len() != 3 * m {
+            return Err(err(format!("dataset `{name}` has {} values, expected {m} x 3 (one per drop of `drop_diameter`)", raw.len())));
+        }
+        Ok(raw.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+    };
+    let (position, velocity) = (v3("drop_position")?, v3("drop_velocity")?);
+    let id: Vec<u32> = f.dataset("drop_id").and_then(|d| d.read_raw()).map_err(|e| err(format!("dataset `drop_id`: {e}")))?;
+    if id.len() != m {
+        return Err(err(format!("dataset `drop_id` has {} values, expected {m}", id.len())));
+    }
+    if let Some((k, d)) = diameter.iter().enumerate().find(|(_, d)| !(d.is_finite() && **d > 0.0)) {
+        return Err(err(format!("dataset `drop_diameter` gives drop {k} the diameter {d} m: a drop's diameter is a positive length; re-simulate the frame")));
+    }
+    let attr = |name: &str| f.attr(name).and_then(|a| a.read_scalar::<f64>()).map_err(|e| err(format!("attribute `{name}`: {e}")));
+    Ok(Some(FrameDrops {
+        position,
+        velocity,
+        diameter,
+        id,
+        film_mass_start: attr("film_mass_start")?,
+        film_mass_to_water: attr("film_mass_to_water")?,
+        drop_mass_to_water: attr("drop_mass_to_water")?,
+        drop_mass_left: attr("drop_mass_left")?,
+    }))
 }
 
 /// Reads the metadata of a frame only.
@@ -291,7 +394,8 @@ pub fn read(path: &Path) -> Result<Frame, FrameError> {
         }
         _ => return Err(err("one of the datasets `film_mass` and `rim` without the other: the real film needs both".into())),
     };
-    Ok(Frame { meta, position, velocity, pressure, kind, id, film })
+    let drops = read_drops(&f, &err)?;
+    Ok(Frame { meta, position, velocity, pressure, kind, id, film, drops })
 }
 
 #[cfg(test)]
@@ -317,7 +421,7 @@ mod tests {
             config_hash: "abc123".into(),
             version: "0.1.0".into(),
         };
-        write(&path, &p, None, &meta).unwrap();
+        write(&path, &p, None, None, &meta).unwrap();
         assert!(!path.with_extension("h5.tmp").exists());
         let f = read(&path).unwrap();
         assert_eq!(f.meta, meta);
@@ -329,8 +433,40 @@ mod tests {
         assert_eq!(read_meta(&path).unwrap(), meta);
         assert_eq!(f.film, None, "no real film written, none read");
         let film = FilmMass { mass: vec![0.0, 0.0, 2.5e-9], rim: vec![false, false, true] };
-        write(&path, &p, Some(&film), &meta).unwrap();
-        assert_eq!(read(&path).unwrap().film, Some(film));
+        write(&path, &p, Some(&film), None, &meta).unwrap();
+        assert_eq!(read(&path).unwrap().film, Some(film.clone()));
+        assert_eq!(read(&path).unwrap().drops, None, "no spray written, none read");
+        // A scene with spray but no drop in flight, then with two.
+        let none = FrameDrops { film_mass_start: 3e-5, ..Default::default() };
+        write(&path, &p, Some(&film), Some(&none), &meta).unwrap();
+        assert_eq!(read(&path).unwrap().drops, Some(none));
+        let two = FrameDrops {
+            position: vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]],
+            velocity: vec![[0.5, 0.0, -1.0], [0.0; 3]],
+            diameter: vec![3e-4, 1.5e-4],
+            id: vec![7, 9],
+            film_mass_start: 3e-5,
+            film_mass_to_water: 1e-5,
+            drop_mass_to_water: 2e-6,
+            drop_mass_left: 1e-8,
+        };
+        write(&path, &p, Some(&film), Some(&two), &meta).unwrap();
+        assert_eq!(read(&path).unwrap().drops, Some(two));
+    }
+
+    /// A frame whose drop has a negative diameter is refused, naming the file, the dataset
+    /// and the drop.
+    #[test]
+    fn a_negative_drop_diameter_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("frame_000004.h5");
+        let mut p = Particles::default();
+        p.push(DVec3::ZERO, Kind::Water);
+        let meta = FrameMeta { time: 0.0, step: 0, l0: 1e-3, scene: "s".into(), config_hash: "h".into(), version: "v".into() };
+        let drops = FrameDrops { position: vec![[0.0; 3]; 2], velocity: vec![[0.0; 3]; 2], diameter: vec![2e-4, -1e-4], id: vec![0, 1], ..Default::default() };
+        write(&path, &p, None, Some(&drops), &meta).unwrap();
+        let e = read(&path).unwrap_err().to_string();
+        assert!(e.contains("frame_000004.h5") && e.contains("`drop_diameter`") && e.contains("drop 1") && e.contains("-0.0001 m"), "{e}");
     }
 
     #[test]
@@ -353,7 +489,7 @@ mod tests {
         let mut p = Particles::default();
         p.push(DVec3::ZERO, Kind::Water);
         let meta = FrameMeta { time: 0.0, step: 0, l0: 1e-3, scene: "s".into(), config_hash: "h".into(), version: "v".into() };
-        let e = write(&path, &p, None, &meta).unwrap_err();
+        let e = write(&path, &p, None, None, &meta).unwrap_err();
         let chain = format!("{}: {}", e, std::error::Error::source(&e).unwrap());
         assert!(chain.contains("No space left on device") && chain.matches("No space").count() == 1, "{chain}");
         assert!(!chain.contains('\n'), "{chain}");

@@ -22,6 +22,7 @@ use crate::models::air::AirScene;
 use crate::models::collision::{Collision, Walls};
 use crate::models::film::{self, Coupling, FilmModel, FilmNormal, FilmScene};
 use crate::models::pressure::{self, PressureScene, PressureSolver};
+use crate::models::spray::{Spray, SprayScene};
 use crate::models::surface_tension::{self, SurfaceTensionModel};
 use crate::models::viscosity::{self, ViscositySolver};
 use crate::numerics::kernel::lattice_constants_for;
@@ -45,6 +46,8 @@ pub struct Models {
     pub collision: Collision,
     /// The tank's walls for the wall guard, if the scene has walls.
     pub walls: Option<Walls>,
+    /// The drops the rim sheds, where the scene has spray.
+    pub spray: Option<Spray>,
 }
 
 impl Models {
@@ -92,7 +95,19 @@ impl Models {
             membrane,
             air,
         };
+        let spray = spec.spray.as_ref().map(|sp| {
+            let scene = SprayScene {
+                density: spec.physics.density,
+                sigma: spec.surface_tension.as_ref().map_or(0.0727, |s| s.sigma),
+                thickness: spec.film.as_ref().and_then(|f| f.thickness()).unwrap_or(0.0),
+                l0: nu.l0,
+                tank: spec.geometry.tank(),
+                gravity,
+            };
+            Spray::new(sp, &scene)
+        });
         Self {
+            spray,
             film,
             surface_tension: spec.surface_tension.as_ref().map(|s| surface_tension::build(s, spec.physics.density, nu.l0, ops.re)),
             viscosity: viscosity::build(nu.viscosity_solve, *ops, spec.physics.viscosity, nu_film, &nu.ppe),
@@ -149,6 +164,9 @@ impl Simulation {
                     *mass = m;
                 }
             }
+            if f.real_film() {
+                s.counters.film_mass_start = s.bonds.mass.iter().zip(&s.particles.kind).filter(|(_, k)| **k == Kind::Film).map(|(m, _)| m).sum();
+            }
         }
         Ok(sim)
     }
@@ -200,6 +218,7 @@ impl Simulation {
         s.clock.step = saved.step;
         s.events = saved.events;
         s.counters = saved.counters;
+        s.drops = saved.drops;
         s.solves.iterations = saved.total_iterations;
         Ok(sim)
     }
@@ -234,6 +253,9 @@ impl Simulation {
         }
         if let Some(f) = &m.film {
             v.push(format!("film `{}`: {}", f.name(), f.summary()));
+        }
+        if let Some(sp) = &m.spray {
+            v.push(sp.summary());
         }
         if let crate::models::shifting::Shifting::InverseSquare { strength } = self.spec.numerics.shifting {
             v.push(format!("particle shifting (inverse_square, strength {strength})"));

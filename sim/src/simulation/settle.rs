@@ -76,6 +76,7 @@ mod tests {
             surface_tension: Some(SurfaceTension { model: SurfaceTensionMethod::PressureJump, sigma: 0.0727, curvature_radius: 3.1, surface_depth: 0.8 }),
             air: None,
             film: None,
+            spray: None,
             settle,
         }
     }

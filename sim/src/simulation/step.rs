@@ -10,7 +10,9 @@
 //! 6. the pressure step — the pressure solver's ([`crate::models::pressure`]): the water's
 //!    PPE (eq. 9) and its correction, then the air's (eq. 10);
 //! 7. particle shifting, where the scene asks for it ([`crate::models::shifting`]);
-//! 8. the end of the step: wall guard, clock, blow-up check and the bubble's events.
+//! 8. the spray, where the scene has it: drops shed by the rim, their flight and landing
+//!    ([`crate::models::spray`]);
+//! 9. the end of the step: wall guard, clock, blow-up check and the bubble's events.
 //!
 //! Each stage is handed the parts of the state it changes and is timed under its own name
 //! ([`Stage`]).
@@ -43,6 +45,8 @@ impl Simulation {
         self.timed(Stage::Collisions, |s| s.collisions(&nb))?;
         self.models.pressure.solve(&mut self.state, &nb, self.models.surface_tension.as_deref());
         self.timed(Stage::Shifting, |s| s.shift(&nb))?;
+        drop(nb);
+        self.timed(Stage::Spray, |s| s.spray());
         self.timed(Stage::EndOfStep, |s| s.end_of_step())
     }
 
@@ -130,7 +134,16 @@ impl Simulation {
         self.check("particle shifting")
     }
 
-    /// Stage 8: the wall guard after the pressure's correction, the clock, the blow-up
+    /// Stage 8: the spray, where the scene has it: the rim sheds its drops, they fly and
+    /// land ([`crate::models::spray`]).
+    fn spray(&mut self) {
+        let dt = self.state.clock.dt;
+        if let (Some(spray), Some(film)) = (&self.models.spray, &self.models.film) {
+            spray.stage(&mut self.state, film.as_ref(), dt);
+        }
+    }
+
+    /// Stage 9: the wall guard after the pressure's correction, the clock, the blow-up
     /// check and the bubble's events.
     fn end_of_step(&mut self) -> Result<(), SimError> {
         self.contain();

@@ -3,18 +3,20 @@
 //! What a step changes, apart from the models that change it ([`crate::simulation`] holds
 //! the two side by side, the way rapier's pipeline is handed its body and collider sets):
 //! the particles ([`crate::particles`]) with the film's bonds ([`bonds`]) and the kept
-//! neighbour lists, the clock, and the run's records: the film's and the air's counters,
-//! the bubble's events ([`events`]), the pressure solves, the stages' wall time
-//! ([`stage`]) and the guards' warnings. A model is handed the state (or the parts of it
+//! neighbour lists, the spray's drops ([`drops`]), the clock, and the run's records: the
+//! film's and the air's counters, the bubble's events ([`events`]), the pressure solves,
+//! the stages' wall time ([`stage`]) and the guards' warnings. A model is handed the state (or the parts of it
 //! it changes), never the simulation.
 
 pub mod bonds;
+pub mod drops;
 pub mod events;
 pub mod stage;
 
 use serde::{Deserialize, Serialize};
 
 pub use bonds::{Bonds, SPRAY_PARTICLES};
+pub use drops::Drops;
 pub use events::Events;
 pub use stage::{Stage, Timings};
 
@@ -50,12 +52,34 @@ pub struct Counters {
     #[serde(default)]
     pub film_absorbed: u64,
     /// Thin-film particles that left the film with no water within `re`: unresolved spray,
-    /// removed with their momentum.
+    /// removed with their momentum. In the rim film: the particles of the nucleated hole,
+    /// removed, their mass given to the hole's first rim.
     #[serde(default)]
     pub film_spray: u64,
     /// Holes opened by the rim film's nucleation (`film.rupture`).
     #[serde(default)]
     pub holes_nucleated: u64,
+    /// The real film's mass at t = 0 (kg; the rim film's).
+    #[serde(default)]
+    pub film_mass_start: f64,
+    /// The mass (kg) of rim that reached the water (the rim film's).
+    #[serde(default)]
+    pub film_mass_to_water: f64,
+    /// Drops shed by the rim ([`crate::models::spray`]).
+    #[serde(default)]
+    pub drops_shed: u64,
+    /// Drops that reached the water.
+    #[serde(default)]
+    pub drops_landed: u64,
+    /// Drops that left the tank.
+    #[serde(default)]
+    pub drops_left: u64,
+    /// The mass (kg) of the drops that reached the water.
+    #[serde(default)]
+    pub drop_mass_to_water: f64,
+    /// The mass (kg) of the drops that left the tank.
+    #[serde(default)]
+    pub drop_mass_left: f64,
 }
 
 /// Which pressure solve a [`SolveStats`] is of.
@@ -129,6 +153,8 @@ pub struct State {
     pub particles: Particles,
     /// The film's bonds, per particle (empty without a film).
     pub bonds: Bonds,
+    /// The spray's drops (empty without spray).
+    pub drops: Drops,
     pub clock: Clock,
     pub counters: Counters,
     pub events: Events,
@@ -149,6 +175,7 @@ impl State {
         Self {
             particles,
             bonds: Bonds::new(n),
+            drops: Drops::default(),
             clock: Clock { time: 0.0, step: 0, dt },
             counters: Counters::default(),
             events: Events::new(film0),

@@ -27,12 +27,14 @@ pub enum Stage {
     AirPressure,
     /// Particle shifting ([`crate::models::shifting`]).
     Shifting,
+    /// The spray: drops shed by the rim, their flight and landing ([`crate::models::spray`]).
+    Spray,
     /// Wall guard, clock, blow-up check and the bubble's events.
     EndOfStep,
 }
 
 impl Stage {
-    pub const ALL: [Stage; 11] = [
+    pub const ALL: [Stage; 12] = [
         Stage::Neighbours,
         Stage::Film,
         Stage::ExplicitForces,
@@ -43,6 +45,7 @@ impl Stage {
         Stage::Correction,
         Stage::AirPressure,
         Stage::Shifting,
+        Stage::Spray,
         Stage::EndOfStep,
     ];
 
@@ -58,6 +61,7 @@ impl Stage {
             Stage::PpeSolve => "ppe_solve",
             Stage::Correction => "correction",
             Stage::AirPressure => "air_pressure",
+            Stage::Spray => "spray",
             Stage::Shifting => "shifting",
             Stage::EndOfStep => "end_of_step",
         }

@@ -377,3 +377,48 @@ pub fn bubble_events_recorded(input: &Input) -> Result<Option<Outcome>> {
         curve: None,
     }))
 }
+
+/// Parameters of `film_drops_recorded`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DropsParams {
+    /// The scene whose `OUT/<scene>/events.json` is read.
+    scene: String,
+}
+
+/// The spray of a run made with `pipeline sim` under the output folder, read from the
+/// `spray` record of its `events.json` (`sim::models::spray`): the drops' mean diameter
+/// against Lhuissier & Villermaux's scaling `R^{3/8} h^{5/8}` (J. Fluid Mech. 696, 2012) at
+/// the scene's R and h, their count, and the film's mass account; nothing if the scene has not
+/// been run or has no spray.
+pub fn film_drops_recorded(input: &Input) -> Result<Option<Outcome>> {
+    let p: DropsParams = input.params()?;
+    let path = input.out.join(&p.scene).join("events.json");
+    let Ok(bytes) = std::fs::read(&path) else { return Ok(None) };
+    let j: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let s = &j["spray"];
+    let Some(ratio) = s["lhuissier_villermaux"]["ours_over_scaling"].as_f64() else { return Ok(None) };
+    let shed = s["drops_shed"].as_u64().unwrap_or(0) as f64;
+    let account = s["film_mass_kg"]["account_error"].as_f64().unwrap_or(f64::NAN);
+    let scaling = s["lhuissier_villermaux"]["mean_m"].as_f64().unwrap_or(f64::NAN);
+    Ok(Some(Outcome {
+        figures: vec![
+            Figure::error("error", "the drops' mean diameter against Lhuissier & Villermaux's R^3/8 h^5/8, relative", (ratio - 1.0).abs()),
+            Figure::value("factor", "", "how many times off the scaling the mean diameter is, max(mean / scaling, scaling / mean)", ratio.max(1.0 / ratio)),
+            Figure::value("drops", "", "drops shed by the rim", shed),
+            Figure::value("mass_account", "", "film + rim + drops + water against the film's mass at t = 0, relative", account.abs()),
+        ],
+        detail: format!(
+            "{} (simulated to {:.3} s): {} drops, mean {:.0} um (d10 {:.0}, d90 {:.0} um) against R^3/8 h^5/8 = {:.0} um",
+            path.display(),
+            j["simulated_until_s"].as_f64().unwrap_or(0.0),
+            shed,
+            s["diameter_m"]["mean"].as_f64().unwrap_or(f64::NAN) * 1e6,
+            s["diameter_m"]["d10"].as_f64().unwrap_or(f64::NAN) * 1e6,
+            s["diameter_m"]["d90"].as_f64().unwrap_or(f64::NAN) * 1e6,
+            scaling * 1e6
+        ),
+        timed: false,
+        curve: None,
+    }))
+}

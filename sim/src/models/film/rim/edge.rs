@@ -159,6 +159,7 @@ impl Rim {
             }
             remove[i] = true;
             state.counters.film_absorbed += 1;
+            state.counters.film_mass_to_water += state.bonds.mass[i];
         }
         state.remove_particles(&remove)
     }

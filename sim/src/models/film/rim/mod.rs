@@ -36,7 +36,9 @@
 //! - a rim particle that comes within `sweep_distance` of the water has reached it: it is
 //!   removed and its momentum is shared by the water within that distance. The mass it carried,
 //!   `rho h` times the area it swept (12 mm^3 for a whole 20 um cap of R = 10 mm), is not
-//!   added to the water's particles, so the water's volume is kept.
+//!   added to the water's particles, so the water's volume is kept; it is booked as
+//!   `Counters::film_mass_to_water`. Where the scene has spray ([`crate::models::spray`]),
+//!   the rim sheds part of its mass as drops on the way.
 //!
 //! Area-gradient membrane models (e.g. a surface-tension force from the gradient of each
 //! particle's film area) pull everywhere in the film and need the film's area to be smooth
@@ -49,7 +51,8 @@
 //! Villermaux 2012). The hole is an initial condition of the scene: at `time` the film
 //! particles within `radius` (in l0, of arc on the dome's sphere, all its layers) of the point
 //! at `polar_deg` from the dome's apex and
-//! `azimuth_deg` about its axis (from +x towards +y) are removed (spray); on a flat film the
+//! `azimuth_deg` about its axis (from +x towards +y) are removed, their mass shared by the
+//! film that loses a bond to them (the hole's first rim); on a flat film the
 //! point is the film's centre. The film that lost its bonds to the cut (a band a bond's reach
 //! wide) gathers into the rim's thread in the first step: at l0 = 1 mm the rim of a 3 mm
 //! hole is first seen `s0` = 4.6 mm from the hole's centre.
@@ -223,7 +226,15 @@ impl Rim {
             }
         };
         let remove: Vec<bool> = (0..p.len()).map(|i| p.kind[i] == Kind::Film && inside(p.position[i])).collect();
+        // The cut's film gathers into the hole's first rim: its mass goes to the film that
+        // loses a bond to it, which joins the rim in this step.
+        let cut: f64 = (0..p.len()).filter(|&i| remove[i]).map(|i| state.bonds.mass[i]).sum();
+        let edge: Vec<bool> = (0..p.len()).filter(|&i| !remove[i]).map(|i| p.kind[i] == Kind::Film && state.bonds.of[i].iter().any(|&(j, _)| remove[j as usize])).collect();
         let removed = state.remove_particles(&remove);
+        let share = cut / edge.iter().filter(|&&e| e).count().max(1) as f64;
+        for (mass, _) in state.bonds.mass.iter_mut().zip(&edge).filter(|(_, &e)| e) {
+            *mass += share;
+        }
         state.counters.film_spray += removed as u64;
         removed > 0
     }
