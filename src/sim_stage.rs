@@ -283,28 +283,23 @@ fn write_events(ctx: &Ctx, sim: &Simulation) -> Result<Option<String>> {
 /// rim runs, and h the film's thickness, and the film's mass account), with its lines for
 /// the log; `None` without spray.
 fn spray_report(ctx: &Ctx, sim: &Simulation) -> Option<(serde_json::Value, String)> {
+    use sim::models::spray::{lhuissier_villermaux_mean, FilmAccount};
     let spray = sim.models.spray.as_ref()?;
     let (s, c) = (&sim.state, &sim.state.counters);
-    let mut d: Vec<f64> = s.drops.log.iter().map(|e| e[1]).collect();
-    d.sort_by(f64::total_cmp);
-    let n = d.len();
-    let q = |f: f64| if n == 0 { None } else { Some(d[((f * (n - 1) as f64).round() as usize).min(n - 1)]) };
-    let mean = (n > 0).then(|| d.iter().sum::<f64>() / n as f64);
+    let sizes = s.drops.sizes();
+    let some = |v: f64| v.is_finite().then_some(v);
     let radius = ctx.scene.geometry.bubble().map(|(_, r)| r).unwrap_or(0.0);
     let h = ctx.scene.film.as_ref().and_then(|f| f.thickness()).unwrap_or(0.0);
-    let scaling = radius.powf(0.375) * h.powf(0.625);
+    let scaling = lhuissier_villermaux_mean(radius, h);
     // Sizes in bins of a tenth of the scaling's diameter, to three times it.
     let edges: Vec<f64> = (0..=30).map(|k| 0.1 * k as f64 * scaling).collect();
     let mut counts = vec![0usize; edges.len()];
-    for &x in &d {
-        let k = ((x / (0.1 * scaling)).floor() as usize).min(edges.len() - 1);
-        counts[k] += 1;
+    for &x in &sizes.sorted {
+        counts[((x / (0.1 * scaling)).floor() as usize).min(edges.len() - 1)] += 1;
     }
-    let rho = ctx.scene.physics.density;
-    let film_left: f64 = (0..s.particles.len()).filter(|&i| s.particles.kind[i] == sim::Kind::Film).map(|i| s.bonds.mass[i]).sum();
-    let in_flight = s.drops.mass(rho);
-    let account = film_left + in_flight + c.film_mass_to_water + c.drop_mass_to_water + c.drop_mass_left;
+    let account = FilmAccount::of(s, ctx.scene.physics.density);
     let first = s.drops.log.first().map(|e| e[0]);
+    let (mean, q) = (some(sizes.mean), |v: f64| some(v));
     let report = serde_json::json!({
         "model": spray.shedding().name(),
         "drops_shed": c.drops_shed,
@@ -312,7 +307,7 @@ fn spray_report(ctx: &Ctx, sim: &Simulation) -> Option<(serde_json::Value, Strin
         "drops_left_tank": c.drops_left,
         "drops_in_flight": s.drops.len(),
         "first_drop_s": first,
-        "diameter_m": { "mean": mean, "d10": q(0.1), "d50": q(0.5), "d90": q(0.9), "min": d.first(), "max": d.last() },
+        "diameter_m": { "mean": mean, "d10": q(sizes.d10), "d50": q(sizes.d50), "d90": q(sizes.d90), "min": q(sizes.min), "max": q(sizes.max) },
         "histogram": { "bin_edges_m": edges, "counts": counts, "note": "the last bin holds everything above its edge" },
         "lhuissier_villermaux": {
             "scaling": "<d> ~ R^(3/8) h^(5/8) (Lhuissier & Villermaux 2012, J. Fluid Mech. 696)",
@@ -323,13 +318,13 @@ fn spray_report(ctx: &Ctx, sim: &Simulation) -> Option<(serde_json::Value, Strin
             "ours_over_scaling": mean.map(|m| m / scaling),
         },
         "film_mass_kg": {
-            "at_start": c.film_mass_start,
-            "film_and_rim_now": film_left,
-            "drops_in_flight": in_flight,
-            "rim_to_water": c.film_mass_to_water,
-            "drops_to_water": c.drop_mass_to_water,
-            "drops_left_tank": c.drop_mass_left,
-            "account_error": (account - c.film_mass_start) / c.film_mass_start.max(f64::MIN_POSITIVE),
+            "at_start": account.start,
+            "film_and_rim_now": account.film_and_rim,
+            "drops_in_flight": account.drops_in_flight,
+            "rim_to_water": account.rim_to_water,
+            "drops_to_water": account.drops_to_water,
+            "drops_left_tank": account.drops_left,
+            "account_error": account.error(),
         },
     });
     let mm = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{:.0} um", x * 1e6));
@@ -339,8 +334,8 @@ fn spray_report(ctx: &Ctx, sim: &Simulation) -> Option<(serde_json::Value, Strin
         c.drops_landed,
         c.drops_left,
         mm(mean),
-        mm(q(0.1)),
-        mm(q(0.9)),
+        mm(q(sizes.d10)),
+        mm(q(sizes.d90)),
         scaling * 1e6
     );
     Some((report, line))

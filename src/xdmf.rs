@@ -82,3 +82,32 @@ fn drop_series(frames: &[FrameRecord]) -> String {
     s += "  </Grid>\n";
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(drops: Option<usize>) -> FrameRecord {
+        let mut datasets: Vec<String> = ["position", "velocity", "pressure", "kind", "id"].iter().map(|s| s.to_string()).collect();
+        if drops.is_some() {
+            datasets.extend(["drop_position", "drop_velocity", "drop_diameter", "drop_id"].iter().map(|s| s.to_string()));
+        }
+        FrameRecord { time: 0.002, step: 20, particles: 7, drops: drops.unwrap_or(0), datasets }
+    }
+
+    /// Frames with spray get a second time series, `drops`, each grid as many points as the
+    /// frame has drops, its attributes in the frame's file; frames without spray get none.
+    #[test]
+    fn spray_frames_add_a_drops_series() {
+        let plain = series(&[record(None), record(None)]);
+        assert!(!plain.contains("drops"), "{plain}");
+        let s = series(&[record(Some(0)), record(Some(3))]);
+        assert_eq!(s.matches("<Grid Name=\"drops_").count(), 2);
+        assert!(s.contains("<Grid Name=\"drops\" GridType=\"Collection\" CollectionType=\"Temporal\">"));
+        assert!(s.contains("NumberOfElements=\"3\""), "{s}");
+        assert!(s.contains("Dimensions=\"3 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">frame_000001.h5:/drop_position"));
+        assert!(s.contains("Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">frame_000001.h5:/drop_diameter"));
+        assert_eq!(s.matches("<Grid ").count(), 2 + 1 + 2 + 1, "two collections of two frames");
+        assert!(s.trim_end().ends_with("</Domain>\n</Xdmf>") || s.ends_with(" </Domain>\n</Xdmf>\n"));
+    }
+}

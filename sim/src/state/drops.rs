@@ -59,10 +59,42 @@ impl Drops {
         kept(&mut self.id, keep);
     }
 
+    /// The sizes of every drop shed so far.
+    pub fn sizes(&self) -> Sizes {
+        let mut d: Vec<f64> = self.log.iter().map(|e| e[1]).collect();
+        d.sort_by(f64::total_cmp);
+        let n = d.len();
+        let q = |f: f64| if n == 0 { f64::NAN } else { d[((f * (n - 1) as f64).round() as usize).min(n - 1)] };
+        Sizes {
+            count: n,
+            mean: if n == 0 { f64::NAN } else { d.iter().sum::<f64>() / n as f64 },
+            d10: q(0.1),
+            d50: q(0.5),
+            d90: q(0.9),
+            min: d.first().copied().unwrap_or(f64::NAN),
+            max: d.last().copied().unwrap_or(f64::NAN),
+            sorted: d,
+        }
+    }
+
     /// The mass (kg) of the drops in flight at water density `rho` (kg/m^3).
     pub fn mass(&self, rho: f64) -> f64 {
         self.diameter.iter().map(|&d| drop_mass(d, rho)).sum()
     }
+}
+
+/// The diameters (m) of the drops shed: their number, mean, deciles and range (NaN
+/// where there are none), and all of them in increasing order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sizes {
+    pub count: usize,
+    pub mean: f64,
+    pub d10: f64,
+    pub d50: f64,
+    pub d90: f64,
+    pub min: f64,
+    pub max: f64,
+    pub sorted: Vec<f64>,
 }
 
 /// The mass (kg) of a drop `d` (m) across at density `rho` (kg/m^3): `rho pi d^3 / 6`.

@@ -10,7 +10,7 @@
 //! | `rayleigh_period` | `error` | Rayleigh's mode-2 period |
 //! | `taylor_culick_rim` | `error` | `sqrt(2 sigma / (rho h))` (Taylor 1959; Culick 1960) |
 //! | `bubble_events`, `bubble_events_recorded` | `error` | the video's 2, 6 and 10 ms |
-//! | `film_drops_recorded` | `error`, `factor`, `drops`, `mass_account` | Lhuissier & Villermaux's `<d> ~ R^{3/8} h^{5/8}` |
+//! | `film_drops` | `error`, `factor`, `drops`, `mass_account` | Lhuissier & Villermaux's `<d> ~ R^{3/8} h^{5/8}` |
 //! | `open_cavity_axis` | `rise_ms`, `peak_mm`, `peak_ms`, `below_ms`, `rms_mm`, ... | Basilisk's axisymmetric collapse (R/128) |
 //! | `stability`, `near_contact` | `stable`, `max_speed`, ... | a blow-up or a speed bound |
 //!
@@ -141,7 +141,7 @@ pub const METRICS: &[Metric] = &[
     Metric { name: "taylor_culick_rim", measure: validation::taylor_culick_rim },
     Metric { name: "bubble_events", measure: validation::bubble_events },
     Metric { name: "bubble_events_recorded", measure: validation::bubble_events_recorded },
-    Metric { name: "film_drops_recorded", measure: validation::film_drops_recorded },
+    Metric { name: "film_drops", measure: validation::film_drops },
     Metric { name: "open_cavity_axis", measure: collapse::open_cavity_axis },
     Metric { name: "stability", measure: stability::stability },
     Metric { name: "near_contact", measure: stability::near_contact },

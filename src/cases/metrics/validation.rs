@@ -378,47 +378,47 @@ pub fn bubble_events_recorded(input: &Input) -> Result<Option<Outcome>> {
     }))
 }
 
-/// Parameters of `film_drops_recorded`.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct DropsParams {
-    /// The scene whose `OUT/<scene>/events.json` is read.
-    scene: String,
-}
-
-/// The spray of a run made with `pipeline sim` under the output folder, read from the
-/// `spray` record of its `events.json` (`sim::models::spray`): the drops' mean diameter
-/// against Lhuissier & Villermaux's scaling `R^{3/8} h^{5/8}` (J. Fluid Mech. 696, 2012) at
-/// the scene's R and h, their count, and the film's mass account; nothing if the scene has not
-/// been run or has no spray.
-pub fn film_drops_recorded(input: &Input) -> Result<Option<Outcome>> {
-    let p: DropsParams = input.params()?;
-    let path = input.out.join(&p.scene).join("events.json");
-    let Ok(bytes) = std::fs::read(&path) else { return Ok(None) };
-    let j: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    let s = &j["spray"];
-    let Some(ratio) = s["lhuissier_villermaux"]["ours_over_scaling"].as_f64() else { return Ok(None) };
-    let shed = s["drops_shed"].as_u64().unwrap_or(0) as f64;
-    let account = s["film_mass_kg"]["account_error"].as_f64().unwrap_or(f64::NAN);
-    let scaling = s["lhuissier_villermaux"]["mean_m"].as_f64().unwrap_or(f64::NAN);
-    Ok(Some(Outcome {
-        figures: vec![
-            Figure::error("error", "the drops' mean diameter against Lhuissier & Villermaux's R^3/8 h^5/8, relative", (ratio - 1.0).abs()),
-            Figure::value("factor", "", "how many times off the scaling the mean diameter is, max(mean / scaling, scaling / mean)", ratio.max(1.0 / ratio)),
-            Figure::value("drops", "", "drops shed by the rim", shed),
-            Figure::value("mass_account", "", "film + rim + drops + water against the film's mass at t = 0, relative", account.abs()),
-        ],
-        detail: format!(
-            "{} (simulated to {:.3} s): {} drops, mean {:.0} um (d10 {:.0}, d90 {:.0} um) against R^3/8 h^5/8 = {:.0} um",
-            path.display(),
-            j["simulated_until_s"].as_f64().unwrap_or(0.0),
-            shed,
-            s["diameter_m"]["mean"].as_f64().unwrap_or(f64::NAN) * 1e6,
-            s["diameter_m"]["d10"].as_f64().unwrap_or(f64::NAN) * 1e6,
-            s["diameter_m"]["d90"].as_f64().unwrap_or(f64::NAN) * 1e6,
-            scaling * 1e6
-        ),
-        timed: false,
-        curve: None,
-    }))
+/// A bubble scene with spray run here to `end_time`: the drops its rim sheds
+/// (`sim::models::spray`), their mean diameter against Lhuissier & Villermaux's scaling
+/// `R^{3/8} h^{5/8}` (J. Fluid Mech. 696, 2012) at the cap's radius of curvature and the film's
+/// thickness, their count, and the film's mass account.
+pub fn film_drops(input: &Input) -> Result<Option<Outcome>> {
+    use sim::models::spray::{lhuissier_villermaux_mean, FilmAccount};
+    let spec = input.scene()?;
+    let (Some((_, radius)), Some(h)) = (spec.geometry.bubble(), spec.film.as_ref().and_then(|f| f.thickness())) else {
+        bail!("film_drops needs a bubble scene with a real film (film.model = \"rim\") and [spray]");
+    };
+    if spec.spray.is_none() {
+        bail!("film_drops needs a scene with spray: add its [spray] table");
+    }
+    let rho = spec.physics.density;
+    let mut s = Simulation::new(spec)?;
+    s.advance_to(input.end_time()?)?;
+    let sizes = s.state.drops.sizes();
+    let scaling = lhuissier_villermaux_mean(radius, h);
+    let ratio = sizes.mean / scaling;
+    let account = FilmAccount::of(&s.state, rho);
+    let figures = vec![
+        Figure::error("error", "the drops' mean diameter against Lhuissier & Villermaux's R^3/8 h^5/8, relative", (ratio - 1.0).abs()),
+        Figure::value("factor", "", "how many times off the scaling the mean diameter is, max(mean / scaling, scaling / mean)", ratio.max(1.0 / ratio)),
+        Figure::value("drops", "", "drops shed by the rim", sizes.count as f64),
+        Figure::value("mass_account", "", "film + rim + drops + water against the film's mass at t = 0, relative", account.error().abs()),
+    ];
+    let detail = format!(
+        "{} drops by {:.1} ms, the first at {:.1} ms: mean {:.0} um (d10 {:.0}, d50 {:.0}, d90 {:.0} um) against R^3/8 h^5/8 = {:.0} um (R = {:.1} mm, h = {:.0} um); of the film's {:.3e} kg, {:.1}% went into drops, {:.1}% reached the water with the rim",
+        sizes.count,
+        s.state.clock.time * 1e3,
+        s.state.drops.log.first().map_or(f64::NAN, |e| e[0] * 1e3),
+        sizes.mean * 1e6,
+        sizes.d10 * 1e6,
+        sizes.d50 * 1e6,
+        sizes.d90 * 1e6,
+        scaling * 1e6,
+        radius * 1e3,
+        h * 1e6,
+        account.start,
+        100.0 * (account.drops_in_flight + account.drops_to_water + account.drops_left) / account.start,
+        100.0 * account.rim_to_water / account.start
+    );
+    Ok(Some(Outcome { figures, detail, timed: true, curve: None }))
 }

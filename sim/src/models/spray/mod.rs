@@ -228,6 +228,46 @@ impl Spray {
     }
 }
 
+/// Where the real film's mass is (kg; see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilmAccount {
+    /// At t = 0.
+    pub start: f64,
+    /// In the film's particles now: the intact film and the rim.
+    pub film_and_rim: f64,
+    pub drops_in_flight: f64,
+    pub rim_to_water: f64,
+    pub drops_to_water: f64,
+    pub drops_left: f64,
+}
+
+impl FilmAccount {
+    /// The film's mass in `state` at water density `rho` (kg/m^3).
+    pub fn of(state: &State, rho: f64) -> Self {
+        let p = &state.particles;
+        let c = &state.counters;
+        Self {
+            start: c.film_mass_start,
+            film_and_rim: (0..p.len()).filter(|&i| p.kind[i] == Kind::Film).map(|i| state.bonds.mass[i]).sum(),
+            drops_in_flight: state.drops.mass(rho),
+            rim_to_water: c.film_mass_to_water,
+            drops_to_water: c.drop_mass_to_water,
+            drops_left: c.drop_mass_left,
+        }
+    }
+
+    /// (everything accounted for - the start) / the start.
+    pub fn error(&self) -> f64 {
+        (self.film_and_rim + self.drops_in_flight + self.rim_to_water + self.drops_to_water + self.drops_left - self.start) / self.start.max(f64::MIN_POSITIVE)
+    }
+}
+
+/// Lhuissier & Villermaux's mean film-drop diameter (m), `R^{3/8} h^{5/8}`, on a cap of
+/// radius of curvature `r` (m) of a film `h` (m) thick.
+pub fn lhuissier_villermaux_mean(r: f64, h: f64) -> f64 {
+    r.powf(0.375) * h.powf(0.625)
+}
+
 /// What becomes of a drop in a step.
 enum Fate {
     Flies,
