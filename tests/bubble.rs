@@ -100,8 +100,8 @@ fn bubble_real_film_coarse_opens_fast_and_keeps_its_water() {
 /// gone; its rim at the water line and the film gone when the rim, at Taylor-Culick's
 /// `V = sqrt(2 sigma / (rho h))` from where it was first seen, covers the arcs to the water
 /// line on the near side and to the foot on the far side (within one spacing's run and 10%);
-/// the film the rim has not reached at rest; the film's mass kept by the sweep until the
-/// rim reaches the water; every water particle kept.
+/// the film the rim has not reached at rest; the film's mass kept by the sweep (in the film
+/// or in the drops its rim shed) until the rim reaches the water; every water particle kept.
 #[test]
 fn bubble_video_coarse_bursts_once_at_taylor_culick() {
     let config = pipeline::config::Config::load(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml").as_ref()).unwrap();
@@ -134,7 +134,11 @@ fn bubble_video_coarse_bursts_once_at_taylor_culick() {
         let intact = (0..f.kind.len()).filter(|&i| f.kind[i] == 2 && !film.rim[i]);
         let fastest = intact.map(|i| f.velocity.as_ref().unwrap()[i].iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max);
         assert!(fastest < 0.05, "intact film at {fastest} m/s at t = {} s", f.meta.time);
-        let mass: f64 = film.mass.iter().sum();
+        // The film's mass, with what its rim shed as drops (sim::models::spray).
+        let shed = f.drops.as_ref().map_or(0.0, |d| {
+            d.diameter.iter().map(|&x| spec.physics.density * std::f64::consts::PI * x * x * x / 6.0).sum::<f64>() + d.drop_mass_to_water + d.drop_mass_left
+        });
+        let mass: f64 = film.mass.iter().sum::<f64>() + shed;
         if f.meta.time > t0 && f.meta.time < t("hole_at_water_line") - 2.0 * spec.numerics.dt {
             let m0 = *swept_mass.get_or_insert(mass);
             assert!((mass / m0 - 1.0).abs() < 1e-9, "film mass {mass} kg against {m0} kg at t = {} s", f.meta.time);
