@@ -299,7 +299,7 @@ fn spray_report(ctx: &Ctx, sim: &Simulation) -> Option<(serde_json::Value, Strin
     }
     let account = FilmAccount::of(s, ctx.scene.physics.density);
     let first = s.drops.log.first().map(|e| e[0]);
-    let (mean, q) = (some(sizes.mean), |v: f64| some(v));
+    let (mean, q) = (some(sizes.mean), some);
     let report = serde_json::json!({
         "model": spray.shedding().name(),
         "drops_shed": c.drops_shed,

@@ -8,79 +8,72 @@ use crate::cache::FrameRecord;
 
 /// XDMF 3 text for frames `frame_NNNNNN.h5` in the same folder.
 pub fn series(frames: &[FrameRecord]) -> String {
-    let mut s = String::from(
-        "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n <Domain>\n  \
-         <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n",
-    );
+    let mut s = String::from("<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n <Domain>\n");
+    s += "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (k, f) in frames.iter().enumerate() {
         let n = f.particles;
-        let file = format!("frame_{k:06}.h5");
-        let item = |dims: &str, ty: &str, prec: u32, name: &str| {
-            format!("<DataItem Dimensions=\"{dims}\" NumberType=\"{ty}\" Precision=\"{prec}\" Format=\"HDF\">{file}:/{name}</DataItem>")
-        };
-        let _ = write!(
-            s,
-            "   <Grid Name=\"frame_{k:06}\" GridType=\"Uniform\">\n    <Time Value=\"{}\"/>\n    \
-             <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\" NodesPerElement=\"1\"/>\n    \
-             <Geometry GeometryType=\"XYZ\">{}</Geometry>\n",
-            f.time,
-            item(&format!("{n} 3"), "Float", 8, "position")
-        );
-        for name in &f.datasets {
-            let (dims, ty, prec, kind) = match name.as_str() {
-                "position" => continue,
-                "velocity" => (format!("{n} 3"), "Float", 8, "Vector"),
-                "pressure" => (n.to_string(), "Float", 8, "Scalar"),
-                "kind" => (n.to_string(), "UChar", 1, "Scalar"),
-                "id" => (n.to_string(), "UInt", 4, "Scalar"),
-                "film_mass" => (n.to_string(), "Float", 8, "Scalar"),
-                "rim" => (n.to_string(), "UChar", 1, "Scalar"),
-                _ => continue,
-            };
-            let _ = writeln!(
-                s,
-                "    <Attribute Name=\"{name}\" AttributeType=\"{kind}\" Center=\"Node\">{}</Attribute>",
-                item(&dims, ty, prec, name)
-            );
-        }
-        s += "   </Grid>\n";
+        let attributes: Vec<Attribute> = f
+            .datasets
+            .iter()
+            .filter_map(|name| {
+                let (vector, ty, prec) = match name.as_str() {
+                    "velocity" => (true, "Float", 8),
+                    "pressure" | "film_mass" => (false, "Float", 8),
+                    "kind" | "rim" => (false, "UChar", 1),
+                    "id" => (false, "UInt", 4),
+                    _ => return None,
+                };
+                Some(Attribute { name, vector, ty, prec })
+            })
+            .collect();
+        grid(&mut s, &format!("frame_{k:06}"), k, f.time, n, "position", &attributes);
     }
     s += "  </Grid>\n";
     if frames.iter().any(|f| f.datasets.iter().any(|d| d == "drop_diameter")) {
-        s += &drop_series(frames);
+        // The drops of each frame as points (a frame with none gives an empty grid).
+        s += "  <Grid Name=\"drops\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+        let attributes = [
+            Attribute { name: "drop_velocity", vector: true, ty: "Float", prec: 8 },
+            Attribute { name: "drop_diameter", vector: false, ty: "Float", prec: 8 },
+            Attribute { name: "drop_id", vector: false, ty: "UInt", prec: 4 },
+        ];
+        for (k, f) in frames.iter().enumerate() {
+            grid(&mut s, &format!("drops_{k:06}"), k, f.time, f.drops, "drop_position", &attributes);
+        }
+        s += "  </Grid>\n";
     }
     s += " </Domain>\n</Xdmf>\n";
     s
 }
 
-/// The drops of each frame as points (a frame with none gives an empty grid).
-fn drop_series(frames: &[FrameRecord]) -> String {
-    let mut s = String::from("  <Grid Name=\"drops\" GridType=\"Collection\" CollectionType=\"Temporal\">\n");
-    for (k, f) in frames.iter().enumerate() {
-        let m = f.drops;
-        let file = format!("frame_{k:06}.h5");
-        let item = |dims: &str, ty: &str, prec: u32, name: &str| {
-            format!("<DataItem Dimensions=\"{dims}\" NumberType=\"{ty}\" Precision=\"{prec}\" Format=\"HDF\">{file}:/{name}</DataItem>")
-        };
-        let _ = write!(
-            s,
-            "   <Grid Name=\"drops_{k:06}\" GridType=\"Uniform\">\n    <Time Value=\"{}\"/>\n    \
-             <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{m}\" NodesPerElement=\"1\"/>\n    \
-             <Geometry GeometryType=\"XYZ\">{}</Geometry>\n",
-            f.time,
-            item(&format!("{m} 3"), "Float", 8, "drop_position")
-        );
-        for (name, dims, ty, prec, kind) in [
-            ("drop_velocity", format!("{m} 3"), "Float", 8, "Vector"),
-            ("drop_diameter", m.to_string(), "Float", 8, "Scalar"),
-            ("drop_id", m.to_string(), "UInt", 4, "Scalar"),
-        ] {
-            let _ = writeln!(s, "    <Attribute Name=\"{name}\" AttributeType=\"{kind}\" Center=\"Node\">{}</Attribute>", item(&dims, ty, prec, name));
-        }
-        s += "   </Grid>\n";
+/// A point attribute of a grid: its dataset, a 3-vector or a scalar, its number type and
+/// precision (bytes).
+struct Attribute<'a> {
+    name: &'a str,
+    vector: bool,
+    ty: &'static str,
+    prec: u32,
+}
+
+/// One time step's grid `name`: the `n` points of dataset `position` in frame `k`'s file at
+/// `time` (s), with `attributes`.
+fn grid(s: &mut String, name: &str, k: usize, time: f64, n: usize, position: &str, attributes: &[Attribute]) {
+    let file = format!("frame_{k:06}.h5");
+    let item = |dims: &str, ty: &str, prec: u32, name: &str| {
+        format!("<DataItem Dimensions=\"{dims}\" NumberType=\"{ty}\" Precision=\"{prec}\" Format=\"HDF\">{file}:/{name}</DataItem>")
+    };
+    let _ = write!(
+        s,
+        "   <Grid Name=\"{name}\" GridType=\"Uniform\">\n    <Time Value=\"{time}\"/>\n    \
+         <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\" NodesPerElement=\"1\"/>\n    \
+         <Geometry GeometryType=\"XYZ\">{}</Geometry>\n",
+        item(&format!("{n} 3"), "Float", 8, position)
+    );
+    for a in attributes {
+        let (dims, kind) = if a.vector { (format!("{n} 3"), "Vector") } else { (n.to_string(), "Scalar") };
+        let _ = writeln!(s, "    <Attribute Name=\"{}\" AttributeType=\"{kind}\" Center=\"Node\">{}</Attribute>", a.name, item(&dims, a.ty, a.prec, a.name));
     }
-    s += "  </Grid>\n";
-    s
+    *s += "   </Grid>\n";
 }
 
 #[cfg(test)]

@@ -136,7 +136,7 @@ fn bubble_video_coarse_bursts_once_at_taylor_culick() {
         assert!(fastest < 0.05, "intact film at {fastest} m/s at t = {} s", f.meta.time);
         // The film's mass, with what its rim shed as drops (sim::models::spray).
         let shed = f.drops.as_ref().map_or(0.0, |d| {
-            d.diameter.iter().map(|&x| spec.physics.density * std::f64::consts::PI * x * x * x / 6.0).sum::<f64>() + d.drop_mass_to_water + d.drop_mass_left
+            d.diameter.iter().map(|&x| sim::state::drops::drop_mass(x, spec.physics.density)).sum::<f64>() + d.drop_mass_to_water + d.drop_mass_left
         });
         let mass: f64 = film.mass.iter().sum::<f64>() + shed;
         if f.meta.time > t0 && f.meta.time < t("hole_at_water_line") - 2.0 * spec.numerics.dt {

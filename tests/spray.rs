@@ -10,7 +10,7 @@ fn account(f: &sim::output::frame::Frame, rho: f64) -> (f64, f64) {
     let film = f.film.as_ref().expect("a rim film's frame carries its mass");
     let d = f.drops.as_ref().expect("a frame of a scene with spray carries its drops");
     let left: f64 = film.mass.iter().sum();
-    let flying: f64 = d.diameter.iter().map(|&x| rho * std::f64::consts::PI * x * x * x / 6.0).sum();
+    let flying: f64 = d.diameter.iter().map(|&x| sim::state::drops::drop_mass(x, rho)).sum();
     (left + flying + d.film_mass_to_water + d.drop_mass_to_water + d.drop_mass_left, d.film_mass_start)
 }
 

@@ -74,6 +74,13 @@ pub struct Particles {
     pub id: Vec<u32>,
 }
 
+/// Keeps the entries of `v` marked in `keep`, in order (entries past `keep`'s end are kept):
+/// the one compaction of every per-particle (and per-drop) array.
+pub(crate) fn retain<T>(v: &mut Vec<T>, keep: &[bool]) {
+    let mut k = keep.iter();
+    v.retain(|_| *k.next().unwrap_or(&true));
+}
+
 impl Particles {
     pub fn len(&self) -> usize {
         self.position.len()
@@ -94,10 +101,6 @@ impl Particles {
 
     /// Keeps the particles marked `keep`, in order.
     pub fn retain(&mut self, keep: &[bool]) {
-        fn retain<T>(v: &mut Vec<T>, keep: &[bool]) {
-            let mut k = keep.iter();
-            v.retain(|_| *k.next().unwrap_or(&true));
-        }
         retain(&mut self.position, keep);
         retain(&mut self.velocity, keep);
         retain(&mut self.pressure, keep);

@@ -7,7 +7,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::particles::Kind;
+use crate::particles::{retain, Kind};
 
 /// Bonds of each particle: `(partner, rest length in m)`, stored at both ends; and which
 /// particles have been film and returned to water (they do not become film again).
@@ -67,13 +67,9 @@ impl Bonds {
             .filter(|(_, &k)| k)
             .map(|(b, _)| b.into_iter().filter(|(j, _)| new_index[*j as usize] != u32::MAX).map(|(j, r)| (new_index[j as usize], r)).collect())
             .collect();
-        fn kept<T>(v: &mut Vec<T>, keep: &[bool]) {
-            let mut k = keep.iter();
-            v.retain(|_| *k.next().unwrap_or(&true));
-        }
-        kept(&mut self.retired, keep);
-        kept(&mut self.mass, keep);
-        kept(&mut self.lost, keep);
+        retain(&mut self.retired, keep);
+        retain(&mut self.mass, keep);
+        retain(&mut self.lost, keep);
     }
 
     /// Removes every bond longer than `(1 + break_strain)` times its rest length; returns

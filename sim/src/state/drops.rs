@@ -6,6 +6,8 @@ use std::collections::BTreeMap;
 
 use glam::DVec3;
 
+use crate::particles::retain;
+
 /// The drops in flight, and the record of every drop shed.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Drops {
@@ -49,14 +51,10 @@ impl Drops {
 
     /// Keeps the drops marked in `keep`, in order.
     pub fn retain(&mut self, keep: &[bool]) {
-        fn kept<T>(v: &mut Vec<T>, keep: &[bool]) {
-            let mut k = keep.iter();
-            v.retain(|_| *k.next().unwrap_or(&true));
-        }
-        kept(&mut self.position, keep);
-        kept(&mut self.velocity, keep);
-        kept(&mut self.diameter, keep);
-        kept(&mut self.id, keep);
+        retain(&mut self.position, keep);
+        retain(&mut self.velocity, keep);
+        retain(&mut self.diameter, keep);
+        retain(&mut self.id, keep);
     }
 
     /// The sizes of every drop shed so far.
