@@ -109,7 +109,7 @@ impl Models {
         Self {
             spray,
             film,
-            surface_tension: spec.surface_tension.as_ref().map(|s| surface_tension::build(s, spec.physics.density, nu.l0, ops.re)),
+            surface_tension: spec.surface_tension.as_ref().map(|s| surface_tension::build(s, spec.physics.density, nu.l0, ops.re, spec.geometry.has_walls().then(|| spec.geometry.tank()))),
             viscosity: viscosity::build(nu.viscosity_solve, *ops, spec.physics.viscosity, nu_film, &nu.ppe),
             pressure: pressure::build(nu.pressure_solve, pressure_scene),
             collision: Collision {

@@ -7,6 +7,7 @@ use anyhow::{bail, Result};
 use serde::Deserialize;
 use sim::scenes::BubbleShape;
 use sim::state::events::axis_height;
+use sim::output::frame;
 use sim::{Geometry, Kind, Simulation};
 
 use super::{Curve, Figure, Input, Outcome};
@@ -14,6 +15,17 @@ use super::{Curve, Figure, Input, Outcome};
 /// The reference's curve: `t_ms, h_axis_mm_R64, h_axis_mm_R128` (the surface on the axis
 /// above the still level, mm), compiled in so the command runs from any folder.
 const REFERENCE_CSV: &str = include_str!("../../../tests/data/open_cavity_axis_height.csv");
+
+/// The reference's free surface h(r) at R/128 (profiles_R128.csv): `r_mm` every 0.25 mm
+/// from 0 to 30 mm, then a column `h_mm_t<T>ms` per time T = 0, 5, ..., 50, 60, 70, 80, 90.
+const PROFILES_CSV: &str = include_str!("../../../tests/data/open_cavity_profiles_R128.csv");
+
+/// The profiles are compared in two parts: the core, within [`CORE_MM`] of the axis (the
+/// narrow cavity the converging waves dig, 1.3 mm wide at 31 ms in the reference, and the
+/// mound, 6 mm wide at half its height), and the rest out to [`OUTER_MM`] (short of the
+/// 40 mm tank's walls at 20 mm).
+const CORE_MM: f64 = 4.0;
+const OUTER_MM: f64 = 18.0;
 
 /// The reference's key figures at R/128 (key_figures.json, "rounded_rim_0.15R (main)"):
 /// the surface on the axis rises above the level at 31.496 ms, peaks (its 1 ms running
@@ -38,6 +50,71 @@ fn reference() -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
         }
     }
     (r64, r128)
+}
+
+/// The reference's profiles: the radii (mm) and, per listed time up to [`RMS_TO_MS`],
+/// `(t ms, h mm at each radius)`; t = 0 (the shape as built) left out.
+fn reference_profiles() -> (Vec<f64>, Vec<(f64, Vec<f64>)>) {
+    let mut lines = PROFILES_CSV.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let times: Vec<f64> = header[1..].iter().map(|c| c.trim_start_matches("h_mm_t").trim_end_matches("ms").parse().unwrap_or(f64::NAN)).collect();
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').filter_map(|x| x.trim().parse().ok()).collect()).filter(|v: &Vec<f64>| v.len() == header.len()).collect();
+    let r = rows.iter().map(|v| v[0]).collect();
+    let profiles = times.iter().enumerate().filter(|(_, t)| **t > 0.0 && **t <= RMS_TO_MS).map(|(j, &t)| (t, rows.iter().map(|v| v[j + 1]).collect())).collect();
+    (r, profiles)
+}
+
+/// The surface's profile (mm above the level) in rings one spacing wide about the axis,
+/// out to [`OUTER_MM`]: half a spacing above the highest water particle of each ring, at
+/// the ring's middle radius (mm); a ring without water is left out.
+fn surface_profile<'a>(water: impl Iterator<Item = [f64; 3]> + 'a, axis: glam::DVec3, l0: f64, level: f64) -> Vec<(f64, f64)> {
+    let rings = (OUTER_MM * 1e-3 / l0).ceil() as usize;
+    let mut top = vec![f64::NEG_INFINITY; rings];
+    for r in water {
+        let k = ((r[0] - axis.x).hypot(r[1] - axis.y) / l0) as usize;
+        if k < rings {
+            top[k] = top[k].max(r[2]);
+        }
+    }
+    top.iter().enumerate().filter(|(_, z)| z.is_finite()).map(|(k, z)| ((k as f64 + 0.5) * l0 * 1e3, (z + 0.5 * l0 - level) * 1e3)).collect()
+}
+
+/// RMS differences (mm) of measured profiles (`(t ms, profile)`, at the reference's listed
+/// times) from the reference's, in the core and beyond it: `(core, outer)`. The reference
+/// is interpolated linearly to each ring's radius.
+fn profile_rms(measured: &[(f64, Vec<(f64, f64)>)]) -> (f64, f64) {
+    let (radii, reference) = reference_profiles();
+    let at = |h: &[f64], r: f64| {
+        let k = radii.partition_point(|&x| x <= r).clamp(1, radii.len() - 1);
+        let w = (r - radii[k - 1]) / (radii[k] - radii[k - 1]);
+        h[k - 1] + w * (h[k] - h[k - 1])
+    };
+    let (mut core, mut outer) = ((0.0, 0usize), (0.0, 0usize));
+    for (t, profile) in measured {
+        let Some((_, h)) = reference.iter().find(|(tr, _)| (tr - t).abs() < 1e-6) else { continue };
+        for &(r, z) in profile {
+            let d2 = (z - at(h, r)).powi(2);
+            let acc = if r < CORE_MM { &mut core } else { &mut outer };
+            acc.0 += d2;
+            acc.1 += 1;
+        }
+    }
+    let rms = |(s, n): (f64, usize)| if n > 0 { (s / n as f64).sqrt() } else { f64::NAN };
+    (rms(core), rms(outer))
+}
+
+/// The still level as built (m): half a spacing over the highest water in the tank's
+/// corners, beyond 1.2 half widths from the axis, where the meniscus has fallen below
+/// 0.04 mm in a 40 mm tank (0.005 mm in a 50 mm one). Nearer the walls' middles it stands a
+/// spacing's fraction higher (0.5 mm at 16 mm from the axis), which a 0.5 mm lattice draws
+/// as a layer of its own. `NEG_INFINITY` without water there.
+fn level_as_built(water: impl Iterator<Item = [f64; 3]>, axis: glam::DVec3, half: f64, l0: f64) -> f64 {
+    water.filter(|r| (r[0] - axis.x).hypot(r[1] - axis.y) > 1.2 * half).map(|r| r[2]).fold(f64::NEG_INFINITY, f64::max) + 0.5 * l0
+}
+
+/// Whether `t_ms` is one of the reference's profile times (to [`RMS_TO_MS`]).
+fn profile_time(t_ms: f64) -> bool {
+    t_ms > 0.0 && t_ms <= RMS_TO_MS && ((t_ms <= 50.0 && (t_ms / 5.0 - (t_ms / 5.0).round()).abs() < 1e-9) || (t_ms / 10.0 - (t_ms / 10.0).round()).abs() < 1e-9)
 }
 
 #[derive(Deserialize)]
@@ -98,43 +175,42 @@ pub fn open_cavity_axis(input: &Input) -> Result<Option<Outcome>> {
     }
     let (axis, l0, half) = (b.axis(), spec.numerics.l0, 0.5 * b.tank_width);
     let mut s = Simulation::new(spec.clone())?;
-    // The level as built: half a spacing over the highest water beyond 0.8 of the half width
-    // (the meniscus is below 0.02 mm there).
     let p = &s.state.particles;
-    let far = p.position.iter().zip(&p.kind).filter(|(r, k)| **k == Kind::Water && (r.x - axis.x).hypot(r.y - axis.y) > 0.8 * half);
-    let level = far.map(|(r, _)| r.z).fold(f64::NEG_INFINITY, f64::max) + 0.5 * l0;
+    let level = level_as_built(p.position.iter().zip(&p.kind).filter(|(_, k)| **k == Kind::Water).map(|(r, _)| r.to_array()), axis, half, l0);
     if !level.is_finite() {
         bail!("open_cavity_axis: no water far from the axis to measure the level on");
     }
     let within = params.within * l0;
     let samples = (end * 1e3 / SAMPLE_MS).round() as usize;
-    let mut curve = Vec::with_capacity(samples + 1);
+    let (mut curve, mut profiles) = (Vec::with_capacity(samples + 1), Vec::new());
     for k in 0..=samples {
         let t = k as f64 * SAMPLE_MS * 1e-3;
         s.advance_to(t)?;
-        let h = axis_height(&s.state.particles, axis, within, l0, level).unwrap_or(f64::NEG_INFINITY);
+        let p = &s.state.particles;
+        let h = axis_height(p, axis, within, l0, level).unwrap_or(f64::NEG_INFINITY);
         curve.push((k as f64 * SAMPLE_MS, h * 1e3));
+        if profile_time(k as f64 * SAMPLE_MS) {
+            let water = p.position.iter().zip(&p.kind).filter(|(_, k)| matches!(k, Kind::Water | Kind::Surface)).map(|(r, _)| r.to_array());
+            profiles.push((k as f64 * SAMPLE_MS, surface_profile(water, axis, l0, level)));
+        }
     }
+    let detail = format!("{} particles, {} steps; level as built {:+.3} mm from water_depth", s.state.particles.len(), s.state.clock.step, (level - axis.z) * 1e3);
+    Ok(Some(outcome(curve, &profiles, end * 1e3, detail, true)))
+}
+
+/// The figures of a measured axis curve (`(t ms, h mm)` every 0.5 ms from t = 0, to
+/// `end_ms`) against the reference's R/128 curve, with `detail` about the run.
+fn outcome(curve: Vec<(f64, f64)>, profiles: &[(f64, Vec<(f64, f64)>)], end_ms: f64, detail: String, timed: bool) -> Outcome {
     let (r64, r128) = reference();
+    let (core_rms, outer_rms) = profile_rms(profiles);
     let f = figures(&curve, SAMPLE_MS);
-    let end_ms = end * 1e3;
     let pairs: Vec<(f64, f64)> = curve.iter().zip(&r128).filter(|(c, _)| c.0 <= RMS_TO_MS + 1e-9).map(|(c, r)| (c.1, r.1)).collect();
     let rms = (pairs.iter().map(|(a, b)| (a - b).powi(2)).sum::<f64>() / pairs.len().max(1) as f64).sqrt();
     let never = |v: Option<f64>| v.unwrap_or(end_ms);
     let (rise, below) = (never(f.rise), never(f.below));
     let show = |v: Option<f64>| v.map_or("never".to_string(), |v| format!("{v:.1} ms"));
-    let detail = format!(
-        "{} particles, {} steps; level as built {:+.3} mm from water_depth; t = 0 {:.2} mm; rises {}, peak {:.2} mm at {:.1} ms, back below {}",
-        s.state.particles.len(),
-        s.state.clock.step,
-        (level - axis.z) * 1e3,
-        curve[0].1,
-        show(f.rise),
-        f.peak.1,
-        f.peak.0,
-        show(f.below),
-    );
-    Ok(Some(Outcome {
+    let detail = format!("{detail}; t = 0 {:.2} mm; rises {}, peak {:.2} mm at {:.1} ms, back below {}", curve[0].1, show(f.rise), f.peak.1, f.peak.0, show(f.below));
+    Outcome {
         figures: vec![
             Figure::value("rise_ms", "ms", "when the surface on the axis rises above the level (the scene's end if never)", rise),
             Figure::value("rise_diff_ms", "ms", "|rise - 31.5 ms|, against the reference's R/128", (rise - RISE_MS).abs()),
@@ -146,16 +222,81 @@ pub fn open_cavity_axis(input: &Input) -> Result<Option<Outcome>> {
             Figure::value("below_diff_ms", "ms", "|below - 78.9 ms|", (below - BELOW_MS).abs()),
             Figure::value("rms_mm", "mm", "RMS difference from the reference's R/128 curve over 0-85 ms", rms),
             Figure::error("rms_error", "the RMS difference over the reference's peak height", rms / PEAK_MM),
+            Figure::value("core_rms_mm", "mm", "RMS difference of the surface h(r) from the reference's within 4 mm of the axis, at its profiles' times 5-80 ms", core_rms),
+            Figure::value("outer_rms_mm", "mm", "the same 4-18 mm from the axis", outer_rms),
         ],
         detail,
-        timed: true,
+        timed,
         curve: Some(Curve {
             x_label: "t (ms)".into(),
             y_label: "surface on the axis above the level (mm)".into(),
             points: curve,
             references: vec![("Basilisk R/64".into(), r64), ("Basilisk R/128".into(), r128)],
         }),
-    }))
+    }
+}
+
+/// Parameters of `open_cavity_axis_recorded`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RecordedParams {
+    /// The scene whose frames `OUT/<scene>/frames/` are read: the case's `base`, run with
+    /// `pipeline sim --scene <scene>` at a frame every 0.5 ms.
+    scene: String,
+    #[serde(default = "default_within")]
+    within: f64,
+}
+
+/// [`open_cavity_axis`] read from the frames of a run made with `pipeline sim` under the
+/// output folder (a run too long for the suite, and resumable), which must be written every
+/// 0.5 ms (`frame_rate = 2000`); nothing if the scene has not been run. A run not yet at
+/// its `end_time` is measured to its last frame, and says so.
+pub fn open_cavity_axis_recorded(input: &Input) -> Result<Option<Outcome>> {
+    let p: RecordedParams = input.params()?;
+    let spec = input.scene()?;
+    let Geometry::Bubble(b) = &spec.geometry else { bail!("open_cavity_axis_recorded needs a bubble geometry of shape \"open_cavity\"") };
+    if b.shape != BubbleShape::OpenCavity {
+        bail!("open_cavity_axis_recorded needs geometry.shape = \"open_cavity\" (the cavity open at t = 0)");
+    }
+    let dir = input.out.join(&p.scene).join("frames");
+    let path = |k: usize| dir.join(format!("frame_{k:06}.h5"));
+    if !path(0).exists() {
+        return Ok(None);
+    }
+    let (axis, l0, half) = (b.axis(), spec.numerics.l0, 0.5 * b.tank_width);
+    let water = |c: u8| c == Kind::Water.frame_code() || c == Kind::Surface.frame_code();
+    let (mut curve, mut profiles) = (Vec::new(), Vec::new());
+    let (mut level, mut particles) = (f64::NAN, 0);
+    let mut k = 0;
+    while path(k).exists() {
+        let f = frame::read(&path(k))?;
+        let t_ms = k as f64 * SAMPLE_MS;
+        if (f.meta.time * 1e3 - t_ms).abs() > 1e-6 {
+            bail!("{}: at t = {} s, not {t_ms} ms: open_cavity_axis_recorded reads frames every 0.5 ms; set the scene's frame_rate = 2000 and run it again", path(k).display(), f.meta.time);
+        }
+        if (f.meta.l0 - l0).abs() > 1e-12 * l0 {
+            bail!("{}: l0 = {} m, the scene's is {l0} m: the frames are of another run; run `pipeline sim --scene {}` again", path(k).display(), f.meta.l0, p.scene);
+        }
+        let rows = f.position.iter().zip(&f.kind).filter(|(_, c)| water(**c));
+        if k == 0 {
+            particles = f.position.len();
+            level = level_as_built(rows.clone().map(|(r, _)| *r), axis, half, l0);
+            if !level.is_finite() {
+                bail!("{}: no water in the tank's corners to measure the level on", path(k).display());
+            }
+        }
+        let h = rows.clone().filter(|(r, _)| (r[0] - axis.x).hypot(r[1] - axis.y) < p.within * l0).map(|(r, _)| r[2] + 0.5 * l0 - level).fold(f64::NEG_INFINITY, f64::max);
+        curve.push((t_ms, h * 1e3));
+        if profile_time(t_ms) {
+            profiles.push((t_ms, surface_profile(rows.map(|(r, _)| *r), axis, l0, level)));
+        }
+        k += 1;
+    }
+    let end_ms = input.end_time()? * 1e3;
+    let last = curve.last().map_or(0.0, |c| c.0);
+    let upto = if last + 1e-9 < end_ms { format!(" (run to {last:.1} of {end_ms:.0} ms: `pipeline sim --resume --scene {}` goes on)", p.scene) } else { String::new() };
+    let detail = format!("{particles} particles, {} frames of {}{upto}; level as built {:+.3} mm from water_depth", curve.len(), dir.display(), (level - axis.z) * 1e3);
+    Ok(Some(outcome(curve, &profiles, last, detail, false)))
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@
 //! | `taylor_culick_rim` | `error` | `sqrt(2 sigma / (rho h))` (Taylor 1959; Culick 1960) |
 //! | `bubble_events`, `bubble_events_recorded` | `error` | the video's 2, 6 and 10 ms |
 //! | `film_drops` | `error`, `factor`, `drops`, `mass_account` | Lhuissier & Villermaux's `<d> ~ R^{3/8} h^{5/8}` |
-//! | `open_cavity_axis` | `rise_ms`, `peak_mm`, `peak_ms`, `below_ms`, `rms_mm`, ... | Basilisk's axisymmetric collapse (R/128) |
+//! | `open_cavity_axis`, `open_cavity_axis_recorded` | `rise_ms`, `peak_mm`, `peak_ms`, `below_ms`, `rms_mm`, ... | Basilisk's axisymmetric collapse (R/128) |
 //! | `stability`, `near_contact` | `stable`, `max_speed`, ... | a blow-up or a speed bound |
 //!
 //! Every `*error` figure is a relative error (dimensionless, 1 = 100%).
@@ -143,6 +143,7 @@ pub const METRICS: &[Metric] = &[
     Metric { name: "bubble_events_recorded", measure: validation::bubble_events_recorded },
     Metric { name: "film_drops", measure: validation::film_drops },
     Metric { name: "open_cavity_axis", measure: collapse::open_cavity_axis },
+    Metric { name: "open_cavity_axis_recorded", measure: collapse::open_cavity_axis_recorded },
     Metric { name: "stability", measure: stability::stability },
     Metric { name: "near_contact", measure: stability::near_contact },
 ];

@@ -81,12 +81,13 @@ fn default_curvature_radius() -> f64 {
 }
 
 /// The model `spec` names, for water of density `rho` (kg/m^3) at spacing `l0` and
-/// influence radius `re` (m).
-pub fn build(spec: &SurfaceTension, rho: f64, l0: f64, re: f64) -> Box<dyn SurfaceTensionModel> {
+/// influence radius `re` (m), in a tank whose inside is the box `walls` (lower and upper
+/// corners, m; `None` without one).
+pub fn build(spec: &SurfaceTension, rho: f64, l0: f64, re: f64, walls: Option<(DVec3, DVec3)>) -> Box<dyn SurfaceTensionModel> {
     match spec.model {
         SurfaceTensionMethod::ParticleCount => {
             Box::new(ParticleCount { curvature: Curvature::new(spec.curvature_radius, l0), sigma: spec.sigma, rho, re, l0 })
         }
-        SurfaceTensionMethod::PressureJump => Box::new(PressureJump { sigma: spec.sigma, re, l0, depth: spec.surface_depth }),
+        SurfaceTensionMethod::PressureJump => Box::new(PressureJump { sigma: spec.sigma, re, l0, depth: spec.surface_depth, walls }),
     }
 }

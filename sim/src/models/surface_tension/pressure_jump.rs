@@ -20,6 +20,17 @@
 //! of 4.61 mm, the sphere of its volume 5.01 mm, at l0 = 0.5 mm).
 //! Where fewer than eight surface particles lie within `re`, or they do not span a surface
 //! (spray, a thread), the jump is zero.
+//!
+//! **At a wall.** Where the surface meets a tank's wall, the fit at a particle within `re`
+//! of the wall also takes the mirror images of its surface neighbours across the wall's
+//! plane (and across both planes at an edge): the surface continued as its reflection,
+//! which meets the wall at 90 degrees, the contact angle of the walls' mirrored (free-slip)
+//! condition; the normal there is the mirrored water's too (the wall's particles, standing
+//! above the water, would tilt it). A fit over the water's side alone extrapolates its
+//! quadric to the wall: on the standing wave of the test below it reads half the contact
+//! line's curvature, and on a wave reaching the walls of the 40 mm open cavity at
+//! l0 = 0.5 mm a suction `sigma kappa` of -114 Pa where the mirrored fit reads -21 Pa,
+//! enough to draw a sheet of water millimetres up the walls.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -39,6 +50,9 @@ pub struct PressureJump {
     /// The depth of the outer particles' centres below the surface, in units of `l0`
     /// (`surface_tension.surface_depth`).
     pub depth: f64,
+    /// The tank's walls, across which the fit mirrors the surface (the module doc): its
+    /// inside's lower and upper corners (m), the top open; `None` without a tank.
+    pub walls: Option<(DVec3, DVec3)>,
 }
 
 impl SurfaceTensionModel for PressureJump {
@@ -55,15 +69,17 @@ impl SurfaceTensionModel for PressureJump {
     }
 
     fn surface_pressure(&self, p: &Particles, nb: &Neighbours) -> Option<Vec<f64>> {
-        let kappa = curvatures(p, nb, self.re, self.l0, self.depth);
+        let kappa = curvatures(p, nb, self.re, self.l0, self.depth, self.walls);
         Some(kappa.into_iter().map(|k| self.sigma * k).collect())
     }
 }
 
 /// The smoothed mean curvature `kappa` (1/m) at every `Surface` particle (zero elsewhere),
-/// the centres lying `depth` (in units of `l0`) inside the surface.
-pub fn curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64) -> Vec<f64> {
-    let raw: Vec<Option<f64>> = (0..p.len()).into_par_iter().map(|i| fitted_curvature(p, nb, i, re, l0, depth)).collect();
+/// the centres lying `depth` (in units of `l0`) inside the surface, the surface mirrored
+/// across the `walls` of a box tank (lower and upper corners, m; the top open) where it
+/// meets them.
+pub fn curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>) -> Vec<f64> {
+    let raw: Vec<Option<f64>> = (0..p.len()).into_par_iter().map(|i| fitted_curvature(p, nb, i, re, l0, depth, walls)).collect();
     smooth(&raw, nb, re)
 }
 
@@ -91,49 +107,104 @@ fn smooth(raw: &[Option<f64>], nb: &Neighbours, re: f64) -> Vec<f64> {
         .collect()
 }
 
-/// The outward unit normal of the number density at `i` (neighbours but air), if any.
-fn normal(p: &Particles, nb: &Neighbours, i: usize, re: f64) -> Option<DVec3> {
+/// The outward unit normal of the number density at `i` (neighbours but air). Within `re`
+/// of a wall (`planes`, [`mirror_planes`]) the wall's particles are left out and the
+/// fluid's mirror images counted instead: the normal of the surface continued across the
+/// wall, not tilted by the wall standing above the water.
+fn normal(p: &Particles, nb: &Neighbours, i: usize, re: f64, planes: &[(usize, f64)]) -> Option<DVec3> {
     let (idx, dist) = nb.of(i);
+    let ri = p.position[i];
     let mut g = DVec3::ZERO;
+    for_images(ri, planes, |image| g += (image - ri) * weight((image - ri).length(), re));
     for (&j, &d) in idx.iter().zip(dist) {
-        if p.kind[j as usize] != Kind::Air {
-            g += (p.position[j as usize] - p.position[i]) * weight(d, re);
+        let k = p.kind[j as usize];
+        if k == Kind::Air || (!planes.is_empty() && matches!(k, Kind::Wall | Kind::Dummy)) {
+            continue;
         }
+        let rj = p.position[j as usize];
+        g += (rj - ri) * weight(d, re);
+        for_images(rj, planes, |image| {
+            let d = (image - ri).length();
+            if d < re {
+                g += (image - ri) * weight(d, re);
+            }
+        });
     }
     let n = -g.normalize_or_zero();
     (n != DVec3::ZERO).then_some(n)
 }
 
+/// Calls `f` with each mirror image of `r` across the wall planes (`(axis, plane)`): across
+/// each one, and across each pair of them (an edge).
+fn for_images(r: DVec3, planes: &[(usize, f64)], mut f: impl FnMut(DVec3)) {
+    for (m, &(a, plane)) in planes.iter().enumerate() {
+        let mut once = r;
+        once[a] = 2.0 * plane - once[a];
+        f(once);
+        for &(b, other) in &planes[m + 1..] {
+            let mut twice = once;
+            twice[b] = 2.0 * other - twice[b];
+            f(twice);
+        }
+    }
+}
+
+/// The reflections that carry a point near particle `ri` across the walls within `re` of
+/// it: `(axis, plane)` for each wall plane `x[axis] = plane` within reach (the floor, the
+/// four sides; the top is open), at most one per axis.
+fn mirror_planes(ri: DVec3, re: f64, walls: Option<(DVec3, DVec3)>) -> Vec<(usize, f64)> {
+    let Some((lo, hi)) = walls else { return Vec::new() };
+    let mut planes = Vec::new();
+    for axis in 0..3 {
+        if ri[axis] - lo[axis] < re {
+            planes.push((axis, lo[axis]));
+        } else if axis < 2 && hi[axis] - ri[axis] < re {
+            planes.push((axis, hi[axis]));
+        }
+    }
+    planes
+}
+
 /// The curvature (1/m) of the quadric fitted at surface particle `i`, carried out to the
-/// surface; `None` where there is no surface to fit.
-fn fitted_curvature(p: &Particles, nb: &Neighbours, i: usize, re: f64, l0: f64, depth: f64) -> Option<f64> {
+/// surface; `None` where there is no surface to fit. Near a wall the fit takes the
+/// surface's mirror images too (the module doc).
+fn fitted_curvature(p: &Particles, nb: &Neighbours, i: usize, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>) -> Option<f64> {
     if p.kind[i] != Kind::Surface {
         return None;
     }
-    let n = normal(p, nb, i, re)?;
+    let ri = p.position[i];
+    let planes = mirror_planes(ri, re, walls);
+    let n = normal(p, nb, i, re, &planes)?;
     let t1 = n.any_orthonormal_vector();
     let t2 = n.cross(t1);
     // Weighted normal equations of the fit, the particle itself included (w(0) = 1).
     let mut ata = [[0.0f64; 6]; 6];
     let mut atb = [0.0f64; 6];
     let mut count = 0;
-    let (idx, dist) = nb.of(i);
-    let points = std::iter::once((i, 0.0)).chain(idx.iter().zip(dist).map(|(&j, &d)| (j as usize, d)));
-    for (j, d) in points {
-        if p.kind[j] != Kind::Surface {
-            continue;
-        }
-        let r = p.position[j] - p.position[i];
+    let mut add = |r: DVec3, w: f64| {
         let (x, y, h) = (r.dot(t1) / l0, r.dot(t2) / l0, r.dot(n) / l0);
         let row = [x * x, x * y, y * y, x, y, 1.0];
-        let w = weight(d, re);
         for a in 0..6 {
             atb[a] += w * row[a] * h;
             for b in 0..6 {
                 ata[a][b] += w * row[a] * row[b];
             }
         }
+    };
+    let (idx, dist) = nb.of(i);
+    let points = std::iter::once((i, 0.0)).chain(idx.iter().zip(dist).map(|(&j, &d)| (j as usize, d)));
+    for (j, d) in points {
+        if p.kind[j] != Kind::Surface {
+            continue;
+        }
+        add(p.position[j] - ri, weight(d, re));
         count += 1;
+        for_images(p.position[j], &planes, |image| {
+            let d = (image - ri).length();
+            if d < re {
+                add(image - ri, weight(d, re));
+            }
+        });
     }
     if count < 8 {
         return None;
@@ -221,7 +292,7 @@ mod tests {
             p.position[i] = p.position[i].normalize() * (big_r - 0.5) * l0;
         }
         let nb = Neighbours::build(&p.position, re, |_| true);
-        let kappa = curvatures(&p, &nb, re, l0, 0.5);
+        let kappa = curvatures(&p, &nb, re, l0, 0.5, None);
         let on: Vec<f64> = (0..p.len()).filter(|&i| surface[i]).map(|i| kappa[i]).collect();
         let mean = on.iter().sum::<f64>() / on.len() as f64;
         let want = 2.0 / (big_r * l0);
@@ -229,6 +300,45 @@ mod tests {
         assert!((mean / want - 1.0).abs() < 0.05, "mean kappa {mean:.2} 1/m against {want:.2}");
         let spread = on.iter().map(|k| (k - mean).powi(2)).sum::<f64>().sqrt() / (on.len() as f64).sqrt();
         assert!(spread < 0.2 * want, "kappa spread {spread:.2} 1/m");
+    }
+
+    /// A standing wave `h = A cos(k x)` meeting a wall at `x = 0` at right angles (its
+    /// crest at the wall), 2.5 l0 high and 12 l0 long, the surface particles on it and the
+    /// wall's particles beside the water: at the contact line the fit with the wall's
+    /// mirror images reads the wave's curvature `A k^2 / (1 + (A k sin kx)^2)^1.5` within
+    /// 10%, as a fit in the open does one wavelength away.
+    #[test]
+    fn the_contact_line_reads_the_waves_curvature() {
+        let l0 = 1e-3;
+        let (amp, k) = (1.25 * l0, std::f64::consts::TAU / (12.0 * l0));
+        let h = |x: f64| amp * (k * x).cos();
+        let exact = |x: f64| amp * k * k * (k * x).cos() / (1.0 + (amp * k * (k * x).sin()).powi(2)).powf(1.5);
+        let mut p = Particles::default();
+        for j in -6..=6 {
+            let y = j as f64 * l0;
+            for i in 0..24 {
+                let x = (i as f64 + 0.5) * l0;
+                for m in 0..6 {
+                    p.push(DVec3::new(x, y, h(x) - m as f64 * l0), if m == 0 { Kind::Surface } else { Kind::Water });
+                }
+            }
+            for i in 0..4 {
+                for m in -8..=4 {
+                    p.push(DVec3::new(-(i as f64 + 0.5) * l0, y, m as f64 * l0), Kind::Wall);
+                }
+            }
+        }
+        let re = 3.1 * l0;
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let walls = Some((DVec3::new(0.0, -1.0, -1.0), DVec3::ONE));
+        let at = |x: f64| (0..p.len()).find(|&i| p.kind[i] == Kind::Surface && (p.position[i].x - x).abs() < 1e-9 && p.position[i].y.abs() < 1e-9).unwrap();
+        let (edge, open) = (at(0.5 * l0), at(12.5 * l0));
+        let fit = |i: usize, walls| fitted_curvature(&p, &nb, i, re, l0, 0.0, walls).unwrap();
+        let (mirrored, one_sided, far) = (fit(edge, walls), fit(edge, None), fit(open, walls));
+        let (want_edge, want_far) = (exact(0.5 * l0), exact(12.5 * l0));
+        eprintln!("contact line: mirrored {mirrored:.1}, one-sided {one_sided:.1}, exact {want_edge:.1} 1/m; in the open {far:.1} against {want_far:.1}");
+        assert!((far / want_far - 1.0).abs() < 0.1, "in the open: {far:.1} 1/m against {want_far:.1}");
+        assert!((mirrored / want_edge - 1.0).abs() < 0.1, "at the contact line: {mirrored:.1} 1/m against {want_edge:.1}");
     }
 
     #[test]
@@ -245,7 +355,7 @@ mod tests {
         let re = 3.1 * l0;
         let nb = Neighbours::build(&p.position, re, |_| true);
         let centre = p.position.iter().position(|r| r.length() < 1e-12).unwrap();
-        let k = curvatures(&p, &nb, re, l0, 0.5)[centre];
+        let k = curvatures(&p, &nb, re, l0, 0.5, None)[centre];
         assert!(k.abs() < 1e-6, "kappa {k}");
     }
 }

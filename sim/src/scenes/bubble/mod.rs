@@ -100,6 +100,12 @@ impl BubbleShape {
 /// room before the tank's wall: 4, where it is below 2% of its height at the foot.
 pub const MENISCUS_ROOM: f64 = 4.0;
 
+/// The same room for the open cavity, whose meniscus falls with its lip from t = 0: 2.5
+/// capillary lengths. Validation case `open_cavity_tank` (docs/results/cases/): at l0 = 1 mm
+/// a 40 mm tank (2.78 capillary lengths beyond the foot) keeps the surface on the axis
+/// within 0.08 mm of the 50 mm tank's over 0-85 ms; a 36 mm one (2.05) moves it by 1 mm.
+pub const OPEN_CAVITY_ROOM: f64 = 2.5;
+
 impl Default for Bubble {
     /// The paper's scene at its inferred dimensions, hemisphere shape.
     fn default() -> Self {
@@ -177,7 +183,8 @@ impl Bubble {
 
     /// Whether the bubble fits its tank, with a message naming the key to change if not.
     /// The floating shape's meniscus decays over the capillary length `a` (2.7 mm for
-    /// water): the wall must lie [`MENISCUS_ROOM`] capillary lengths beyond the foot, the
+    /// water): the wall must lie [`MENISCUS_ROOM`] capillary lengths beyond the foot
+    /// ([`OPEN_CAVITY_ROOM`] for the open cavity), the
     /// cap's top and its film below the walls' top, and the floor one capillary length
     /// below the cavity's bottom. The hemisphere's sphere and film must fit the tank. The
     /// open cavity's lip circle must fit its lip, and its crest lie below the walls' top.
@@ -205,11 +212,12 @@ impl Bubble {
             BubbleShape::Floating | BubbleShape::OpenCavity => {
                 let p = self.profile().map_err(|e| format!("geometry: {e}"))?;
                 let a = p.capillary_length;
-                let need = p.foot_radius + MENISCUS_ROOM * a;
+                let room = if self.shape == BubbleShape::OpenCavity { OPEN_CAVITY_ROOM } else { MENISCUS_ROOM };
+                let need = p.foot_radius + room * a;
                 if half < need {
                     return Err(format!(
                         "geometry.tank_width: a floating bubble of radius {} m has its foot {:.2} mm from the axis and a meniscus that decays over the capillary length {:.2} mm; \
-                         the wall must lie {MENISCUS_ROOM} capillary lengths beyond the foot: tank_width >= {:.4} m (got {} m)",
+                         the wall must lie {room} capillary lengths beyond the foot: tank_width >= {:.4} m (got {} m)",
                         self.radius,
                         p.foot_radius * 1e3,
                         a * 1e3,

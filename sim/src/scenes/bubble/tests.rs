@@ -128,6 +128,11 @@ fn floating_must_fit() {
     let narrow = Bubble { tank_width: 0.04, ..floating() };
     let e = narrow.check().unwrap_err();
     assert!(e.starts_with("geometry.tank_width") && e.contains("capillary length"), "{e}");
+    // The open cavity's meniscus falls with its lip: 2.5 capillary lengths of room, which the
+    // 40 mm tank has (2.78) and a 36 mm one has not (2.05).
+    let open = |w| Bubble { tank_width: w, water_depth: 0.02, tank_height: 0.036, shape: BubbleShape::OpenCavity, ..floating() };
+    assert_eq!(open(0.04).check(), Ok(()));
+    assert!(open(0.036).check().unwrap_err().contains("2.5 capillary lengths"));
     let low = Bubble { tank_height: 0.04, ..floating() };
     assert!(low.check().unwrap_err().starts_with("geometry.tank_height"));
     let shallow = Bubble { water_depth: 0.004, ..floating() };
