@@ -189,13 +189,13 @@ impl Events {
 /// `within` (m) of it (a particle's centre lies half a spacing inside the surface it
 /// makes). `None` where no water is that near.
 pub fn axis_height(p: &Particles, axis: DVec3, within: f64, l0: f64, level: f64) -> Option<f64> {
-    let h = p
-        .position
-        .iter()
-        .zip(&p.kind)
-        .filter(|(r, k)| matches!(k, Kind::Water | Kind::Surface) && (r.x - axis.x).hypot(r.y - axis.y) < within)
-        .map(|(r, _)| r.z + 0.5 * l0 - level)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let water = p.position.iter().zip(&p.kind).filter(|(_, k)| matches!(k, Kind::Water | Kind::Surface)).map(|(r, _)| *r);
+    axis_height_of(water, axis, within, l0, level)
+}
+
+/// [`axis_height`] over the positions (m) of the water particles alone (a frame's rows).
+pub fn axis_height_of(water: impl Iterator<Item = DVec3>, axis: DVec3, within: f64, l0: f64, level: f64) -> Option<f64> {
+    let h = water.filter(|r| (r.x - axis.x).hypot(r.y - axis.y) < within).map(|r| r.z + 0.5 * l0 - level).fold(f64::NEG_INFINITY, f64::max);
     h.is_finite().then_some(h)
 }
 

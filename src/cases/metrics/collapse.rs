@@ -6,7 +6,7 @@
 use anyhow::{bail, Result};
 use serde::Deserialize;
 use sim::scenes::BubbleShape;
-use sim::state::events::axis_height;
+use sim::state::events::{axis_height, axis_height_of};
 use sim::output::frame;
 use sim::{Geometry, Kind, Simulation};
 
@@ -176,7 +176,7 @@ pub fn open_cavity_axis(input: &Input) -> Result<Option<Outcome>> {
     let (axis, l0, half) = (b.axis(), spec.numerics.l0, 0.5 * b.tank_width);
     let mut s = Simulation::new(spec.clone())?;
     let p = &s.state.particles;
-    let level = level_as_built(p.position.iter().zip(&p.kind).filter(|(_, k)| **k == Kind::Water).map(|(r, _)| r.to_array()), axis, half, l0);
+    let level = level_as_built(p.position.iter().zip(&p.kind).filter(|(_, k)| matches!(k, Kind::Water | Kind::Surface)).map(|(r, _)| r.to_array()), axis, half, l0);
     if !level.is_finite() {
         bail!("open_cavity_axis: no water far from the axis to measure the level on");
     }
@@ -285,7 +285,7 @@ pub fn open_cavity_axis_recorded(input: &Input) -> Result<Option<Outcome>> {
                 bail!("{}: no water in the tank's corners to measure the level on", path(k).display());
             }
         }
-        let h = rows.clone().filter(|(r, _)| (r[0] - axis.x).hypot(r[1] - axis.y) < p.within * l0).map(|(r, _)| r[2] + 0.5 * l0 - level).fold(f64::NEG_INFINITY, f64::max);
+        let h = axis_height_of(rows.clone().map(|(r, _)| glam::DVec3::from_array(*r)), axis, p.within * l0, l0, level).unwrap_or(f64::NEG_INFINITY);
         curve.push((t_ms, h * 1e3));
         if profile_time(t_ms) {
             profiles.push((t_ms, surface_profile(rows.map(|(r, _)| *r), axis, l0, level)));
