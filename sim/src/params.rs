@@ -16,6 +16,7 @@ pub use crate::models::free_surface::FreeSurface;
 pub use crate::models::pressure::PressureSolve;
 pub use crate::models::shifting::Shifting;
 pub use crate::models::surface_tension::SurfaceTension;
+pub use crate::models::trapped_air::TrappedAir;
 pub use crate::models::viscosity::ViscositySolve;
 pub use crate::models::wall_pressure::WallPressure;
 pub use crate::numerics::ppe::{Ppe, PpeSource, Preconditioner};
@@ -214,6 +215,10 @@ pub struct SceneSpec {
     /// Drops shed by the film's rim ([`crate::models::spray`]); none without this table.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spray: Option<crate::models::spray::SpraySpec>,
+    /// The gas of the pockets the water closes over ([`crate::models::trapped_air`]); left
+    /// out, a closed pocket is empty and collapses freely.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trapped_air: Option<TrappedAir>,
     /// The start settled by dynamic relaxation before t = 0
     /// ([`crate::simulation::settle`]); left out, the run starts from the builder's lattice.
     #[serde(default, skip_serializing_if = "Option::is_none")]

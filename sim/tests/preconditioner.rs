@@ -20,6 +20,7 @@ fn dam_break(preconditioner: Preconditioner) -> Simulation {
         air: None,
         film: None,
         spray: None,
+        trapped_air: None,
         settle: None,
     };
     Simulation::new(spec).unwrap()

@@ -28,6 +28,7 @@ fn tank(wall: WallPressure, surface: FreeSurface) -> Simulation {
         air: None,
         film: None,
         spray: None,
+        trapped_air: None,
         settle: None,
     };
     Simulation::new(spec).unwrap()

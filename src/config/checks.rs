@@ -115,6 +115,12 @@ impl Config {
             if let Err(why) = s.geometry.check() {
                 need(false, k("geometry"), &why);
             }
+            if let Some(t) = &s.trapped_air {
+                if let Some((key, why)) = t.check() {
+                    need(false, k(&format!("trapped_air.{key}")), &why);
+                }
+                need(n.pressure_solve == sim::params::PressureSolve::TwoStage, k("trapped_air"), "the trapped air's pressure is put on the water's PPE of the two-stage solve: remove numerics.pressure_solve = \"single\" or the trapped_air table");
+            }
             if let Some(f) = &s.film {
                 if let Err((key, why)) = f.check(n.l0) {
                     need(false, k(&format!("film.{key}")), &why);

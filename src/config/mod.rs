@@ -77,6 +77,10 @@ pub struct SceneConfig {
     /// Drops shed by a real film's rim (sim::models::spray); none without this table.
     #[serde(default)]
     pub spray: Option<sim::models::spray::SpraySpec>,
+    /// The gas of the pockets the water closes over (sim::models::trapped_air); left out,
+    /// a closed pocket is empty.
+    #[serde(default)]
+    pub trapped_air: Option<sim::params::TrappedAir>,
     /// The start settled before t = 0 (`time`, s; `viscosity`, m^2/s:
     /// sim::simulation::settle); none without this table.
     #[serde(default)]
@@ -99,6 +103,7 @@ impl SceneConfig {
             air: self.air.clone(),
             film: self.film.clone(),
             spray: self.spray.clone(),
+            trapped_air: self.trapped_air.clone(),
             settle: self.settle.clone(),
         }
     }

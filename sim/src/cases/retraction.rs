@@ -164,6 +164,7 @@ pub fn spec(l0: f64, width: f64, layers: u32, hole: f64, h_film: Option<f64>, nu
             None => FilmSpec::Paper(PaperFilm::default()),
         }),
         spray: None,
+        trapped_air: None,
         settle: None,
     }
 }

@@ -7,7 +7,7 @@
 //! ([`viscosity`]), the pressure step ([`pressure`]: the two-stage solve of section 2.3,
 //! with the compressible air of eq. 10 in [`air`]), the free surface ([`free_surface`],
 //! eq. 3), the walls in the pressure step ([`wall_pressure`]), particle shifting
-//! ([`shifting`]), the collision model with the wall guard ([`collision`]) and the spray the
+//! ([`shifting`]), the gas of the pockets the water closes ([`trapped_air`]), the collision model with the wall guard ([`collision`]) and the spray the
 //! rim sheds ([`spray`]).
 
 pub mod air;
@@ -18,5 +18,6 @@ pub mod pressure;
 pub mod shifting;
 pub mod spray;
 pub mod surface_tension;
+pub mod trapped_air;
 pub mod viscosity;
 pub mod wall_pressure;

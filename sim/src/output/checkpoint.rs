@@ -14,7 +14,7 @@ use hdf5::types::VarLenUnicode;
 
 use crate::output::frame::FrameError;
 use crate::particles::{Kind, Particles};
-use crate::state::{Bonds, Counters, Drops, Events, State};
+use crate::state::{Bonds, Counters, Drops, Events, Pocket, State};
 
 const FORMAT: u32 = 2;
 
@@ -31,6 +31,8 @@ pub struct Saved {
     pub total_iterations: u64,
     /// The spray's drops and their record (empty without spray).
     pub drops: Drops,
+    /// The pockets of trapped air (empty without the trapped-air model or without pockets).
+    pub pockets: Vec<Pocket>,
 }
 
 fn wrap(path: &Path) -> impl Fn(hdf5::Error) -> FrameError + '_ {
@@ -78,6 +80,7 @@ fn write_sealed(tmp: &Path, path: &Path, sim: &State, frame: usize, config_hash:
         let lost: Vec<u8> = sim.bonds.lost.iter().map(|&r| r as u8).collect();
         f.new_dataset::<u8>().shape(n).create("film_lost").and_then(|d| d.write_raw(&lost[..])).map_err(&e)?;
         write_drops(&f, &sim.drops).map_err(&e)?;
+        write_pockets(&f, &sim.pockets).map_err(&e)?;
         let text = |name: &str, v: &str| -> hdf5::Result<()> {
             let s: VarLenUnicode = v.parse().map_err(|x| hdf5::Error::from(format!("{x}")))?;
             f.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&s)
@@ -118,6 +121,34 @@ fn write_drops(f: &hdf5::File, d: &Drops) -> hdf5::Result<()> {
     f.new_dataset::<u32>().shape(ids.len()).create("drop_shed_ids")?.write_raw(&ids)?;
     f.new_dataset::<u32>().shape(counts.len()).create("drop_shed_counts")?.write_raw(&counts)?;
     f.new_attr::<u32>().create("drop_next_id")?.write_scalar(&d.next_id)
+}
+
+/// The pockets of trapped air, where there are any: one row of `pocket` per pocket, its
+/// centre (m), closing volume (m^3), closing pressure (Pa), volume (m^3), pressure (Pa) and
+/// the steps since it was last found.
+fn write_pockets(f: &hdf5::File, pockets: &[Pocket]) -> hdf5::Result<()> {
+    if pockets.is_empty() {
+        return Ok(());
+    }
+    let rows: Vec<f64> = pockets
+        .iter()
+        .flat_map(|q| [q.centre.x, q.centre.y, q.centre.z, q.closed_volume, q.closing_pressure, q.volume, q.pressure, q.missed as f64])
+        .collect();
+    f.new_dataset::<f64>().shape((pockets.len(), 8)).create("pocket")?.write_raw(&rows)
+}
+
+/// The pockets written by [`write_pockets`], or none.
+fn read_pockets(f: &hdf5::File, err: &dyn Fn(String) -> FrameError) -> Result<Vec<Pocket>, FrameError> {
+    if !f.link_exists("pocket") {
+        return Ok(Vec::new());
+    }
+    let v = f.dataset("pocket").and_then(|d| d.read_raw::<f64>()).map_err(|x| err(format!("dataset `pocket`: {x}")))?;
+    if v.len() % 8 != 0 {
+        return Err(err(format!("dataset `pocket` has {} values, not rows of 8", v.len())));
+    }
+    Ok(v.chunks_exact(8)
+        .map(|c| Pocket { centre: DVec3::new(c[0], c[1], c[2]), closed_volume: c[3], closing_pressure: c[4], volume: c[5], pressure: c[6], missed: c[7] as u32 })
+        .collect())
 }
 
 /// The drops written by [`write_drops`], or none.
@@ -215,6 +246,7 @@ pub fn read(path: &Path) -> Result<Saved, FrameError> {
         counters: serde_json::from_str(&text("counters")?).map_err(|x| err(format!("attribute `counters`: {x}")))?,
         total_iterations: num_u64("total_iterations")?,
         drops: read_drops(&f, &err)?,
+        pockets: read_pockets(&f, &err)?,
     })
 }
 
@@ -247,5 +279,23 @@ mod tests {
         p.push(DVec3::ZERO, Kind::Water);
         write(&path, &State::new(p, 3.1e-3, 3e-4, 1e-4), 0, "hash").unwrap();
         assert_eq!(read(&path).unwrap().drops, Drops::default());
+    }
+
+    /// The pockets of trapped air come back as written (their closing volumes and
+    /// pressures decide the gas's next pressure), and a scene without pockets reads none.
+    #[test]
+    fn pockets_survive_a_checkpoint() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("checkpoint_a.h5");
+        let mut p = Particles::default();
+        p.push(DVec3::ZERO, Kind::Water);
+        let mut s = State::new(p, 3.1e-3, 3e-4, 1e-4);
+        s.pockets.push(Pocket { centre: DVec3::new(1e-3, 2e-3, 3e-3), closed_volume: 4.2e-10, closing_pressure: 61.5, volume: 4.0e-10, pressure: 702.25, missed: 0 });
+        s.pockets.push(Pocket { centre: DVec3::new(-1e-3, 0.0, 0.0), closed_volume: 1.5e-10, closing_pressure: 0.0, volume: 1.75e-10, pressure: -125.0, missed: 3 });
+        write(&path, &s, 3, "hash").unwrap();
+        assert_eq!(read(&path).unwrap().pockets, s.pockets);
+        s.pockets.clear();
+        write(&path, &s, 4, "hash").unwrap();
+        assert!(read(&path).unwrap().pockets.is_empty());
     }
 }

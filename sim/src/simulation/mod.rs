@@ -5,7 +5,7 @@
 //! named stages) hands each stage the parts of the state it uses. Every optional piece of
 //! physics is a model chosen by name in the scene and built once, here
 //! ([`Models::build`]), with the parameters it owns: the film (`film.model`), surface
-//! tension (`surface_tension.model`), the viscosity solve (`numerics.viscosity_solve`) and
+//! tension (`surface_tension.model`), the trapped air (`trapped_air.model`), the viscosity solve (`numerics.viscosity_solve`) and
 //! the pressure solve (`numerics.pressure_solve`). A scene leaves out what it does not
 //! need: no film table, no springs; no air table, no air solve; no surface-tension table,
 //! none. Also here: the guards of the step ([`guards`]) and the settling of a scene's
@@ -24,6 +24,7 @@ use crate::models::film::{self, Coupling, FilmModel, FilmNormal, FilmScene};
 use crate::models::pressure::{self, PressureScene, PressureSolver};
 use crate::models::spray::{Spray, SprayScene};
 use crate::models::surface_tension::{self, SurfaceTensionModel};
+use crate::models::trapped_air::TrappedAirModel;
 use crate::models::viscosity::{self, ViscositySolver};
 use crate::numerics::kernel::lattice_constants_for;
 use crate::numerics::limits::{self, Limits};
@@ -94,6 +95,13 @@ impl Models {
             ppe: nu.ppe.clone(),
             membrane,
             air,
+            trapped_air: spec.trapped_air.as_ref().map(|t| TrappedAirModel {
+                spec: t.clone(),
+                density: spec.physics.density,
+                l0: nu.l0,
+                walls: spec.geometry.has_walls().then(|| spec.geometry.tank()),
+                dt: nu.dt,
+            }),
         };
         let spray = spec.spray.as_ref().map(|sp| {
             let scene = SprayScene {
@@ -173,7 +181,7 @@ impl Simulation {
 
     /// The solver's constants and models for `spec` around the given particles, with no
     /// bonds yet.
-    fn with_particles(spec: SceneSpec, particles: Particles) -> Result<Self, SimError> {
+    pub(crate) fn with_particles(spec: SceneSpec, particles: Particles) -> Result<Self, SimError> {
         let nu = &spec.numerics;
         let re = nu.re();
         if particles.is_empty() {
@@ -219,6 +227,7 @@ impl Simulation {
         s.events = saved.events;
         s.counters = saved.counters;
         s.drops = saved.drops;
+        s.pockets = saved.pockets;
         s.solves.iterations = saved.total_iterations;
         Ok(sim)
     }

@@ -77,6 +77,7 @@ mod tests {
             air: None,
             film: None,
             spray: None,
+            trapped_air: None,
             settle,
         }
     }

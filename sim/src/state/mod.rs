@@ -3,7 +3,7 @@
 //! What a step changes, apart from the models that change it ([`crate::simulation`] holds
 //! the two side by side, the way rapier's pipeline is handed its body and collider sets):
 //! the particles ([`crate::particles`]) with the film's bonds ([`bonds`]) and the kept
-//! neighbour lists, the spray's drops ([`drops`]), the clock, and the run's records: the
+//! neighbour lists, the spray's drops ([`drops`]), the pockets of trapped air ([`pockets`]), the clock, and the run's records: the
 //! film's and the air's counters, the bubble's events ([`events`]), the pressure solves,
 //! the stages' wall time ([`stage`]) and the guards' warnings. A model is handed the state (or the parts of it
 //! it changes), never the simulation.
@@ -11,6 +11,7 @@
 pub mod bonds;
 pub mod drops;
 pub mod events;
+pub mod pockets;
 pub mod stage;
 
 use serde::{Deserialize, Serialize};
@@ -18,6 +19,7 @@ use serde::{Deserialize, Serialize};
 pub use bonds::{Bonds, SPRAY_PARTICLES};
 pub use drops::Drops;
 pub use events::Events;
+pub use pockets::Pocket;
 pub use stage::{Stage, Timings};
 
 use crate::numerics::grid::{Neighbours, SkinLists};
@@ -80,6 +82,9 @@ pub struct Counters {
     /// The mass (kg) of the drops that left the tank.
     #[serde(default)]
     pub drop_mass_left: f64,
+    /// Pockets of air the water closed over ([`crate::models::trapped_air`]).
+    #[serde(default)]
+    pub pockets_closed: u64,
 }
 
 /// Which pressure solve a [`SolveStats`] is of.
@@ -155,6 +160,8 @@ pub struct State {
     pub bonds: Bonds,
     /// The spray's drops (empty without spray).
     pub drops: Drops,
+    /// The pockets of trapped air (empty without the trapped-air model).
+    pub pockets: Vec<Pocket>,
     pub clock: Clock,
     pub counters: Counters,
     pub events: Events,
@@ -176,6 +183,7 @@ impl State {
             particles,
             bonds: Bonds::new(n),
             drops: Drops::default(),
+            pockets: Vec::new(),
             clock: Clock { time: 0.0, step: 0, dt },
             counters: Counters::default(),
             events: Events::new(film0),

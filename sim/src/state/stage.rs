@@ -17,6 +17,8 @@ pub enum Stage {
     Predict,
     /// The collision model and the wall guard.
     Collisions,
+    /// The pockets of trapped air and their gas ([`crate::models::trapped_air`]).
+    TrappedAir,
     /// Assembly of the water's PPE (eq. 9).
     PpeAssembly,
     /// Its conjugate-gradient solve (or the single-stage solve).
@@ -34,12 +36,13 @@ pub enum Stage {
 }
 
 impl Stage {
-    pub const ALL: [Stage; 12] = [
+    pub const ALL: [Stage; 13] = [
         Stage::Neighbours,
         Stage::Film,
         Stage::ExplicitForces,
         Stage::Predict,
         Stage::Collisions,
+        Stage::TrappedAir,
         Stage::PpeAssembly,
         Stage::PpeSolve,
         Stage::Correction,
@@ -57,6 +60,7 @@ impl Stage {
             Stage::ExplicitForces => "explicit_forces",
             Stage::Predict => "predict",
             Stage::Collisions => "collisions",
+            Stage::TrappedAir => "trapped_air",
             Stage::PpeAssembly => "ppe_assembly",
             Stage::PpeSolve => "ppe_solve",
             Stage::Correction => "correction",

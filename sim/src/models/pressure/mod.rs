@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::models::air::AirScene;
 use crate::models::free_surface::FreeSurface;
 use crate::models::surface_tension::SurfaceTensionModel;
+use crate::models::trapped_air::TrappedAirModel;
 use crate::models::wall_pressure::{Mirror, WallPressure};
 use crate::numerics::grid::Neighbours;
 use crate::numerics::operators::Operators;
@@ -72,6 +73,8 @@ pub struct PressureScene {
     pub membrane: bool,
     /// The air and its solve, where the scene has air.
     pub air: Option<AirScene>,
+    /// The gas of the pockets the water closes, where the scene asks for it.
+    pub trapped_air: Option<TrappedAirModel>,
 }
 
 impl PressureScene {

@@ -2,7 +2,10 @@
 //! Poisson equation with the air ignored, the interface water taking its air neighbours'
 //! pressure as a Dirichlet value; stage 2 solves the air's compressible PPE (eq. 10) with
 //! the water frozen as walls ([`crate::models::air`]). Computing one gradient for both fluids
-//! would accelerate the air 800 times more than the water at the same gradient.
+//! would accelerate the air 800 times more than the water at the same gradient. Where the
+//! scene has trapped air ([`crate::models::trapped_air`]), the pockets the water has closed
+//! are found after eq. (3) and their gas's pressure is the outside pressure of the water
+//! facing them.
 
 use std::time::Instant;
 
@@ -62,14 +65,24 @@ fn water_stage(scene: &PressureScene, state: &mut State, nb: &Neighbours, tensio
     let mirrored = mirror.is_some();
     let p = &mut state.particles;
     surface.classify(&mut p.kind, &n_star, beta_n0, &p.position, nb, &ops, l0);
+    let t0 = state.timings.add(Stage::PpeAssembly, t0);
+    let pockets = scene.trapped_air.as_ref().and_then(|t| t.find(state));
+    let t0 = state.timings.add(Stage::TrappedAir, t0);
+    let p = &state.particles;
     let solved_wall = |k: Kind, n: f64| !mirrored && k == Kind::Wall && n >= beta_n0;
     let unknown: Vec<bool> = p.kind.par_iter().zip(&n_star).map(|(k, &n)| matches!(k, Kind::Water) || solved_wall(*k, n)).collect();
     let rows = Rows::new(&unknown);
-    let outside = dirichlet_pressures(scene, state, nb, &unknown);
+    let mut outside = dirichlet_pressures(scene, state, nb, &unknown);
+    let jump = tension.and_then(|st| st.surface_pressure(&state.particles, nb));
+    let t0 = state.timings.add(Stage::PpeAssembly, t0);
+    if let Some(t) = &scene.trapped_air {
+        t.pressurize(state, pockets.as_ref(), jump.as_deref(), &mut outside);
+    }
+    let t0 = state.timings.add(Stage::TrappedAir, t0);
     let p = &state.particles;
     let mut dirichlet = surface.dirichlet(outside, &p.kind, &p.position, &p.pressure, nb, &ops, l0);
-    if let Some(jump) = tension.and_then(|st| st.surface_pressure(p, nb)) {
-        dirichlet.par_iter_mut().zip(&jump).for_each(|(d, j)| *d += j);
+    if let Some(jump) = &jump {
+        dirichlet.par_iter_mut().zip(jump).for_each(|(d, j)| *d += j);
     }
     let (matrix, rhs) = assemble_water_ppe(scene, state, nb, &n_star, &rows, &dirichlet);
     let t0 = state.timings.add(Stage::PpeAssembly, t0);
