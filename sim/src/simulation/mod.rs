@@ -12,6 +12,8 @@
 //! start ([`settle`]).
 
 pub mod guards;
+#[cfg(test)]
+mod pockets;
 pub mod settle;
 pub mod step;
 
@@ -181,7 +183,7 @@ impl Simulation {
 
     /// The solver's constants and models for `spec` around the given particles, with no
     /// bonds yet.
-    pub(crate) fn with_particles(spec: SceneSpec, particles: Particles) -> Result<Self, SimError> {
+    fn with_particles(spec: SceneSpec, particles: Particles) -> Result<Self, SimError> {
         let nu = &spec.numerics;
         let re = nu.re();
         if particles.is_empty() {

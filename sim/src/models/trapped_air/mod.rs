@@ -228,4 +228,4 @@ impl TrappedAirModel {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
