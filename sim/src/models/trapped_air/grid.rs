@@ -243,6 +243,9 @@ impl EmptySpace {
     fn measure(&self) -> Vec<Pocket> {
         const STEPS: [IVec3; 6] = [IVec3::X, IVec3::NEG_X, IVec3::Y, IVec3::NEG_Y, IVec3::Z, IVec3::NEG_Z];
         let count = self.label.iter().copied().max().unwrap_or(0).max(0) as usize;
+        if count == 0 {
+            return Vec::new();
+        }
         let mut sums = vec![(0.0f64, DVec3::ZERO); count];
         let mut boxes = vec![(DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)); count];
         let mut seen: Vec<i32> = vec![0; self.label.len()];

@@ -148,26 +148,26 @@ impl TrappedAirModel {
         Some(Facing { space, of })
     }
 
-    /// Each pocket's gas pressure, at step `dt` (s), from its volume now and when it closed
-    /// (the pockets of the last step, in `state.pockets`, followed by their centres); adds
-    /// it to the outside pressure `outside` (Pa) of the water facing it. `jump` is the
-    /// surface-tension model's `sigma kappa` (Pa) at each particle, if the scene has one.
+    /// Each pocket's gas pressure from its volume now and when it closed (the pockets of the
+    /// last step, in `state.pockets`, followed by their centres; with none found, they are
+    /// kept [`KEEP`] steps all the same); adds it to the outside pressure `outside` (Pa) of
+    /// the water facing it. `jump` is the surface-tension model's `sigma kappa` (Pa) at each
+    /// particle, if the scene has one.
     pub fn pressurize(&self, state: &mut State, facing: Option<&Facing>, jump: Option<&[f64]>, outside: &mut [f64]) {
-        let Some(f) = facing else {
-            state.pockets.clear();
-            return;
-        };
-        let found = &f.space.pockets;
+        let found: &[grid::Pocket] = facing.map_or(&[], |f| &f.space.pockets);
+        let of: &[Option<u32>] = facing.map_or(&[], |f| &f.of);
         let mut parents: Vec<Vec<usize>> = vec![Vec::new(); found.len()];
-        for (j, t) in state.pockets.iter().enumerate() {
-            if let Some(k) = f.space.pocket_at(t.centre) {
-                parents[k].push(j);
+        if let Some(f) = facing {
+            for (j, t) in state.pockets.iter().enumerate() {
+                if let Some(k) = f.space.pocket_at(t.centre) {
+                    parents[k].push(j);
+                }
             }
         }
         // The mean `-sigma kappa` over the water facing each pocket.
         let mut laplace = vec![(0.0, 0usize); found.len()];
         if let Some(jump) = jump {
-            for (o, j) in f.of.iter().zip(jump) {
+            for (o, j) in of.iter().zip(jump) {
                 if let Some(k) = o {
                     laplace[*k as usize].0 -= j;
                     laplace[*k as usize].1 += 1;
@@ -218,7 +218,7 @@ impl TrappedAirModel {
         for (t, _) in old.iter().zip(&inherited).filter(|(t, i)| !**i && t.missed < KEEP) {
             next.push(Tracked { missed: t.missed + 1, ..*t });
         }
-        for (o, out) in f.of.iter().zip(outside.iter_mut()) {
+        for (o, out) in of.iter().zip(outside.iter_mut()) {
             if let Some(k) = o {
                 *out += next[*k as usize].pressure;
             }
