@@ -21,15 +21,16 @@
 //!
 //! **The rise.** After the hole opens, the highest water (film left out) within `R` of the
 //! axis: how high, when, and how far from the axis; and the surface on the axis itself
-//! (half a spacing above the highest water particle within `1.5 l0` of it): when it first
-//! rises `0.25 l0` above the still level, and its peak above the level. The video's rise at
-//! 41 ms is the latter.
+//! (half a spacing above the highest water particle within `1.5 l0` of it that is still
+//! joined to the pool, drops left out): when it first rises `0.25 l0` above the still
+//! level, and its peak above the level. The video's rise at 41 ms is the latter.
 
 use std::collections::VecDeque;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
+use crate::numerics::grid::Neighbours;
 use crate::particles::{Kind, Particles};
 
 /// Event times (s) and the figures that go with them; `None` when it did not happen.
@@ -187,7 +188,9 @@ impl Events {
 /// The surface's height (m) above the still `level` (m) on the vertical through `axis`
 /// (m; its x and y): half a spacing `l0` (m) above the highest water particle within
 /// `within` (m) of it (a particle's centre lies half a spacing inside the surface it
-/// makes). `None` where no water is that near.
+/// makes) that is joined to the pool below ([`joined_to_pool`]): a drop thrown off the
+/// surface is not the surface, as the axisymmetric reference leaves its drops out of the
+/// axis height. `None` where no water is that near.
 pub fn axis_height(p: &Particles, axis: DVec3, within: f64, l0: f64, level: f64) -> Option<f64> {
     let water = p.position.iter().zip(&p.kind).filter(|(_, k)| matches!(k, Kind::Water | Kind::Surface)).map(|(r, _)| *r);
     axis_height_of(water, axis, within, l0, level)
@@ -195,8 +198,39 @@ pub fn axis_height(p: &Particles, axis: DVec3, within: f64, l0: f64, level: f64)
 
 /// [`axis_height`] over the positions (m) of the water particles alone (a frame's rows).
 pub fn axis_height_of(water: impl Iterator<Item = DVec3>, axis: DVec3, within: f64, l0: f64, level: f64) -> Option<f64> {
-    let h = water.filter(|r| (r.x - axis.x).hypot(r.y - axis.y) < within).map(|r| r.z + 0.5 * l0 - level).fold(f64::NEG_INFINITY, f64::max);
+    let off_axis = |r: &DVec3| (r.x - axis.x).hypot(r.y - axis.y);
+    let column: Vec<DVec3> = water.filter(|r| off_axis(r) < within.max(POOL_REACH * l0)).collect();
+    let joined = joined_to_pool(&column, LINK * l0);
+    let h = column.iter().zip(&joined).filter(|(r, j)| **j && off_axis(r) < within).map(|(r, _)| r.z + 0.5 * l0 - level).fold(f64::NEG_INFINITY, f64::max);
     h.is_finite().then_some(h)
+}
+
+/// Water particles closer than this many spacings are joined ([`joined_to_pool`]): a
+/// compressed lattice's neighbours (about one spacing apart) are, a drop half a spacing
+/// clear of the surface is not.
+pub const LINK: f64 = 1.5;
+
+/// The radius, in spacings, of the column about the axis in which [`axis_height`] follows
+/// the water down to the pool: wide enough to hold the mound that a jet stands on.
+const POOL_REACH: f64 = 10.0;
+
+/// Which of the particles at `r` (m) are joined to the lowest of them by a chain of
+/// particles each closer than `link` (m) to the next: the pool, and what has not broken
+/// off it.
+pub fn joined_to_pool(r: &[DVec3], link: f64) -> Vec<bool> {
+    let Some(lowest) = (0..r.len()).min_by(|&a, &b| r[a].z.total_cmp(&r[b].z)) else { return Vec::new() };
+    let nb = Neighbours::build(r, link, |_| true);
+    let mut joined = vec![false; r.len()];
+    let mut queue = VecDeque::from([lowest]);
+    joined[lowest] = true;
+    while let Some(i) = queue.pop_front() {
+        for &j in nb.of(i).0 {
+            if !std::mem::replace(&mut joined[j as usize], true) {
+                queue.push_back(j as usize);
+            }
+        }
+    }
+    joined
 }
 
 /// A hole in the film: its centre, its area on the sphere (m^2), the width of the circle of
@@ -408,30 +442,56 @@ mod tests {
         assert_eq!(e.most_holes, 1);
     }
 
-    #[test]
-    fn the_surface_on_the_axis_rises_when_its_water_passes_the_level() {
-        // Still water with its top layer half a spacing below the level (0), and on the
-        // axis a column whose top particle is at `top`.
-        let l0 = 1e-3;
-        let water = |top: f64| {
-            let mut p = Particles::default();
-            for j in -10..=10 {
-                for i in -10..=10 {
-                    let (x, y) = (i as f64 * l0, j as f64 * l0);
-                    let z = if i == 0 && j == 0 { top } else { -0.5 * l0 };
+    /// Still water four layers deep, its top layer half a spacing below the level (0); on
+    /// the axis its column stands up to `top` (a column of particles a spacing apart) or,
+    /// below the top layer, is cut down to it (a cavity); and `drop`, particles put there.
+    fn pool(l0: f64, top: f64, drop: &[DVec3]) -> Particles {
+        let mut p = Particles::default();
+        for j in -10..=10 {
+            for i in -10..=10 {
+                let (x, y) = (i as f64 * l0, j as f64 * l0);
+                let on_axis = i == 0 && j == 0;
+                let highest = if on_axis { top.max(-3.5 * l0) } else { -0.5 * l0 };
+                let mut z = -3.5 * l0;
+                while z <= highest + 1e-9 * l0 {
                     p.push(DVec3::new(x, y, z), Kind::Surface);
+                    z += l0;
                 }
             }
-            p
-        };
+        }
+        for &r in drop {
+            p.push(r, Kind::Surface);
+        }
+        p
+    }
+
+    #[test]
+    fn the_surface_on_the_axis_rises_when_its_water_passes_the_level() {
+        let l0 = 1e-3;
         let dome = Dome { centre: DVec3::ZERO, radius: 0.01, water_line: std::f64::consts::FRAC_PI_2, level: 0.0 };
         let mut e = Events { hole_opened: Some(0.0), ..Events::new(0) };
-        // A cavity on the axis, then the level, then 2 mm above it, then back.
+        // A cavity on the axis, then the level, then a column 2 mm above it, then back.
         for (t, top) in [(0.01, -2.5e-3), (0.02, -0.5e-3), (0.03, 1.5e-3), (0.04, -0.5e-3)] {
-            e.observe(&water(top), &[], dome, l0, t);
+            e.observe(&pool(l0, top, &[]), &[], dome, l0, t);
         }
         assert_eq!(e.axis_rise, Some(0.03), "{e:?}");
         assert!((e.axis_peak.unwrap() - 2e-3).abs() < 1e-12, "{e:?}");
         assert_eq!(e.axis_peak_time, Some(0.03));
+    }
+
+    /// A drop over the column on the axis is not the surface: a cube of eight particles two
+    /// spacings clear of the column's top leaves the axis height at the column's; the same
+    /// cube a spacing above the top (touching it) is part of the column.
+    #[test]
+    fn a_drop_over_the_axis_is_not_its_surface() {
+        let l0 = 1e-3;
+        let cube = |z0: f64| -> Vec<DVec3> { (0..8).map(|c| DVec3::new((c & 1) as f64, ((c >> 1) & 1) as f64, (c >> 2) as f64) * l0 * 0.9 + DVec3::new(-0.45 * l0, -0.45 * l0, z0)).collect() };
+        let top = 1.5e-3;
+        let column = axis_height(&pool(l0, top, &[]), DVec3::ZERO, 1.5 * l0, l0, 0.0).unwrap();
+        let clear = axis_height(&pool(l0, top, &cube(top + 3.0 * l0)), DVec3::ZERO, 1.5 * l0, l0, 0.0).unwrap();
+        let touching = axis_height(&pool(l0, top, &cube(top + 0.9 * l0)), DVec3::ZERO, 1.5 * l0, l0, 0.0).unwrap();
+        assert!((column - 2e-3).abs() < 1e-12, "column {column}");
+        assert!((clear - column).abs() < 1e-12, "a drop 2 spacings clear read as the surface: {clear} against {column}");
+        assert!((touching - (top + 0.9 * l0 + 0.9 * l0 + 0.5 * l0)).abs() < 1e-12, "a drop touching the column: {touching}");
     }
 }

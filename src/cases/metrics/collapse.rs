@@ -6,7 +6,7 @@
 use anyhow::{bail, Result};
 use serde::Deserialize;
 use sim::scenes::BubbleShape;
-use sim::state::events::{axis_height, axis_height_of};
+use sim::state::events::{axis_height_of, joined_to_pool, LINK};
 use sim::output::frame;
 use sim::{Geometry, Kind, Simulation};
 
@@ -34,6 +34,15 @@ const RISE_MS: f64 = 31.496;
 const PEAK_MM: f64 = 3.853;
 const PEAK_MS: f64 = 44.0;
 const BELOW_MS: f64 = 78.944;
+/// The reference's smooth mound at R/128 (key_figures.json, `mound_fit_peak_mm` and `_ms`,
+/// [`mound_fit`]): 3.859 mm at 44.0 ms.
+const MOUND_MM: f64 = 3.859;
+const MOUND_MS: f64 = 44.0;
+/// The smooth mound's fit spans r = 0.5-3 mm, and its peak is sought over 30-70 ms, as the
+/// reference's postprocess.py does.
+const MOUND_FROM_MM: f64 = 0.5;
+const MOUND_TO_MM: f64 = 3.0;
+const MOUND_WINDOW_MS: (f64, f64) = (30.0, 70.0);
 /// The RMS difference is taken over 0 to 85 ms.
 const RMS_TO_MS: f64 = 85.0;
 /// The curve is sampled every 0.5 ms, as the reference's.
@@ -64,19 +73,54 @@ fn reference_profiles() -> (Vec<f64>, Vec<(f64, Vec<f64>)>) {
     (r, profiles)
 }
 
-/// The surface's profile (mm above the level) in rings one spacing wide about the axis,
-/// out to [`OUTER_MM`]: half a spacing above the highest water particle of each ring, at
-/// the ring's middle radius (mm); a ring without water is left out.
-fn surface_profile<'a>(water: impl Iterator<Item = [f64; 3]> + 'a, axis: glam::DVec3, l0: f64, level: f64) -> Vec<(f64, f64)> {
-    let rings = (OUTER_MM * 1e-3 / l0).ceil() as usize;
+/// The surface's profile (mm above the level) in rings `width` (m) wide about the axis, out
+/// to `upto` (m): half a spacing above the highest water particle of each ring, at the
+/// ring's middle radius (mm); a ring without water is left out.
+fn surface_profile(water: &[glam::DVec3], axis: glam::DVec3, width: f64, upto: f64, l0: f64, level: f64) -> Vec<(f64, f64)> {
+    let rings = (upto / width).ceil() as usize;
     let mut top = vec![f64::NEG_INFINITY; rings];
     for r in water {
-        let k = ((r[0] - axis.x).hypot(r[1] - axis.y) / l0) as usize;
+        let k = ((r.x - axis.x).hypot(r.y - axis.y) / width) as usize;
         if k < rings {
-            top[k] = top[k].max(r[2]);
+            top[k] = top[k].max(r.z);
         }
     }
-    top.iter().enumerate().filter(|(_, z)| z.is_finite()).map(|(k, z)| ((k as f64 + 0.5) * l0 * 1e3, (z + 0.5 * l0 - level) * 1e3)).collect()
+    top.iter().enumerate().filter(|(_, z)| z.is_finite()).map(|(k, z)| ((k as f64 + 0.5) * width * 1e3, (z + 0.5 * l0 - level) * 1e3)).collect()
+}
+
+/// The water that is still joined to the pool ([`joined_to_pool`]): the drops thrown off
+/// the surface are left out of the axis height and the profiles, as the reference leaves
+/// out its own.
+fn joined(water: Vec<glam::DVec3>, l0: f64) -> Vec<glam::DVec3> {
+    let keep = joined_to_pool(&water, LINK * l0);
+    water.into_iter().zip(keep).filter(|(_, k)| *k).map(|(r, _)| r).collect()
+}
+
+/// The smooth mound (mm above the level), as the reference's postprocess.py `mound_fit`
+/// finds it: the value on the axis of the even quartic `a + b r^2 + c r^4` fitted by least
+/// squares to the surface's profile on r = 0.5-3 mm, blind to what stands narrower than
+/// 0.5 mm on the axis (a needle of a few particles, a bubble popping at the crest). The
+/// profile is taken in rings half a spacing wide; `None` with fewer than four of them.
+fn mound_fit(water: &[glam::DVec3], axis: glam::DVec3, l0: f64, level: f64) -> Option<f64> {
+    let rings: Vec<(f64, f64)> = surface_profile(water, axis, 0.5 * l0, MOUND_TO_MM * 1e-3, l0, level).into_iter().filter(|(r, _)| *r >= MOUND_FROM_MM).collect();
+    if rings.len() < 4 {
+        return None;
+    }
+    // Normal equations of the fit in s = r^2 (mm^2).
+    let (mut m, mut v) = (glam::DMat3::ZERO, glam::DVec3::ZERO);
+    for &(r, h) in &rings {
+        let row = glam::DVec3::new(1.0, r * r, r.powi(4));
+        m += glam::DMat3::from_cols(row * row.x, row * row.y, row * row.z);
+        v += row * h;
+    }
+    (m.determinant().abs() > 1e-12).then(|| (m.inverse() * v).x)
+}
+
+/// The peak of the smooth mound over the reference's window ([`MOUND_WINDOW_MS`]): the
+/// largest value of its 1 ms running median, and when; `None` without a mound there.
+fn mound_peak(mound: &[(f64, Option<f64>)]) -> Option<(f64, f64)> {
+    let window: Vec<(f64, f64)> = mound.iter().filter(|(t, _)| *t >= MOUND_WINDOW_MS.0 && *t <= MOUND_WINDOW_MS.1).filter_map(|&(t, h)| h.map(|h| (t, h))).collect();
+    (!window.is_empty()).then(|| figures(&window, SAMPLE_MS).peak)
 }
 
 /// RMS differences (mm) of measured profiles (`(t ms, profile)`, at the reference's listed
@@ -182,34 +226,51 @@ pub fn open_cavity_axis(input: &Input) -> Result<Option<Outcome>> {
     }
     let within = params.within * l0;
     let samples = (end * 1e3 / SAMPLE_MS).round() as usize;
-    let (mut curve, mut profiles) = (Vec::with_capacity(samples + 1), Vec::new());
+    let mut curves = Curves::default();
     for k in 0..=samples {
         let t = k as f64 * SAMPLE_MS * 1e-3;
         s.advance_to(t)?;
         let p = &s.state.particles;
-        let h = axis_height(p, axis, within, l0, level).unwrap_or(f64::NEG_INFINITY);
-        curve.push((k as f64 * SAMPLE_MS, h * 1e3));
-        if profile_time(k as f64 * SAMPLE_MS) {
-            let water = p.position.iter().zip(&p.kind).filter(|(_, k)| matches!(k, Kind::Water | Kind::Surface)).map(|(r, _)| r.to_array());
-            profiles.push((k as f64 * SAMPLE_MS, surface_profile(water, axis, l0, level)));
-        }
+        let water = joined(p.position.iter().zip(&p.kind).filter(|(_, k)| matches!(k, Kind::Water | Kind::Surface)).map(|(r, _)| *r).collect(), l0);
+        sample(&mut curves, k as f64 * SAMPLE_MS, &water, axis, within, l0, level);
     }
     let detail = format!("{} particles, {} steps; level as built {:+.3} mm from water_depth", s.state.particles.len(), s.state.clock.step, (level - axis.z) * 1e3);
-    Ok(Some(outcome(curve, &profiles, end * 1e3, detail, true)))
+    Ok(Some(outcome(curves, end * 1e3, detail, true)))
+}
+
+/// What is read at each sample: the surface on the axis `(t ms, h mm)`, the smooth mound,
+/// and at the reference's profile times the profile.
+#[derive(Default)]
+struct Curves {
+    axis: Vec<(f64, f64)>,
+    mound: Vec<(f64, Option<f64>)>,
+    profiles: Vec<(f64, Vec<(f64, f64)>)>,
+}
+
+/// Reads the sample at `t_ms` from the `water` joined to the pool.
+fn sample(c: &mut Curves, t_ms: f64, water: &[glam::DVec3], axis: glam::DVec3, within: f64, l0: f64, level: f64) {
+    let h = axis_height_of(water.iter().copied(), axis, within, l0, level).unwrap_or(f64::NEG_INFINITY);
+    c.axis.push((t_ms, h * 1e3));
+    c.mound.push((t_ms, mound_fit(water, axis, l0, level)));
+    if profile_time(t_ms) {
+        c.profiles.push((t_ms, surface_profile(water, axis, l0, OUTER_MM * 1e-3, l0, level)));
+    }
 }
 
 /// The figures of a measured axis curve (`(t ms, h mm)` every 0.5 ms from t = 0, to
 /// `end_ms`) against the reference's R/128 curve, with `detail` about the run.
-fn outcome(curve: Vec<(f64, f64)>, profiles: &[(f64, Vec<(f64, f64)>)], end_ms: f64, detail: String, timed: bool) -> Outcome {
+fn outcome(curves: Curves, end_ms: f64, detail: String, timed: bool) -> Outcome {
     let (r64, r128) = reference();
-    let (core_rms, outer_rms) = profile_rms(profiles);
+    let (core_rms, outer_rms) = profile_rms(&curves.profiles);
+    let (mound_ms, mound_mm) = mound_peak(&curves.mound).unwrap_or((f64::NAN, f64::NAN));
+    let curve = curves.axis;
     let f = figures(&curve, SAMPLE_MS);
     let pairs: Vec<(f64, f64)> = curve.iter().zip(&r128).filter(|(c, _)| c.0 <= RMS_TO_MS + 1e-9).map(|(c, r)| (c.1, r.1)).collect();
     let rms = (pairs.iter().map(|(a, b)| (a - b).powi(2)).sum::<f64>() / pairs.len().max(1) as f64).sqrt();
     let never = |v: Option<f64>| v.unwrap_or(end_ms);
     let (rise, below) = (never(f.rise), never(f.below));
     let show = |v: Option<f64>| v.map_or("never".to_string(), |v| format!("{v:.1} ms"));
-    let detail = format!("{detail}; t = 0 {:.2} mm; rises {}, peak {:.2} mm at {:.1} ms, back below {}", curve[0].1, show(f.rise), f.peak.1, f.peak.0, show(f.below));
+    let detail = format!("{detail}; t = 0 {:.2} mm; rises {}, peak {:.2} mm at {:.1} ms, back below {}; smooth mound's peak {mound_mm:.2} mm at {mound_ms:.1} ms", curve[0].1, show(f.rise), f.peak.1, f.peak.0, show(f.below));
     Outcome {
         figures: vec![
             Figure::value("rise_ms", "ms", "when the surface on the axis rises above the level (the scene's end if never)", rise),
@@ -222,6 +283,10 @@ fn outcome(curve: Vec<(f64, f64)>, profiles: &[(f64, Vec<(f64, f64)>)], end_ms: 
             Figure::value("below_diff_ms", "ms", "|below - 78.9 ms|", (below - BELOW_MS).abs()),
             Figure::value("rms_mm", "mm", "RMS difference from the reference's R/128 curve over 0-85 ms", rms),
             Figure::error("rms_error", "the RMS difference over the reference's peak height", rms / PEAK_MM),
+            Figure::value("mound_peak_mm", "mm", "the smooth mound's peak over 30-70 ms: the quartic fitted to the surface on r = 0.5-3 mm, at the axis (the reference's mound_fit, blind to a needle on the axis)", mound_mm),
+            Figure::error("mound_peak_error", "relative difference of the smooth mound's peak from the reference's 3.859 mm", (mound_mm / MOUND_MM - 1.0).abs()),
+            Figure::value("mound_peak_ms", "ms", "when the smooth mound peaks", mound_ms),
+            Figure::value("mound_peak_time_diff_ms", "ms", "|mound peak time - 44.0 ms|", (mound_ms - MOUND_MS).abs()),
             Figure::value("core_rms_mm", "mm", "RMS difference of the surface h(r) from the reference's within 4 mm of the axis, at its profiles' times 5-80 ms", core_rms),
             Figure::value("outer_rms_mm", "mm", "the same 4-18 mm from the axis", outer_rms),
         ],
@@ -265,7 +330,7 @@ pub fn open_cavity_axis_recorded(input: &Input) -> Result<Option<Outcome>> {
     }
     let (axis, l0, half) = (b.axis(), spec.numerics.l0, 0.5 * b.tank_width);
     let water = |c: u8| c == Kind::Water.frame_code() || c == Kind::Surface.frame_code();
-    let (mut curve, mut profiles) = (Vec::new(), Vec::new());
+    let mut curves = Curves::default();
     let (mut level, mut particles) = (f64::NAN, 0);
     let mut k = 0;
     while path(k).exists() {
@@ -285,18 +350,15 @@ pub fn open_cavity_axis_recorded(input: &Input) -> Result<Option<Outcome>> {
                 bail!("{}: no water in the tank's corners to measure the level on", path(k).display());
             }
         }
-        let h = axis_height_of(rows.clone().map(|(r, _)| glam::DVec3::from_array(*r)), axis, p.within * l0, l0, level).unwrap_or(f64::NEG_INFINITY);
-        curve.push((t_ms, h * 1e3));
-        if profile_time(t_ms) {
-            profiles.push((t_ms, surface_profile(rows.map(|(r, _)| *r), axis, l0, level)));
-        }
+        let water = joined(rows.map(|(r, _)| glam::DVec3::from_array(*r)).collect(), l0);
+        sample(&mut curves, t_ms, &water, axis, p.within * l0, l0, level);
         k += 1;
     }
     let end_ms = input.end_time()? * 1e3;
-    let last = curve.last().map_or(0.0, |c| c.0);
+    let last = curves.axis.last().map_or(0.0, |c| c.0);
     let upto = if last + 1e-9 < end_ms { format!(" (run to {last:.1} of {end_ms:.0} ms: `pipeline sim --resume --scene {}` goes on)", p.scene) } else { String::new() };
-    let detail = format!("{particles} particles, {} frames of {}{upto}; level as built {:+.3} mm from water_depth", curve.len(), dir.display(), (level - axis.z) * 1e3);
-    Ok(Some(outcome(curve, &profiles, last, detail, false)))
+    let detail = format!("{particles} particles, {} frames of {}{upto}; level as built {:+.3} mm from water_depth", curves.axis.len(), dir.display(), (level - axis.z) * 1e3);
+    Ok(Some(outcome(curves, last, detail, false)))
 }
 
 #[cfg(test)]
@@ -322,5 +384,39 @@ mod tests {
         let c: Vec<(f64, f64)> = (0..20).map(|k| (k as f64, -1.0 - 0.1 * k as f64)).collect();
         let f = figures(&c, 1.0);
         assert!(f.rise.is_none() && f.below.is_none());
+    }
+
+    /// A mound `h = 3 mm - r^2 / 4 mm` (to r = 4 mm, level beyond) of particles at
+    /// l0 = 0.5 mm, with a needle a spacing
+    /// wide standing 2 mm over its top on the axis: the smooth mound reads the mound's 3 mm
+    /// within a tenth of a millimetre (half a spacing of lattice terraces), blind to the
+    /// needle that the axis height reads.
+    #[test]
+    fn the_smooth_mound_is_blind_to_a_needle() {
+        let l0 = 0.5e-3;
+        let surface = |r: f64| (3e-3 - r * r / 4e-3).max(-1e-3);
+        let mut water = Vec::new();
+        for j in -16..=16 {
+            for i in -16..=16 {
+                let (x, y) = (i as f64 * l0, j as f64 * l0);
+                let top = surface(x.hypot(y)) - 0.5 * l0;
+                let mut z = -2e-3;
+                while z <= top {
+                    water.push(glam::DVec3::new(x, y, z));
+                    z += l0;
+                }
+                water.push(glam::DVec3::new(x, y, top));
+                if i == 0 && j == 0 {
+                    for k in 1..=4 {
+                        water.push(glam::DVec3::new(0.0, 0.0, top + k as f64 * l0));
+                    }
+                }
+            }
+        }
+        let water = joined(water, l0);
+        let mound = mound_fit(&water, glam::DVec3::ZERO, l0, 0.0).unwrap();
+        let axis = axis_height_of(water.iter().copied(), glam::DVec3::ZERO, l0, l0, 0.0).unwrap();
+        assert!((axis - 5e-3).abs() < 1e-9, "the needle's top {axis}");
+        assert!((mound * 1e-3 - 3e-3).abs() < 0.1e-3, "smooth mound {mound} mm against 3 mm");
     }
 }
