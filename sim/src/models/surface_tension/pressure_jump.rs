@@ -21,6 +21,13 @@
 //! Where fewer than eight surface particles lie within `re`, or they do not span a surface
 //! (spray, a thread), the jump is zero.
 //!
+//! **Resolution.** The fit over `re` and the average after it filter the surface: a wave
+//! `A cos(k x)` reads 0.42, 0.61, 0.80 and 0.94 of its curvature at wavelengths of 6, 8,
+//! 12 and 24 l0 (`a_short_wave_reads_low`). A capillary wave shorter than about 12 l0 is
+//! driven by a tension that much weaker, and runs slower than Kelvin's dispersion
+//! relation; the fit without the average reads 0.70 and 0.92 at 6 and 12 l0, with three
+//! times the noise on a disordered flat surface.
+//!
 //! **At a wall.** Where the surface meets a tank's wall, the fit at a particle within `re`
 //! of the wall also takes the mirror images of its surface neighbours across the wall's
 //! plane (and across both planes at an edge): the surface continued as its reflection,
@@ -339,6 +346,36 @@ mod tests {
         eprintln!("contact line: mirrored {mirrored:.1}, one-sided {one_sided:.1}, exact {want_edge:.1} 1/m; in the open {far:.1} against {want_far:.1}");
         assert!((far / want_far - 1.0).abs() < 0.1, "in the open: {far:.1} 1/m against {want_far:.1}");
         assert!((mirrored / want_edge - 1.0).abs() < 0.1, "at the contact line: {mirrored:.1} 1/m against {want_edge:.1}");
+    }
+
+    /// A standing wave `h = A cos(k x)` (A a twentieth of its wavelength), its surface
+    /// particles on it: the fitted and averaged curvature at its crest against `A k^2`
+    /// rises with the wavelength, is within 10% of it at 24 l0 and within 25% at 12 l0
+    /// (the module doc's resolution).
+    #[test]
+    fn a_short_wave_reads_low() {
+        let l0 = 1e-3;
+        let read = |lambda: f64| {
+            let (amp, k) = (0.05 * lambda * l0, std::f64::consts::TAU / (lambda * l0));
+            let mut p = Particles::default();
+            let nx = (3.0 * lambda) as i64;
+            for j in -8..=8 {
+                for i in -nx..=nx {
+                    let x = i as f64 * l0;
+                    for m in 0..6 {
+                        p.push(DVec3::new(x, j as f64 * l0, amp * (k * x).cos() - m as f64 * l0), if m == 0 { Kind::Surface } else { Kind::Water });
+                    }
+                }
+            }
+            let re = 3.1 * l0;
+            let nb = Neighbours::build(&p.position, re, |_| true);
+            let crest = (0..p.len()).find(|&i| p.kind[i] == Kind::Surface && p.position[i].x.abs() < 1e-9 && p.position[i].y.abs() < 1e-9).unwrap();
+            curvatures(&p, &nb, re, l0, 0.0, None)[crest] / (amp * k * k)
+        };
+        let reads: Vec<(f64, f64)> = [6.0, 8.0, 12.0, 24.0].iter().map(|&l| (l, read(l))).collect();
+        eprintln!("wavelength (l0), read / exact: {reads:.2?}");
+        assert!(reads.windows(2).all(|w| w[1].1 > w[0].1), "{reads:?}");
+        assert!((reads[3].1 - 1.0).abs() < 0.1 && (reads[2].1 - 1.0).abs() < 0.25, "{reads:?}");
     }
 
     #[test]
