@@ -106,7 +106,7 @@ fn mound_fit(water: &[glam::DVec3], axis: glam::DVec3, l0: f64, level: f64) -> O
     if rings.len() < 4 {
         return None;
     }
-    // Normal equations of the fit in s = r^2 (mm^2).
+    // Normal equations of the fit, r in mm.
     let (mut m, mut v) = (glam::DMat3::ZERO, glam::DVec3::ZERO);
     for &(r, h) in &rings {
         let row = glam::DVec3::new(1.0, r * r, r.powi(4));
@@ -204,11 +204,12 @@ pub fn figures(curve: &[(f64, f64)], step: f64) -> Figures {
     Figures { rise, peak: (curve[k_peak].0, peak), below }
 }
 
-/// The open cavity (a bubble geometry of shape `open_cavity`): the surface on its axis,
-/// [`axis_height`] within `params.within` l0 of it, above the level as built (the top of the
-/// water far from the axis at t = 0), every 0.5 ms to the scene's `end_time`, against the
-/// reference's R/128 curve: when it rises above the level, its peak's height and time, when
-/// it falls back below, and the RMS difference over 0 to 85 ms.
+/// The open cavity (a bubble geometry of shape `open_cavity`): the surface on its axis
+/// ([`axis_height_of`] within `params.within` l0 of it, over the water joined to the pool)
+/// above the level as built (the top of the water far from the axis at t = 0), every 0.5 ms
+/// to the scene's `end_time`, against the reference's R/128 curve: when it rises above the
+/// level, its peak's height and time, when it falls back below, and the RMS difference over
+/// 0 to 85 ms; the smooth mound's peak ([`mound_fit`]); and the profiles' RMS differences.
 pub fn open_cavity_axis(input: &Input) -> Result<Option<Outcome>> {
     let spec = input.scene()?;
     let end = input.end_time()?;
