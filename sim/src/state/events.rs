@@ -198,10 +198,15 @@ pub fn axis_height(p: &Particles, axis: DVec3, within: f64, l0: f64, level: f64)
 
 /// [`axis_height`] over the positions (m) of the water particles alone (a frame's rows).
 pub fn axis_height_of(water: impl Iterator<Item = DVec3>, axis: DVec3, within: f64, l0: f64, level: f64) -> Option<f64> {
-    let off_axis = |r: &DVec3| (r.x - axis.x).hypot(r.y - axis.y);
-    let column: Vec<DVec3> = water.filter(|r| off_axis(r) < within.max(POOL_REACH * l0)).collect();
+    let column: Vec<DVec3> = water.filter(|r| (r.x - axis.x).hypot(r.y - axis.y) < within.max(POOL_REACH * l0)).collect();
     let joined = joined_to_pool(&column, LINK * l0);
-    let h = column.iter().zip(&joined).filter(|(r, j)| **j && off_axis(r) < within).map(|(r, _)| r.z + 0.5 * l0 - level).fold(f64::NEG_INFINITY, f64::max);
+    axis_top(column.iter().zip(&joined).filter(|(_, j)| **j).map(|(r, _)| *r), axis, within, l0, level)
+}
+
+/// The surface's height (m) above `level` on the axis from water already known to be joined
+/// to the pool: half a spacing above the highest of it within `within` (m) of the axis.
+pub fn axis_top(joined: impl Iterator<Item = DVec3>, axis: DVec3, within: f64, l0: f64, level: f64) -> Option<f64> {
+    let h = joined.filter(|r| (r.x - axis.x).hypot(r.y - axis.y) < within).map(|r| r.z + 0.5 * l0 - level).fold(f64::NEG_INFINITY, f64::max);
     h.is_finite().then_some(h)
 }
 

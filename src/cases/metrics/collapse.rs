@@ -6,7 +6,8 @@
 use anyhow::{bail, Result};
 use serde::Deserialize;
 use sim::scenes::BubbleShape;
-use sim::state::events::{axis_height_of, joined_to_pool, LINK};
+use sim::numerics::operators::outer;
+use sim::state::events::{axis_top, joined_to_pool, LINK};
 use sim::output::frame;
 use sim::{Geometry, Kind, Simulation};
 
@@ -110,7 +111,7 @@ fn mound_fit(water: &[glam::DVec3], axis: glam::DVec3, l0: f64, level: f64) -> O
     let (mut m, mut v) = (glam::DMat3::ZERO, glam::DVec3::ZERO);
     for &(r, h) in &rings {
         let row = glam::DVec3::new(1.0, r * r, r.powi(4));
-        m += glam::DMat3::from_cols(row * row.x, row * row.y, row * row.z);
+        m += outer(row, 1.0);
         v += row * h;
     }
     (m.determinant().abs() > 1e-12).then(|| (m.inverse() * v).x)
@@ -205,7 +206,7 @@ pub fn figures(curve: &[(f64, f64)], step: f64) -> Figures {
 }
 
 /// The open cavity (a bubble geometry of shape `open_cavity`): the surface on its axis
-/// ([`axis_height_of`] within `params.within` l0 of it, over the water joined to the pool)
+/// ([`axis_top`] within `params.within` l0 of it, over the water joined to the pool)
 /// above the level as built (the top of the water far from the axis at t = 0), every 0.5 ms
 /// to the scene's `end_time`, against the reference's R/128 curve: when it rises above the
 /// level, its peak's height and time, when it falls back below, and the RMS difference over
@@ -250,7 +251,7 @@ struct Curves {
 
 /// Reads the sample at `t_ms` from the `water` joined to the pool.
 fn sample(c: &mut Curves, t_ms: f64, water: &[glam::DVec3], axis: glam::DVec3, within: f64, l0: f64, level: f64) {
-    let h = axis_height_of(water.iter().copied(), axis, within, l0, level).unwrap_or(f64::NEG_INFINITY);
+    let h = axis_top(water.iter().copied(), axis, within, l0, level).unwrap_or(f64::NEG_INFINITY);
     c.axis.push((t_ms, h * 1e3));
     c.mound.push((t_ms, mound_fit(water, axis, l0, level)));
     if profile_time(t_ms) {
@@ -416,7 +417,7 @@ mod tests {
         }
         let water = joined(water, l0);
         let mound = mound_fit(&water, glam::DVec3::ZERO, l0, 0.0).unwrap();
-        let axis = axis_height_of(water.iter().copied(), glam::DVec3::ZERO, l0, l0, 0.0).unwrap();
+        let axis = axis_top(water.iter().copied(), glam::DVec3::ZERO, l0, l0, 0.0).unwrap();
         assert!((axis - 5e-3).abs() < 1e-9, "the needle's top {axis}");
         assert!((mound * 1e-3 - 3e-3).abs() < 0.1e-3, "smooth mound {mound} mm against 3 mm");
     }
