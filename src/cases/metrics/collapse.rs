@@ -1,7 +1,9 @@
 //! The collapse of the open cavity against the axisymmetric reference: the floating
 //! bubble's cavity, its cap gone at t = 0, computed by Basilisk at R/64 and R/128
 //! (../shared/reference/basilisk_floating/: the curve of the surface on the axis, 0 to
-//! 90 ms every 0.5 ms, and the key figures of its `postprocess.py`).
+//! 90 ms every 0.5 ms, and the key figures of its `postprocess.py`), with the same case at
+//! R/8, R/16 and R/32 drawn beside it (`tests/data/open_cavity_axis_height_coarse.md`):
+//! what a grid solver gives at the particle spacings the cases can afford.
 
 use anyhow::{bail, Result};
 use serde::Deserialize;
@@ -16,6 +18,10 @@ use super::{Curve, Figure, Input, Outcome};
 /// The reference's curve: `t_ms, h_axis_mm_R64, h_axis_mm_R128` (the surface on the axis
 /// above the still level, mm), compiled in so the command runs from any folder.
 const REFERENCE_CSV: &str = include_str!("../../../tests/data/open_cavity_axis_height.csv");
+
+/// The same case on coarser grids: `t_ms, h_axis_mm_R8, h_axis_mm_R16, h_axis_mm_R32`
+/// (how they were made: `tests/data/open_cavity_axis_height_coarse.md`).
+const COARSE_CSV: &str = include_str!("../../../tests/data/open_cavity_axis_height_coarse.csv");
 
 /// The reference's free surface h(r) at R/128 (profiles_R128.csv): `r_mm` every 0.25 mm
 /// from 0 to 30 mm, then a column `h_mm_t<T>ms` per time T = 0, 5, ..., 50, 60, 70, 80, 90.
@@ -60,6 +66,20 @@ fn reference() -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
         }
     }
     (r64, r128)
+}
+
+/// The coarse grids' curves, `(label, (t ms, h mm))`, finest last.
+fn coarse_references() -> Vec<(String, Vec<(f64, f64)>)> {
+    let mut curves: Vec<(String, Vec<(f64, f64)>)> = ["R/8", "R/16", "R/32"].iter().map(|g| (format!("Basilisk {g}"), Vec::new())).collect();
+    for line in COARSE_CSV.lines().skip(1) {
+        let v: Vec<f64> = line.split(',').filter_map(|x| x.trim().parse().ok()).collect();
+        if let [t, a, b, c] = v[..] {
+            for (curve, h) in curves.iter_mut().zip([a, b, c]) {
+                curve.1.push((t, h));
+            }
+        }
+    }
+    curves
 }
 
 /// The reference's profiles: the radii (mm) and, per listed time up to [`RMS_TO_MS`],
@@ -180,6 +200,7 @@ fn default_within() -> f64 {
 /// crossing of the level (linear between samples), the largest value of the 1 ms running
 /// median and its time, the first downward crossing after that peak. A crossing that never
 /// comes is `None`.
+#[derive(Debug)]
 pub struct Figures {
     pub rise: Option<f64>,
     pub peak: (f64, f64),
@@ -298,7 +319,7 @@ fn outcome(curves: Curves, end_ms: f64, detail: String, timed: bool) -> Outcome 
             x_label: "t (ms)".into(),
             y_label: "surface on the axis above the level (mm)".into(),
             points: curve,
-            references: vec![("Basilisk R/64".into(), r64), ("Basilisk R/128".into(), r128)],
+            references: coarse_references().into_iter().chain([("Basilisk R/64".into(), r64), ("Basilisk R/128".into(), r128)]).collect(),
         }),
     }
 }
@@ -378,6 +399,23 @@ mod tests {
         assert!((f.rise.unwrap() - RISE_MS).abs() < SAMPLE_MS, "rise {:?}", f.rise);
         assert!((f.below.unwrap() - BELOW_MS).abs() < SAMPLE_MS, "below {:?}", f.below);
         assert!((f.peak.1 - PEAK_MM).abs() < 0.1 && (f.peak.0 - PEAK_MS).abs() <= 1.0, "peak {:?}", f.peak);
+    }
+
+    /// The coarse grids' curves give the rise and fall their data file lists (within a
+    /// sample: 33.1, 33.0, 32.7 ms up; 77.8, 78.8, 78.1 ms down), and at R/16 and R/32 a peak
+    /// within 10% of the reference's R/128 (3.52 and 3.48 mm).
+    #[test]
+    fn the_coarse_grids_give_their_figures() {
+        let curves = coarse_references();
+        assert_eq!(curves.iter().map(|c| c.1.len()).collect::<Vec<_>>(), [181; 3]);
+        for ((label, c), (rise, below)) in curves.iter().zip([(33.1, 77.8), (33.0, 78.8), (32.7, 78.1)]) {
+            let f = figures(c, SAMPLE_MS);
+            assert!((f.rise.unwrap() - rise).abs() < SAMPLE_MS && (f.below.unwrap() - below).abs() < SAMPLE_MS, "{label}: {f:?}");
+        }
+        for (label, c) in &curves[1..] {
+            let f = figures(c, SAMPLE_MS);
+            assert!((f.peak.1 / PEAK_MM - 1.0).abs() < 0.1, "{label}: peak {:?}", f.peak);
+        }
     }
 
     /// A curve that never rises has no rise and no fall.
