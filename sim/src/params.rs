@@ -19,7 +19,7 @@ pub use crate::models::surface_tension::SurfaceTension;
 pub use crate::models::trapped_air::TrappedAir;
 pub use crate::models::viscosity::ViscositySolve;
 pub use crate::models::wall_pressure::WallPressure;
-pub use crate::numerics::ppe::{Ppe, PpeSource, Preconditioner};
+pub use crate::numerics::ppe::{DensityTerm, Ppe, PpeSource, Preconditioner};
 
 /// Fluid properties.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

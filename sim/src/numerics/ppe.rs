@@ -213,6 +213,32 @@ pub enum PpeSource {
     Mixed,
 }
 
+/// Where the number-density part of the `mixed` source acts (`numerics.ppe.density_term`),
+/// by name.
+///
+/// `(n* - n0)/n0` measures compression only where a particle's neighbourhood is full.
+/// Within `re` of the free surface the surface cuts the neighbourhood, so `n* < n0` there
+/// at rest, and the term reads that shortfall as expansion: the pressure it sets under
+/// the surface is too low and pulls the top layer down into the one below (the validation
+/// case `still_pool`; docs/results/cases/still_pool.md). With `full_support` those rows
+/// take the velocity divergence alone, which leaves their volume to drift slowly instead.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DensityTerm {
+    /// Every row, as Tanaka & Masunaga (2010) write it.
+    #[default]
+    Everywhere,
+    /// Only rows with no free-surface particle within `re`, where the neighbourhood is
+    /// full; rows near the surface take the velocity divergence alone.
+    FullSupport,
+}
+
+impl DensityTerm {
+    fn is_everywhere(&self) -> bool {
+        *self == DensityTerm::Everywhere
+    }
+}
+
 /// The pressure Poisson equation and its solver (preconditioned conjugate gradient).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -222,6 +248,11 @@ pub struct Ppe {
     /// Weight `gamma` of the number-density part of the `mixed` source (dimensionless,
     /// 0 < gamma <= 1). Default 0.01 (Tanaka & Masunaga suggest 0.01-0.05).
     pub gamma: f64,
+    /// Where the `mixed` source keeps its number-density part. Default `everywhere` (left
+    /// out of the serialized spec then, so that the scenes' hashes, and their cached frames,
+    /// stay as they were).
+    #[serde(skip_serializing_if = "DensityTerm::is_everywhere")]
+    pub density_term: DensityTerm,
     /// Relative residual `|b - Ax| / |b|` at which CG stops (dimensionless). Default 1e-8.
     pub tolerance: f64,
     /// Most CG iterations per solve. Default 1000.
@@ -275,6 +306,7 @@ impl Default for Ppe {
         Self {
             source: PpeSource::Mixed,
             gamma: 0.01,
+            density_term: DensityTerm::Everywhere,
             tolerance: 1e-8,
             max_iterations: 1000,
             compressibility: 1e-9,

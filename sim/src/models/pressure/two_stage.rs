@@ -19,7 +19,7 @@ use crate::models::surface_tension::SurfaceTensionModel;
 use crate::models::wall_pressure::{Mirror, WallPressure};
 use crate::numerics::deflation::TwoLevel;
 use crate::numerics::grid::Neighbours;
-use crate::numerics::ppe::{Preconditioner, PpeSource};
+use crate::numerics::ppe::{DensityTerm, Preconditioner, PpeSource};
 use crate::numerics::ppe::{self, Csr};
 use crate::numerics::system::{Laplacian, Rows};
 use crate::particles::Kind;
@@ -172,6 +172,12 @@ fn assemble_water_ppe(scene: &PressureScene, state: &State, nb: &Neighbours, n_s
         (PpeSource::Mixed, true) => Some(ops.divergence_over(nb, &p.kind, &p.position, &p.velocity, |k| k == Kind::Air || WallPressure::is_wall(k))),
         (PpeSource::NumberDensity, _) => None,
     };
+    // The rows whose neighbourhood the free surface cuts: a surface particle within `re`
+    // (see `DensityTerm`); empty where the term acts everywhere.
+    let cut: Vec<bool> = match cfg.density_term {
+        DensityTerm::Everywhere => Vec::new(),
+        DensityTerm::FullSupport => rows.of.par_iter().map(|&i| near_surface(nb, &p.kind, i as usize, ops.re)).collect(),
+    };
     let c = 2.0 * ops.dim as f64 / (ops.lambda * ops.n0);
     let diag_extra = rho * cfg.compressibility / (dt * dt);
     let counted = |k: Kind| !(k == Kind::Air || k == Kind::Dummy || (mirrored && k == Kind::Wall));
@@ -189,10 +195,11 @@ fn assemble_water_ppe(scene: &PressureScene, state: &State, nb: &Neighbours, n_s
         rows,
         pair: |_, j: usize, d: f64| counted(p.kind[j]).then(|| c * ops.kernel.w(d, ops.re)),
         own: |_| diag_extra,
-        rhs: |_, i: usize| {
+        rhs: |row: usize, i: usize| {
             // eq. (9)
             let density = rho / (dt * dt) * (n_star[i] - ops.n0) / ops.n0;
             let source = match &div {
+                Some(div) if cut.get(row).copied().unwrap_or(false) => -rho / dt * div[i], // DensityTerm::FullSupport
                 Some(div) => -(1.0 - cfg.gamma) * rho / dt * div[i] + cfg.gamma * density,
                 None => density,
             };
@@ -201,6 +208,12 @@ fn assemble_water_ppe(scene: &PressureScene, state: &State, nb: &Neighbours, n_s
         known: Some(dirichlet),
     };
     system.assemble(nb)
+}
+
+/// Whether a free-surface particle lies within `re` of particle `i`.
+fn near_surface(nb: &Neighbours, kind: &[Kind], i: usize, re: f64) -> bool {
+    let (idx, dist) = nb.of(i);
+    idx.iter().zip(dist).any(|(&j, &d)| d < re && kind[j as usize] == Kind::Surface)
 }
 
 /// The pressure (Pa) a mirrored wall particle shows in the frames: the weighted mean of
