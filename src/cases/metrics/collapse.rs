@@ -55,31 +55,30 @@ const RMS_TO_MS: f64 = 85.0;
 /// The curve is sampled every 0.5 ms, as the reference's.
 const SAMPLE_MS: f64 = 0.5;
 
-/// The reference's curves: `(t ms, h mm)` at R/64 and at R/128.
-fn reference() -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
-    let (mut r64, mut r128) = (Vec::new(), Vec::new());
-    for line in REFERENCE_CSV.lines().skip(1) {
+/// The curves of a CSV `t_ms, h_1, ..., h_n` (a header line first): `(t ms, h mm)` per
+/// column after the time, rows of another width left out.
+fn curves(csv: &str, n: usize) -> Vec<Vec<(f64, f64)>> {
+    let mut curves = vec![Vec::new(); n];
+    for line in csv.lines().skip(1) {
         let v: Vec<f64> = line.split(',').filter_map(|x| x.trim().parse().ok()).collect();
-        if let [t, a, b] = v[..] {
-            r64.push((t, a));
-            r128.push((t, b));
-        }
-    }
-    (r64, r128)
-}
-
-/// The coarse grids' curves, `(label, (t ms, h mm))`, finest last.
-fn coarse_references() -> Vec<(String, Vec<(f64, f64)>)> {
-    let mut curves: Vec<(String, Vec<(f64, f64)>)> = ["R/8", "R/16", "R/32"].iter().map(|g| (format!("Basilisk {g}"), Vec::new())).collect();
-    for line in COARSE_CSV.lines().skip(1) {
-        let v: Vec<f64> = line.split(',').filter_map(|x| x.trim().parse().ok()).collect();
-        if let [t, a, b, c] = v[..] {
-            for (curve, h) in curves.iter_mut().zip([a, b, c]) {
-                curve.1.push((t, h));
+        if v.len() == n + 1 {
+            for (curve, h) in curves.iter_mut().zip(&v[1..]) {
+                curve.push((v[0], *h));
             }
         }
     }
     curves
+}
+
+/// The reference's curves: `(t ms, h mm)` at R/64 and at R/128.
+fn reference() -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+    let mut c = curves(REFERENCE_CSV, 2).into_iter();
+    (c.next().unwrap_or_default(), c.next().unwrap_or_default())
+}
+
+/// The coarse grids' curves, `(label, (t ms, h mm))`, finest last.
+fn coarse_references() -> Vec<(String, Vec<(f64, f64)>)> {
+    ["R/8", "R/16", "R/32"].iter().map(|g| format!("Basilisk {g}")).zip(curves(COARSE_CSV, 3)).collect()
 }
 
 /// The reference's profiles: the radii (mm) and, per listed time up to [`RMS_TO_MS`],

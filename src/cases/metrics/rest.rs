@@ -35,8 +35,11 @@ pub fn still_surface(input: &Input) -> Result<Option<Outcome>> {
         let clear = WALL_CLEARANCE_RE * re;
         x.min(length - x) > clear && y.min(depth - y) > clear
     };
+    // Sorted, for the binary search of `mean_z`.
     let layer = |m: f64| -> Vec<u32> {
-        (0..p.len()).filter(|&i| p.kind[i].is_water() && middle(p.position[i].x, p.position[i].y) && (p.position[i].z - (top - m * l0)).abs() < 0.25 * l0).map(|i| p.id[i]).collect()
+        let mut ids: Vec<u32> = (0..p.len()).filter(|&i| p.kind[i].is_water() && middle(p.position[i].x, p.position[i].y) && (p.position[i].z - (top - m * l0)).abs() < 0.25 * l0).map(|i| p.id[i]).collect();
+        ids.sort_unstable();
+        ids
     };
     let (first, second) = (layer(0.0), layer(1.0));
     if first.len() < 4 || second.len() < 4 {
@@ -52,9 +55,6 @@ pub fn still_surface(input: &Input) -> Result<Option<Outcome>> {
         }
         sum / n.max(1) as f64
     };
-    let (mut first, mut second) = (first, second);
-    first.sort_unstable();
-    second.sort_unstable();
     let z0 = mean_z(&s.state.particles, &first);
     let (mut umax, mut drift, mut gap) = (0.0f64, 0.0f64, f64::INFINITY);
     let (mut t_umax, mut t_gap) = (0.0, 0.0);
