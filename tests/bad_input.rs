@@ -270,6 +270,7 @@ fn scene_values_that_no_run_can_do_are_refused() {
         ("tank_depth = 0.04", "tank_depth = 0.02", "scenes.d.geometry.tank_depth", "tank_depth = 0.02"),
         ("[scenes.d.numerics]", "[scenes.d.settle]\ntime = -0.1\nviscosity = 1e-4\n[scenes.d.numerics]", "scenes.d.settle.time", "time = -0.1"),
         ("dt = 1.5e-3", "dt = 1.5e-3\nshifting = { model = \"inverse_square\", strength = 0.5 }", "scenes.d.numerics.shifting.strength", "shifting = {"),
+        ("dt = 1.5e-3", "dt = 1.5e-3\nshifting = { model = \"inverse_square_speed\", coefficient = 0.0 }", "scenes.d.numerics.shifting.coefficient", "shifting = {"),
         ("[scenes.d.numerics]", "[scenes.d.trapped_air]\nmodel = \"adiabatic\"\nperiod_steps = 2.0\n[scenes.d.numerics]", "scenes.d.trapped_air.period_steps", "period_steps = 2.0"),
     ] {
         let (text, e) = sim_refused(from, to);

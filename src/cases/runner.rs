@@ -244,7 +244,12 @@ fn report(cases: &Cases, suite: Suite, records: &[Record], missing: &[String], h
         let _ = writeln!(md, "\n## {}\n\n{}\n", case.name, case.about);
         table(&mut md, &rs);
         if let Some(c) = rs.iter().find_map(|r| r.outcome.curve.as_ref()) {
-            let refs: Vec<&str> = c.references.iter().map(|(l, _)| l.as_str()).collect();
+            let mut refs: Vec<&str> = Vec::new();
+            for (l, _) in rs.iter().filter_map(|r| r.outcome.curve.as_ref()).flat_map(|c| &c.references) {
+                if !refs.contains(&l.as_str()) {
+                    refs.push(l);
+                }
+            }
             let _ = writeln!(md, "\n![{0}]({pics}{0}.png)\n\n{1} against {2}: a line per run, the references ({3}) dashed.", case.name, c.y_label, c.x_label, refs.join(", "));
         }
         if suite == Suite::Stability {
@@ -386,8 +391,9 @@ fn draw_plots(cases: &Cases, suite: Suite, records: &[Record]) -> Result<Vec<(St
     Ok(out)
 }
 
-/// A case's measured curves, a line per run, beside the references of its first run
-/// (dashed); `None` without curves.
+/// A case's measured curves, a line per run, beside the references of its runs (dashed),
+/// each label once: runs against the same reference name it alike, runs against their
+/// own (a standing wave's modes) name theirs apart; `None` without curves.
 fn curve_chart(case: &Case, rs: &[&Record]) -> Option<plot::Chart> {
     let first = rs.first()?.outcome.curve.as_ref()?;
     let line = |points: &[(f64, f64)]| points.iter().filter(|p| p.1.is_finite()).map(|&(x, y)| plot::Point { x, y, default: false, paper: false, failed: false }).collect();
@@ -395,7 +401,14 @@ fn curve_chart(case: &Case, rs: &[&Record]) -> Option<plot::Chart> {
         .iter()
         .filter_map(|r| r.outcome.curve.as_ref().map(|c| plot::Series { label: r.described.clone(), points: line(&c.points), secondary: false, dense: true }))
         .collect();
-    series.extend(first.references.iter().map(|(label, points)| plot::Series { label: label.clone(), points: line(points), secondary: true, dense: true }));
+    let mut seen = std::collections::BTreeSet::new();
+    for c in rs.iter().filter_map(|r| r.outcome.curve.as_ref()) {
+        for (label, points) in &c.references {
+            if seen.insert(label.clone()) {
+                series.push(plot::Series { label: label.clone(), points: line(points), secondary: true, dense: true });
+            }
+        }
+    }
     Some(plot::Chart {
         title: format!("{}: {}", case.name, first.y_label),
         x_label: first.x_label.clone(),

@@ -296,8 +296,16 @@ impl Config {
                 need(settle.viscosity >= 0.0, k("settle.viscosity"), "must be >= 0 (m^2/s)");
                 need(s.film.is_none(), k("settle"), "cannot go with a [film] table: the film's bonds are made at t = 0 between the particles where the builder put them; remove the settle table");
             }
-            if let sim::params::Shifting::InverseSquare { strength } = s.numerics.shifting {
-                need(strength > 0.0 && strength <= 0.1, k("numerics.shifting.strength"), "must lie in (0, 0.1] (the shift per step in units of l0; 0.003 is the default)");
+            match s.numerics.shifting {
+                sim::params::Shifting::InverseSquare { strength } => {
+                    need(strength > 0.0 && strength <= 0.1, k("numerics.shifting.strength"), "must lie in (0, 0.1] (the shift per step in units of l0; 0.003 is the default)")
+                }
+                sim::params::Shifting::InverseSquareSpeed { coefficient } => need(
+                    coefficient > 0.0 && coefficient <= 10.0,
+                    k("numerics.shifting.coefficient"),
+                    "must lie in (0, 10] (the shift in units of the distance the particle travels in a step; 0.1 is the default)",
+                ),
+                sim::params::Shifting::None => {}
             }
             if let Some(a) = &s.air {
                 need(a.ambient_pressure > 0.0, k("air.ambient_pressure"), "must be > 0 (Pa)");

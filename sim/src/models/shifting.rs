@@ -19,6 +19,18 @@
 //!   surface particles and every particle with a surface particle within `re` (the normal is
 //!   that of the number density). A shift never exceeds a tenth of `l0`.
 //!
+//! - `inverse_square_speed`: the same shift at Xu et al.'s own size, `C U dt` in place of
+//!   `s l0`, with `U` the particle's own speed `|u_i|` (Skillen, Lind, Stansby & Rogers
+//!   (2013), "Incompressible smoothed particle hydrodynamics (SPH) with reduced temporal noise
+//!   and generalised Fickian smoothing applied to body-water slam and efficient wave-body
+//!   interaction", Comput. Methods Appl. Mech. Engrg. 265:163, doi 10.1016/j.cma.2013.05.017,
+//!   size their Fickian shift by the particle's speed the same way): `dr_i = C |u_i| dt sum_j (l0 / r_ij)^2 (r_i - r_j) / r_ij`, the same rule
+//!   at the free surface. Still water is not shifted: a shift of fixed size moves the
+//!   particles of a pool at rest every step, and the pressure answers each rearrangement
+//!   (the validation case `still_pool` measures what that stirs). What it gives up: a drop
+//!   at rest, which the fixed shift keeps below 0.007 m/s, is stirred as its own spurious
+//!   currents let it.
+//!
 //! Only water that the pressure moves (`Water`, `Surface`) is shifted; walls, air and film
 //! particles are neighbours that push, and stay. Velocities are carried unchanged: the
 //! shifts are a few thousandths of `l0` a step.
@@ -45,26 +57,60 @@ pub enum Shifting {
         #[serde(default = "default_strength")]
         strength: f64,
     },
+    /// The same shift sized by the particle's speed, `C |u_i| dt` (Xu et al.'s `U dt`).
+    InverseSquareSpeed {
+        /// `C`, the shift in units of the distance the particle travels in the step per unit
+        /// of the inverse-square sum (dimensionless, > 0). Default 0.1: at 0.3 m/s, l0 =
+        /// 0.667 mm and dt = 66.7 us, the fixed shift's 0.003 l0.
+        #[serde(default = "default_coefficient")]
+        coefficient: f64,
+    },
+}
+
+fn default_coefficient() -> f64 {
+    0.1
 }
 
 fn default_strength() -> f64 {
     0.003
 }
 
+/// The size of a shift per unit of the inverse-square sum: fixed (m), or the particle's
+/// speed times this (s).
+#[derive(Clone, Copy)]
+enum Size {
+    Fixed(f64),
+    Speed(f64),
+}
+
+impl Size {
+    fn at(self, p: &Particles, i: usize) -> f64 {
+        match self {
+            Size::Fixed(m) => m,
+            Size::Speed(s) => s * p.velocity[i].length(),
+        }
+    }
+}
+
 /// A shift is at most this fraction of `l0`.
 const MAX_SHIFT: f64 = 0.1;
 
 impl Shifting {
-    /// The model's displacements (m) of every particle, at neighbour lists `nb` (zero where
-    /// a particle is not shifted); `None` for `none`.
-    pub fn displacements(&self, p: &Particles, nb: &Neighbours, re: f64, l0: f64) -> Option<Vec<DVec3>> {
-        let Shifting::InverseSquare { strength } = *self else { return None };
-        Some((0..p.len()).into_par_iter().map(|i| inverse_square(p, nb, i, re, l0, strength)).collect())
+    /// The model's displacements (m) of every particle in a step of `dt` (s), at neighbour
+    /// lists `nb` (zero where a particle is not shifted); `None` for `none`.
+    pub fn displacements(&self, p: &Particles, nb: &Neighbours, re: f64, l0: f64, dt: f64) -> Option<Vec<DVec3>> {
+        // The shift's size (m) per unit of the inverse-square sum, particle by particle.
+        let size = match *self {
+            Shifting::None => return None,
+            Shifting::InverseSquare { strength } => Size::Fixed(strength * l0),
+            Shifting::InverseSquareSpeed { coefficient } => Size::Speed(coefficient * dt),
+        };
+        Some((0..p.len()).into_par_iter().map(|i| inverse_square(p, nb, i, re, l0, size.at(p, i))).collect())
     }
 
     /// Moves the water by [`Shifting::displacements`].
-    pub fn apply(&self, p: &mut Particles, nb: &Neighbours, re: f64, l0: f64) {
-        if let Some(d) = self.displacements(p, nb, re, l0) {
+    pub fn apply(&self, p: &mut Particles, nb: &Neighbours, re: f64, l0: f64, dt: f64) {
+        if let Some(d) = self.displacements(p, nb, re, l0, dt) {
             p.position.par_iter_mut().zip(&d).for_each(|(r, dr)| *r += *dr);
         }
     }
@@ -72,8 +118,8 @@ impl Shifting {
 
 /// Particle `i`'s inverse-square shift (m), along the surface near it, over the neighbours
 /// of the lists `nb` that are still there and lie within `re` where the particles are now.
-fn inverse_square(p: &Particles, nb: &Neighbours, i: usize, re: f64, l0: f64, strength: f64) -> DVec3 {
-    if !matches!(p.kind[i], Kind::Water | Kind::Surface) {
+fn inverse_square(p: &Particles, nb: &Neighbours, i: usize, re: f64, l0: f64, size: f64) -> DVec3 {
+    if !matches!(p.kind[i], Kind::Water | Kind::Surface) || size == 0.0 {
         return DVec3::ZERO;
     }
     let (mut push, mut towards, mut near_surface) = (DVec3::ZERO, DVec3::ZERO, p.kind[i] == Kind::Surface);
@@ -91,7 +137,7 @@ fn inverse_square(p: &Particles, nb: &Neighbours, i: usize, re: f64, l0: f64, st
         push += away * (l0 * l0 / (d * d * d)); // eq. (25) of Xu et al. (2009)
         towards -= away * weight(d, re);
     }
-    let mut dr = push * (strength * l0);
+    let mut dr = push * size;
     if near_surface {
         // The outward normal: away from the neighbours' weighted centre.
         let n = -towards.normalize_or_zero();
@@ -122,6 +168,9 @@ mod tests {
         p
     }
 
+    /// A step (s).
+    const DT: f64 = 1e-4;
+
     fn model() -> Shifting {
         Shifting::InverseSquare { strength: default_strength() }
     }
@@ -133,7 +182,7 @@ mod tests {
         let re = 3.1 * l0;
         let p = block(11, l0);
         let nb = Neighbours::build(&p.position, re, |_| true);
-        let d = model().displacements(&p, &nb, re, l0).unwrap();
+        let d = model().displacements(&p, &nb, re, l0, DT).unwrap();
         let centre = p.position.iter().position(|r| (*r - DVec3::splat(5.0 * l0)).length() < 1e-12).unwrap();
         assert!(d[centre].length() < 1e-12 * l0, "the centre moved {:e} m", d[centre].length());
     }
@@ -149,7 +198,7 @@ mod tests {
         let off = DVec3::new(0.2, 0.0, 0.0) * l0;
         p.position[centre] += off;
         let nb = Neighbours::build(&p.position, re, |_| true);
-        let d = model().displacements(&p, &nb, re, l0).unwrap()[centre];
+        let d = model().displacements(&p, &nb, re, l0, DT).unwrap()[centre];
         assert!(d.x < 0.0, "shift {d:?} does not point back to the site");
         assert!(d.y.abs() < 1e-9 * l0 && d.z.abs() < 1e-9 * l0, "shift {d:?} leaves the axis");
         // The nearest neighbour, 0.8 l0 away, alone pushes by strength l0 / 0.8^2.
@@ -168,18 +217,18 @@ mod tests {
         let at = |p: &Particles, x: DVec3| p.position.iter().position(|r| (*r - x * l0).length() < 1e-12).unwrap();
         let (top, below) = (at(&p, DVec3::new(5.0, 5.0, 10.0)), at(&p, DVec3::new(5.0, 5.0, 9.0)));
         let nb = Neighbours::build(&p.position, re, |_| true);
-        let d = model().displacements(&p, &nb, re, l0).unwrap();
+        let d = model().displacements(&p, &nb, re, l0, DT).unwrap();
         for i in [top, below] {
             assert!(d[i].length() < 1e-9 * l0, "particle {i} shifted out of a flat surface: {:?}", d[i]);
         }
         // Without the rule, the push out of the top face.
         let mut interior = p.clone();
         interior.kind.iter_mut().for_each(|k| *k = Kind::Water);
-        let out = model().displacements(&interior, &nb, re, l0).unwrap()[top];
+        let out = model().displacements(&interior, &nb, re, l0, DT).unwrap()[top];
         assert!(out.z > 0.5 * default_strength() * l0, "the truncated face pushes {out:?}");
         p.position[top].x += 0.05 * l0;
         let nb = Neighbours::build(&p.position, re, |_| true);
-        let d = model().displacements(&p, &nb, re, l0).unwrap()[top];
+        let d = model().displacements(&p, &nb, re, l0, DT).unwrap()[top];
         assert!(d.x < 0.0 && d.z.abs() < 0.2 * d.x.abs(), "the nudged particle's shift {d:?}");
     }
 
@@ -196,9 +245,9 @@ mod tests {
             p.push(DVec3::new(k as f64 * 0.4, 3.0, 8.0) * l0, Kind::Air);
         }
         let nb = Neighbours::build(&p.position, re, |_| true);
-        let with_air = model().displacements(&p, &nb, re, l0).unwrap();
+        let with_air = model().displacements(&p, &nb, re, l0, DT).unwrap();
         p.retain(&(0..p.len()).map(|i| i < water).collect::<Vec<_>>());
-        let without = model().displacements(&p, &nb, re, l0).unwrap();
+        let without = model().displacements(&p, &nb, re, l0, DT).unwrap();
         assert_eq!(&with_air[..water], &without[..], "the shifts changed when the air left");
     }
 
@@ -207,6 +256,28 @@ mod tests {
         let l0 = 1e-3;
         let p = block(4, l0);
         let nb = Neighbours::build(&p.position, 3.1 * l0, |_| true);
-        assert!(Shifting::None.displacements(&p, &nb, 3.1 * l0, l0).is_none());
+        assert!(Shifting::None.displacements(&p, &nb, 3.1 * l0, l0, DT).is_none());
+    }
+
+    /// The speed-sized shift is the fixed one scaled by the particle's speed: nothing at
+    /// rest, and at `|u| = s l0 / (C dt)` the fixed shift's `s l0`.
+    #[test]
+    fn the_speed_sized_shift_follows_the_speed() {
+        let l0 = 1e-3;
+        let re = 3.1 * l0;
+        let mut p = block(11, l0);
+        let centre = p.position.iter().position(|r| (*r - DVec3::splat(5.0 * l0)).length() < 1e-12).unwrap();
+        p.position[centre] += DVec3::new(0.2, 0.0, 0.0) * l0;
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let speed = Shifting::InverseSquareSpeed { coefficient: default_coefficient() };
+        assert_eq!(speed.displacements(&p, &nb, re, l0, DT).unwrap()[centre], DVec3::ZERO, "a particle at rest was shifted");
+        let u = default_strength() * l0 / (default_coefficient() * DT);
+        p.velocity[centre] = DVec3::new(0.0, u, 0.0);
+        let fixed = model().displacements(&p, &nb, re, l0, DT).unwrap()[centre];
+        let sized = speed.displacements(&p, &nb, re, l0, DT).unwrap()[centre];
+        assert!((sized - fixed).length() < 1e-9 * fixed.length(), "{sized:?} against {fixed:?}");
+        p.velocity[centre] *= 0.5;
+        let half = speed.displacements(&p, &nb, re, l0, DT).unwrap()[centre];
+        assert!((half * 2.0 - fixed).length() < 1e-9 * fixed.length(), "half the speed: {half:?}");
     }
 }

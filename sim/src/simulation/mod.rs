@@ -268,8 +268,10 @@ impl Simulation {
         if let Some(sp) = &m.spray {
             v.push(sp.summary());
         }
-        if let crate::models::shifting::Shifting::InverseSquare { strength } = self.spec.numerics.shifting {
-            v.push(format!("particle shifting (inverse_square, strength {strength})"));
+        match self.spec.numerics.shifting {
+            crate::models::shifting::Shifting::InverseSquare { strength } => v.push(format!("particle shifting (inverse_square, strength {strength})")),
+            crate::models::shifting::Shifting::InverseSquareSpeed { coefficient } => v.push(format!("particle shifting (inverse_square_speed, coefficient {coefficient})")),
+            crate::models::shifting::Shifting::None => {}
         }
         if let Some(s) = &self.spec.settle {
             v.push(format!("start settled for {} s at {} m^2/s", s.time, s.viscosity));

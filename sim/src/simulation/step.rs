@@ -126,11 +126,11 @@ impl Simulation {
     /// free surface as the pressure step marked it. Air the air's stage took out has left
     /// the end of the arrays; the lists' entries past it are ignored.
     fn shift(&mut self, nb: &Neighbours) -> Result<(), SimError> {
-        let (shifting, re, l0) = (self.spec.numerics.shifting, self.ops.re, self.spec.numerics.l0);
+        let (shifting, re, l0, dt) = (self.spec.numerics.shifting, self.ops.re, self.spec.numerics.l0, self.state.clock.dt);
         if shifting == Shifting::None {
             return Ok(());
         }
-        shifting.apply(&mut self.state.particles, nb, re, l0);
+        shifting.apply(&mut self.state.particles, nb, re, l0, dt);
         self.check("particle shifting")
     }
 

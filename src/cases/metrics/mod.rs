@@ -5,7 +5,8 @@
 //! |---|---|---|
 //! | `lattice_constants` | `n0_error`, `lambda_error` | the reference's n0 = 11.659, lambda = 2.935 l0^2 |
 //! | `hydrostatic_pressure` | `error`, `half_shift_error` | `rho g (H - z)`, `rho g (H - l0/2 - z)` |
-//! | `still_surface` | `max_speed`, `max_drift_l0`, `min_top_gap_l0` | rest: no speed, no drift, layers `l0` apart |
+//! | `still_surface` | `max_speed`, `rms_speed`, `max_drift_l0`, `min_top_gap_l0` | rest: no speed, no drift, layers `l0` apart |
+//! | `standing_wave` | `error`, `period_ms`, `decay` | the dispersion relation `(g k + sigma k^3 / rho) tanh(k h)` |
 //! | `dam_break_front` | `error`, `shifted_error` | Koshizuka & Oka (1996)'s experiment |
 //! | `laplace_pressure` | `error` | `2 sigma / R` (Laplace) |
 //! | `rayleigh_period` | `error` | Rayleigh's mode-2 period |
@@ -21,6 +22,7 @@ pub mod collapse;
 pub mod rest;
 pub mod stability;
 pub mod validation;
+pub mod waves;
 
 use std::path::Path;
 
@@ -138,6 +140,7 @@ pub const METRICS: &[Metric] = &[
     Metric { name: "lattice_constants", measure: validation::lattice_constants },
     Metric { name: "hydrostatic_pressure", measure: validation::hydrostatic_pressure },
     Metric { name: "still_surface", measure: rest::still_surface },
+    Metric { name: "standing_wave", measure: waves::standing_wave },
     Metric { name: "dam_break_front", measure: validation::dam_break_front },
     Metric { name: "laplace_pressure", measure: validation::laplace_pressure },
     Metric { name: "rayleigh_period", measure: validation::rayleigh_period },

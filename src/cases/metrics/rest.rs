@@ -1,5 +1,6 @@
 //! Water at rest under a free surface: a pool that should stay still. Nothing drives a
-//! flow, so every motion is the method's own: the water's largest speed, how far the top
+//! flow, so every motion is the method's own: the water's largest speed and its RMS speed
+//! at the end (what a wave that grows from the method's noise has gathered), how far the top
 //! layer of particles drifts from where it was built, and how close it comes to the layer
 //! below it (a lattice's layers lie `l0` apart; an MPS free surface whose neighbourhood the
 //! surface cuts can pack its top layer down, [`sim::numerics::ppe::DensityTerm`]).
@@ -14,7 +15,8 @@ use super::{Figure, Input, Outcome};
 const WALL_CLEARANCE_RE: f64 = 1.0;
 
 /// A still pool (a `dam_break` geometry whose column fills the tank) stepped for
-/// `end_time`: the largest water speed (m/s, against 0), the largest drift of the top
+/// `end_time`: the largest water speed and the RMS water speed at the end (m/s, against
+/// 0), the largest drift of the top
 /// layer's mean height from its height as built and the least gap between the mean
 /// heights of the top two layers (both in units of `l0`, against 0 and 1), the layers
 /// being the particles built in them over the pool's middle.
@@ -74,14 +76,18 @@ pub fn still_surface(input: &Input) -> Result<Option<Outcome>> {
         }
     }
     let n = s.state.particles.len();
+    let p = &s.state.particles;
+    let (sum, water) = p.velocity.iter().zip(&p.kind).filter(|(_, k)| k.is_water()).fold((0.0, 0usize), |(s, n), (u, _)| (s + u.length_squared(), n + 1));
+    let rms = (sum / water.max(1) as f64).sqrt();
     Ok(Some(Outcome {
         figures: vec![
             Figure::value("max_speed", "m/s", "the water's largest speed (at rest: 0)", umax),
+            Figure::value("rms_speed", "m/s", "the water's RMS speed at the end (at rest: 0)", rms),
             Figure::value("max_drift_l0", "l0", "the largest drift of the top layer's mean height from its height as built", drift),
             Figure::value("min_top_gap_l0", "l0", "the least gap between the mean heights of the top two layers (l0 as built)", gap),
         ],
         detail: format!(
-            "largest speed {umax:.4} m/s at {:.1} ms; least top gap {gap:.3} l0 at {:.1} ms; {} and {} particles in the top two layers' middle; {n} particles, dt = {dt:.2e} s",
+            "largest speed {umax:.4} m/s at {:.1} ms, RMS {rms:.5} m/s at the end; least top gap {gap:.3} l0 at {:.1} ms; {} and {} particles in the top two layers' middle; {n} particles, dt = {dt:.2e} s",
             t_umax * 1e3,
             t_gap * 1e3,
             first.len(),

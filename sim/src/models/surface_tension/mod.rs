@@ -70,6 +70,21 @@ pub struct SurfaceTension {
     /// it. Default 0.8 (a settled surface; a lattice's top layer is at 0.5).
     #[serde(default = "default_surface_depth")]
     pub surface_depth: f64,
+    /// The `pressure_jump` model's one weighted average of the fitted curvatures over the
+    /// surface neighbours after the fit (default true). The average quiets the curvature's
+    /// noise on a disordered surface (0.016 against 0.051 / l0) and halves again the
+    /// tension a short wave feels (a capillary wave of 10 l0 runs as at 0.47 sigma with it,
+    /// 0.58 without; validation case `standing_wave`).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub curvature_average: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(v: &bool) -> bool {
+    *v
 }
 
 fn default_surface_depth() -> f64 {
@@ -88,6 +103,8 @@ pub fn build(spec: &SurfaceTension, rho: f64, l0: f64, re: f64, walls: Option<(D
         SurfaceTensionMethod::ParticleCount => {
             Box::new(ParticleCount { curvature: Curvature::new(spec.curvature_radius, l0), sigma: spec.sigma, rho, re, l0 })
         }
-        SurfaceTensionMethod::PressureJump => Box::new(PressureJump { sigma: spec.sigma, re, l0, depth: spec.surface_depth, walls }),
+        SurfaceTensionMethod::PressureJump => {
+            Box::new(PressureJump { sigma: spec.sigma, re, l0, depth: spec.surface_depth, walls, average: spec.curvature_average })
+        }
     }
 }

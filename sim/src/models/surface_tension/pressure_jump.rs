@@ -14,7 +14,7 @@
 //! which lie a depth `delta` inside the surface, and are carried out to it, `k_s = k_c /
 //! (1 + delta k_c)` (exact for a sphere or a cylinder). `kappa = k_1 + k_2` (positive
 //! where the water is convex), then averaged once over the surface neighbours (weights
-//! `w`). `delta` is `surface_tension.surface_depth` (default 0.8 l0): a lattice's top
+//! `w`; `surface_tension.curvature_average = false` leaves the average out). `delta` is `surface_tension.surface_depth` (default 0.8 l0): a lattice's top
 //! layer lies half a spacing under its surface, but a surface that has settled packs its
 //! outer layer deeper (a drop of 4,224 particles at rest: the outer layer at a mean radius
 //! of 4.61 mm, the sphere of its volume 5.01 mm, at l0 = 0.5 mm).
@@ -60,6 +60,9 @@ pub struct PressureJump {
     /// The tank's walls, across which the fit mirrors the surface (the module doc): its
     /// inside's lower and upper corners (m), the top open; `None` without a tank.
     pub walls: Option<(DVec3, DVec3)>,
+    /// Whether the fitted curvatures are averaged once over the surface neighbours
+    /// (`surface_tension.curvature_average`).
+    pub average: bool,
 }
 
 impl SurfaceTensionModel for PressureJump {
@@ -76,7 +79,7 @@ impl SurfaceTensionModel for PressureJump {
     }
 
     fn surface_pressure(&self, p: &Particles, nb: &Neighbours) -> Option<Vec<f64>> {
-        let kappa = curvatures(p, nb, self.re, self.l0, self.depth, self.walls);
+        let kappa = if self.average { curvatures(p, nb, self.re, self.l0, self.depth, self.walls) } else { fitted_curvatures(p, nb, self.re, self.l0, self.depth, self.walls) };
         Some(kappa.into_iter().map(|k| self.sigma * k).collect())
     }
 }
@@ -88,6 +91,12 @@ impl SurfaceTensionModel for PressureJump {
 pub fn curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>) -> Vec<f64> {
     let raw: Vec<Option<f64>> = (0..p.len()).into_par_iter().map(|i| fitted_curvature(p, nb, i, re, l0, depth, walls)).collect();
     smooth(&raw, nb, re)
+}
+
+/// [`curvatures`] without the average: each surface particle's own fit (zero where there
+/// is no surface to fit).
+pub fn fitted_curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>) -> Vec<f64> {
+    (0..p.len()).into_par_iter().map(|i| fitted_curvature(p, nb, i, re, l0, depth, walls).unwrap_or(0.0)).collect()
 }
 
 /// One weighted average of the curvatures over the surface neighbours. One pass: more
@@ -351,11 +360,12 @@ mod tests {
     /// A standing wave `h = A cos(k x)` (A a twentieth of its wavelength), its surface
     /// particles on it: the fitted and averaged curvature at its crest against `A k^2`
     /// rises with the wavelength, is within 10% of it at 24 l0 and within 25% at 12 l0
-    /// (the module doc's resolution).
+    /// (the module doc's resolution); the fit alone (`curvature_average = false`) reads more
+    /// of it at every wavelength, within 10% at 12 l0.
     #[test]
     fn a_short_wave_reads_low() {
         let l0 = 1e-3;
-        let read = |lambda: f64| {
+        let read = |lambda: f64, average: bool| {
             let (amp, k) = (0.05 * lambda * l0, std::f64::consts::TAU / (lambda * l0));
             let mut p = Particles::default();
             let nx = (3.0 * lambda) as i64;
@@ -370,12 +380,17 @@ mod tests {
             let re = 3.1 * l0;
             let nb = Neighbours::build(&p.position, re, |_| true);
             let crest = (0..p.len()).find(|&i| p.kind[i] == Kind::Surface && p.position[i].x.abs() < 1e-9 && p.position[i].y.abs() < 1e-9).unwrap();
-            curvatures(&p, &nb, re, l0, 0.0, None)[crest] / (amp * k * k)
+            let kappa = if average { curvatures(&p, &nb, re, l0, 0.0, None) } else { fitted_curvatures(&p, &nb, re, l0, 0.0, None) };
+            kappa[crest] / (amp * k * k)
         };
-        let reads: Vec<(f64, f64)> = [6.0, 8.0, 12.0, 24.0].iter().map(|&l| (l, read(l))).collect();
-        eprintln!("wavelength (l0), read / exact: {reads:.2?}");
+        let lambdas = [6.0, 8.0, 12.0, 24.0];
+        let reads: Vec<(f64, f64)> = lambdas.iter().map(|&l| (l, read(l, true))).collect();
+        let fits: Vec<(f64, f64)> = lambdas.iter().map(|&l| (l, read(l, false))).collect();
+        eprintln!("wavelength (l0), read / exact: averaged {reads:.2?}, fit alone {fits:.2?}");
         assert!(reads.windows(2).all(|w| w[1].1 > w[0].1), "{reads:?}");
         assert!((reads[3].1 - 1.0).abs() < 0.1 && (reads[2].1 - 1.0).abs() < 0.25, "{reads:?}");
+        assert!(fits.iter().zip(&reads).all(|(f, r)| f.1 > r.1 && f.1 < 1.05), "{fits:?} against {reads:?}");
+        assert!((fits[2].1 - 1.0).abs() < 0.1, "{fits:?}");
     }
 
     #[test]
