@@ -52,7 +52,7 @@ fn first_step(wall: WallPressure, surface: FreeSurface) -> (f64, f64) {
 
 #[test]
 fn mirrored_walls_and_the_centroid_surface_hold_still_water() {
-    let (e, u) = first_step(WallPressure::Mirrored, FreeSurface::Centroid { offset: 0.25 });
+    let (e, u) = first_step(WallPressure::Mirrored, FreeSurface::Centroid { offset: 0.25, extrapolation: Default::default() });
     assert!(e < 0.03, "pressure off the hydrostatic by {e:.4} (relative)");
     assert!(u < 0.03, "interior speed {u:.4} g dt");
 }
@@ -67,7 +67,7 @@ fn the_papers_walls_leave_the_weight_unbalanced() {
 /// the top one.
 #[test]
 fn the_centroid_test_marks_one_layer_of_a_flat_surface() {
-    for (surface, layers) in [(FreeSurface::NumberDensity, 2.0), (FreeSurface::Centroid { offset: 0.25 }, 1.0)] {
+    for (surface, layers) in [(FreeSurface::NumberDensity, 2.0), (FreeSurface::Centroid { offset: 0.25, extrapolation: Default::default() }, 1.0)] {
         let mut s = tank(WallPressure::Mirrored, surface);
         s.step().unwrap();
         let p = &s.state.particles;

@@ -16,12 +16,20 @@
 //!   for the second; default offset 0.25). Interior particles that the number density
 //!   alone would mark (a fluctuation, the second layer) keep their unknown pressure.
 //!   The Dirichlet value is the pressure extrapolated from the particle's centre to the
-//!   surface half a spacing out along its normal, `P_s = P_out + (l0/2) (-N . grad P)`,
-//!   with `grad P` the corrected gradient of the last step's pressure over its water
-//!   neighbours and `N` the outward normal of the number density: the atmosphere's
-//!   pressure sits on the surface, not on the outermost particles' centres. (A plane
-//!   fitted to the interior neighbours alone, leaving the surface's own values out, is
-//!   extrapolated from one side and amplifies their noise: it set a drop at rest
+//!   surface half a spacing out along its normal `N` (the outward normal of the number
+//!   density): the atmosphere's pressure sits on the surface, not on the outermost
+//!   particles' centres. What is extrapolated is the model's `extrapolation`:
+//!   - `pressure_gradient` (default): the whole of the last step's pressure gradient,
+//!     `P_s = P_out + (l0/2) (-N . grad P)`, `grad P` the corrected gradient over the water
+//!     neighbours. It also carries a wave's own pressure out, a step late: a standing wave
+//!     at l0 = 0.667 mm (validation case `standing_wave`) runs 9% slower than Lamb's period
+//!     at 20 l0 and 37% at 10 l0; in return it damps a drop's spurious currents (a drop of
+//!     R = 10 l0 at rest: 0.006 m/s);
+//!   - `body_force`: the hydrostatic gradient alone, `P_s = P_out + (l0/2) (-rho g . N)`
+//!     (nothing without gravity): the same waves run 0.4% and 20% slow, the drop at rest
+//!     is stirred to 0.025 m/s.
+//!   (A plane fitted to the interior neighbours alone, leaving the surface's own values
+//!   out, is extrapolated from one side and amplifies their noise: it set a drop at rest
 //!   oscillating.)
 
 use glam::{DMat3, DVec3};
@@ -46,7 +54,28 @@ pub enum FreeSurface {
         /// (dimensionless). Default 0.25.
         #[serde(default = "default_offset")]
         offset: f64,
+        /// What is carried from the particle's centre out to the surface (the module doc).
+        #[serde(default, skip_serializing_if = "Extrapolation::is_default")]
+        extrapolation: Extrapolation,
     },
+}
+
+/// What the centroid model extrapolates from a surface particle's centre to the surface
+/// half a spacing out, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Extrapolation {
+    /// The last step's pressure gradient.
+    #[default]
+    PressureGradient,
+    /// The hydrostatic gradient `rho g`.
+    BodyForce,
+}
+
+impl Extrapolation {
+    fn is_default(&self) -> bool {
+        *self == Extrapolation::default()
+    }
 }
 
 fn default_offset() -> f64 {
@@ -91,7 +120,7 @@ impl FreeSurface {
     pub fn classify(&self, kind: &mut [Kind], n: &[f64], beta_n0: f64, r: &[DVec3], nb: &Neighbours, ops: &Operators, l0: f64) {
         match *self {
             FreeSurface::NumberDensity => classify(kind, n, beta_n0),
-            FreeSurface::Centroid { offset } => {
+            FreeSurface::Centroid { offset, .. } => {
                 let before = kind.to_vec();
                 kind.par_iter_mut().enumerate().for_each(|(i, k)| {
                     if matches!(*k, Kind::Water | Kind::Surface) {
@@ -105,14 +134,13 @@ impl FreeSurface {
 
     /// The Dirichlet pressures (Pa) of the free surface: `outside` (the atmosphere's or
     /// the air's at each particle) for `number_density`; for `centroid`, on the surface
-    /// particles, `outside` plus the last step's pressure `p` extrapolated half a spacing
-    /// out (the module doc).
+    /// particles, `outside` plus the hydrostatic gradient `rho_g` (Pa/m, the water's density
+    /// times gravity) or the last step's pressure `p`'s gradient, extrapolated half a
+    /// spacing out (the module doc).
     #[allow(clippy::too_many_arguments)]
-    pub fn dirichlet(&self, outside: Vec<f64>, kind: &[Kind], r: &[DVec3], p: &[f64], nb: &Neighbours, ops: &Operators, l0: f64) -> Vec<f64> {
+    pub fn dirichlet(&self, outside: Vec<f64>, kind: &[Kind], r: &[DVec3], p: &[f64], nb: &Neighbours, ops: &Operators, l0: f64, rho_g: DVec3) -> Vec<f64> {
         let (kernel, re) = (ops.kernel, ops.re);
-        if *self == FreeSurface::NumberDensity {
-            return outside;
-        }
+        let FreeSurface::Centroid { extrapolation, .. } = *self else { return outside };
         outside
             .into_par_iter()
             .enumerate()
@@ -122,7 +150,13 @@ impl FreeSurface {
                 }
                 let Some(c) = centroid(i, kind, r, nb, kernel, re) else { return d };
                 let normal = -c.normalize_or_zero();
-                let Some(g) = least_squares_gradient(i, kind, r, p, nb, kernel, re) else { return d };
+                let g = match extrapolation {
+                    Extrapolation::BodyForce => rho_g,
+                    Extrapolation::PressureGradient => match least_squares_gradient(i, kind, r, p, nb, kernel, re) {
+                        Some(g) => g,
+                        None => return d,
+                    },
+                };
                 let rise = -normal.dot(g) * 0.5 * l0;
                 let cap = nb.of(i).0.iter().filter(|&&j| kind[j as usize].is_water()).map(|&j| p[j as usize]).fold(0.0, f64::max);
                 d + rise.clamp(-cap, cap)

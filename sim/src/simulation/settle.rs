@@ -69,7 +69,7 @@ mod tests {
             geometry: Geometry::Drop(Drop { radius: 4.0 * L0 }),
             physics: Physics { density: 1000.0, viscosity: 1e-6, gravity: [0.0; 3] },
             numerics: Numerics {
-                free_surface: crate::models::free_surface::FreeSurface::Centroid { offset: 0.25 },
+                free_surface: crate::models::free_surface::FreeSurface::Centroid { offset: 0.25, extrapolation: Default::default() },
                 shifting: crate::models::shifting::Shifting::InverseSquare { strength: 0.003 },
                 ..Numerics::with_defaults(L0, 1e-4)
             },

@@ -80,7 +80,7 @@ fn water_stage(scene: &PressureScene, state: &mut State, nb: &Neighbours, tensio
     }
     let t0 = state.timings.add(Stage::TrappedAir, t0);
     let p = &state.particles;
-    let mut dirichlet = surface.dirichlet(outside, &p.kind, &p.position, &p.pressure, nb, &ops, l0);
+    let mut dirichlet = surface.dirichlet(outside, &p.kind, &p.position, &p.pressure, nb, &ops, l0, scene.gravity * scene.density);
     if let Some(jump) = &jump {
         dirichlet.par_iter_mut().zip(jump).for_each(|(d, j)| *d += j);
     }

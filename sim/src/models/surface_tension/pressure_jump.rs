@@ -297,7 +297,7 @@ mod tests {
         let nb = Neighbours::build(&p.position, re, |_| true);
         let n: Vec<f64> = (0..p.len()).map(|i| nb.of(i).1.iter().map(|&d| weight(d, re)).sum()).collect();
         let n0 = crate::numerics::kernel::lattice_constants(l0, re, 3).0;
-        let surface = crate::models::free_surface::FreeSurface::Centroid { offset: 0.25 };
+        let surface = crate::models::free_surface::FreeSurface::Centroid { offset: 0.25, extrapolation: Default::default() };
         let ops = crate::numerics::operators::Operators { dim: 3, re, n0, lambda: 0.0, kernel: crate::numerics::kernel::Kernel::Paper };
         surface.classify(&mut p.kind, &n, 0.97 * n0, &p.position, &nb, &ops, l0);
         let surface: Vec<bool> = p.kind.iter().map(|k| *k == Kind::Surface).collect();
