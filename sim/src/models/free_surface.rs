@@ -182,3 +182,44 @@ pub fn least_squares_gradient(i: usize, kind: &[Kind], r: &[DVec3], p: &[f64], n
     }
     corrected(m, g)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::numerics::kernel::lattice_constants;
+
+    /// A flat pool of lattice water, its top layer `Surface`, under a hydrostatic pressure
+    /// `rho g (H - z)` with `H` half a spacing above the top layer: the top layer's Dirichlet
+    /// pressure is `rho g l0 / 2` by either extrapolation (the gradient's read from that
+    /// field, the body force's from gravity), and at rest without gravity `body_force`
+    /// carries nothing out while the gradient still reads the field it is given.
+    #[test]
+    fn both_extrapolations_put_the_atmosphere_on_a_flat_surface() {
+        let (l0, rho, g) = (1e-3, 1000.0, 9.81);
+        let re = 3.1 * l0;
+        let (n0, lambda) = lattice_constants(l0, re, 3);
+        let ops = Operators { dim: 3, re, n0, lambda, kernel: Kernel::Paper };
+        let (mut r, mut kind) = (Vec::new(), Vec::new());
+        for k in -6..=0 {
+            for j in -6..=6 {
+                for i in -6..=6 {
+                    r.push(DVec3::new(i as f64, j as f64, k as f64) * l0);
+                    kind.push(if k == 0 { Kind::Surface } else { Kind::Water });
+                }
+            }
+        }
+        let top = 0.5 * l0;
+        let p: Vec<f64> = r.iter().map(|x| rho * g * (top - x.z)).collect();
+        let nb = Neighbours::build(&r, re, |_| true);
+        let centre = r.iter().position(|x| x.length() < 1e-12).unwrap();
+        let want = rho * g * 0.5 * l0;
+        for extrapolation in [Extrapolation::PressureGradient, Extrapolation::BodyForce] {
+            let model = FreeSurface::Centroid { offset: 0.25, extrapolation };
+            let d = model.dirichlet(vec![0.0; r.len()], &kind, &r, &p, &nb, &ops, l0, DVec3::new(0.0, 0.0, -rho * g));
+            assert!((d[centre] - want).abs() < 1e-6 * want, "{extrapolation:?}: {} Pa against {want} Pa", d[centre]);
+        }
+        let without_gravity = |extrapolation| FreeSurface::Centroid { offset: 0.25, extrapolation }.dirichlet(vec![0.0; r.len()], &kind, &r, &p, &nb, &ops, l0, DVec3::ZERO)[centre];
+        assert_eq!(without_gravity(Extrapolation::BodyForce), 0.0);
+        assert!((without_gravity(Extrapolation::PressureGradient) - want).abs() < 1e-6 * want);
+    }
+}
