@@ -28,9 +28,10 @@
 //!   - `body_force`: the hydrostatic gradient alone, `P_s = P_out + (l0/2) (-rho g . N)`
 //!     (nothing without gravity): the same waves run 0.4% and 20% slow, the drop at rest
 //!     is stirred to 0.025 m/s.
-//!   (A plane fitted to the interior neighbours alone, leaving the surface's own values
+//!
+//!   A plane fitted to the interior neighbours alone, leaving the surface's own values
 //!   out, is extrapolated from one side and amplifies their noise: it set a drop at rest
-//!   oscillating.)
+//!   oscillating.
 
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
