@@ -55,7 +55,7 @@ pub fn film_sheet(f: &sim::output::frame::Frame, p: &MeshParams, thickness: Opti
         .map(|i| Vec3::from_array(f.position[i].map(|x| x as f32)))
         .collect();
     let l0 = f.meta.l0;
-    Some((mesher::sheet::sheet(&points, (p.film_sheet_reach * l0) as f32, (p.grid_spacing * l0) as f32), thickness.unwrap_or(l0)))
+    Some((mesher::sheet::sheet(&points, (p.film_sheet_reach * l0) as f32, (p.film_sheet_fit * l0) as f32, (p.grid_spacing * l0) as f32), thickness.unwrap_or(l0)))
 }
 
 /// The positions (m) of the frame's wall particles, near which the mesher's smoothing

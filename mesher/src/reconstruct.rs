@@ -91,8 +91,15 @@ pub struct MeshParams {
     /// apart from the water's surface, instead of as water in the density field. Default
     /// false.
     pub film_sheet: bool,
-    /// Reach of the sheet's local planes, in units of l0. Default 2.5.
+    /// Reach of the sheet's local planes (its normals) and of each particle's share of the
+    /// grid, in units of l0. Default 2.5.
     pub film_sheet_reach: f64,
+    /// Reach of the sphere fitted about each film particle (its curvature and its offset),
+    /// in units of l0: the scale below which the sheet is smooth. A film at rest on a
+    /// bubble is a sphere, which the fit holds exactly at any reach; a wider reach averages
+    /// out more of the lattice's band (bubble_video's cap, 13.45 l0 in radius: 45 um RMS off its
+    /// sphere at 2.5 l0, 17 at 8, 7 at 12). Default 12.
+    pub film_sheet_fit: f64,
     /// Also mesh the air particles (for debugging; the film's inside then closes over the
     /// air). Default false.
     pub include_air: bool,
@@ -113,6 +120,7 @@ impl Default for MeshParams {
             keep_volume: false,
             film_sheet: false,
             film_sheet_reach: 2.5,
+            film_sheet_fit: 12.0,
             include_air: false,
             include_wall: false,
         }

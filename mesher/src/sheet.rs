@@ -4,10 +4,10 @@
 //!
 //! A film of tens of micrometres stands in the simulation as one layer of particles (or a
 //! band a lattice spacing wide, where the lattice cuts a curved cap). Its mid-surface is the
-//! zero set of a smooth signed distance to the particles' local planes (the implicit
-//! surface of Hoppe, DeRose, Duchamp, McDonald & Stuetzle 1992, "Surface reconstruction
-//! from unorganized points", SIGGRAPH '92, with the weighted planes of moving least
-//! squares, Alexa et al. 2003):
+//! zero set of a smooth signed distance to spheres fitted about the particles (an implicit
+//! surface after Hoppe, DeRose, Duchamp, McDonald & Stuetzle 1992, "Surface reconstruction
+//! from unorganized points", SIGGRAPH '92, with the algebraic spheres of Guennebaud & Gross
+//! 2007, "Algebraic point set surfaces", SIGGRAPH '07, in place of their planes):
 //!
 //! 1. each particle's plane: the centroid and the least-variance axis (PCA) of the film
 //!    particles within `reach` of it, weighted `(1 - (d / reach)^2)^3`;
@@ -15,10 +15,15 @@
 //!    to (Hoppe et al.'s spanning tree, from the highest particle, whose normal points up),
 //!    then averaged over their neighbours; a sheet has no inside, so which way they agree
 //!    does not matter;
-//! 3. on a grid of spacing `dx`, `phi(x) = sum_j w_j n_j . (x - c_j) / sum_j w_j` over the
-//!    planes within `reach` of `x` (weights as above), defined where the weights sum to at
-//!    least [`MIN_WEIGHT`] of a particle's own (near the film, not beyond its edge);
-//! 4. marching cubes on `phi = 0` in the cells whose eight corners are defined: an open,
+//! 3. each particle's sphere, fitted to the particles and normals within `fit` of it
+//!    ([`SphereFit`]): its curvature from how the normals turn, its offset from the points;
+//!    a sphere is held exactly at any `fit`, so a wide one takes the lattice's steps out of
+//!    a bubble's cap without flattening it;
+//! 4. on a grid of spacing `dx`, `phi(x) = sum_j w_j d_j(x) / sum_j w_j`, `d_j` the signed
+//!    distance from `x` to particle j's sphere, over the particles within `reach` of `x`
+//!    (weights as above), defined where the weights sum to at least [`MIN_WEIGHT`] of a
+//!    particle's own (near the film, not beyond its edge);
+//! 5. marching cubes on `phi = 0` in the cells whose eight corners are defined: an open,
 //!    welded sheet that ends at the film's edge and at the water line.
 //!
 //! Normals are the field's gradient direction, taken from the faces.
@@ -26,7 +31,7 @@
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 
-use glam::{Mat3, Vec3};
+use glam::{DVec3, Mat3, Vec3};
 use rayon::prelude::*;
 
 use crate::marching_cubes::{case_triangles, EDGE_CORNER};
@@ -40,6 +45,68 @@ const MIN_WEIGHT: f32 = 0.5;
 /// sheet from 69 to 46 um RMS off its sphere and its folds (faces more than 25 degrees off
 /// it) from 9% of its area to 1%; more tilt the normals near the sheet's edge.
 const NORMAL_PASSES: usize = 3;
+
+/// An algebraic sphere `s(x) = u0 + u_l . x + u4 |x|^2` fitted to weighted points and their
+/// unit normals, after Guennebaud & Gross 2007 ("Algebraic point set surfaces", SIGGRAPH
+/// '07, section 4.2): its gradient matched to the normals in least squares, which gives
+/// `u4` and `u_l`, then `u0` so that it vanishes at the points on average. A sphere is
+/// fitted exactly, so a curved film is not pulled inside its chord as by planes. The
+/// points are relative to the particle the fit is about; sums in f64.
+#[derive(Default)]
+struct SphereFit {
+    points: Vec<(DVec3, DVec3, f64)>,
+}
+
+impl SphereFit {
+    fn add(&mut self, p: Vec3, n: Vec3, w: f32) {
+        self.points.push((p.as_dvec3(), n.as_dvec3(), w as f64));
+    }
+
+    fn sphere(&self) -> Sphere {
+        let sw: f64 = self.points.iter().map(|q| q.2).sum();
+        let pm = self.points.iter().map(|q| q.2 * q.0).sum::<DVec3>() / sw;
+        let nm = self.points.iter().map(|q| q.2 * q.1).sum::<DVec3>() / sw;
+        // The curvature from how the normals turn along the surface: each point's offset
+        // from the centroid in its own tangent plane, against its normal's offset from
+        // the mean normal. On a sphere of radius R this is 1/R whatever the points'
+        // scatter across it, which the full offsets (Guennebaud & Gross' own fit) would
+        // read as flatness.
+        let (mut num, mut den) = (0.0, 0.0);
+        for &(p, n, w) in &self.points {
+            let d = p - pm;
+            let t = d - d.dot(n) * n;
+            num += w * t.dot(n - nm);
+            den += w * t.length_squared();
+        }
+        let u4 = if den > 0.0 { 0.5 * num / den } else { 0.0 };
+        let ul = nm - 2.0 * u4 * pm;
+        let spp = self.points.iter().map(|q| q.2 * q.0.length_squared()).sum::<f64>() / sw;
+        let u0 = -(ul.dot(pm) + u4 * spp);
+        Sphere { u0, ul, u4 }
+    }
+}
+
+/// An algebraic sphere `s(x) = u0 + u_l . x + u4 |x|^2` about a point (m, relative to it).
+#[derive(Clone, Copy)]
+struct Sphere {
+    u0: f64,
+    ul: DVec3,
+    u4: f64,
+}
+
+impl Sphere {
+    /// The signed distance from `p` to the sphere (or plane), positive on the side its
+    /// normals point to: with the sphere written about `p`, `s(p) / (|g|/2 + sqrt(|g|^2/4 -
+    /// s(p) u4))` for `g` its gradient at `p`, which is `|p - C| - r` for the sphere of
+    /// centre `C` and radius `r` and tends to the plane's distance as `u4 -> 0`, without
+    /// cancellation.
+    fn distance(&self, p: DVec3) -> f64 {
+        let s = self.u0 + self.ul.dot(p) + self.u4 * p.length_squared();
+        let half = 0.5 * (self.ul + 2.0 * self.u4 * p).length();
+        let disc = half * half - s * self.u4;
+        if disc > 0.0 { s / (half + disc.sqrt()) } else { s / (2.0 * half).max(1e-30) }
+    }
+}
 
 /// Particles bucketed by cells of side `reach`.
 struct Near {
@@ -99,9 +166,10 @@ fn least_axis(c: Mat3) -> Vec3 {
     v
 }
 
-/// The mid-surface of the film particles at `points` (m): planes from the neighbours
-/// within `reach` (m), marching cubes at cells of `dx` (m). Empty for fewer than 3 points.
-pub fn sheet(points: &[Vec3], reach: f32, dx: f32) -> Mesh {
+/// The mid-surface of the film particles at `points` (m): normals from the neighbours
+/// within `reach` (m), spheres fitted over `fit` (m), marching cubes at cells of `dx` (m).
+/// Empty for fewer than 3 points.
+pub fn sheet(points: &[Vec3], reach: f32, fit: f32, dx: f32) -> Mesh {
     if points.len() < 3 {
         return Mesh::default();
     }
@@ -179,16 +247,36 @@ pub fn sheet(points: &[Vec3], reach: f32, dx: f32) -> Mesh {
             })
             .collect();
     }
-    // 3. The signed distance on the grid's nodes near the film, splatted: each particle
-    // adds its weight and its weighted plane distance to the nodes within reach of it.
+    // 3. The signed distance on the grid's nodes near the film: at each node `y`, the
+    // algebraic sphere fitted to the particles within reach of it (weights centred on `y`),
+    // its signed distance at `y`.
     let (lo, hi) = points.iter().fold((points[0], points[0]), |(a, b), p| (a.min(*p), b.max(*p)));
     let origin = ((lo - Vec3::splat(reach)) / dx).floor() * dx;
     let n = (((hi + Vec3::splat(reach)) - origin) / dx).ceil().as_ivec3() + 1;
     let (nx, ny, nz) = (n.x as usize, n.y as usize, n.z as usize);
     let node = |i: usize, j: usize, k: usize| origin + Vec3::new(i as f32, j as f32, k as f32) * dx;
-    let mut sums = vec![(0.0f32, 0.0f32); nx * ny * nz];
+    // Each particle's sphere, fitted over `fit` about it.
+    let wide = Near::new(points, fit);
+    let f2 = fit * fit;
+    let spheres: Vec<Sphere> = points
+        .par_iter()
+        .map(|&x| {
+            let mut sf = SphereFit::default();
+            wide.around(x, |j| {
+                let d = points[j] - x;
+                let w = weight(d.length_squared(), f2);
+                if w > 0.0 {
+                    sf.add(d, normal[j], w);
+                }
+            });
+            sf.sphere()
+        })
+        .collect();
+    // Splatted: each particle adds its weight and its weighted distance to its sphere to
+    // the nodes within reach of it.
+    let mut sums = vec![(0.0f32, 0.0f64); nx * ny * nz];
     let span = (reach / dx).ceil() as i64;
-    for (p, (x, (c, _))) in points.iter().zip(&planes).enumerate() {
+    for (x, sphere) in points.iter().zip(&spheres) {
         let q = ((*x - origin) / dx).round().as_i64vec3();
         for k in (q.z - span).max(0)..=(q.z + span).min(nz as i64 - 1) {
             for j in (q.y - span).max(0)..=(q.y + span).min(ny as i64 - 1) {
@@ -198,13 +286,13 @@ pub fn sheet(points: &[Vec3], reach: f32, dx: f32) -> Mesh {
                     if w > 0.0 {
                         let s = &mut sums[i as usize + nx * (j as usize + ny * k as usize)];
                         s.0 += w;
-                        s.1 += w * normal[p].dot(y - *c);
+                        s.1 += w as f64 * sphere.distance((y - *x).as_dvec3());
                     }
                 }
             }
         }
     }
-    let phi: Vec<Option<f32>> = sums.into_iter().map(|(sw, sd)| (sw >= MIN_WEIGHT).then(|| sd / sw)).collect();
+    let phi: Vec<Option<f32>> = sums.into_iter().map(|(sw, sd)| (sw >= MIN_WEIGHT).then(|| (sd / sw as f64) as f32)).collect();
     // 4. Marching cubes on phi = 0 where a cell's corners are all defined; one vertex per
     // crossed edge, keyed by (its first node, its axis).
     let at = |i: usize, j: usize, k: usize| phi[i + nx * (j + ny * k)];
@@ -274,8 +362,9 @@ mod tests {
 
     /// A lattice band 1 l0 wide about a sphere of 14 l0 (the film of bubble_video's cap,
     /// which lies 0.53 l0 RMS off its sphere): the sheet is one open surface at the band's
-    /// middle, without folds, off the sphere by 40% of the band's own scatter at most (the lattice's
-    /// steps are wider than the planes' reach, so some of them stay); the same sites moved
+    /// middle, without folds, off the sphere by 6% of the band's own scatter at most with
+    /// spheres fitted over 12 l0, and by under a quarter of what spheres fitted over the
+    /// normals' 2.5 l0 leave (the lattice's steps are wider than that); the same sites moved
     /// onto the sphere give a sheet within 10 um of it.
     #[test]
     fn a_lattice_band_gives_a_smooth_spherical_sheet() {
@@ -284,13 +373,22 @@ mod tests {
         let pts = lattice_cap(l0, c, 14e-3, 3e-3);
         let off: f32 = (pts.iter().map(|p| (p.distance(c) - 14e-3).powi(2)).sum::<f32>() / pts.len() as f32).sqrt();
         assert!(off > 0.25 * l0, "the band is {off} m RMS off its sphere");
-        let m = sheet(&pts, 2.5 * l0, 0.5 * l0);
+        let m = sheet(&pts, 2.5 * l0, 12.0 * l0, 0.5 * l0);
         assert!(m.triangles.len() > 1000);
         assert!(m.open_edges() > 0, "a sheet is open");
         let probe = roughness::Probe { axis: [0.0, 0.0], level: 0.0, pool_radii: [0.0, 0.0], pool_band: 0.0, dimple_radius: 1.0, cap_above: 5e-3, cap_radius: 9e-3 };
         let cap = roughness::cap(&m, &probe, true).expect("a cap");
-        assert!(cap.rms < 0.4 * off as f64, "the sheet is {:.1} um RMS off its sphere, the band {:.1}", cap.rms * 1e6, off * 1e6);
-        assert!((cap.radius - 14e-3).abs() < 0.2e-3, "radius {}", cap.radius);
+        let narrow = roughness::cap(&sheet(&pts, 2.5 * l0, 2.5 * l0, 0.5 * l0), &probe, true).expect("a cap");
+        assert!(
+            cap.rms < 0.06 * off as f64 && cap.rms < 0.25 * narrow.rms,
+            "the sheet is {:.1} um RMS off its sphere (fitted over 2.5 l0: {:.1}), the band {:.1}",
+            cap.rms * 1e6,
+            narrow.rms * 1e6,
+            off * 1e6
+        );
+        let above: Vec<f32> = m.positions.iter().filter(|p| p.z > 5e-3).map(|p| p.distance(c)).collect();
+        let mean = above.iter().sum::<f32>() / above.len() as f32;
+        assert!((mean - 14e-3).abs() < 0.1 * l0, "the sheet's mean radius {mean} m, the band's middle 0.014 m");
         // No fold: every face within 25 degrees of the sphere's radial direction.
         let folded = m.triangles.iter().filter(|t| {
             let [a, b, d] = t.map(|i| m.positions[i as usize]);
@@ -299,7 +397,7 @@ mod tests {
         });
         assert_eq!(folded.count(), 0, "faces folded off the sphere");
         let on: Vec<Vec3> = pts.iter().map(|p| c + (*p - c).normalize() * 14e-3).collect();
-        let cap_on = roughness::cap(&sheet(&on, 2.5 * l0, 0.5 * l0), &probe, true).expect("a cap");
+        let cap_on = roughness::cap(&sheet(&on, 2.5 * l0, 2.5 * l0, 0.5 * l0), &probe, true).expect("a cap");
         assert!(cap_on.rms < 10e-6 && (cap_on.radius - 14e-3).abs() < 10e-6, "{cap_on:?}");
         // One sheet: no vertex above another on the same vertical within 3 l0 of the axis.
         let inner: Vec<&Vec3> = m.positions.iter().filter(|p| p.truncate().length() < 3e-3).collect();
