@@ -138,6 +138,8 @@ fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
             map.insert(format!("{}_s_per_step", stage.name()), json!(secs / steps));
         }
     }
+    // As the sim stage does, for the mesh and render that `bench all` times next.
+    crate::memory::drop_handing_back(sim);
     Ok(out)
 }
 

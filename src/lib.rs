@@ -21,6 +21,7 @@ pub mod config;
 pub mod inherit;
 pub mod label;
 pub mod lock;
+pub mod memory;
 pub mod plot;
 pub mod mesh_stage;
 pub mod movie;

@@ -165,7 +165,7 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
     }
     let wall = t0.elapsed().as_secs_f64();
     let tm = sim.state.timings;
-    Ok(summary("sim", n_frames, "frames",
+    let text = summary("sim", n_frames, "frames",
         0,
         wall,
         &format!(
@@ -178,7 +178,10 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
             sim.state.solves.iterations as f64 / sim.state.clock.step.max(1) as f64,
             sim.state.particles.len()
         ),
-    ))
+    );
+    // The mesh and render stages that may follow in this process need none of its pages.
+    crate::memory::drop_handing_back(sim);
+    Ok(text)
 }
 
 /// The drops of a scene with spray, for its frames; `None` without spray.
