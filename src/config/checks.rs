@@ -255,7 +255,7 @@ impl Config {
         need(m.laplacian_iterations <= 1000, "mesh.laplacian_iterations".into(), "must be at most 1000 passes");
         need(m.laplacian_normalisation.is_finite() && m.laplacian_normalisation >= 1.0, "mesh.laplacian_normalisation".into(), "must be at least 1 particle (13 for a vertex on a flat surface)");
         need(m.film_sheet_reach.is_finite() && m.film_sheet_reach >= 1.0 && m.film_sheet_reach <= 8.0, "mesh.film_sheet_reach".into(), "must lie in [1, 8] (units of l0; 2.5 by default)");
-    need(m.film_sheet_fit.is_finite() && m.film_sheet_fit >= 1.0 && m.film_sheet_fit <= 16.0, "mesh.film_sheet_fit".into(), "must lie in [1, 16] (units of l0; 12 by default)");
+        need(m.film_sheet_fit.is_finite() && m.film_sheet_fit >= 1.0 && m.film_sheet_fit <= 16.0, "mesh.film_sheet_fit".into(), "must lie in [1, 16] (units of l0; 12 by default)");
         let r = &self.render;
         need(r.max_depth <= 1024, "render.max_depth".into(), "must be at most 1024 bounces");
         need(r.split_depth <= 16 && r.split_depth <= r.max_depth, "render.split_depth".into(), "must be at most 16 and at most render.max_depth (each split level doubles the rays)");
