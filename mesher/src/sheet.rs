@@ -175,8 +175,9 @@ pub fn sheet(points: &[Vec3], reach: f32, fit: f32, dx: f32) -> Mesh {
     }
     let near = Near::new(points, reach);
     let r2 = reach * reach;
-    // 1. Planes: (centroid, normal) of each particle's neighbourhood.
-    let planes: Vec<(Vec3, Vec3)> = points
+    // 1. Each particle's plane normal: the least-variance axis of its neighbourhood about
+    // the neighbourhood's centroid.
+    let mut normal: Vec<Vec3> = points
         .par_iter()
         .map(|&x| {
             let (mut sw, mut sx) = (0.0f32, Vec3::ZERO);
@@ -195,14 +196,13 @@ pub fn sheet(points: &[Vec3], reach: f32, fit: f32, dx: f32) -> Mesh {
                 let d = p - c;
                 cov += Mat3::from_cols(d * d.x, d * d.y, d * d.z) * w;
             }
-            (c, least_axis(cov))
+            least_axis(cov)
         })
         .collect();
     // 2. Normals made to agree along the most parallel pairs first (Prim's tree on the
     // cost 1 - |n_i . n_j|, Hoppe et al. 1992, section 3.3), each connected part from its
     // highest particle, turned up; then each normal averaged with its neighbours' (weights
     // as the planes'), which takes the lattice's noise out of the planes' tilt.
-    let mut normal: Vec<Vec3> = planes.iter().map(|p| p.1).collect();
     let mut seen = vec![false; points.len()];
     let mut order: Vec<usize> = (0..points.len()).collect();
     order.sort_by(|&a, &b| points[b].z.total_cmp(&points[a].z).then(a.cmp(&b)));
