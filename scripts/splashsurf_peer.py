@@ -2,14 +2,15 @@
 """splashsurf (its Python package, pysplashsurf 0.14) on the particles `pipeline bench mesh
 --roughness` hands it: the peer its figures are measured beside.
 
-    python3 scripts/splashsurf_peer.py POINTS.f32 L0 OUT_DIR
+    python3 scripts/splashsurf_peer.py POINTS.f32 L0 OUT_DIR [REPEAT]
 
 POINTS.f32: the particles' positions (m), float32 x, y, z, little endian. Writes, in OUT_DIR:
   plain.ply     the reconstruction alone;
   smoothed.ply  with splashsurf's weighted Laplacian smoothing (25 iterations), normal
                 smoothing (10) and marching-cubes cleanup, as its documentation recommends
                 (Loschner, Bottcher, Jeske & Bender 2023);
-  times.json    each one's wall time (s).
+  times.json    each one's wall time (s), the fastest of REPEAT runs (default 1), as the
+                bench times ours.
 Both at particle radius l0/2, smoothing length 2 radii, cube size 1 radius, iso 0.6 (the
 settings of splashsurf's README for a fluid at rest density), all threads.
 """
@@ -73,15 +74,17 @@ def run(points, l0, smoothed):
 
 
 def main():
-    if len(sys.argv) != 4:
+    if len(sys.argv) not in (4, 5):
         sys.exit(__doc__)
     points = np.fromfile(sys.argv[1], dtype="<f4").reshape(-1, 3).astype(np.float64)
     l0 = float(sys.argv[2])
+    repeat = max(1, int(sys.argv[4])) if len(sys.argv) == 5 else 1
     times = {}
     for name, smoothed in [("plain", False), ("smoothed", True)]:
-        v, n, t, wall = run(points, l0, smoothed)
+        runs = [run(points, l0, smoothed) for _ in range(repeat)]
+        v, n, t, _ = runs[-1]
         write_ply(f"{sys.argv[3]}/{name}.ply", v, n, t)
-        times[name] = wall
+        times[name] = min(r[3] for r in runs)
     with open(f"{sys.argv[3]}/times.json", "w") as f:
         json.dump(times, f)
 

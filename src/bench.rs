@@ -41,7 +41,8 @@ pub struct BenchArgs {
     pub reference_spp: u32,
     /// mesh: also measure how smooth the surface is (the pool's height and tilt RMS, the
     /// cap's RMS off its sphere, the volume against the particles'), ours beside splashsurf
-    /// with and without its smoothing, on cached frame --frame ([`crate::roughness`]).
+    /// with and without its smoothing, on cached frame --frame, each timed as the fastest
+    /// of --repeat runs ([`crate::roughness`]).
     #[arg(long)]
     pub roughness: bool,
     /// The cached frame --roughness measures.

@@ -127,11 +127,17 @@ pub fn mesh_frame(ctx: &Ctx, k: usize) -> Result<Surfaces> {
         let what = format!("meshing frame {k} ({n} particles over {:.3} x {:.3} x {:.3} m, {} grid cells)", hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], budget::count(e.cells));
         budget::check_mesh_estimate(&ctx.cfg.limits, &what, &e)?;
     }
-    let mut water = mesher::reconstruct_against(&points, &weights, &walls(&f, &ctx.cfg.mesh), f.meta.l0, &ctx.cfg.mesh);
+    let (mut water, film) = water_and_film(&f, &points, &weights, &ctx.cfg.mesh, ctx.scene.film.as_ref().and_then(|s| s.thickness()));
     mesher::thread::append(&mut water, rim_thread(&f, ctx.scene.physics.density));
     mesher::thread::append(&mut water, drop_spheres(&f));
-    let film = film_sheet(&f, &ctx.cfg.mesh, ctx.scene.film.as_ref().and_then(|s| s.thickness()));
     Ok(Surfaces { water, film, time: f.meta.time, particles: n })
+}
+
+/// The water's surface of the particles `points` with `weights` ([`surface_particles`]),
+/// held at the frame's walls, and the film's sheet where `p` draws one ([`film_sheet`]),
+/// made side by side: the sheet's serial steps run beside the surface's parallel ones.
+pub fn water_and_film(f: &sim::output::frame::Frame, points: &[Vec3], weights: &[f32], p: &MeshParams, thickness: Option<f64>) -> (Mesh, Option<(Mesh, f64)>) {
+    rayon::join(|| mesher::reconstruct_against(points, weights, &walls(f, p), f.meta.l0, p), || film_sheet(f, p, thickness))
 }
 
 /// The corners (m) of the box around `points`.

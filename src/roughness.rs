@@ -90,14 +90,13 @@ pub fn run(ctx: &Ctx, k: usize, repeat: u32) -> Result<Value> {
         .collect();
     let l0 = f.meta.l0;
     let particle_volume = points.len() as f64 * l0.powi(3);
-    let walls = mesh_stage::walls(&f, &ctx.cfg.mesh);
     let mut best = f64::INFINITY;
     let (mut mesh, mut film) = (Mesh::default(), None);
     let thickness = ctx.scene.film.as_ref().and_then(|s| s.thickness());
     for _ in 0..repeat.max(1) {
         let t0 = Instant::now();
-        mesh = mesher::reconstruct_against(&points, &weights, &walls, l0, &ctx.cfg.mesh);
-        film = mesh_stage::film_sheet(&f, &ctx.cfg.mesh, thickness).map(|(m, _)| m);
+        let (water, sheet) = mesh_stage::water_and_film(&f, &points, &weights, &ctx.cfg.mesh, thickness);
+        (mesh, film) = (water, sheet.map(|(m, _)| m));
         best = best.min(t0.elapsed().as_secs_f64());
     }
     let dir = ctx.layout.root.join("bench");
@@ -108,7 +107,7 @@ pub fn run(ctx: &Ctx, k: usize, repeat: u32) -> Result<Value> {
     }
     let ours = figures(&mesh, film.as_ref(), &probe, particle_volume, best);
     let peer_volume = peer_points.len() as f64 * l0.powi(3);
-    let (plain, smoothed) = match splashsurf(&peer_points, l0, &dir)? {
+    let (plain, smoothed) = match splashsurf(&peer_points, l0, &dir, repeat)? {
         Some((p, s, tp, ts)) => (figures(&p, None, &probe, peer_volume, tp), figures(&s, None, &probe, peer_volume, ts)),
         None => {
             let why = json!("not run: Python's pysplashsurf is not installed (pip install pysplashsurf==0.14.*)");
@@ -125,9 +124,10 @@ pub fn run(ctx: &Ctx, k: usize, repeat: u32) -> Result<Value> {
     }))
 }
 
-/// splashsurf's plain and smoothed meshes of `points` and their times, through
-/// `scripts/splashsurf_peer.py` (its files, and ours.ply, under OUT/<scene>/bench/); `None` when its package is missing.
-fn splashsurf(points: &[Vec3], l0: f64, dir: &Path) -> Result<Option<(Mesh, Mesh, f64, f64)>> {
+/// splashsurf's plain and smoothed meshes of `points` and their times, each the fastest of
+/// `repeat` runs as ours is, through `scripts/splashsurf_peer.py` (its files, and ours.ply,
+/// under OUT/<scene>/bench/); `None` when its package is missing.
+fn splashsurf(points: &[Vec3], l0: f64, dir: &Path, repeat: u32) -> Result<Option<(Mesh, Mesh, f64, f64)>> {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/splashsurf_peer.py");
     let has = Command::new("python3").args(["-c", "import pysplashsurf"]).output().map(|o| o.status.success()).unwrap_or(false);
     if !has || !script.exists() {
@@ -136,7 +136,7 @@ fn splashsurf(points: &[Vec3], l0: f64, dir: &Path) -> Result<Option<(Mesh, Mesh
     let input = dir.join("splashsurf_points.f32");
     let bytes: Vec<u8> = points.iter().flat_map(|p| p.to_array()).flat_map(f32::to_le_bytes).collect();
     std::fs::write(&input, bytes).with_context(|| format!("cannot write {}", input.display()))?;
-    let out = Command::new("python3").arg(&script).arg(&input).arg(l0.to_string()).arg(dir).output().context("cannot run python3")?;
+    let out = Command::new("python3").arg(&script).arg(&input).arg(l0.to_string()).arg(dir).arg(repeat.max(1).to_string()).output().context("cannot run python3")?;
     if !out.status.success() {
         bail!("{} failed: {}", script.display(), String::from_utf8_lossy(&out.stderr));
     }

@@ -40,20 +40,46 @@ impl Buckets {
         Self { origin, inv, dims, start, sorted }
     }
 
-    /// Calls `f(position, weight, index)` with every particle in the cells overlapping the
-    /// box `lo..hi`.
-    pub(crate) fn in_box(&self, lo: Vec3, hi: Vec3, mut f: impl FnMut(Vec3, f32, u32)) {
+    /// The box around the particles of each cell that holds any (min, max), in the cells'
+    /// order.
+    pub(crate) fn cell_boxes(&self) -> Vec<(Vec3, Vec3)> {
+        self.start
+            .windows(2)
+            .filter(|w| w[1] > w[0])
+            .map(|w| {
+                let run = &self.sorted[w[0] as usize..w[1] as usize];
+                run.iter().fold((run[0].0, run[0].0), |(lo, hi), (p, _, _)| (lo.min(*p), hi.max(*p)))
+            })
+            .collect()
+    }
+
+    /// The particles in the cells overlapping the box `lo..hi`, as runs of the bucket
+    /// order (position, weight, index): a row of cells along x at a time. Always inlined,
+    /// so that the caller's loop over them is compiled with the caller's target features
+    /// (the AVX2 splat of [`crate::reconstruct`]).
+    #[inline(always)]
+    pub(crate) fn runs(&self, lo: Vec3, hi: Vec3) -> impl Iterator<Item = &[(Vec3, f32, u32)]> {
         let a = ((lo - self.origin) * self.inv).floor();
         let b = ((hi - self.origin) * self.inv).floor();
         let clamp = |v: f32, d: i32| (v as i32).clamp(0, d - 1);
         let (x0, x1) = (clamp(a.x, self.dims[0]), clamp(b.x, self.dims[0]));
-        for z in clamp(a.z, self.dims[2])..=clamp(b.z, self.dims[2]) {
-            for y in clamp(a.y, self.dims[1])..=clamp(b.y, self.dims[1]) {
+        let (y0, y1) = (clamp(a.y, self.dims[1]), clamp(b.y, self.dims[1]));
+        let (z0, z1) = (clamp(a.z, self.dims[2]), clamp(b.z, self.dims[2]));
+        (z0..=z1).flat_map(move |z| {
+            (y0..=y1).map(move |y| {
                 let row = self.dims[0] * (y + self.dims[1] * z);
-                let (s, e) = (self.start[(row + x0) as usize] as usize, self.start[(row + x1 + 1) as usize] as usize);
-                for &(p, w, i) in &self.sorted[s..e] {
-                    f(p, w, i);
-                }
+                &self.sorted[self.start[(row + x0) as usize] as usize..self.start[(row + x1 + 1) as usize] as usize]
+            })
+        })
+    }
+
+    /// Calls `f(position, weight, index)` with every particle in the cells overlapping the
+    /// box `lo..hi`.
+    #[inline(always)]
+    pub(crate) fn in_box(&self, lo: Vec3, hi: Vec3, mut f: impl FnMut(Vec3, f32, u32)) {
+        for run in self.runs(lo, hi) {
+            for &(p, w, i) in run {
+                f(p, w, i);
             }
         }
     }

@@ -3,6 +3,7 @@
 use std::collections::HashMap;
 
 use glam::{DVec3, Vec3};
+use rayon::prelude::*;
 
 /// An indexed triangle mesh. Triangles wind counter-clockwise seen from outside the water,
 /// so that face normals point out of it; `normals` are per-vertex unit normals.
@@ -59,15 +60,22 @@ impl Mesh {
     /// Area-weighted vertex normals of the triangles `triangles` over `positions`, wound
     /// outwards (the geometry's own normals, whatever normals a mesh carries).
     pub fn face_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
+        // The faces' vectors in parallel, then summed at the corners in the triangles'
+        // order (the same sums at any thread count).
+        let faces: Vec<Vec3> = triangles
+            .par_iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| positions[i as usize]);
+                (b - a).cross(c - a)
+            })
+            .collect();
         let mut n = vec![Vec3::ZERO; positions.len()];
-        for t in triangles {
-            let [a, b, c] = t.map(|i| positions[i as usize]);
-            let f = (b - a).cross(c - a);
+        for (t, f) in triangles.iter().zip(&faces) {
             for &i in t {
-                n[i as usize] += f;
+                n[i as usize] += *f;
             }
         }
-        n.into_iter().map(|v| v.normalize_or_zero()).collect()
+        n.into_par_iter().map(|v| v.normalize_or_zero()).collect()
     }
 
     /// Total area (m^2).
@@ -84,13 +92,16 @@ impl Mesh {
     /// Enclosed volume (m^3) by the divergence theorem; positive when the mesh is closed
     /// and wound outwards.
     pub fn volume(&self) -> f64 {
-        self.triangles
-            .iter()
+        // Each triangle's term in parallel, summed in order (the same sum at any thread count).
+        let terms: Vec<f64> = self
+            .triangles
+            .par_iter()
             .map(|t| {
                 let [a, b, c] = t.map(|i| self.positions[i as usize].as_dvec3());
                 a.dot(b.cross(c)) / 6.0
             })
-            .sum()
+            .collect();
+        terms.iter().sum()
     }
 
     /// Undirected edges used by other than exactly two triangles (0 for a closed

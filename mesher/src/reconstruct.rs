@@ -38,8 +38,10 @@
 //! than at 8, so fewer particles are visited twice, and its field (17^3 nodes) still fits
 //! in L1.
 //! A particle is splatted row by row over a fixed run of nodes, without branches, so that
-//! the loop vectorises; a block whose nodes are all on one side of the iso level makes no
-//! triangles and is skipped.
+//! the loop vectorises (with AVX2 where the processor has it); a block whose nodes are all
+//! on one side of the iso level makes no triangles and is skipped. Which nodes are inside
+//! is kept as bits, a row of nodes to a word, so that the crossed edges and the cells with
+//! triangles are found a row at a time.
 //! Normals are minus the field's gradient, evaluated exactly at each vertex.
 
 use glam::Vec3;
@@ -174,7 +176,11 @@ impl Grid {
 /// One block's nodes and the vertices it owns.
 struct Block {
     field: Vec<f32>,
-    /// Local vertex index of each owned edge (`3 * cell + axis`), `u32::MAX` if uncrossed.
+    /// Which nodes are inside (at or above the iso level): bit `i` of row `j + (B + 1) k`
+    /// for node `(i, j, k)`.
+    inside: Vec<u32>,
+    /// Local vertex index of each owned edge (`3 * cell + axis`), `u32::MAX` if uncrossed;
+    /// empty for a uniform block.
     edge_vertex: Vec<u32>,
     vertices: Vec<Vec3>,
     /// Every node on the same side of the iso level (deep inside or outside the water).
@@ -183,14 +189,26 @@ struct Block {
 
 const NB1: i64 = B + 1;
 
+/// The bits of a row's first `B` nodes (or cells).
+const CELLS: u32 = (1 << B) - 1;
+
+/// The row of `inside` bits of nodes `(.., j, k)`.
+#[inline]
+fn row(inside: &[u32], j: i64, k: i64) -> u32 {
+    inside[(j + NB1 * k) as usize]
+}
+
 #[inline]
 fn node_index(i: i64, j: i64, k: i64) -> usize {
     (i + NB1 * (j + NB1 * k)) as usize
 }
 
-/// Nodes of a row splatted at once where the kernel's reach fits in them (`2 h / dx + 1`
-/// nodes: 9 at the default `h = 2 l0`, `dx = l0 / 2`).
-const WINDOW: usize = 9;
+/// Nodes of a row splatted at once where the nodes within the kernel's reach fit in them:
+/// at the default `h = 2 l0`, `dx = l0 / 2` a particle reaches 8 nodes of a row (one
+/// vector of AVX2), or 9 where it sits on a node; [`WIDE`] nodes then.
+const WINDOW: usize = 8;
+/// Nodes of a row splatted at once where [`WINDOW`] is too short for the reach.
+const WIDE: usize = 16;
 
 /// Adds a particle's kernel `w (1 - q^2)^3` to the `N` nodes of `row`, the first at node
 /// `start` of its block's row; `qx` is the particle's x in cells from the row's first node,
@@ -202,6 +220,71 @@ fn splat_row<const N: usize>(row: &mut [f32], start: usize, qx: f32, dx: f32, r2
         let ddx = ((start + n) as f32 - qx) * dx;
         let s = (1.0 - (r2 + ddx * ddx) * inv_h2).max(0.0);
         *v += w * (s * s * s);
+    }
+}
+
+/// Adds the kernels of the particles within `h` of a block, whose first node sits at `p0`,
+/// to its `field` of `(B + 1)^3` nodes. The same code is compiled twice: for the baseline
+/// target and with AVX2 (wider vectors for the rows of [`splat_row`]), the latter chosen at
+/// run time where the processor has it; both do the same arithmetic in the same order, so
+/// the field is the same bit for bit.
+fn splat_block(buckets: &Buckets, p0: Vec3, dx: f32, h: f32, field: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2, checked just above.
+        return unsafe { splat_block_avx2(buckets, p0, dx, h, field) };
+    }
+    splat_block_body(buckets, p0, dx, h, field)
+}
+
+/// [`splat_block`] with AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn splat_block_avx2(buckets: &Buckets, p0: Vec3, dx: f32, h: f32, field: &mut [f32]) {
+    splat_block_body(buckets, p0, dx, h, field)
+}
+
+/// The body of [`splat_block`], inlined into each of its two compilations.
+#[inline(always)]
+fn splat_block_body(buckets: &Buckets, p0: Vec3, dx: f32, h: f32, field: &mut [f32]) {
+    let (reach, inv_h2) = (h / dx, 1.0 / (h * h));
+    let ext = Vec3::splat(B as f32 * dx);
+    for &(p, w, _) in buckets.runs(p0 - Vec3::splat(h), p0 + ext + Vec3::splat(h)).flatten() {
+        let q = (p - p0) / dx;
+        let lo = (q - Vec3::splat(reach)).to_array().map(|v| ceil_i(v).max(0));
+        let hi = (q + Vec3::splat(reach)).to_array().map(|v| floor_i(v).min(B));
+        if lo[0] > hi[0] {
+            continue;
+        }
+        // A run of nodes of a length known at compile time, without branches, so
+        // that the compiler vectorises it (faster than the exact nodes within reach
+        // with their bounds): WINDOW or WIDE nodes from the first within reach where
+        // the reach fits in them, else the block's whole row. Nodes outside the
+        // support add zero.
+        let span = hi[0] - lo[0];
+        let window = (span < WIDE as i64).then(|| (span < WINDOW as i64, lo[0] as usize));
+        for k in lo[2]..=hi[2] {
+            let dz = (k as f32 - q.z) * dx;
+            for j in lo[1]..=hi[1] {
+                let dy = (j as f32 - q.y) * dx;
+                let r2 = dz * dz + dy * dy;
+                if r2 >= h * h {
+                    continue;
+                }
+                let base = node_index(0, j, k);
+                match window {
+                    Some((true, lo)) => {
+                        let start = lo.min(NB1 as usize - WINDOW);
+                        splat_row::<WINDOW>(&mut field[base + start..base + start + WINDOW], start, q.x, dx, r2, inv_h2, w)
+                    }
+                    Some((false, lo)) => {
+                        let start = lo.min(NB1 as usize - WIDE);
+                        splat_row::<WIDE>(&mut field[base + start..base + start + WIDE], start, q.x, dx, r2, inv_h2, w)
+                    }
+                    None => splat_row::<{ NB1 as usize }>(&mut field[base..base + NB1 as usize], 0, q.x, dx, r2, inv_h2, w),
+                }
+            }
+        }
     }
 }
 
@@ -265,14 +348,15 @@ pub fn reconstruct_against(points: &[Vec3], weights: &[f32], walls: &[Vec3], l0:
     let nb = [nodes.x as i64 / B + 1, nodes.y as i64 / B + 1, nodes.z as i64 / B + 1];
     let grid = Grid { origin, dx, nb };
 
-    // 1. Blocks within h of a particle.
+    // 1. Blocks within h of the box of a bucket's particles (those within h of a particle,
+    // and a few more whose field is then zero: they make no vertex and no triangle).
     let reach = h / dx;
-    let mut keys: Vec<u64> = points
-        .par_iter()
-        .flat_map_iter(|p| {
-            let q = (*p - origin) / dx;
-            let a = ((q - Vec3::splat(reach)) / B as f32).to_array().map(floor_i);
-            let b = ((q + Vec3::splat(reach)) / B as f32).to_array().map(floor_i);
+    let mut keys: Vec<u64> = buckets
+        .cell_boxes()
+        .into_par_iter()
+        .flat_map_iter(|(lo, hi)| {
+            let a = (((lo - origin) / dx - Vec3::splat(reach)) / B as f32).to_array().map(floor_i);
+            let b = (((hi - origin) / dx + Vec3::splat(reach)) / B as f32).to_array().map(floor_i);
             let grid = &grid;
             (a[2]..=b[2]).flat_map(move |z| (a[1]..=b[1]).flat_map(move |y| (a[0]..=b[0]).map(move |x| grid.block_key([x, y, z]))))
         })
@@ -288,46 +372,32 @@ pub fn reconstruct_against(points: &[Vec3], weights: &[f32], walls: &[Vec3], l0:
             let n0 = [b[0] * B, b[1] * B, b[2] * B];
             let p0 = grid.node(n0);
             let mut field = vec![0.0f32; (NB1 * NB1 * NB1) as usize];
-            let ext = Vec3::splat(B as f32 * dx);
-            buckets.in_box(p0 - Vec3::splat(h), p0 + ext + Vec3::splat(h), |p, w, _| {
-                let q = (p - p0) / dx;
-                let lo = (q - Vec3::splat(reach)).to_array().map(|v| ceil_i(v).max(0));
-                let hi = (q + Vec3::splat(reach)).to_array().map(|v| floor_i(v).min(B));
-                if lo[0] > hi[0] {
-                    return;
-                }
-                // A run of nodes of a length known at compile time, without branches, so
-                // that the compiler vectorises it (faster than the exact nodes within reach
-                // with their bounds): WINDOW nodes from the first within reach where the
-                // reach fits in them, else the block's whole row. Nodes outside the
-                // support add zero.
-                let window = (hi[0] - lo[0] < WINDOW as i64).then(|| (lo[0] as usize).min(NB1 as usize - WINDOW));
-                for k in lo[2]..=hi[2] {
-                    let dz = (k as f32 - q.z) * dx;
-                    for j in lo[1]..=hi[1] {
-                        let dy = (j as f32 - q.y) * dx;
-                        let r2 = dz * dz + dy * dy;
-                        if r2 >= h * h {
-                            continue;
-                        }
-                        let base = node_index(0, j, k);
-                        match window {
-                            Some(start) => splat_row::<WINDOW>(&mut field[base + start..base + start + WINDOW], start, q.x, dx, r2, inv_h2, w),
-                            None => splat_row::<{ NB1 as usize }>(&mut field[base..base + NB1 as usize], 0, q.x, dx, r2, inv_h2, w),
-                        }
-                    }
-                }
-            });
+            splat_block(&buckets, p0, dx, h, &mut field);
             field.iter_mut().for_each(|v| *v *= scale);
-            let mut edge_vertex = vec![u32::MAX; (3 * B * B * B) as usize];
+            let inside: Vec<u32> = (0..NB1 * NB1)
+                .map(|r| (0..NB1).fold(0u32, |m, i| if field[(i + NB1 * r) as usize] >= iso { m | 1 << i } else { m }))
+                .collect();
+            // All nodes on one side of the iso level: no cell of the block is crossed.
+            let full = (1u32 << NB1) - 1;
+            let uniform = inside.iter().all(|&r| r == full) || inside.iter().all(|&r| r == 0);
             let mut vertices = Vec::new();
+            if uniform {
+                return Block { field, inside, edge_vertex: Vec::new(), vertices, uniform };
+            }
+            let mut edge_vertex = vec![u32::MAX; (3 * B * B * B) as usize];
             for k in 0..B {
                 for j in 0..B {
-                    for i in 0..B {
+                    // The owned edges crossed along x, y and z, by their first node's bit.
+                    let r = row(&inside, j, k);
+                    let crossed = [(r ^ r >> 1) & CELLS, (r ^ row(&inside, j + 1, k)) & CELLS, (r ^ row(&inside, j, k + 1)) & CELLS];
+                    let mut any = crossed[0] | crossed[1] | crossed[2];
+                    while any != 0 {
+                        let i = any.trailing_zeros() as i64;
+                        any &= any - 1;
                         let fa = field[node_index(i, j, k)];
                         for (axis, (di, dj, dk)) in [(0usize, (1, 0, 0)), (1, (0, 1, 0)), (2, (0, 0, 1))] {
-                            let fb = field[node_index(i + di, j + dj, k + dk)];
-                            if (fa >= iso) != (fb >= iso) {
+                            if crossed[axis] >> i & 1 == 1 {
+                                let fb = field[node_index(i + di, j + dj, k + dk)];
                                 let t = ((iso - fa) / (fb - fa)).clamp(0.0, 1.0);
                                 let a = grid.node([n0[0] + i, n0[1] + j, n0[2] + k]);
                                 let bb = grid.node([n0[0] + i + di, n0[1] + j + dj, n0[2] + k + dk]);
@@ -338,9 +408,7 @@ pub fn reconstruct_against(points: &[Vec3], weights: &[f32], walls: &[Vec3], l0:
                     }
                 }
             }
-            // All nodes on one side of the iso level: no cell of the block is crossed.
-            let uniform = field.iter().all(|&v| v >= iso) || field.iter().all(|&v| v < iso);
-            Block { field, edge_vertex, vertices, uniform }
+            Block { field, inside, edge_vertex, vertices, uniform }
         })
         .collect();
     let mut offset = Vec::with_capacity(blocks.len() + 1);
@@ -363,7 +431,13 @@ pub fn reconstruct_against(points: &[Vec3], weights: &[f32], walls: &[Vec3], l0:
             }
             for k in 0..B {
                 for j in 0..B {
-                    for i in 0..B {
+                    // The cells of this row with corners on both sides of the iso level.
+                    let rows = [row(&blk.inside, j, k), row(&blk.inside, j + 1, k), row(&blk.inside, j, k + 1), row(&blk.inside, j + 1, k + 1)];
+                    let (or, and) = rows.iter().fold((0u32, u32::MAX), |(o, a), &r| (o | r, a & r));
+                    let mut mixed = (or | or >> 1) & !(and & and >> 1) & CELLS;
+                    while mixed != 0 {
+                        let i = mixed.trailing_zeros() as i64;
+                        mixed &= mixed - 1;
                         let mut case = 0u8;
                         for corner in 0..8u8 {
                             let (a, bb, d) = ((corner & 1) as i64, (corner >> 1 & 1) as i64, (corner >> 2 & 1) as i64);
@@ -390,9 +464,9 @@ pub fn reconstruct_against(points: &[Vec3], weights: &[f32], walls: &[Vec3], l0:
                                     // The owner made no vertex on this edge (its field did not
                                     // cross there): the triangle is left out rather than joined
                                     // to a vertex that does not exist.
-                                    Some(oi) => match blocks[oi].edge_vertex[(3 * (n[0] + B * (n[1] + B * n[2]))) as usize + (e / 4) as usize] {
-                                        u32::MAX => u32::MAX,
-                                        local => offset[oi] + local,
+                                    Some(oi) => match blocks[oi].edge_vertex.get((3 * (n[0] + B * (n[1] + B * n[2]))) as usize + (e / 4) as usize) {
+                                        None | Some(&u32::MAX) => u32::MAX,
+                                        Some(&local) => offset[oi] + local,
                                     },
                                     None => u32::MAX,
                                 };
@@ -423,16 +497,15 @@ pub fn reconstruct_against(points: &[Vec3], weights: &[f32], walls: &[Vec3], l0:
             weights = positions
                 .par_iter()
                 .map(|&x| {
-                    if let Some(w) = &wall {
-                        let mut near = false;
-                        w.in_box(x - Vec3::splat(h), x + Vec3::splat(h), |p, _, _| near |= p.distance_squared(x) < h * h);
-                        if near {
-                            return 0.0;
-                        }
+                    let (lo, hi) = (x - Vec3::splat(h), x + Vec3::splat(h));
+                    // Near a wall: held (the search stops at the first wall particle).
+                    if wall.as_ref().is_some_and(|w| w.runs(lo, hi).flatten().any(|(p, _, _)| p.distance_squared(x) < h * h)) {
+                        return 0.0;
                     }
-                    let mut n = 0u32;
-                    buckets.in_box(x - Vec3::splat(h), x + Vec3::splat(h), |p, _, _| n += (p.distance_squared(x) < h * h) as u32);
-                    // 0 up to half the normalisation, 1 from it on, smooth between.
+                    // 0 up to half the normalisation, 1 from it on, smooth between: the
+                    // count stops where the weight is full.
+                    let full = norm.ceil() as usize;
+                    let n = buckets.runs(lo, hi).flatten().filter(|(p, _, _)| p.distance_squared(x) < h * h).take(full).count();
                     let t = (2.0 * n as f32 / norm - 1.0).clamp(0.0, 1.0);
                     t * t * (3.0 - 2.0 * t)
                 })

@@ -31,7 +31,7 @@
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 
-use glam::{DVec3, Mat3, Vec3};
+use glam::{DVec3, I64Vec3, Mat3, Vec3};
 use rayon::prelude::*;
 
 use crate::marching_cubes::{case_triangles, EDGE_CORNER};
@@ -273,25 +273,31 @@ pub fn sheet(points: &[Vec3], reach: f32, fit: f32, dx: f32) -> Mesh {
         })
         .collect();
     // Splatted: each particle adds its weight and its weighted distance to its sphere to
-    // the nodes within reach of it.
+    // the nodes within reach of it. A plane of nodes at a time in parallel, each taking the
+    // particles in their order, so that every node sums in the same order at any thread
+    // count.
     let mut sums = vec![(0.0f32, 0.0f64); nx * ny * nz];
     let span = (reach / dx).ceil() as i64;
-    for (x, sphere) in points.iter().zip(&spheres) {
-        let q = ((*x - origin) / dx).round().as_i64vec3();
-        for k in (q.z - span).max(0)..=(q.z + span).min(nz as i64 - 1) {
+    let cell: Vec<I64Vec3> = points.iter().map(|x| ((*x - origin) / dx).round().as_i64vec3()).collect();
+    sums.par_chunks_mut(nx * ny).enumerate().for_each(|(k, plane)| {
+        let k = k as i64;
+        for ((x, sphere), q) in points.iter().zip(&spheres).zip(&cell) {
+            if (q.z - k).abs() > span {
+                continue;
+            }
             for j in (q.y - span).max(0)..=(q.y + span).min(ny as i64 - 1) {
                 for i in (q.x - span).max(0)..=(q.x + span).min(nx as i64 - 1) {
                     let y = node(i as usize, j as usize, k as usize);
                     let w = weight(x.distance_squared(y), r2);
                     if w > 0.0 {
-                        let s = &mut sums[i as usize + nx * (j as usize + ny * k as usize)];
+                        let s = &mut plane[i as usize + nx * j as usize];
                         s.0 += w;
                         s.1 += w as f64 * sphere.distance((y - *x).as_dvec3());
                     }
                 }
             }
         }
-    }
+    });
     let phi: Vec<Option<f32>> = sums.into_iter().map(|(sw, sd)| (sw >= MIN_WEIGHT).then(|| (sd / sw as f64) as f32)).collect();
     // 4. Marching cubes on phi = 0 where a cell's corners are all defined; one vertex per
     // crossed edge, keyed by (its first node, its axis).

@@ -13,7 +13,7 @@
 //! in parallel with the same result at any thread count (each pass reads one buffer and
 //! writes the other).
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
 use crate::mesh::Mesh;
@@ -24,21 +24,28 @@ use crate::mesh::Mesh;
 /// (the area changes with the offset). What the smoothing left alone (weight 0) stays.
 pub(crate) fn keep_volume(mesh: &mut Mesh, weights: &[f32], target: f64) {
     for _ in 0..2 {
+        // Each triangle's third of its area and its term of the volume (as
+        // [`Mesh::volume`]) in parallel, then added up in the triangles' order.
+        let terms: Vec<(f64, f64)> = mesh
+            .triangles
+            .par_iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| mesh.positions[i as usize].as_dvec3());
+                ((b - a).cross(c - a).length() / 6.0, a.dot(b.cross(c)) / 6.0)
+            })
+            .collect();
         let mut area = vec![0.0f64; mesh.positions.len()];
-        for t in &mesh.triangles {
-            let [a, b, c] = t.map(|i| mesh.positions[i as usize].as_dvec3());
-            let third = (b - a).cross(c - a).length() / 6.0;
+        let mut v = 0.0f64;
+        for (t, (third, volume)) in mesh.triangles.iter().zip(&terms) {
             t.iter().for_each(|&i| area[i as usize] += third);
+            v += volume;
         }
         let weighted: f64 = area.iter().zip(weights).map(|(a, w)| a * *w as f64).sum();
-        let v = mesh.volume();
         if weighted <= 0.0 || !v.is_finite() {
             return;
         }
         let d = ((target - v) / weighted) as f32;
-        for ((x, n), w) in mesh.positions.iter_mut().zip(&mesh.normals).zip(weights) {
-            *x += *n * (d * w);
-        }
+        mesh.positions.par_iter_mut().zip(&mesh.normals).zip(weights).for_each(|((x, n), w)| *x += *n * (d * w));
         mesh.normals = Mesh::face_normals(&mesh.positions, &mesh.triangles);
     }
 }
@@ -86,20 +93,24 @@ fn vertex_neighbours(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
 
 /// Laplacian smoothing with uniform (umbrella) neighbours, vertex `i` moved by `weights[i]`
 /// (0..1) of the way to its neighbours' mean each pass.
+///
+/// The passes work on 16-byte vectors ([`Vec3A`], one SIMD register a vertex); each lane
+/// does the same arithmetic in the same order as [`Vec3`] would.
 pub(crate) fn laplacian(positions: &mut [Vec3], triangles: &[[u32; 3]], weights: &[f32], iterations: u32) {
     let (start, adj) = vertex_neighbours(positions.len(), triangles);
-    let (mut x, mut next) = (positions.to_vec(), positions.to_vec());
+    let mut x: Vec<Vec3A> = positions.iter().map(|&p| p.into()).collect();
+    let mut next = x.clone();
     for _ in 0..iterations {
         next.par_iter_mut().enumerate().for_each(|(i, out)| {
             let (a, b) = (start[i] as usize, start[i + 1] as usize);
             if a < b && weights[i] > 0.0 {
-                let mean = adj[a..b].iter().map(|&j| x[j as usize]).sum::<Vec3>() / (b - a) as f32;
+                let mean = adj[a..b].iter().map(|&j| x[j as usize]).sum::<Vec3A>() / (b - a) as f32;
                 *out = x[i].lerp(mean, weights[i]);
             }
         });
         std::mem::swap(&mut x, &mut next);
     }
-    positions.copy_from_slice(&x);
+    positions.iter_mut().zip(&x).for_each(|(p, v)| *p = (*v).into());
 }
 
 /// Taubin's lambda|mu smoothing with uniform (umbrella) weights over the mesh's edges.
