@@ -45,6 +45,7 @@ pub fn probe(ctx: &Ctx) -> Result<Probe> {
         pool_radii: [0.016, 0.022],
         pool_band: 0.002,
         dimple_radius: 2.0 * ctx.scene.numerics.l0,
+        profile_ring: 0.1 * ctx.scene.numerics.l0,
         cap_above: 0.005,
         cap_radius: 0.009,
     })
@@ -63,6 +64,8 @@ fn figures(water: &Mesh, film: Option<&Mesh>, probe: &Probe, particle_volume: f6
         "pool_tilt_rms_deg": pool.map(|p| p.tilt_rms_deg),
         "pool_dimple_height_rms_um": pool.map(|p| p.dimple_height_rms * 1e6),
         "pool_dimple_tilt_rms_deg": pool.map(|p| p.dimple_tilt_rms_deg),
+        "pool_profile_height_rms_um": pool.map(|p| p.profile_height_rms * 1e6),
+        "pool_profile_tilt_rms_deg": pool.map(|p| p.profile_tilt_rms_deg),
         "cap_rms_um": cap.map(|c| c.rms * 1e6),
         "cap_radius_mm": cap.map(|c| c.radius * 1e3),
         "volume_error_percent": 100.0 * roughness::volume_error(water, particle_volume),

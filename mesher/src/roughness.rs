@@ -8,8 +8,12 @@
 //!   *dimples* apart from those: each face against the faces within [`Probe::dimple_radius`]
 //!   of it (their area-weighted mean normal and centroid), its tilt from that mean normal
 //!   and its height above that local plane; a surface smooth at that scale scores zero
-//!   whatever its slope. Each face counts by its area, so a fine or a coarse triangulation
-//!   of the same surface gives the same figures.
+//!   whatever its slope. The *relief about the profile*: a floating bubble's pool at rest
+//!   is its meniscus, axisymmetric (Young-Laplace) but not flat; each face's height against
+//!   the mean height of its ring about the axis ([`Probe::profile_ring`] wide), and its tilt
+//!   from the ring's mean normal (its mean radial slope), measure what is not that profile.
+//!   Each face counts by its area, so a fine or a coarse triangulation of the same surface
+//!   gives the same figures.
 //! - **Cap**: the vertices above a height within a radius of the axis, against their
 //!   least-squares sphere (the algebraic fit `|x|^2 = 2 c.x + d`, Pratt 1987): a film at
 //!   rest under a uniform pressure difference is a sphere (Young-Laplace), so the RMS
@@ -38,6 +42,8 @@ pub struct Probe {
     /// The scale below which the pool's relief counts as dimples (m): about two particle
     /// spacings, the lattice's longest wavelength.
     pub dimple_radius: f64,
+    /// Width of the rings about the axis over which the pool's profile is averaged (m).
+    pub profile_ring: f64,
     /// The cap: vertices higher than this above the level (m) ...
     pub cap_above: f64,
     /// ... and within this radius of the axis (m).
@@ -56,6 +62,10 @@ pub struct Pool {
     pub dimple_tilt_rms_deg: f64,
     /// Area-weighted RMS of the faces' heights above the plane of those faces (m).
     pub dimple_height_rms: f64,
+    /// Area-weighted RMS of the faces' heights about their ring's mean height (m).
+    pub profile_height_rms: f64,
+    /// Area-weighted RMS of the faces' tilt from their ring's mean normal (degrees).
+    pub profile_tilt_rms_deg: f64,
     /// Area of the faces counted (m^2).
     pub area: f64,
     pub faces: usize,
@@ -123,14 +133,44 @@ pub fn pool(mesh: &Mesh, probe: &Probe) -> Option<Pool> {
         dt2 += area * n.dot(local).clamp(-1.0, 1.0).acos().to_degrees().powi(2);
         dh2 += area * (*c - sc / sw).dot(local).powi(2);
     }
+    let (profile_height, profile_tilt) = about_profile(&faces, axis, probe.profile_ring, w);
     Some(Pool {
         height_rms: height_ms.max(0.0).sqrt(),
         tilt_rms_deg: tilt_ms.sqrt(),
         dimple_tilt_rms_deg: (dt2 / w).sqrt(),
         dimple_height_rms: (dh2 / w).sqrt(),
+        profile_height_rms: profile_height,
+        profile_tilt_rms_deg: profile_tilt,
         area: w,
         faces: faces.len(),
     })
+}
+
+/// The RMS height (m) and tilt (degrees) of the pool's `faces` (centroid, unit normal,
+/// area; `w` their total area) about their rings' profile: in each ring `ring` wide about
+/// `axis`, the area-weighted mean height and mean radial component `s` of the normal, whose
+/// mean normal is `s e_r + sqrt(1 - s^2) e_z` (no swirl about the axis).
+fn about_profile(faces: &[(DVec3, DVec3, f64)], axis: DVec3, ring: f64, w: f64) -> (f64, f64) {
+    let ring = ring.max(1e-12);
+    let radial = |c: DVec3| (c - axis).truncate().normalize_or_zero();
+    let of = |c: DVec3| ((c - axis).truncate().length() / ring).floor() as i64;
+    // Per ring: area, area times height, area times the normal's radial component.
+    let mut rings: HashMap<i64, (f64, f64, f64)> = HashMap::new();
+    for (c, n, a) in faces {
+        let e = rings.entry(of(*c)).or_default();
+        e.0 += a;
+        e.1 += a * c.z;
+        e.2 += a * n.truncate().dot(radial(*c));
+    }
+    let (mut h2, mut t2) = (0.0, 0.0);
+    for (c, n, a) in faces {
+        let (ra, rz, rs) = rings[&of(*c)];
+        let s = (rs / ra).clamp(-1.0, 1.0);
+        let mean = (radial(*c) * s).extend((1.0 - s * s).sqrt());
+        h2 += a * (c.z - rz / ra).powi(2);
+        t2 += a * n.dot(mean).clamp(-1.0, 1.0).acos().to_degrees().powi(2);
+    }
+    ((h2 / w).sqrt(), (t2 / w).sqrt())
 }
 
 /// The cap's figures of `mesh` under `probe`: the vertices above `level + cap_above` within
@@ -236,7 +276,7 @@ mod tests {
     use super::*;
 
     fn probe() -> Probe {
-        Probe { axis: [0.0, 0.0], level: 0.0, pool_radii: [0.016, 0.022], pool_band: 0.002, dimple_radius: 0.002, cap_above: 0.005, cap_radius: 0.009 }
+        Probe { axis: [0.0, 0.0], level: 0.0, pool_radii: [0.016, 0.022], pool_band: 0.002, dimple_radius: 0.002, profile_ring: 1e-4, cap_above: 0.005, cap_radius: 0.009 }
     }
 
     #[test]
@@ -288,11 +328,18 @@ mod tests {
         assert!((p.tilt_rms_deg - 5.0).abs() < 1e-2, "tilt {}", p.tilt_rms_deg);
         // A plane however tilted has no dimples.
         assert!(p.dimple_tilt_rms_deg < 1e-2 && p.dimple_height_rms < 1e-7, "{p:?}");
+        // A cone (a meniscus' slope, the same all round the axis) is its own profile.
+        let p = pool(&sheet(600, |x, y| slope * (x.hypot(y) - 0.019)), &probe()).expect("pool faces");
+        assert!((p.tilt_rms_deg - 5.0).abs() < 0.05, "tilt {}", p.tilt_rms_deg);
+        assert!(p.profile_tilt_rms_deg < 0.05 && p.profile_height_rms < 3e-6, "{p:?}");
         // Ripples of amplitude 50 um: height RMS 50 / sqrt(2) um.
         let p = pool(&sheet(600, |x, _| 5e-5 * (x * std::f32::consts::TAU / 0.002).sin()), &probe()).expect("pool faces");
         assert!((p.height_rms - 5e-5 / 2f64.sqrt()).abs() < 3e-6, "{p:?}");
         // Ripples of 2 mm wavelength are dimples at the scale of 2 mm: most of their height
         // and tilt shows (their slope's RMS, atan(2 pi 50 um / 2 mm) / sqrt 2 = 6.3 degrees).
         assert!(p.dimple_height_rms > 0.6 * p.height_rms && p.dimple_tilt_rms_deg > 4.0, "{p:?}");
+        // Ripples along x are not axisymmetric: about the rings' profile, nearly all of
+        // their height and tilt remains.
+        assert!(p.profile_height_rms > 0.9 * p.height_rms && p.profile_tilt_rms_deg > 0.9 * p.tilt_rms_deg, "{p:?}");
     }
 }

@@ -382,7 +382,7 @@ mod tests {
         let m = sheet(&pts, 2.5 * l0, 12.0 * l0, 0.5 * l0);
         assert!(m.triangles.len() > 1000);
         assert!(m.open_edges() > 0, "a sheet is open");
-        let probe = roughness::Probe { axis: [0.0, 0.0], level: 0.0, pool_radii: [0.0, 0.0], pool_band: 0.0, dimple_radius: 1.0, cap_above: 5e-3, cap_radius: 9e-3 };
+        let probe = roughness::Probe { axis: [0.0, 0.0], level: 0.0, pool_radii: [0.0, 0.0], pool_band: 0.0, dimple_radius: 1.0, profile_ring: 1.0, cap_above: 5e-3, cap_radius: 9e-3 };
         let cap = roughness::cap(&m, &probe, true).expect("a cap");
         let narrow = roughness::cap(&sheet(&pts, 2.5 * l0, 2.5 * l0, 0.5 * l0), &probe, true).expect("a cap");
         assert!(

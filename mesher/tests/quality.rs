@@ -207,6 +207,7 @@ fn weighted_laplacian_smooths_a_jittered_pool_and_keeps_volume_and_drops() {
         pool_radii: [0.0, 15.0 * L0],
         pool_band: 2.0 * L0,
         dimple_radius: 2.0 * L0,
+        profile_ring: 0.1 * L0,
         cap_above: 1.0,
         cap_radius: 0.0,
     };
