@@ -7,7 +7,8 @@
 //! than the neighbour search itself. Kept after the sim, those pages would stay in the
 //! process while the mesher and the renderer allocate their own, so that the peak of
 //! `pipeline all` would be the sim's and the renderer's together. The sim's state is
-//! therefore dropped by [`drop_handing_back`]: what it frees goes back to the kernel.
+//! therefore dropped by [`drop_handing_back`]: what it frees, and every page freed before
+//! it, goes back to the kernel.
 
 use libmimalloc_sys as mi;
 

@@ -38,6 +38,7 @@ pub mod reconstruct;
 pub mod roughness;
 pub mod sheet;
 pub mod smoothing;
+mod splat;
 pub mod thread;
 
 pub use mesh::Mesh;
