@@ -7,6 +7,7 @@
 //! | `hydrostatic_pressure` | `error`, `half_shift_error` | `rho g (H - z)`, `rho g (H - l0/2 - z)` |
 //! | `still_surface` | `max_speed`, `rms_speed`, `max_drift_l0`, `min_top_gap_l0` | rest: no speed, no drift, layers `l0` apart |
 //! | `standing_wave` | `error`, `period_ms`, `decay` | the dispersion relation `(g k + sigma k^3 / rho) tanh(k h)` |
+//! | `ring_focus` | `error`, `peak_error`, `peak_ratio`, `peak_time_diff_ms` | the linear Cauchy-Poisson answer for a ring of waves focusing on the axis |
 //! | `dam_break_front` | `error`, `shifted_error` | Koshizuka & Oka (1996)'s experiment |
 //! | `laplace_pressure` | `error` | `2 sigma / R` (Laplace) |
 //! | `rayleigh_period` | `error` | Rayleigh's mode-2 period |
@@ -19,6 +20,7 @@
 //! Every `*error` figure is a relative error (dimensionless, 1 = 100%).
 
 pub mod collapse;
+pub mod focus;
 pub mod rest;
 pub mod stability;
 pub mod validation;
@@ -141,6 +143,7 @@ pub const METRICS: &[Metric] = &[
     Metric { name: "hydrostatic_pressure", measure: validation::hydrostatic_pressure },
     Metric { name: "still_surface", measure: rest::still_surface },
     Metric { name: "standing_wave", measure: waves::standing_wave },
+    Metric { name: "ring_focus", measure: focus::ring_focus },
     Metric { name: "dam_break_front", measure: validation::dam_break_front },
     Metric { name: "laplace_pressure", measure: validation::laplace_pressure },
     Metric { name: "rayleigh_period", measure: validation::rayleigh_period },
