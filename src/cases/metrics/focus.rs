@@ -16,8 +16,9 @@
 //! Each wave's viscous decay `exp(-2 nu k^2 t)` (Lamb, art. 348) is in the answer.
 //!
 //! The case reads the surface on the axis, the mean height of the top layer's particles
-//! within `l0` of it, against the answer's mean over the same disc: the focus's height and
-//! time, and the RMS difference over the run relative to the focus's height.
+//! within `l0` of it less the whole layer's mean height, against the answer's mean over the
+//! same particles: the focus's height and time, and the RMS difference over the run
+//! relative to the focus's height.
 
 use std::f64::consts::PI;
 
