@@ -201,21 +201,7 @@ pub fn ring_focus(input: &Input) -> Result<Option<Outcome>> {
         Some(on / n_axis as f64 - all / layer.len() as f64)
     };
     let steps = (end / dt).ceil() as usize;
-    let mut trace = vec![(0.0, 0.0)];
-    let mut stopped = None;
-    for _ in 0..steps {
-        if let Err(e) = s.step() {
-            stopped = Some(e.to_string());
-            break;
-        }
-        match height(&s) {
-            Some(eta) => trace.push((s.state.clock.time, eta)),
-            None => {
-                stopped = Some("a particle of the top layer left the arrays".into());
-                break;
-            }
-        }
-    }
+    let (trace, stopped) = super::waves::trace_top_layer(&mut s, steps, height);
     let theory: Vec<(f64, f64)> = trace.par_iter().map(|&(t, _)| (t, theory_at(t))).collect();
     // The focus: the answer's largest excursion on the axis, and the run's of the same sign.
     let (t_th, h_th) = theory.iter().copied().fold((0.0f64, 0.0f64), |a, b| if b.1.abs() > a.1.abs() { b } else { a });

@@ -101,21 +101,7 @@ pub fn standing_wave(input: &Input) -> Result<Option<Outcome>> {
         Some(num / den)
     };
     let steps = (w.periods * period / dt).ceil() as usize;
-    let mut trace = vec![(0.0, 0.0)];
-    let mut stopped = None;
-    for _ in 0..steps {
-        if let Err(e) = s.step() {
-            stopped = Some(e.to_string());
-            break;
-        }
-        match amplitude(&s) {
-            Some(eta) => trace.push((s.state.clock.time, eta)),
-            None => {
-                stopped = Some("a particle of the top layer left the arrays".into());
-                break;
-            }
-        }
-    }
+    let (trace, stopped) = trace_top_layer(&mut s, steps, amplitude);
     // Zero crossings, linearly interpolated: down at half a period, up at a full one.
     let crossings: Vec<(f64, bool)> = trace
         .windows(2)
@@ -166,4 +152,21 @@ pub fn standing_wave(input: &Input) -> Result<Option<Outcome>> {
             references: vec![(format!("linear theory, mode {}", w.mode), theory)],
         }),
     }))
+}
+
+/// Runs `steps` steps of `s`, reading the top layer with `read` after each: the trace of
+/// `(t, value)` from `(0, 0)`, and why it stopped early (a step's error, or `read` finding
+/// a particle of the layer gone from its place in the arrays).
+pub(super) fn trace_top_layer(s: &mut Simulation, steps: usize, read: impl Fn(&Simulation) -> Option<f64>) -> (Vec<(f64, f64)>, Option<String>) {
+    let mut trace = vec![(0.0, 0.0)];
+    for _ in 0..steps {
+        if let Err(e) = s.step() {
+            return (trace, Some(e.to_string()));
+        }
+        match read(s) {
+            Some(v) => trace.push((s.state.clock.time, v)),
+            None => return (trace, Some("a particle of the top layer left the arrays".into())),
+        }
+    }
+    (trace, None)
 }
