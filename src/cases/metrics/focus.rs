@@ -42,8 +42,8 @@ struct FocusParams {
     surface_speed: f64,
 }
 
-/// Image rings across the walls, each way: the flow of reflections farther than this is
-/// below a thousandth of the ring's own within the tank.
+/// Image rings across the walls, each way (5 x 5 rings): a third ring of images each way
+/// moves neither the answer's focus nor the run's at 1 mm in its third digit.
 const IMAGES: i32 = 2;
 /// Points of the k and r quadratures.
 const NK: usize = 800;
