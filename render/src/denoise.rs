@@ -10,16 +10,23 @@
 //! water's transmittance, so the refracted checker's edges are kept; where that view
 //! crosses more than two water surfaces (a thin film's faces) it changes within a pixel,
 //! and the guide is white, the water's own, as it is for a delta surface seen on its own.
+//! The filter is told nothing of the guides' noise (OIDN's `cleanAux` is off): neither
+//! depends on a random choice, but the network for clean guides is OIDN's large one at
+//! `high` quality, 2.3 times the time for no less error here (`pipeline bench render
+//! --error`).
+//!
+//! The filter is called through OIDN's C API ([`oidn::sys`]), once committed and kept for
+//! every frame of the film's size: the crate's builder commits a new filter for every image.
 
-use std::sync::{Mutex, OnceLock};
+use std::ffi::CStr;
+use std::os::raw::c_char;
+use std::sync::Mutex;
 
 use glam::Vec3;
+use oidn::sys;
 use serde::{Deserialize, Serialize};
 
 use crate::RenderError;
-
-/// The CPU device, made once per process (it loads its module and starts its threads).
-static DEVICE: OnceLock<Result<Mutex<oidn::Device>, String>> = OnceLock::new();
 
 /// The filter's quality (OIDN's `quality` parameter).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -31,39 +38,155 @@ pub enum Quality {
 }
 
 impl Quality {
-    fn oidn(self) -> oidn::Quality {
+    fn oidn(self) -> sys::OIDNQuality {
         match self {
-            Quality::High => oidn::Quality::High,
-            Quality::Balanced => oidn::Quality::Balanced,
-            Quality::Fast => oidn::Quality::Fast,
+            Quality::High => sys::OIDNQuality_OIDN_QUALITY_HIGH,
+            Quality::Balanced => sys::OIDNQuality_OIDN_QUALITY_BALANCED,
+            Quality::Fast => sys::OIDNQuality_OIDN_QUALITY_FAST,
         }
     }
 }
+
+/// The pixel layout the filter's FLOAT3 images have: three packed f32s.
+const _: () = assert!(std::mem::size_of::<Vec3>() == 12);
 
 /// The largest side (px) of an image the denoiser takes: Open Image Denoise 2.5 refuses a
 /// wider or taller one ("image size is too large"), whatever its area.
 pub const MAX_SIDE: u32 = 65_536;
 
+/// The CPU device and the filter last committed on it, kept for the next image: committing
+/// a filter builds its network for the image's size (a good part of its first run), and a
+/// film's frames all share one size. The filter reads and writes its own buffers, into
+/// which each image is copied; a new size or quality commits a new filter.
+struct Denoiser {
+    device: sys::OIDNDevice,
+    filter: Option<Filter>,
+}
+
+/// A committed `RT` filter for images of `width x height` at `quality`, and its color,
+/// albedo, normal and output buffers (3 floats a pixel each).
+struct Filter {
+    handle: sys::OIDNFilter,
+    buffers: [sys::OIDNBuffer; 4],
+    size: (u32, u32),
+    quality: Quality,
+}
+
+// SAFETY: OIDN's device and filter handles may be used from any thread, one call at a
+// time; the mutex below serialises every call.
+unsafe impl Send for Denoiser {}
+
+/// The process's denoiser, made at its first use (the device loads its module and starts
+/// its threads); `Err` says why no CPU device could be made.
+static DENOISER: Mutex<Option<Result<Denoiser, String>>> = Mutex::new(None);
+
+/// The device's pending error, if any, as a message.
+fn device_error(device: sys::OIDNDevice) -> Result<(), String> {
+    let mut msg: *const c_char = std::ptr::null();
+    // SAFETY: `device` is a live device; OIDN leaves `msg` null or points it at a string it
+    // keeps until the next call on the device.
+    let code = unsafe { sys::oidnGetDeviceError(device, &mut msg) };
+    if code == sys::OIDNError_OIDN_ERROR_NONE {
+        return Ok(());
+    }
+    let text = if msg.is_null() { String::new() } else { unsafe { CStr::from_ptr(msg) }.to_string_lossy().into_owned() };
+    Err(format!("error {code}: {text}"))
+}
+
+impl Denoiser {
+    fn new() -> Result<Self, String> {
+        // SAFETY: plain constructor calls; a null device is reported, not used.
+        let device = unsafe { sys::oidnNewDevice(sys::OIDNDeviceType_OIDN_DEVICE_TYPE_CPU) };
+        if device.is_null() {
+            return Err("no CPU device; run scripts/setup.sh to install Open Image Denoise".into());
+        }
+        unsafe { sys::oidnCommitDevice(device) };
+        device_error(device).map_err(|e| format!("no CPU device ({e}); run scripts/setup.sh to install Open Image Denoise"))?;
+        Ok(Self { device, filter: None })
+    }
+
+    /// The filter for `size` and `quality`: the kept one, or a new one committed.
+    fn filter(&mut self, size: (u32, u32), quality: Quality) -> Result<&Filter, String> {
+        if self.filter.as_ref().is_some_and(|f| f.size != size || f.quality != quality) {
+            // SAFETY: the old filter and its buffers are not used again.
+            let old = self.filter.take().expect("checked above");
+            unsafe { old.release() };
+        }
+        if self.filter.is_none() {
+            self.filter = Some(self.commit(size, quality)?);
+        }
+        Ok(self.filter.as_ref().expect("made above"))
+    }
+
+    /// A new `RT` filter: HDR colour (its scale found by the filter), guided by albedo and
+    /// normal images.
+    fn commit(&self, (w, h): (u32, u32), quality: Quality) -> Result<Filter, String> {
+        let bytes = w as usize * h as usize * 3 * std::mem::size_of::<f32>();
+        let d = self.device;
+        // SAFETY: every handle is made on the live device and checked before the filter runs.
+        unsafe {
+            let handle = sys::oidnNewFilter(d, c"RT".as_ptr());
+            let buffers = [0; 4].map(|_| sys::oidnNewBuffer(d, bytes));
+            let filter = Filter { handle, buffers, size: (w, h), quality };
+            if let Err(e) = device_error(d) {
+                filter.release();
+                return Err(e);
+            }
+            for (name, buffer) in [c"color", c"albedo", c"normal", c"output"].iter().zip(buffers) {
+                sys::oidnSetFilterImage(handle, name.as_ptr(), buffer, sys::OIDNFormat_OIDN_FORMAT_FLOAT3, w as usize, h as usize, 0, 0, 0);
+            }
+            sys::oidnSetFilterBool(handle, c"hdr".as_ptr(), true);
+            sys::oidnSetFilterInt(handle, c"quality".as_ptr(), quality.oidn());
+            sys::oidnCommitFilter(handle);
+            if let Err(e) = device_error(d) {
+                filter.release();
+                return Err(e);
+            }
+            Ok(filter)
+        }
+    }
+}
+
+impl Filter {
+    /// Releases the filter and its buffers.
+    ///
+    /// # Safety
+    /// Neither is used again.
+    unsafe fn release(self) {
+        unsafe {
+            sys::oidnReleaseFilter(self.handle);
+            for b in self.buffers {
+                sys::oidnReleaseBuffer(b);
+            }
+        }
+    }
+}
+
 /// Denoises `color` (linear HDR radiance, `w x h`, row-major) in place, guided by `albedo`
 /// and `normal` of the same size; an image with a side over [`MAX_SIDE`] is refused.
 pub fn denoise(color: &mut [Vec3], albedo: &[Vec3], normal: &[Vec3], w: u32, h: u32, quality: Quality) -> Result<(), RenderError> {
-    let err = |what: String| RenderError::Denoise(what);
-    let flat = |v: &[Vec3]| -> Vec<f32> { v.iter().flat_map(|p| p.to_array()).collect() };
-    let device = DEVICE
-        .get_or_init(|| oidn::Device::cpu().map(Mutex::new).map_err(|e| format!("no CPU device: {e}; run scripts/setup.sh to install Open Image Denoise")))
-        .as_ref()
-        .map_err(|e| err(e.clone()))?;
-    let device = device.lock().unwrap_or_else(|e| e.into_inner());
-    let mut filter = oidn::RayTracing::try_new(&device).map_err(|e| err(e.to_string()))?;
-    let (a, n) = (flat(albedo), flat(normal));
-    filter.filter_quality(quality.oidn()).image_dimensions(w as usize, h as usize).hdr(true).clean_aux(true).albedo_normal(&a, &n);
-    let mut c = flat(color);
-    filter.filter_in_place(&mut c).map_err(|e| err(e.to_string()))?;
-    device.get_error().map_err(|e| err(e.to_string()))?;
-    for (p, v) in color.iter_mut().zip(c.chunks_exact(3)) {
-        *p = Vec3::new(v[0], v[1], v[2]);
+    let err = RenderError::Denoise;
+    let n = w as usize * h as usize;
+    assert!(color.len() == n && albedo.len() == n && normal.len() == n, "denoise: images of {} / {} / {} pixels for {w} x {h}", color.len(), albedo.len(), normal.len());
+    if w > MAX_SIDE || h > MAX_SIDE {
+        return Err(err(format!("image size is too large: {w} x {h} px, the largest side Open Image Denoise takes is {MAX_SIDE} px")));
     }
-    Ok(())
+    let mut guard = DENOISER.lock().unwrap_or_else(|e| e.into_inner());
+    let denoiser = guard.get_or_insert_with(Denoiser::new).as_mut().map_err(|e| err(e.clone()))?;
+    let device = denoiser.device;
+    let filter = denoiser.filter((w, h), quality).map_err(err)?;
+    let bytes = n * std::mem::size_of::<Vec3>();
+    // SAFETY: each buffer holds `bytes` (made for this size); `Vec3` is three packed f32s
+    // (glam's `Vec3` is `repr(C)`, 12 bytes), the FLOAT3 layout the filter reads and writes.
+    unsafe {
+        for (buffer, image) in filter.buffers.iter().zip([&*color, albedo, normal]) {
+            sys::oidnWriteBuffer(*buffer, 0, bytes, image.as_ptr().cast());
+        }
+        sys::oidnExecuteFilter(filter.handle);
+        device_error(device).map_err(err)?;
+        sys::oidnReadBuffer(filter.buffers[3], 0, bytes, color.as_mut_ptr().cast());
+    }
+    device_error(device).map_err(err)
 }
 
 #[cfg(test)]
