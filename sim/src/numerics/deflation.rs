@@ -64,34 +64,42 @@ impl TwoLevel {
             .par_iter()
             .map(|&first| {
                 let (mut len, mut col, mut val) = (Vec::new(), Vec::new(), Vec::new());
-                let mut row: Vec<(u32, f64)> = Vec::with_capacity(32);
+                // The row's sum per aggregate (each taken in the row's order), the
+                // aggregates it touched, and the last row that touched each.
+                let mut sum = vec![0.0f64; na];
+                let mut last_row = vec![u32::MAX; na];
+                let mut touched: Vec<u32> = Vec::with_capacity(32);
                 for r in first..(first + CHUNK).min(n) {
-                    row.clear();
                     let (cols, vals) = a.row(r);
                     for (&c, &v) in cols.iter().zip(vals) {
                         let g = aggregate[c as usize];
-                        match row.iter_mut().find(|e| e.0 == g) {
-                            Some(e) => e.1 += v as f64,
-                            None => row.push((g, v as f64)),
+                        if last_row[g as usize] != r as u32 {
+                            last_row[g as usize] = r as u32;
+                            touched.push(g);
+                            sum[g as usize] = v as f64;
+                        } else {
+                            sum[g as usize] += v as f64;
                         }
                     }
-                    row.sort_unstable_by_key(|e| e.0);
-                    len.push(row.len() as u32);
-                    col.extend(row.iter().map(|e| e.0));
-                    val.extend(row.iter().map(|e| e.1));
+                    touched.sort_unstable();
+                    len.push(touched.len() as u32);
+                    col.extend_from_slice(&touched);
+                    val.extend(touched.iter().map(|&g| sum[g as usize]));
+                    touched.clear();
                 }
                 (len, col, val)
             })
             .collect();
         let mut az_start = Vec::with_capacity(n + 1);
         az_start.push(0u32);
-        let (mut az_col, mut az_val) = (Vec::new(), Vec::new());
-        for (len, col, val) in parts {
+        let entries = parts.iter().map(|p| p.1.len()).sum();
+        let (mut az_col, mut az_val) = (Vec::with_capacity(entries), Vec::with_capacity(entries));
+        for (len, col, val) in &parts {
             for l in len {
                 az_start.push(az_start[az_start.len() - 1] + l);
             }
-            az_col.extend_from_slice(&col);
-            az_val.extend_from_slice(&val);
+            az_col.extend_from_slice(col);
+            az_val.extend_from_slice(val);
         }
         let mut band = 0usize;
         for r in 0..n {
@@ -193,8 +201,11 @@ fn aggregates(positions: &[DVec3], h: f64) -> Vec<u32> {
     if positions.is_empty() {
         return Vec::new();
     }
-    let lo = positions.iter().fold(DVec3::splat(f64::INFINITY), |a, p| a.min(*p));
-    let hi = positions.iter().fold(DVec3::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
+    let empty = || (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    let (lo, hi) = positions
+        .par_iter()
+        .fold(empty, |(lo, hi), p| (lo.min(*p), hi.max(*p)))
+        .reduce(empty, |(a, b), (c, d)| (a.min(c), b.max(d)));
     let dims = ((hi - lo) / h).floor().as_uvec3() + 1;
     // The axes from the shortest (fastest) to the longest (slowest): the band of the
     // coarse matrix is about the product of the two shorter extents.
@@ -206,7 +217,7 @@ fn aggregates(positions: &[DVec3], h: f64) -> Vec<u32> {
         let c = axes.map(|a| c[a] as usize);
         c[0] + d[0] * (c[1] + d[1] * c[2])
     };
-    let cells: Vec<usize> = positions.iter().map(cell).collect();
+    let cells: Vec<usize> = positions.par_iter().map(cell).collect();
     let mut number = vec![u32::MAX; d[0] * d[1] * d[2]];
     for &c in &cells {
         number[c] = 0;
@@ -216,7 +227,7 @@ fn aggregates(positions: &[DVec3], h: f64) -> Vec<u32> {
         *v = next;
         next += 1;
     }
-    cells.iter().map(|&c| number[c]).collect()
+    cells.par_iter().map(|&c| number[c]).collect()
 }
 
 /// Solves `L L^T x = y` in place for the banded Cholesky factor `l` of half-width `band`

@@ -148,23 +148,26 @@ impl Operators {
         let c = self.dim as f64 / self.n0;
         (0..r.len())
             .into_par_iter()
-            .map(|i| {
+            .map_init(Vec::new, |pressures: &mut Vec<Option<f64>>, i| {
                 if !active(kind[i]) {
                     return DVec3::ZERO;
                 }
                 let (idx, dist) = nb.of(i);
                 let correct = correct_at(i);
+                // Each neighbour's pressure as `i` sees it, found once for both passes.
+                pressures.clear();
+                pressures.extend(idx.iter().map(|&j| seen(i, j as usize)));
                 // The corrected gradient takes the particle's own pressure as its reference:
                 // a one-sided neighbourhood pushes nothing out.
-                let reference = if correct { p[i] } else { idx.iter().filter_map(|&j| seen(i, j as usize)).fold(p[i], f64::min) };
+                let reference = if correct { p[i] } else { pressures.iter().flatten().fold(p[i], |a, &b| a.min(b)) };
                 let mut g = DVec3::ZERO;
                 let mut m = DMat3::ZERO;
-                for (&j, &d) in idx.iter().zip(dist) {
+                for ((&j, &d), pj) in idx.iter().zip(dist).zip(pressures.iter()) {
                     let j = j as usize;
                     if d == 0.0 {
                         continue;
                     }
-                    if let Some(pj) = seen(i, j) {
+                    if let Some(pj) = *pj {
                         let rij = r[j] - r[i];
                         let w = self.kernel.w(d, self.re) / (d * d);
                         g += rij * ((pj - reference) * w);

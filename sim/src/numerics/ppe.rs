@@ -76,8 +76,9 @@ impl Csr {
             .into_par_iter()
             .map(|r| {
                 let (cols, vals) = self.row(r);
+                // From the row's end: the assemblies put the diagonal last.
                 cols.iter()
-                    .position(|&c| c as usize == r)
+                    .rposition(|&c| c as usize == r)
                     .map_or(0.0, |k| vals[k] as f64)
             })
             .collect()
