@@ -28,6 +28,7 @@
 //!   balance with its weight.
 
 use glam::DVec3;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::particles::Kind;
@@ -52,25 +53,45 @@ impl WallPressure {
 
 /// The mirrored condition of one step: water's density `rho` (kg/m^3), the step `dt` (s),
 /// gravity `g` (m/s^2) and the box tank (m) whose walls give the normals.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Mirror {
     pub rho: f64,
     pub dt: f64,
     pub g: DVec3,
     pub tank: (DVec3, DVec3),
+    /// Each particle's wall normal ([`wall_normal`]; zero for water and air), found once
+    /// for the step's many pairs.
+    normals: Vec<DVec3>,
 }
 
 impl Mirror {
+    /// The condition for particles at `positions` of kinds `kind`.
+    pub fn new(rho: f64, dt: f64, g: DVec3, tank: (DVec3, DVec3), positions: &[DVec3], kind: &[Kind]) -> Self {
+        let normals = positions
+            .par_iter()
+            .zip(kind)
+            .map(|(&r, &k)| if WallPressure::is_wall(k) { wall_normal(r, tank) } else { DVec3::ZERO })
+            .collect();
+        Self { rho, dt, g, tank, normals }
+    }
+
     /// `P_j - P_i` (Pa) for wall particle `j` as water particle `i` sees it, at positions
-    /// `r` and (provisional) velocities `u`.
+    /// `r` and (provisional) velocities `u` (the positions the condition was made for).
+    #[inline]
     pub fn increment(&self, r: &[DVec3], u: &[DVec3], i: usize, j: usize) -> f64 {
-        self.increment_at(r[i], u[i], r[j], u[j])
+        self.increment_along(self.normals[j], r[i], u[i], r[j], u[j])
     }
 
     /// The increment for water at `ri` with provisional velocity `ui` and a wall particle
     /// at `rj` moving at `uj` (the module doc's formula).
     pub fn increment_at(&self, ri: DVec3, ui: DVec3, rj: DVec3, uj: DVec3) -> f64 {
-        let (n, rij) = (wall_normal(rj, self.tank), rj - ri);
+        self.increment_along(wall_normal(rj, self.tank), ri, ui, rj, uj)
+    }
+
+    /// The increment with the wall's normal `n` given.
+    #[inline]
+    fn increment_along(&self, n: DVec3, ri: DVec3, ui: DVec3, rj: DVec3, uj: DVec3) -> f64 {
+        let rij = rj - ri;
         self.rho * (self.g.dot(rij) + (ui - self.g * self.dt - uj).dot(n) * n.dot(rij) / self.dt)
     }
 }
@@ -92,7 +113,7 @@ mod tests {
     fn resting_water_sees_the_hydrostatic_increment() {
         let (dt, g) = (1e-4, DVec3::new(0.0, 0.0, -9.81));
         let tank = (DVec3::new(-1.0, -1.0, 0.0), DVec3::ONE);
-        let m = Mirror { rho: 1000.0, dt, g, tank };
+        let m = Mirror::new(1000.0, dt, g, tank, &[], &[]);
         let wall = DVec3::new(0.001, 0.0, -0.001);
         assert_eq!(wall_normal(wall, tank), DVec3::Z);
         let ri = DVec3::new(0.0, 0.0, 0.001);

@@ -57,18 +57,21 @@ impl Csr {
 
     /// `y = A x`.
     pub fn mul(&self, x: &[f64], y: &mut [f64]) {
-        y.par_chunks_mut(CHUNK)
+        y.par_chunks_mut(CHUNK).zip(&self.chunks).for_each(|(y, c)| c.mul_into(x, y));
+    }
+
+    /// `y = A x`, and `x . y` summed as [`dot`] sums it (by the same chunks, in one pass).
+    pub fn mul_dot(&self, x: &[f64], y: &mut [f64]) -> f64 {
+        let partial: Vec<f64> = y
+            .par_chunks_mut(CHUNK)
             .zip(&self.chunks)
-            .for_each(|(y, c)| {
-                for (k, yr) in y.iter_mut().enumerate() {
-                    let (a, b) = (c.start[k] as usize, c.start[k + 1] as usize);
-                    *yr = c.col[a..b]
-                        .iter()
-                        .zip(&c.val[a..b])
-                        .map(|(&j, &v)| v as f64 * x[j as usize])
-                        .sum();
-                }
-            });
+            .zip(x.par_chunks(CHUNK))
+            .map(|((y, c), xc)| {
+                c.mul_into(x, y);
+                xc.iter().zip(y.iter()).map(|(p, q)| p * q).sum()
+            })
+            .collect();
+        partial.iter().sum()
     }
 
     pub fn diagonal(&self) -> Vec<f64> {
@@ -82,6 +85,16 @@ impl Csr {
                     .map_or(0.0, |k| vals[k] as f64)
             })
             .collect()
+    }
+}
+
+impl CsrChunk {
+    /// `y = A x` over the chunk's rows.
+    fn mul_into(&self, x: &[f64], y: &mut [f64]) {
+        for (k, yr) in y.iter_mut().enumerate() {
+            let (a, b) = (self.start[k] as usize, self.start[k + 1] as usize);
+            *yr = self.col[a..b].iter().zip(&self.val[a..b]).map(|(&j, &v)| v as f64 * x[j as usize]).sum();
+        }
     }
 }
 
@@ -186,19 +199,33 @@ pub fn pcg_with(a: &Csr, b: &[f64], x: &mut [f64], tolerance: f64, max_iteration
     let mut res = dot(&r, &r).sqrt() / b_norm;
     let mut it = 0;
     while res > tolerance && it < max_iterations {
-        a.mul(&p, &mut q);
-        let alpha = rz / dot(&p, &q);
-        x.par_iter_mut().zip(&p).for_each(|(xi, pi)| *xi += alpha * pi);
-        r.par_iter_mut().zip(&q).for_each(|(ri, qi)| *ri -= alpha * qi);
+        let alpha = rz / a.mul_dot(&p, &mut q);
+        let rr = step_along(alpha, x, &mut r, &p, &q);
         m.apply(&r, &mut z);
         let rz_new = dot(&r, &z);
         let beta = rz_new / rz;
         rz = rz_new;
         p.par_iter_mut().zip(&z).for_each(|(pi, zi)| *pi = zi + beta * *pi);
-        res = dot(&r, &r).sqrt() / b_norm;
+        res = rr.sqrt() / b_norm;
         it += 1;
     }
     SolveStats { iterations: it, residual: res, converged: res <= tolerance }
+}
+
+/// `x += alpha p` and `r -= alpha q` in one pass; returns `r . r` summed as [`dot`] sums
+/// it.
+fn step_along(alpha: f64, x: &mut [f64], r: &mut [f64], p: &[f64], q: &[f64]) -> f64 {
+    let partial: Vec<f64> = x
+        .par_chunks_mut(CHUNK)
+        .zip(r.par_chunks_mut(CHUNK))
+        .zip(p.par_chunks(CHUNK).zip(q.par_chunks(CHUNK)))
+        .map(|((x, r), (p, q))| {
+            x.iter_mut().zip(p).for_each(|(xi, pi)| *xi += alpha * pi);
+            r.iter_mut().zip(q).for_each(|(ri, qi)| *ri -= alpha * qi);
+            r.iter().map(|v| v * v).sum()
+        })
+        .collect();
+    partial.iter().sum()
 }
 
 /// Source term of the pressure Poisson equation.

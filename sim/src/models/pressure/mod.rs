@@ -22,6 +22,7 @@ use crate::models::wall_pressure::{Mirror, WallPressure};
 use crate::numerics::grid::Neighbours;
 use crate::numerics::operators::Operators;
 use crate::numerics::ppe::Ppe;
+use crate::particles::Particles;
 use crate::state::State;
 
 /// The pressure step with air, by name.
@@ -78,9 +79,10 @@ pub struct PressureScene {
 }
 
 impl PressureScene {
-    /// The step's mirrored-wall condition at step `dt` (s), where the scene asks for it.
-    pub fn mirror(&self, dt: f64) -> Option<Mirror> {
-        (self.wall_pressure == WallPressure::Mirrored).then(|| Mirror { rho: self.density, dt, g: self.gravity, tank: self.tank })
+    /// The step's mirrored-wall condition at step `dt` (s) for the particles `p`, where
+    /// the scene asks for it.
+    pub fn mirror(&self, dt: f64, p: &Particles) -> Option<Mirror> {
+        (self.wall_pressure == WallPressure::Mirrored).then(|| Mirror::new(self.density, dt, self.gravity, self.tank, &p.position, &p.kind))
     }
 }
 

@@ -61,7 +61,7 @@ fn water_stage(scene: &PressureScene, state: &mut State, nb: &Neighbours, tensio
     let beta_n0 = scene.beta * ops.n0;
     let n_star = ops.number_density(nb, &state.particles.kind, water_sees);
     let (surface, l0) = (scene.free_surface, scene.l0);
-    let mirror = scene.mirror(state.clock.dt);
+    let mirror = scene.mirror(state.clock.dt, &state.particles);
     let mirrored = mirror.is_some();
     let p = &mut state.particles;
     surface.classify(&mut p.kind, &n_star, beta_n0, &p.position, nb, &ops, l0);
@@ -84,7 +84,7 @@ fn water_stage(scene: &PressureScene, state: &mut State, nb: &Neighbours, tensio
     if let Some(jump) = &jump {
         dirichlet.par_iter_mut().zip(jump).for_each(|(d, j)| *d += j);
     }
-    let (matrix, rhs) = assemble_water_ppe(scene, state, nb, &n_star, &rows, &dirichlet);
+    let (matrix, rhs) = assemble_water_ppe(scene, state, nb, &n_star, &rows, &dirichlet, mirror.as_ref());
     let t0 = state.timings.add(Stage::PpeAssembly, t0);
 
     let mut x = rows.gather(&state.particles.pressure);
@@ -160,12 +160,11 @@ fn dirichlet_pressures(scene: &PressureScene, state: &State, nb: &Neighbours, un
 /// `numerics.ppe.source` (eq. 9, or the mixed source of Tanaka & Masunaga 2010) and the
 /// artificial compressibility on the diagonal; known neighbours with a non-zero
 /// `dirichlet` pressure move to the right-hand side.
-fn assemble_water_ppe(scene: &PressureScene, state: &State, nb: &Neighbours, n_star: &[f64], rows: &Rows, dirichlet: &[f64]) -> (Csr, Vec<f64>) {
+fn assemble_water_ppe(scene: &PressureScene, state: &State, nb: &Neighbours, n_star: &[f64], rows: &Rows, dirichlet: &[f64], mirror: Option<&Mirror>) -> (Csr, Vec<f64>) {
     let p = &state.particles;
     let ops = scene.ops;
     let cfg = &scene.ppe;
     let (rho, dt) = (scene.density, state.clock.dt);
-    let mirror = scene.mirror(dt);
     let mirrored = mirror.is_some();
     let div = match (cfg.source, mirrored) {
         (PpeSource::Mixed, false) => Some(ops.divergence(nb, &p.kind, &p.position, &p.velocity)),
