@@ -154,14 +154,13 @@ fn first_frame_points(ctx: &Ctx) -> Result<(Vec<Vec3>, Vec<f32>, f64)> {
             return Ok((pts, w, f.meta.l0));
         }
     }
+    // The initial state, as the sim stage would write it for frame 0 and the mesh stage
+    // would read it.
     let sim = Simulation::new(ctx.scene.spec())?;
     let p = &sim.state.particles;
-    let (pts, w) = p
-        .position
-        .iter()
-        .zip(&p.kind)
-        .filter_map(|(r, k)| mesh_stage::surface_weight(k.frame_code(), mp).map(|w| (r.as_vec3(), w)))
-        .unzip();
+    let position: Vec<[f64; 3]> = p.position.iter().map(|r| r.to_array()).collect();
+    let kind: Vec<u8> = p.kind.iter().map(|k| k.frame_code()).collect();
+    let (pts, w) = mesh_stage::select_surface(&position, &kind, sim.film_mass().as_ref(), mp);
     Ok((pts, w, ctx.scene.numerics.l0))
 }
 

@@ -35,11 +35,17 @@ pub fn sheet_drawn(f: &sim::output::frame::Frame, p: &MeshParams) -> bool {
 /// field uses: a real film's rim particles are left to [`rim_thread`], and its other
 /// particles to [`film_sheet`] where that draws them.
 pub fn surface_particles(f: &sim::output::frame::Frame, p: &MeshParams) -> (Vec<Vec3>, Vec<f32>) {
-    let rim = |i: usize| f.film.as_ref().is_some_and(|film| film.rim[i]);
-    let sheet = sheet_drawn(f, p);
-    f.position
+    select_surface(&f.position, &f.kind, f.film.as_ref(), p)
+}
+
+/// [`surface_particles`] of particles at `position` (m) with kind codes `kind` and, for a
+/// real film, its mass account `film` (a frame's, or a simulation's before any is written).
+pub fn select_surface(position: &[[f64; 3]], kind: &[u8], film: Option<&sim::output::frame::FilmMass>, p: &MeshParams) -> (Vec<Vec3>, Vec<f32>) {
+    let rim = |i: usize| film.is_some_and(|film| film.rim[i]);
+    let sheet = p.film_sheet && film.is_some();
+    position
         .iter()
-        .zip(&f.kind)
+        .zip(kind)
         .enumerate()
         .filter(|(i, (_, &k))| !rim(*i) && !(sheet && k == Kind::Film as u8))
         .filter_map(|(_, (x, &k))| surface_weight(k, p).map(|w| (Vec3::new(x[0] as f32, x[1] as f32, x[2] as f32), w)))

@@ -20,8 +20,8 @@
 //! bit, at any thread count. With `denoise` (the default) Intel Open Image Denoise then
 //! filters it, guided by the albedo of the first diffuse surface seen through the water and
 //! the water's normal ([`denoise`], [`integrator::radiance`]): at 6 samples per pixel the
-//! error against a converged image is that of 16 undenoised samples, in about half the
-//! time (`pipeline bench render --error` measures it on a scene's frame).
+//! error against a converged image is that of about 12 undenoised samples
+//! (`pipeline bench render --error` measures it on a scene's frame, docs/render_error.md).
 //! Radiance is linear; the PNG holds it scaled by `exposure`, clamped and encoded as sRGB.
 
 pub mod camera;
