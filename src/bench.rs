@@ -10,6 +10,7 @@ use clap::{Args, ValueEnum};
 use glam::Vec3;
 use mesher::Mesh;
 use serde_json::json;
+use sim::output::frame::{Frame, FrameMeta};
 use sim::Simulation;
 
 use crate::{mesh_stage, render_error};
@@ -147,21 +148,30 @@ fn bench_sim(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
 /// The mesher's particles and weights of frame 0: from the cache when it is current,
 /// else the scene's initial state.
 fn first_frame_points(ctx: &Ctx) -> Result<(Vec<Vec3>, Vec<f32>, f64)> {
-    let mp = &ctx.cfg.mesh;
+    let f = first_frame(ctx)?;
+    let (pts, w) = mesh_stage::surface_particles(&f, &ctx.cfg.mesh);
+    Ok((pts, w, f.meta.l0))
+}
+
+/// Frame 0: the cached one, or the initial state as the sim stage would write it.
+fn first_frame(ctx: &Ctx) -> Result<Frame> {
     if ctx.frames_available().map(|n| n > 0).unwrap_or(false) {
         if let Ok(f) = sim::output::frame::read(&ctx.layout.frame(0)) {
-            let (pts, w) = mesh_stage::surface_particles(&f, mp);
-            return Ok((pts, w, f.meta.l0));
+            return Ok(f);
         }
     }
-    // The initial state, as the sim stage would write it for frame 0 and the mesh stage
-    // would read it.
     let sim = Simulation::new(ctx.scene.spec())?;
     let p = &sim.state.particles;
-    let position: Vec<[f64; 3]> = p.position.iter().map(|r| r.to_array()).collect();
-    let kind: Vec<u8> = p.kind.iter().map(|k| k.frame_code()).collect();
-    let (pts, w) = mesh_stage::select_surface(&position, &kind, sim.film_mass().as_ref(), mp);
-    Ok((pts, w, ctx.scene.numerics.l0))
+    Ok(Frame {
+        meta: FrameMeta { time: 0.0, step: 0, l0: ctx.scene.numerics.l0, scene: ctx.name.to_string(), config_hash: ctx.hashes.sim.clone(), version: String::new() },
+        position: p.position.iter().map(|r| r.to_array()).collect(),
+        velocity: None,
+        pressure: None,
+        kind: p.kind.iter().map(|k| k.frame_code()).collect(),
+        id: (0..p.len() as u32).collect(),
+        film: sim.film_mass(),
+        drops: None,
+    })
 }
 
 fn best_of<T>(repeat: u32, mut f: impl FnMut() -> Result<T>) -> Result<(T, f64)> {
@@ -240,25 +250,36 @@ fn bench_render(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
 
 /// Seconds per video frame per camera: the sim steps of one output frame (the scene's
 /// `frame_rate`; 5,000 fps for the bubble scenes, as the video), one mesh and one render.
+/// The sim's steps, then frame 0 as the mesh and render stages make it: its surfaces (the
+/// water at the walls, the rim's thread, the drops, the film's sheet) and, per camera, its
+/// image from one ray-tracing scene of the frame (its build shared among the cameras).
 fn bench_all(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     let sim = bench_sim(ctx, args)?;
-    let mesh = bench_mesh(ctx, args)?;
-    let (pts, w, l0) = first_frame_points(ctx)?;
-    let m: Mesh = mesher::reconstruct(&pts, &w, l0, &ctx.cfg.mesh);
+    let frame = first_frame(ctx)?;
+    let (surfaces, s_mesh) = best_of(args.repeat, || mesh_stage::surfaces(ctx, &frame, "frame 0"))?;
     let stage = ctx.scene.stage_for_render();
     let p = &ctx.cfg.render;
     let env = p.environment()?;
+    let sheet = || surfaces.film.as_ref().map(|(m, h)| render::FilmSheet { mesh: m, thickness: *h as f32 });
+    let (scene, s_build) = best_of(args.repeat, || Ok(render::RenderScene::with_film(&surfaces.water, sheet(), &stage, p, &env)?))?;
+    let s_build_share = s_build / ctx.scene.cameras.len().max(1) as f64;
     let steps_per_frame = (1.0 / ctx.scene.frame_rate / ctx.scene.numerics.dt).round().max(1.0);
     let s_step = sim["s_per_step"].as_f64().unwrap_or(f64::NAN);
-    let s_mesh = mesh["s_per_frame"].as_f64().unwrap_or(f64::NAN);
     let mut cameras = serde_json::Map::new();
     let mut worst: f64 = 0.0;
     for (name, camera) in &ctx.scene.cameras {
-        let (_, s_render) = best_of(args.repeat, || Ok(render::render_frame(&m, camera, &stage, p, &env)?))?;
+        let (_, s_trace) = best_of(args.repeat, || Ok(render::render_scene(&scene, camera, p)?))?;
+        let s_render = s_build_share + s_trace;
         let total = steps_per_frame * s_step + s_mesh + s_render;
         worst = worst.max(total);
         cameras.insert(name.clone(), json!({"render_s_per_frame": s_render, "s_per_video_frame": total}));
     }
+    let mesh = json!({
+        "s_per_frame": s_mesh,
+        "triangles": surfaces.water.triangles.len(),
+        "film_sheet_triangles": surfaces.film.as_ref().map_or(0, |(m, _)| m.triangles.len()),
+        "scene_build_s": s_build,
+    });
     let frames = (ctx.scene.end_time * ctx.scene.frame_rate).round() + 1.0;
     let steps = (ctx.scene.end_time / ctx.scene.numerics.dt).round();
     let renders: f64 = cameras.values().filter_map(|c| c["render_s_per_frame"].as_f64()).sum();
@@ -268,6 +289,7 @@ fn bench_all(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
         "steps_per_video_frame": steps_per_frame,
         "sim_s_per_step": s_step,
         "mesh_s_per_frame": s_mesh,
+        "mesh": mesh,
         "cameras": cameras,
         "s_per_video_frame_per_camera": worst,
         "pipeline_all_estimate_s": steps * s_step + frames * (s_mesh + renders),

@@ -126,16 +126,22 @@ pub fn mesh_frame(ctx: &Ctx, k: usize) -> Result<Surfaces> {
     if f.meta.config_hash != ctx.hashes.sim {
         bail!("{} was simulated with other settings than the config's: run `{}`", path.display(), ctx.command("sim"));
     }
-    let (points, weights) = surface_particles(&f, &ctx.cfg.mesh);
+    surfaces(ctx, &f, &format!("frame {k}"))
+}
+
+/// The surfaces of frame `f` (`what` names it in an error): the water's at the walls with
+/// the rim's thread and the drops, and the film's sheet.
+pub fn surfaces(ctx: &Ctx, f: &sim::output::frame::Frame, what: &str) -> Result<Surfaces> {
+    let (points, weights) = surface_particles(f, &ctx.cfg.mesh);
     let n = points.len();
     if let Some((lo, hi)) = bounds(&points) {
         let e = mesher::reconstruct::estimate(n as f64, lo, hi, f.meta.l0, &ctx.cfg.mesh);
-        let what = format!("meshing frame {k} ({n} particles over {:.3} x {:.3} x {:.3} m, {} grid cells)", hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], budget::count(e.cells));
+        let what = format!("meshing {what} ({n} particles over {:.3} x {:.3} x {:.3} m, {} grid cells)", hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], budget::count(e.cells));
         budget::check_mesh_estimate(&ctx.cfg.limits, &what, &e)?;
     }
-    let (mut water, film) = water_and_film(&f, &points, &weights, &ctx.cfg.mesh, ctx.scene.film.as_ref().and_then(|s| s.thickness()));
-    mesher::thread::append(&mut water, rim_thread(&f, ctx.scene.physics.density));
-    mesher::thread::append(&mut water, drop_spheres(&f));
+    let (mut water, film) = water_and_film(f, &points, &weights, &ctx.cfg.mesh, ctx.scene.film.as_ref().and_then(|s| s.thickness()));
+    mesher::thread::append(&mut water, rim_thread(f, ctx.scene.physics.density));
+    mesher::thread::append(&mut water, drop_spheres(f));
     Ok(Surfaces { water, film, time: f.meta.time, particles: n })
 }
 
