@@ -81,22 +81,27 @@ impl Operators {
     /// [`Operators::divergence`] with the neighbours left out chosen by `skip` (the
     /// mirrored walls leave every wall layer out: [`crate::models::wall_pressure`]).
     pub fn divergence_over(&self, nb: &Neighbours, kind: &[Kind], r: &[DVec3], u: &[DVec3], skip: impl Fn(Kind) -> bool + Sync) -> Vec<f64> {
-        let c = self.dim as f64 / self.n0;
-        (0..u.len())
-            .into_par_iter()
-            .map(|i| {
-                let (idx, dist) = nb.of(i);
-                let mut s = 0.0;
-                for (&j, &d) in idx.iter().zip(dist) {
-                    let j = j as usize;
-                    if skip(kind[j]) || d == 0.0 {
-                        continue;
-                    }
-                    s += (u[j] - u[i]).dot(r[j] - r[i]) / (d * d) * self.kernel.w(d, self.re);
-                }
-                s * c
-            })
-            .collect()
+        (0..u.len()).into_par_iter().map(|i| self.divergence_of(nb, kind, r, u, i, &skip)).collect()
+    }
+
+    /// [`Operators::divergence_over`] at the particles `at` alone, in their order (the rows
+    /// of a system: the walls' divergence is not wanted).
+    pub fn divergence_at(&self, nb: &Neighbours, kind: &[Kind], r: &[DVec3], u: &[DVec3], at: &[u32], skip: impl Fn(Kind) -> bool + Sync) -> Vec<f64> {
+        at.par_iter().map(|&i| self.divergence_of(nb, kind, r, u, i as usize, &skip)).collect()
+    }
+
+    /// The divergence at particle `i`, the neighbours of kinds `skip` left out.
+    fn divergence_of(&self, nb: &Neighbours, kind: &[Kind], r: &[DVec3], u: &[DVec3], i: usize, skip: &impl Fn(Kind) -> bool) -> f64 {
+        let (idx, dist) = nb.of(i);
+        let mut s = 0.0;
+        for (&j, &d) in idx.iter().zip(dist) {
+            let j = j as usize;
+            if skip(kind[j]) || d == 0.0 {
+                continue;
+            }
+            s += (u[j] - u[i]).dot(r[j] - r[i]) / (d * d) * self.kernel.w(d, self.re);
+        }
+        s * (self.dim as f64 / self.n0)
     }
 
     /// Pressure gradient `grad P_i = d/n0 sum_j (P_j - P^_i)(r_j - r_i)/|r_ij|^2 w_ij` with

@@ -167,8 +167,9 @@ fn assemble_water_ppe(scene: &PressureScene, state: &State, nb: &Neighbours, n_s
     let (rho, dt) = (scene.density, state.clock.dt);
     let mirrored = mirror.is_some();
     let div = match (cfg.source, mirrored) {
-        (PpeSource::Mixed, false) => Some(ops.divergence(nb, &p.kind, &p.position, &p.velocity)),
-        (PpeSource::Mixed, true) => Some(ops.divergence_over(nb, &p.kind, &p.position, &p.velocity, |k| k == Kind::Air || WallPressure::is_wall(k))),
+        // At the rows alone, row by row.
+        (PpeSource::Mixed, false) => Some(ops.divergence_at(nb, &p.kind, &p.position, &p.velocity, &rows.of, |k| matches!(k, Kind::Dummy | Kind::Air))),
+        (PpeSource::Mixed, true) => Some(ops.divergence_at(nb, &p.kind, &p.position, &p.velocity, &rows.of, |k| k == Kind::Air || WallPressure::is_wall(k))),
         (PpeSource::NumberDensity, _) => None,
     };
     // The rows whose neighbourhood the free surface cuts: a surface particle within `re`
@@ -198,8 +199,8 @@ fn assemble_water_ppe(scene: &PressureScene, state: &State, nb: &Neighbours, n_s
             // eq. (9)
             let density = rho / (dt * dt) * (n_star[i] - ops.n0) / ops.n0;
             let source = match &div {
-                Some(div) if cut.get(row).copied().unwrap_or(false) => -rho / dt * div[i], // DensityTerm::FullSupport
-                Some(div) => -(1.0 - cfg.gamma) * rho / dt * div[i] + cfg.gamma * density,
+                Some(div) if cut.get(row).copied().unwrap_or(false) => -rho / dt * div[row], // DensityTerm::FullSupport
+                Some(div) => -(1.0 - cfg.gamma) * rho / dt * div[row] + cfg.gamma * density,
                 None => density,
             };
             source + walls(i)
