@@ -26,7 +26,7 @@ use anyhow::{bail, Result};
 use glam::DVec3;
 use rayon::prelude::*;
 use serde::Deserialize;
-use sim::{Geometry, Simulation};
+use sim::Simulation;
 
 use super::{Curve, Figure, Input, Outcome};
 
@@ -118,18 +118,13 @@ pub fn ring_focus(input: &Input) -> Result<Option<Outcome>> {
     if !(f.ring_radius > 0.0 && f.ring_width > 0.0 && f.surface_speed > 0.0) {
         bail!("ring_focus: params.ring_radius (m), params.ring_width (m) and params.surface_speed (m/s) must be positive");
     }
-    let Geometry::DamBreak(d) = &spec.geometry else { bail!("ring_focus needs a dam_break geometry whose column fills the tank (a still pool)") };
-    if d.column_width < d.tank_length {
-        bail!("ring_focus: geometry.column_width ({} m) must fill tank_length ({} m)", d.column_width, d.tank_length);
-    }
+    super::waves::require_still_pool(&spec, "ring_focus")?;
     let (l0, dt) = (spec.numerics.l0, spec.numerics.dt);
     let (rho, nu, g) = (spec.physics.density, spec.physics.viscosity, -spec.physics.gravity[2]);
     let sigma = spec.surface_tension.as_ref().map_or(0.0, |s| s.sigma);
     let mut s = Simulation::new(spec)?;
     let p = &s.state.particles;
-    let water: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i].is_water()).collect();
-    let extent = |f: fn(&DVec3) -> f64| water.iter().map(|&i| f(&p.position[i])).fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-    let ((x_lo, x_hi), (y_lo, y_hi), (z_lo, top)) = (extent(|r| r.x), extent(|r| r.y), extent(|r| r.z));
+    let (water, [(x_lo, x_hi), (y_lo, y_hi), (z_lo, top)]) = super::waves::water_extent(&s);
     // The water's faces lie half a spacing beyond the outermost particles' centres.
     let (lx, ly, z_b, h) = (x_hi - x_lo + l0, y_hi - y_lo + l0, z_lo - 0.5 * l0, top - z_lo + l0);
     let (xc, yc) = (0.5 * (x_lo + x_hi), 0.5 * (y_lo + y_hi));

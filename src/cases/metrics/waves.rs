@@ -47,24 +47,37 @@ fn default_periods() -> f64 {
 /// period goes in the detail (energy kept: `a` times the theory's over the measured
 /// frequency), with the free surface's viscous decay `exp(-2 nu k^2 t)` over half a period
 /// (Lamb, art. 348; the walls' boundary layers add to it).
+/// Refuses a scene that is not a still pool: a dam_break geometry whose column fills the
+/// tank (`case` names the case in the error).
+pub fn require_still_pool(spec: &sim::SceneSpec, case: &str) -> Result<()> {
+    let Geometry::DamBreak(d) = &spec.geometry else { bail!("{case} needs a dam_break geometry whose column fills the tank (a still pool)") };
+    if d.column_width < d.tank_length {
+        bail!("{case}: geometry.column_width ({} m) must fill tank_length ({} m)", d.column_width, d.tank_length);
+    }
+    Ok(())
+}
+
+/// The water particles, and the least and greatest x, y and z (m) of their centres.
+pub fn water_extent(s: &Simulation) -> (Vec<usize>, [(f64, f64); 3]) {
+    let p = &s.state.particles;
+    let water: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i].is_water()).collect();
+    let extent = |f: fn(&DVec3) -> f64| water.iter().map(|&i| f(&p.position[i])).fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    let bounds = [extent(|r| r.x), extent(|r| r.y), extent(|r| r.z)];
+    (water, bounds)
+}
+
 pub fn standing_wave(input: &Input) -> Result<Option<Outcome>> {
     let spec = input.scene()?;
     let w: WaveParams = input.params()?;
     if w.mode == 0 || !(w.amplitude_l0 > 0.0) || !(w.periods > 0.5) {
         bail!("standing_wave: params.mode must be a positive integer, params.amplitude_l0 > 0 (l0) and params.periods > 0.5");
     }
-    let Geometry::DamBreak(d) = &spec.geometry else { bail!("standing_wave needs a dam_break geometry whose column fills the tank (a still pool)") };
-    if d.column_width < d.tank_length {
-        bail!("standing_wave: geometry.column_width ({} m) must fill tank_length ({} m)", d.column_width, d.tank_length);
-    }
+    require_still_pool(&spec, "standing_wave")?;
     let (l0, dt, re) = (spec.numerics.l0, spec.numerics.dt, spec.numerics.l0 * spec.numerics.re_over_l0);
     let (rho, nu, g) = (spec.physics.density, spec.physics.viscosity, -spec.physics.gravity[2]);
     let sigma = spec.surface_tension.as_ref().map_or(0.0, |s| s.sigma);
     let mut s = Simulation::new(spec)?;
-    let p = &s.state.particles;
-    let water: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i].is_water()).collect();
-    let extent = |f: fn(&DVec3) -> f64| water.iter().map(|&i| f(&p.position[i])).fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-    let ((x_lo, x_hi), (y_lo, y_hi), (z_lo, top)) = (extent(|r| r.x), extent(|r| r.y), extent(|r| r.z));
+    let (water, [(x_lo, x_hi), (y_lo, y_hi), (z_lo, top)]) = water_extent(&s);
     // The water's faces lie half a spacing beyond the outermost particles' centres.
     let (x0, length, z_b, h) = (x_lo - 0.5 * l0, x_hi - x_lo + l0, z_lo - 0.5 * l0, top - z_lo + l0);
     let k = w.mode as f64 * PI / length;
