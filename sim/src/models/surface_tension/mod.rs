@@ -6,7 +6,8 @@
 //!   particle count (Nomura et al. 2001);
 //! - [`pressure_jump`] (`"pressure_jump"`): the Young-Laplace jump `sigma kappa` as the
 //!   free surface's Dirichlet pressure in the water's PPE (no body force), the curvature
-//!   from a quadric fitted to the surface particles.
+//!   from a quadric fitted to the surface particles (or from the turn of their normals,
+//!   `curvature_fit = "normals"`).
 //!
 //! A model acts either as a force (its [`SurfaceTensionModel::accelerations`]) or through
 //! the pressure (its [`SurfaceTensionModel::surface_pressure`]).
@@ -77,6 +78,28 @@ pub struct SurfaceTension {
     /// 0.58 without; validation case `standing_wave`).
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub curvature_average: bool,
+    /// The `pressure_jump` model's fit of the curvature (default `quadric`): a height
+    /// function over the surface particles, or the normals' tangential gradient (exact on a
+    /// sphere or a cylinder of any radius; see [`pressure_jump`]).
+    #[serde(default, skip_serializing_if = "CurvatureFit::is_quadric")]
+    pub curvature_fit: CurvatureFit,
+}
+
+/// How the `pressure_jump` model fits the surface's curvature.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CurvatureFit {
+    /// A quadric height function `h(x, y)` fitted to the surface particles' positions.
+    #[default]
+    Quadric,
+    /// The tangential gradient of the surface particles' normals, `n_j - n_i = G (r_j - r_i)`.
+    Normals,
+}
+
+impl CurvatureFit {
+    fn is_quadric(&self) -> bool {
+        *self == CurvatureFit::Quadric
+    }
 }
 
 fn yes() -> bool {
@@ -104,7 +127,7 @@ pub fn build(spec: &SurfaceTension, rho: f64, l0: f64, re: f64, walls: Option<(D
             Box::new(ParticleCount { curvature: Curvature::new(spec.curvature_radius, l0), sigma: spec.sigma, rho, re, l0 })
         }
         SurfaceTensionMethod::PressureJump => {
-            Box::new(PressureJump { sigma: spec.sigma, re, l0, depth: spec.surface_depth, walls, average: spec.curvature_average })
+            Box::new(PressureJump { sigma: spec.sigma, re, l0, depth: spec.surface_depth, walls, average: spec.curvature_average, fit: spec.curvature_fit })
         }
     }
 }

@@ -21,6 +21,19 @@
 //! Where fewer than eight surface particles lie within `re`, or they do not span a surface
 //! (spray, a thread), the jump is zero.
 //!
+//! **The normals' fit** (`surface_tension.curvature_fit = "normals"`). A height function
+//! cannot follow a surface that turns away from its tangent plane within `re`: the quadric
+//! reads a lattice cylinder of 2 l0 at half its curvature and a ball of 2 l0 at three
+//! quarters (`the_normals_fit_reads_thin_shapes`), so a jet a few spacings across feels
+//! half its capillary pressure. This fit takes instead the tangential gradient `G` of the
+//! surface particles' normals, `n_j - n_i = G (r_j - r_i)` by weighted least squares over
+//! the surface neighbours, `kappa` the trace of its symmetric part carried out by `delta`
+//! as above. On a sphere `n_j - n_i = (r_j - r_i) / R` holds for every pair, on a cylinder
+//! across its axis, so the fit is exact on both at any reach. The normals are averages over
+//! `re` themselves: without the curvature's average the fit reads a wave as the quadric
+//! with it does (0.39, 0.59, 0.80 and 0.94 at 6, 8, 12 and 24 l0), with less than half the
+//! quadric fit's noise on a disordered surface.
+//!
 //! **Resolution.** The fit over `re` and the average after it filter the surface: a wave
 //! `A cos(k x)` reads 0.42, 0.61, 0.80 and 0.94 of its curvature at wavelengths of 6, 8,
 //! 12 and 24 l0 (`a_short_wave_reads_low`). A capillary wave shorter than about 12 l0 is
@@ -42,7 +55,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::SurfaceTensionModel;
+use super::{CurvatureFit, SurfaceTensionModel};
 use crate::numerics::grid::Neighbours;
 use crate::numerics::kernel::weight;
 use crate::particles::{Kind, Particles};
@@ -63,6 +76,8 @@ pub struct PressureJump {
     /// Whether the fitted curvatures are averaged once over the surface neighbours
     /// (`surface_tension.curvature_average`).
     pub average: bool,
+    /// The curvature's fit (`surface_tension.curvature_fit`).
+    pub fit: CurvatureFit,
 }
 
 impl SurfaceTensionModel for PressureJump {
@@ -79,7 +94,11 @@ impl SurfaceTensionModel for PressureJump {
     }
 
     fn surface_pressure(&self, p: &Particles, nb: &Neighbours) -> Option<Vec<f64>> {
-        let kappa = if self.average { curvatures(p, nb, self.re, self.l0, self.depth, self.walls) } else { fitted_curvatures(p, nb, self.re, self.l0, self.depth, self.walls) };
+        let kappa = match (self.fit, self.average) {
+            (CurvatureFit::Quadric, true) => curvatures(p, nb, self.re, self.l0, self.depth, self.walls),
+            (CurvatureFit::Quadric, false) => fitted_curvatures(p, nb, self.re, self.l0, self.depth, self.walls),
+            (CurvatureFit::Normals, average) => normal_curvatures(p, nb, self.re, self.l0, self.depth, self.walls, average),
+        };
         Some(kappa.into_iter().map(|k| self.sigma * k).collect())
     }
 }
@@ -97,6 +116,18 @@ pub fn curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, 
 /// is no surface to fit).
 pub fn fitted_curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>) -> Vec<f64> {
     (0..p.len()).into_par_iter().map(|i| fitted_curvature(p, nb, i, re, l0, depth, walls).unwrap_or(0.0)).collect()
+}
+
+/// The curvature (1/m) at every `Surface` particle by the normals' fit
+/// ([`normal_fit_curvature`]), averaged once over the surface neighbours if `average`.
+pub fn normal_curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>, average: bool) -> Vec<f64> {
+    let normals = surface_normals(p, nb, re, walls);
+    let raw: Vec<Option<f64>> = (0..p.len()).into_par_iter().map(|i| normal_fit_curvature(p, nb, &normals, i, re, l0, depth, walls)).collect();
+    if average {
+        smooth(&raw, nb, re)
+    } else {
+        raw.into_iter().map(|k| k.unwrap_or(0.0)).collect()
+    }
 }
 
 /// One weighted average of the curvatures over the surface neighbours. One pass: more
@@ -243,6 +274,94 @@ fn fitted_curvature(p: &Particles, nb: &Neighbours, i: usize, re: f64, l0: f64, 
     Some((out(k1) + out(k2)) / l0)
 }
 
+/// The outward normals ([`normal`]) of the `Surface` particles, `None` elsewhere.
+fn surface_normals(p: &Particles, nb: &Neighbours, re: f64, walls: Option<(DVec3, DVec3)>) -> Vec<Option<DVec3>> {
+    (0..p.len())
+        .into_par_iter()
+        .map(|i| (p.kind[i] == Kind::Surface).then(|| normal(p, nb, i, re, &mirror_planes(p.position[i], re, walls))).flatten())
+        .collect()
+}
+
+/// The curvature (1/m) at surface particle `i` from how the surface's normals turn: the
+/// tangential gradient `G` of the normal, `n_j - n_i = G (r_j - r_i)` fitted by weighted
+/// least squares over the surface neighbours within `re` in the tangent plane of `n_i`,
+/// its symmetric part's eigenvalues the principal curvatures of the centres, carried out
+/// by `depth` as [`fitted_curvature`]'s. On a sphere `n_j - n_i = (r_j - r_i) / R` for
+/// every pair, on a cylinder the same across its axis: the fit is exact on either at any
+/// reach, where a height function fails once the surface turns away from the tangent plane
+/// within `re` (a jet of a few spacings).
+fn normal_fit_curvature(p: &Particles, nb: &Neighbours, normals: &[Option<DVec3>], i: usize, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>) -> Option<f64> {
+    let ni = normals[i]?;
+    let ri = p.position[i];
+    let planes = mirror_planes(ri, re, walls);
+    let t1 = ni.any_orthonormal_vector();
+    let t2 = ni.cross(t1);
+    // M = sum w x x^T, A = sum w dn x^T in the tangent frame (x in units of l0).
+    let (mut m, mut a) = ([0.0f64; 3], [[0.0f64; 2]; 2]);
+    let mut count = 0;
+    let mut add = |dr: DVec3, dn: DVec3, w: f64| {
+        let (x, y) = (dr.dot(t1) / l0, dr.dot(t2) / l0);
+        let (u, v) = (dn.dot(t1), dn.dot(t2));
+        m[0] += w * x * x;
+        m[1] += w * x * y;
+        m[2] += w * y * y;
+        a[0][0] += w * u * x;
+        a[0][1] += w * u * y;
+        a[1][0] += w * v * x;
+        a[1][1] += w * v * y;
+    };
+    let (idx, dist) = nb.of(i);
+    for_images(ri, &planes, |image| {
+        let d = (image - ri).length();
+        if d < re {
+            let mut nm = ni;
+            mirror_vector(&mut nm, ri, image);
+            add(image - ri, nm - ni, weight(d, re));
+        }
+    });
+    for (&j, &d) in idx.iter().zip(dist) {
+        let j = j as usize;
+        let Some(nj) = normals[j] else { continue };
+        let rj = p.position[j];
+        add(rj - ri, nj - ni, weight(d, re));
+        count += 1;
+        for_images(rj, &planes, |image| {
+            let d = (image - ri).length();
+            if d < re {
+                let mut nm = nj;
+                mirror_vector(&mut nm, rj, image);
+                add(image - ri, nm - ni, weight(d, re));
+            }
+        });
+    }
+    if count < 7 {
+        return None;
+    }
+    let det = m[0] * m[2] - m[1] * m[1];
+    if det <= 1e-9 * (m[0] + m[2]).powi(2) {
+        return None;
+    }
+    // G = A M^-1 (units of 1/l0), then its symmetric part's eigenvalues.
+    let inv = [[m[2] / det, -m[1] / det], [-m[1] / det, m[0] / det]];
+    let g = |r: usize, c: usize| a[r][0] * inv[0][c] + a[r][1] * inv[1][c];
+    let (gxx, gyy, gxy) = (g(0, 0), g(1, 1), 0.5 * (g(0, 1) + g(1, 0)));
+    let (tr, det) = (gxx + gyy, gxx * gyy - gxy * gxy);
+    let disc = (0.25 * tr * tr - det).max(0.0).sqrt();
+    let (k1, k2) = (0.5 * tr + disc, 0.5 * tr - disc);
+    let out = |k: f64| k / (1.0 + depth * k).max(0.5);
+    Some((out(k1) + out(k2)) / l0)
+}
+
+/// Reflects `v` as the mirror that carries `from` to `to` does: the components along the
+/// axes on which they differ change sign.
+fn mirror_vector(v: &mut DVec3, from: DVec3, to: DVec3) {
+    for a in 0..3 {
+        if (from[a] - to[a]).abs() > 0.0 {
+            v[a] = -v[a];
+        }
+    }
+}
+
 /// Solves the symmetric 6 x 6 system `m x = v` by Gaussian elimination with partial
 /// pivoting; `None` when it is singular (the points do not span a surface).
 fn solve6(mut m: [[f64; 6]; 6], mut v: [f64; 6]) -> Option<[f64; 6]> {
@@ -322,7 +441,8 @@ mod tests {
     /// crest at the wall), 2.5 l0 high and 12 l0 long, the surface particles on it and the
     /// wall's particles beside the water: at the contact line the fit with the wall's
     /// mirror images reads the wave's curvature `A k^2 / (1 + (A k sin kx)^2)^1.5` within
-    /// 10%, as a fit in the open does one wavelength away.
+    /// 10%, as a fit in the open does one wavelength away; the normals' fit, its normals
+    /// mirrored too, reads the contact line as it reads the open (within 10% of the ratio).
     #[test]
     fn the_contact_line_reads_the_waves_curvature() {
         let l0 = 1e-3;
@@ -355,6 +475,12 @@ mod tests {
         eprintln!("contact line: mirrored {mirrored:.1}, one-sided {one_sided:.1}, exact {want_edge:.1} 1/m; in the open {far:.1} against {want_far:.1}");
         assert!((far / want_far - 1.0).abs() < 0.1, "in the open: {far:.1} 1/m against {want_far:.1}");
         assert!((mirrored / want_edge - 1.0).abs() < 0.1, "at the contact line: {mirrored:.1} 1/m against {want_edge:.1}");
+        // The normals' fit mirrors the normals with the positions.
+        let normals = surface_normals(&p, &nb, re, walls);
+        let by_normals = |i: usize| normal_fit_curvature(&p, &nb, &normals, i, re, l0, 0.0, walls).unwrap();
+        let (edge_n, far_n) = (by_normals(edge), by_normals(open));
+        eprintln!("normals' fit: contact line {edge_n:.1}, in the open {far_n:.1} 1/m");
+        assert!((edge_n / far_n - want_edge / want_far).abs() < 0.1 * want_edge / want_far, "normals' fit: contact line {edge_n:.1}, in the open {far_n:.1} 1/m");
     }
 
     /// A standing wave `h = A cos(k x)` (A a twentieth of its wavelength), its surface
@@ -391,6 +517,115 @@ mod tests {
         assert!((reads[3].1 - 1.0).abs() < 0.1 && (reads[2].1 - 1.0).abs() < 0.25, "{reads:?}");
         assert!(fits.iter().zip(&reads).all(|(f, r)| f.1 > r.1 && f.1 < 1.05), "{fits:?} against {reads:?}");
         assert!((fits[2].1 - 1.0).abs() < 0.1, "{fits:?}");
+    }
+
+    /// Lattice shapes as built (a ball of radius `r` l0, or a cylinder along z), their
+    /// surface marked by the centroid test: the mean curvature of their surface particles
+    /// (the cylinder's within 2 l0 of its middle) by the quadric fit and by the normals'
+    /// fit, neither averaged, centres at depth 0.5 l0.
+    fn thin_shape_reads(r: f64, ball: bool) -> (f64, f64) {
+        let l0 = 1e-3;
+        let mut p = Particles::default();
+        let m = r as i64 + 1;
+        let zs = if ball { m } else { 8 };
+        for k in -zs..=zs {
+            for j in -m..=m {
+                for i in -m..=m {
+                    let x = DVec3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + if ball { 0.5 } else { 0.0 });
+                    let inside = if ball { x.length() < r } else { x.truncate().length() < r };
+                    if inside {
+                        p.push(x * l0, Kind::Water);
+                    }
+                }
+            }
+        }
+        let re = 3.1 * l0;
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let n: Vec<f64> = (0..p.len()).map(|i| nb.of(i).1.iter().map(|&d| weight(d, re)).sum()).collect();
+        let n0 = crate::numerics::kernel::lattice_constants(l0, re, 3).0;
+        let surface = crate::models::free_surface::FreeSurface::Centroid { offset: 0.25, extrapolation: Default::default() };
+        let ops = crate::numerics::operators::Operators { dim: 3, re, n0, lambda: 0.0, kernel: crate::numerics::kernel::Kernel::Paper };
+        surface.classify(&mut p.kind, &n, 0.97 * n0, &p.position, &nb, &ops, l0);
+        let normals = surface_normals(&p, &nb, re, None);
+        let (mut q, mut f, mut c) = (0.0, 0.0, 0.0);
+        for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Surface && (ball || p.position[i].z.abs() < 2.0 * l0)) {
+            q += fitted_curvature(&p, &nb, i, re, l0, 0.5, None).unwrap_or(0.0);
+            f += normal_fit_curvature(&p, &nb, &normals, i, re, l0, 0.5, None).unwrap_or(0.0);
+            c += 1.0;
+        }
+        let want = if ball { 2.0 } else { 1.0 } / (r * l0);
+        (q / c / want, f / c / want)
+    }
+
+    /// Lattice balls of R = 2-10 l0 and cylinders of R = 2-5 l0, as built: the normals'
+    /// fit reads 2 / R and 1 / R within 12% on every one (measured 0.96-1.10), where the
+    /// quadric reads a cylinder of 2 l0 at half its curvature (its surface turns away from
+    /// the tangent plane within `re`: a jet on the axis of the open cavity).
+    #[test]
+    fn the_normals_fit_reads_thin_shapes() {
+        let mut reads = Vec::new();
+        for (r, ball) in [(2.0, true), (3.0, true), (4.0, true), (6.0, true), (10.0, true), (2.0, false), (3.0, false), (5.0, false)] {
+            let (quadric, normals) = thin_shape_reads(r, ball);
+            reads.push((r, ball, quadric, normals));
+            assert!((normals - 1.0).abs() < 0.12, "{} of R = {r} l0: the normals' fit reads {normals:.3} of its curvature", if ball { "ball" } else { "cylinder" });
+        }
+        eprintln!("(R / l0, ball, quadric, normals): {reads:.3?}");
+        let (quadric, _) = thin_shape_reads(2.0, false);
+        assert!(quadric < 0.6, "the quadric reads {quadric:.3} of a cylinder of 2 l0");
+    }
+
+    /// The normals' fit without the average against the shipped quadric with it, on the
+    /// standing waves of `a_short_wave_reads_low` and on a flat surface whose particles are
+    /// jittered by up to 0.15 l0: it reads the waves within 12% of what the quadric and its
+    /// average read (the normals are themselves averages over `re`), and its noise is under
+    /// half the quadric fit's alone.
+    #[test]
+    fn the_normals_fit_reads_waves_as_the_averaged_quadric() {
+        let l0 = 1e-3;
+        let re = 3.1 * l0;
+        let mut ratios = Vec::new();
+        for lambda in [6.0f64, 8.0, 12.0, 24.0] {
+            let (amp, k) = (0.05 * lambda * l0, std::f64::consts::TAU / (lambda * l0));
+            let mut p = Particles::default();
+            let nx = (3.0 * lambda) as i64;
+            for j in -8..=8 {
+                for i in -nx..=nx {
+                    let x = i as f64 * l0;
+                    for m in 0..6 {
+                        p.push(DVec3::new(x, j as f64 * l0, amp * (k * x).cos() - m as f64 * l0), if m == 0 { Kind::Surface } else { Kind::Water });
+                    }
+                }
+            }
+            let nb = Neighbours::build(&p.position, re, |_| true);
+            let crest = (0..p.len()).find(|&i| p.kind[i] == Kind::Surface && p.position[i].x.abs() < 1e-9 && p.position[i].y.abs() < 1e-9).unwrap();
+            let normals = normal_curvatures(&p, &nb, re, l0, 0.0, None, false)[crest];
+            let quadric = curvatures(&p, &nb, re, l0, 0.0, None)[crest];
+            ratios.push((lambda, normals / quadric));
+        }
+        eprintln!("wavelength (l0), normals' fit / averaged quadric: {ratios:.3?}");
+        assert!(ratios.iter().all(|(_, r)| (r - 1.0).abs() < 0.12), "{ratios:?}");
+        let mut s = 987654321u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut p = Particles::default();
+        for k in -5..=0 {
+            for j in -10..=10 {
+                for i in -10..=10 {
+                    let r = DVec3::new(i as f64 + 0.3 * rnd(), j as f64 + 0.3 * rnd(), k as f64 + 0.3 * rnd());
+                    p.push(r * l0, if k == 0 { Kind::Surface } else { Kind::Water });
+                }
+            }
+        }
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let normals = normal_curvatures(&p, &nb, re, l0, 0.0, None, false);
+        let quadric = fitted_curvatures(&p, &nb, re, l0, 0.0, None);
+        let inner: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Surface && p.position[i].x.abs() < 6.0 * l0 && p.position[i].y.abs() < 6.0 * l0).collect();
+        let rms = |v: &[f64]| (inner.iter().map(|&i| v[i].powi(2)).sum::<f64>() / inner.len() as f64).sqrt() * l0;
+        let (n, q) = (rms(&normals), rms(&quadric));
+        eprintln!("noise (1/l0): normals' fit {n:.4}, quadric fit {q:.4}");
+        assert!(n < 0.5 * q, "noise: normals' fit {n:.4} against the quadric's {q:.4} / l0");
     }
 
     #[test]
