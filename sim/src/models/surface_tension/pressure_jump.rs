@@ -310,21 +310,16 @@ fn normal_fit_curvature(p: &Particles, nb: &Neighbours, normals: &[Option<DVec3>
         a[1][0] += w * v * x;
         a[1][1] += w * v * y;
     };
+    // The particle itself adds nothing; its mirror images do.
     let (idx, dist) = nb.of(i);
-    for_images(ri, &planes, |image| {
-        let d = (image - ri).length();
-        if d < re {
-            let mut nm = ni;
-            mirror_vector(&mut nm, ri, image);
-            add(image - ri, nm - ni, weight(d, re));
-        }
-    });
-    for (&j, &d) in idx.iter().zip(dist) {
-        let j = j as usize;
+    let points = std::iter::once((i, 0.0)).chain(idx.iter().zip(dist).map(|(&j, &d)| (j as usize, d)));
+    for (j, d) in points {
         let Some(nj) = normals[j] else { continue };
         let rj = p.position[j];
-        add(rj - ri, nj - ni, weight(d, re));
-        count += 1;
+        if j != i {
+            add(rj - ri, nj - ni, weight(d, re));
+            count += 1;
+        }
         for_images(rj, &planes, |image| {
             let d = (image - ri).length();
             if d < re {

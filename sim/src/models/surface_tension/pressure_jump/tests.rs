@@ -1,5 +1,52 @@
 use super::*;
 
+/// The water of a cubic lattice of spacing `l0` (m) inside a ball of radius `r` l0 about
+/// the origin, or inside a cylinder of that radius along z (17 layers), its free surface
+/// marked by the centroid test; with its neighbour lists at `re` (m).
+fn lattice_shape(r: f64, ball: bool, l0: f64, re: f64) -> (Particles, Neighbours) {
+    let mut p = Particles::default();
+    let m = r as i64 + 1;
+    let zs = if ball { m } else { 8 };
+    for k in -zs..=zs {
+        for j in -m..=m {
+            for i in -m..=m {
+                let x = DVec3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + if ball { 0.5 } else { 0.0 });
+                let inside = if ball { x.length() < r } else { x.truncate().length() < r };
+                if inside {
+                    p.push(x * l0, Kind::Water);
+                }
+            }
+        }
+    }
+    let nb = Neighbours::build(&p.position, re, |_| true);
+    let n: Vec<f64> = (0..p.len()).map(|i| nb.of(i).1.iter().map(|&d| weight(d, re)).sum()).collect();
+    let n0 = crate::numerics::kernel::lattice_constants(l0, re, 3).0;
+    let surface = crate::models::free_surface::FreeSurface::Centroid { offset: 0.25, extrapolation: Default::default() };
+    let ops = crate::numerics::operators::Operators { dim: 3, re, n0, lambda: 0.0, kernel: crate::numerics::kernel::Kernel::Paper };
+    surface.classify(&mut p.kind, &n, 0.97 * n0, &p.position, &nb, &ops, l0);
+    (p, nb)
+}
+
+/// A standing wave `h = A cos(k x)` of wavelength `lambda` l0, `A` a twentieth of it, its
+/// surface particles on it over six layers of water (spacing `l0`, m): the particles, their
+/// lists at `re` (m), the crest's index and `A k^2` (1/m), the crest's curvature.
+fn standing_wave(lambda: f64, l0: f64, re: f64) -> (Particles, Neighbours, usize, f64) {
+    let (amp, k) = (0.05 * lambda * l0, std::f64::consts::TAU / (lambda * l0));
+    let mut p = Particles::default();
+    let nx = (3.0 * lambda) as i64;
+    for j in -8..=8 {
+        for i in -nx..=nx {
+            let x = i as f64 * l0;
+            for m in 0..6 {
+                p.push(DVec3::new(x, j as f64 * l0, amp * (k * x).cos() - m as f64 * l0), if m == 0 { Kind::Surface } else { Kind::Water });
+            }
+        }
+    }
+    let nb = Neighbours::build(&p.position, re, |_| true);
+    let crest = (0..p.len()).find(|&i| p.kind[i] == Kind::Surface && p.position[i].x.abs() < 1e-9 && p.position[i].y.abs() < 1e-9).unwrap();
+    (p, nb, crest, amp * k * k)
+}
+
 /// A ball of radius 10 l0, its free surface marked by the centroid test and its centres
 /// on the sphere half a spacing inside the surface: the fitted curvature is 2 / R within
 /// 5%, and varies by less than a fifth of it.
@@ -7,25 +54,8 @@ use super::*;
 fn a_lattice_ball_reads_two_over_its_radius() {
     let l0 = 1e-3;
     let big_r = 10.0;
-    let mut p = Particles::default();
-    let m = big_r as i64 + 1;
-    for k in -m..=m {
-        for j in -m..=m {
-            for i in -m..=m {
-                let x = DVec3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5);
-                if x.length() < big_r {
-                    p.push(x * l0, Kind::Water);
-                }
-            }
-        }
-    }
     let re = 3.1 * l0;
-    let nb = Neighbours::build(&p.position, re, |_| true);
-    let n: Vec<f64> = (0..p.len()).map(|i| nb.of(i).1.iter().map(|&d| weight(d, re)).sum()).collect();
-    let n0 = crate::numerics::kernel::lattice_constants(l0, re, 3).0;
-    let surface = crate::models::free_surface::FreeSurface::Centroid { offset: 0.25, extrapolation: Default::default() };
-    let ops = crate::numerics::operators::Operators { dim: 3, re, n0, lambda: 0.0, kernel: crate::numerics::kernel::Kernel::Paper };
-    surface.classify(&mut p.kind, &n, 0.97 * n0, &p.position, &nb, &ops, l0);
+    let (mut p, _) = lattice_shape(big_r, true, l0, re);
     let surface: Vec<bool> = p.kind.iter().map(|k| *k == Kind::Surface).collect();
     // The lattice's terraces are flat over the fit's reach (the pole's spans 3.1 l0):
     // the fit is checked on the sphere they approximate, the shell's centres moved onto
@@ -99,22 +129,10 @@ fn the_contact_line_reads_the_waves_curvature() {
 fn a_short_wave_reads_low() {
     let l0 = 1e-3;
     let read = |lambda: f64, average: bool| {
-        let (amp, k) = (0.05 * lambda * l0, std::f64::consts::TAU / (lambda * l0));
-        let mut p = Particles::default();
-        let nx = (3.0 * lambda) as i64;
-        for j in -8..=8 {
-            for i in -nx..=nx {
-                let x = i as f64 * l0;
-                for m in 0..6 {
-                    p.push(DVec3::new(x, j as f64 * l0, amp * (k * x).cos() - m as f64 * l0), if m == 0 { Kind::Surface } else { Kind::Water });
-                }
-            }
-        }
         let re = 3.1 * l0;
-        let nb = Neighbours::build(&p.position, re, |_| true);
-        let crest = (0..p.len()).find(|&i| p.kind[i] == Kind::Surface && p.position[i].x.abs() < 1e-9 && p.position[i].y.abs() < 1e-9).unwrap();
+        let (p, nb, crest, exact) = standing_wave(lambda, l0, re);
         let kappa = if average { curvatures(&p, &nb, re, l0, 0.0, None) } else { fitted_curvatures(&p, &nb, re, l0, 0.0, None) };
-        kappa[crest] / (amp * k * k)
+        kappa[crest] / exact
     };
     let lambdas = [6.0, 8.0, 12.0, 24.0];
     let reads: Vec<(f64, f64)> = lambdas.iter().map(|&l| (l, read(l, true))).collect();
@@ -132,27 +150,8 @@ fn a_short_wave_reads_low() {
 /// fit, neither averaged, centres at depth 0.5 l0.
 fn thin_shape_reads(r: f64, ball: bool) -> (f64, f64) {
     let l0 = 1e-3;
-    let mut p = Particles::default();
-    let m = r as i64 + 1;
-    let zs = if ball { m } else { 8 };
-    for k in -zs..=zs {
-        for j in -m..=m {
-            for i in -m..=m {
-                let x = DVec3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + if ball { 0.5 } else { 0.0 });
-                let inside = if ball { x.length() < r } else { x.truncate().length() < r };
-                if inside {
-                    p.push(x * l0, Kind::Water);
-                }
-            }
-        }
-    }
     let re = 3.1 * l0;
-    let nb = Neighbours::build(&p.position, re, |_| true);
-    let n: Vec<f64> = (0..p.len()).map(|i| nb.of(i).1.iter().map(|&d| weight(d, re)).sum()).collect();
-    let n0 = crate::numerics::kernel::lattice_constants(l0, re, 3).0;
-    let surface = crate::models::free_surface::FreeSurface::Centroid { offset: 0.25, extrapolation: Default::default() };
-    let ops = crate::numerics::operators::Operators { dim: 3, re, n0, lambda: 0.0, kernel: crate::numerics::kernel::Kernel::Paper };
-    surface.classify(&mut p.kind, &n, 0.97 * n0, &p.position, &nb, &ops, l0);
+    let (p, nb) = lattice_shape(r, ball, l0, re);
     let normals = surface_normals(&p, &nb, re, None);
     let (mut q, mut f, mut c) = (0.0, 0.0, 0.0);
     for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Surface && (ball || p.position[i].z.abs() < 2.0 * l0)) {
@@ -192,19 +191,7 @@ fn the_normals_fit_reads_waves_as_the_averaged_quadric() {
     let re = 3.1 * l0;
     let mut ratios = Vec::new();
     for lambda in [6.0f64, 8.0, 12.0, 24.0] {
-        let (amp, k) = (0.05 * lambda * l0, std::f64::consts::TAU / (lambda * l0));
-        let mut p = Particles::default();
-        let nx = (3.0 * lambda) as i64;
-        for j in -8..=8 {
-            for i in -nx..=nx {
-                let x = i as f64 * l0;
-                for m in 0..6 {
-                    p.push(DVec3::new(x, j as f64 * l0, amp * (k * x).cos() - m as f64 * l0), if m == 0 { Kind::Surface } else { Kind::Water });
-                }
-            }
-        }
-        let nb = Neighbours::build(&p.position, re, |_| true);
-        let crest = (0..p.len()).find(|&i| p.kind[i] == Kind::Surface && p.position[i].x.abs() < 1e-9 && p.position[i].y.abs() < 1e-9).unwrap();
+        let (p, nb, crest, _) = standing_wave(lambda, l0, re);
         let normals = normal_curvatures(&p, &nb, re, l0, 0.0, None, false)[crest];
         let quadric = curvatures(&p, &nb, re, l0, 0.0, None)[crest];
         ratios.push((lambda, normals / quadric));
