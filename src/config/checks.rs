@@ -298,10 +298,10 @@ impl Config {
                 need(s.film.is_none(), k("settle"), "cannot go with a [film] table: the film's bonds are made at t = 0 between the particles where the builder put them; remove the settle table");
             }
             match s.numerics.shifting {
-                sim::params::Shifting::InverseSquare { strength } => {
+                sim::params::Shifting::InverseSquare { strength, .. } => {
                     need(strength > 0.0 && strength <= 0.1, k("numerics.shifting.strength"), "must lie in (0, 0.1] (the shift per step in units of l0; 0.003 is the default)")
                 }
-                sim::params::Shifting::InverseSquareSpeed { coefficient } => need(
+                sim::params::Shifting::InverseSquareSpeed { coefficient, .. } => need(
                     coefficient > 0.0 && coefficient <= 10.0,
                     k("numerics.shifting.coefficient"),
                     "must lie in (0, 10] (the shift in units of the distance the particle travels in a step; 0.1 is the default)",

@@ -31,6 +31,19 @@
 //!   at rest, which the fixed shift keeps below 0.007 m/s, is stirred as its own spurious
 //!   currents let it.
 //!
+//! **At the free surface** (`surface`, either shift): `along` (the default) is Lind et
+//! al.'s rule above; `inside` leaves the surface particles themselves unshifted and shifts
+//! the particles within `re` of them along the surface. A jet a few spacings across is
+//! all surface, and each of its particles' truncated neighbourhood is one-sided along the
+//! surface as well as across it: on the open cavity's jet at l0 = 0.5 mm, `along` moves
+//! the four particles at its tip 0.015 l0 a step apart (a spacing in 3 ms). Restarted from
+//! the same state at 31 ms, the jet's tip pinches off as a drop at 40 ms with either rule;
+//! with `along` the column left behind goes on rising at 0.2-0.3 m/s, and the surface on
+//! the axis peaks at 5.06 mm at 45 ms; with `inside` (as with no shift) the jet is slower
+//! from 38 ms (0.48 against 0.68 m/s at 39 ms), three times the water leaves with the drop,
+//! and the surface on the axis peaks at 3.80 mm at 43 ms (no shift: 3.75 mm at 43.5 ms;
+//! the axisymmetric reference's mound: 3.85 mm at 44.0 ms).
+//!
 //! Only water that the pressure moves (`Water`, `Surface`) is shifted; walls, air and film
 //! particles are neighbours that push, and stay. Velocities are carried unchanged: the
 //! shifts are a few thousandths of `l0` a step.
@@ -56,6 +69,9 @@ pub enum Shifting {
         /// (dimensionless, > 0). Default 0.003: 0.006 left a drop at rest twice as stirred.
         #[serde(default = "default_strength")]
         strength: f64,
+        /// Which particles at the free surface are shifted ([`SurfaceRule`]). Default `along`.
+        #[serde(default, skip_serializing_if = "SurfaceRule::is_along")]
+        surface: SurfaceRule,
     },
     /// The same shift sized by the particle's speed, `C |u_i| dt` (Xu et al.'s `U dt`).
     InverseSquareSpeed {
@@ -64,7 +80,40 @@ pub enum Shifting {
         /// 0.667 mm and dt = 66.7 us, the fixed shift's 0.003 l0.
         #[serde(default = "default_coefficient")]
         coefficient: f64,
+        /// Which particles at the free surface are shifted ([`SurfaceRule`]). Default `along`.
+        #[serde(default, skip_serializing_if = "SurfaceRule::is_along")]
+        surface: SurfaceRule,
     },
+}
+
+/// How the shift treats the free surface (`numerics.shifting.surface`), by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SurfaceRule {
+    /// Lind et al. (2012): the surface particles, and every particle with one within `re`,
+    /// are shifted along the surface only.
+    #[default]
+    Along,
+    /// The surface particles are not shifted; the particles within `re` of them are, along
+    /// the surface. On a surface that turns within `re` (a jet a few spacings across) a
+    /// surface particle's truncated neighbourhood is one-sided along the surface too, and
+    /// the shift moves it there every step: at the tip of the open cavity's jet at
+    /// l0 = 0.5 mm, 0.015 l0 a step away from the axis (see the module doc).
+    Inside,
+}
+
+impl SurfaceRule {
+    fn is_along(&self) -> bool {
+        *self == SurfaceRule::Along
+    }
+
+    /// The run summary's words for the rule (nothing for the default).
+    pub fn summary(&self) -> &'static str {
+        match self {
+            SurfaceRule::Along => "",
+            SurfaceRule::Inside => ", the surface particles not shifted",
+        }
+    }
 }
 
 fn default_coefficient() -> f64 {
@@ -100,12 +149,12 @@ impl Shifting {
     /// lists `nb` (zero where a particle is not shifted); `None` for `none`.
     pub fn displacements(&self, p: &Particles, nb: &Neighbours, re: f64, l0: f64, dt: f64) -> Option<Vec<DVec3>> {
         // The shift's size (m) per unit of the inverse-square sum, particle by particle.
-        let size = match *self {
+        let (size, surface) = match *self {
             Shifting::None => return None,
-            Shifting::InverseSquare { strength } => Size::Fixed(strength * l0),
-            Shifting::InverseSquareSpeed { coefficient } => Size::Speed(coefficient * dt),
+            Shifting::InverseSquare { strength, surface } => (Size::Fixed(strength * l0), surface),
+            Shifting::InverseSquareSpeed { coefficient, surface } => (Size::Speed(coefficient * dt), surface),
         };
-        Some((0..p.len()).into_par_iter().map(|i| inverse_square(p, nb, i, re, l0, size.at(p, i))).collect())
+        Some((0..p.len()).into_par_iter().map(|i| if surface == SurfaceRule::Inside && p.kind[i] == Kind::Surface { DVec3::ZERO } else { inverse_square(p, nb, i, re, l0, size.at(p, i)) }).collect())
     }
 
     /// Moves the water by [`Shifting::displacements`].
@@ -172,7 +221,7 @@ mod tests {
     const DT: f64 = 1e-4;
 
     fn model() -> Shifting {
-        Shifting::InverseSquare { strength: default_strength() }
+        Shifting::InverseSquare { strength: default_strength(), surface: SurfaceRule::Along }
     }
 
     /// On a regular lattice every interior particle's neighbours balance: nothing moves.
@@ -232,6 +281,27 @@ mod tests {
         assert!(d.x < 0.0 && d.z.abs() < 0.2 * d.x.abs(), "the nudged particle's shift {d:?}");
     }
 
+    /// `surface = "inside"`: a top-face particle nudged along the face stays where it is,
+    /// where `along` pushes it back; a particle of the layer under the face, nudged the same
+    /// way, is shifted along the face, as `along` shifts it.
+    #[test]
+    fn inside_leaves_the_surface_particles_and_shifts_the_layer_below() {
+        let l0 = 1e-3;
+        let re = 3.1 * l0;
+        let inside = Shifting::InverseSquare { strength: default_strength(), surface: SurfaceRule::Inside };
+        let mut p = block(11, l0);
+        let at = |p: &Particles, x: DVec3| p.position.iter().position(|r| (*r - x * l0).length() < 1e-12).unwrap();
+        let (top, below) = (at(&p, DVec3::new(5.0, 5.0, 10.0)), at(&p, DVec3::new(2.0, 2.0, 9.0)));
+        p.position[top].x += 0.05 * l0;
+        p.position[below].y += 0.05 * l0;
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let (a, b) = (model().displacements(&p, &nb, re, l0, DT).unwrap(), inside.displacements(&p, &nb, re, l0, DT).unwrap());
+        assert!(a[top].x < -0.01 * default_strength() * l0, "along: the nudged top particle's shift {:?}", a[top]);
+        assert_eq!(b[top], DVec3::ZERO, "inside: the top particle was shifted");
+        assert!(b[below].y.abs() > 0.01 * default_strength() * l0 && b[below].z.abs() < 0.2 * b[below].y.abs(), "inside: the layer below's shift {:?}", b[below]);
+        assert_eq!(a[below], b[below], "the layer below is shifted alike by both rules");
+    }
+
     /// Air taken off the arrays' end after the lists were made (the air stage's escaped air)
     /// is skipped, as air is: the water's shifts are those with the air still there.
     #[test]
@@ -269,7 +339,7 @@ mod tests {
         let centre = p.position.iter().position(|r| (*r - DVec3::splat(5.0 * l0)).length() < 1e-12).unwrap();
         p.position[centre] += DVec3::new(0.2, 0.0, 0.0) * l0;
         let nb = Neighbours::build(&p.position, re, |_| true);
-        let speed = Shifting::InverseSquareSpeed { coefficient: default_coefficient() };
+        let speed = Shifting::InverseSquareSpeed { coefficient: default_coefficient(), surface: SurfaceRule::Along };
         assert_eq!(speed.displacements(&p, &nb, re, l0, DT).unwrap()[centre], DVec3::ZERO, "a particle at rest was shifted");
         let u = default_strength() * l0 / (default_coefficient() * DT);
         p.velocity[centre] = DVec3::new(0.0, u, 0.0);

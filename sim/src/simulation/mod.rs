@@ -269,8 +269,8 @@ impl Simulation {
             v.push(sp.summary());
         }
         match self.spec.numerics.shifting {
-            crate::models::shifting::Shifting::InverseSquare { strength } => v.push(format!("particle shifting (inverse_square, strength {strength})")),
-            crate::models::shifting::Shifting::InverseSquareSpeed { coefficient } => v.push(format!("particle shifting (inverse_square_speed, coefficient {coefficient})")),
+            crate::models::shifting::Shifting::InverseSquare { strength, surface } => v.push(format!("particle shifting (inverse_square, strength {strength}{})", surface.summary())),
+            crate::models::shifting::Shifting::InverseSquareSpeed { coefficient, surface } => v.push(format!("particle shifting (inverse_square_speed, coefficient {coefficient}{})", surface.summary())),
             crate::models::shifting::Shifting::None => {}
         }
         if let Some(s) = &self.spec.settle {
