@@ -42,7 +42,10 @@
 //! the axis peaks at 5.06 mm at 45 ms; with `inside` (as with no shift) the jet is slower
 //! from 38 ms (0.48 against 0.68 m/s at 39 ms), three times the water leaves with the drop,
 //! and the surface on the axis peaks at 3.80 mm at 43 ms (no shift: 3.75 mm at 43.5 ms;
-//! the axisymmetric reference's mound: 3.85 mm at 44.0 ms).
+//! the axisymmetric reference's mound: 3.85 mm at 44.0 ms); run with `inside` from t = 0,
+//! at 4.07 mm at 44.5 ms (validation case `open_cavity_inside`). What `inside` gives up:
+//! the surface layer is no longer kept regular, and a drop of R = 10 l0 at rest at water's
+//! viscosity (settled) is stirred to 0.054 m/s over 0.1 s, against 0.006 m/s with `along`.
 //!
 //! Only water that the pressure moves (`Water`, `Surface`) is shifted; walls, air and film
 //! particles are neighbours that push, and stay. Velocities are carried unchanged: the
