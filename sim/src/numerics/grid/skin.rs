@@ -209,9 +209,9 @@ impl SkinLists {
             .map(|&a| {
                 let b = (a + CHUNK).min(n);
                 let mut out = ListChunk::with_capacity(b - a, (start[b] - start[a]) as usize);
+                // The few pairs found on the movers' grids, before they join a list.
                 let mut list: Vec<(u32, f64)> = Vec::new();
                 for i in a..b {
-                    list.clear();
                     let pi = positions[i];
                     let near = |j: usize, list: &mut Vec<(u32, f64)>| {
                         let d2 = positions[j].distance_squared(pi);
@@ -219,36 +219,34 @@ impl SkinLists {
                             list.push((j as u32, d2.sqrt()));
                         }
                     };
+                    let kept = &index[start[i] as usize..start[i + 1] as usize];
                     if !wanted[i] {
-                    } else if grids.is_none() {
-                        // No movers: the kept candidates, filtered straight into the lists.
-                        for &j in &index[start[i] as usize..start[i + 1] as usize] {
-                            let d2 = positions[j as usize].distance_squared(pi);
-                            if d2 < re2 && j as usize != i {
-                                out.index.push(j);
-                                out.dist.push(d2.sqrt());
-                            }
-                        }
-                    } else if is_mover[i] {
-                        let (_, all) = grids.as_ref().expect("grids exist when there are movers");
-                        all.for_each_candidate(pi, re, |j| near(j, &mut list));
-                        list.sort_unstable_by_key(|p| p.0);
-                    } else {
-                        for &j in &index[start[i] as usize..start[i + 1] as usize] {
-                            if !is_mover[j as usize] {
-                                near(j as usize, &mut list);
-                            }
-                        }
-                        if let Some((fast, _)) = &grids {
-                            let kept = list.len();
+                    } else if let Some((fast, all)) = &grids {
+                        list.clear();
+                        if is_mover[i] {
+                            // A mover's own list: a search over every particle.
+                            all.for_each_candidate(pi, re, |j| near(j, &mut list));
+                        } else {
+                            // The kept candidates but the movers, straight into the list; then
+                            // the movers that came near, merged in index order.
+                            let from = out.index.len();
+                            out.filter(positions, pi, i, re2, kept.iter().copied().filter(|&j| !is_mover[j as usize]));
                             fast.for_each_candidate(pi, re, |k| near(movers[k], &mut list));
-                            if list.len() > kept {
-                                list.sort_unstable_by_key(|p| p.0);
+                            if list.is_empty() {
+                                out.close();
+                                continue;
                             }
+                            list.extend(out.index[from..].iter().copied().zip(out.dist[from..].iter().copied()));
+                            out.index.truncate(from);
+                            out.dist.truncate(from);
                         }
+                        list.sort_unstable_by_key(|p| p.0);
+                        out.index.extend(list.iter().map(|p| p.0));
+                        out.dist.extend(list.iter().map(|p| p.1));
+                    } else {
+                        // No movers: the kept candidates, filtered straight into the lists.
+                        out.filter(positions, pi, i, re2, kept.iter().copied());
                     }
-                    out.index.extend(list.iter().map(|p| p.0));
-                    out.dist.extend(list.iter().map(|p| p.1));
                     out.close();
                 }
                 out
@@ -257,6 +255,21 @@ impl SkinLists {
         Neighbours {
             particles: n,
             chunks,
+        }
+    }
+}
+
+impl ListChunk {
+    /// Appends to the open list (particle `i` at `pi`) the `candidates` closer than
+    /// `sqrt(re2)` (m), in their order, with their distances.
+    #[inline]
+    fn filter(&mut self, positions: &[DVec3], pi: DVec3, i: usize, re2: f64, candidates: impl Iterator<Item = u32>) {
+        for j in candidates {
+            let d2 = positions[j as usize].distance_squared(pi);
+            if d2 < re2 && j as usize != i {
+                self.index.push(j);
+                self.dist.push(d2.sqrt());
+            }
         }
     }
 }
