@@ -203,8 +203,12 @@ fn bench_mesh(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
 }
 
 fn bench_render(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
-    let (pts, w, l0) = first_frame_points(ctx)?;
-    let mesh: Mesh = mesher::reconstruct(&pts, &w, l0, &ctx.cfg.mesh);
+    // Frame 0's water as the mesh stage makes it (against the tank's walls; the film's sheet
+    // left out), so that the error study and a peer renderer given the stage's cached mesh
+    // see the same surface.
+    let frame = first_frame(ctx)?;
+    let (pts, w) = mesh_stage::surface_particles(&frame, &ctx.cfg.mesh);
+    let mesh: Mesh = mesh_stage::water_and_film(&frame, &pts, &w, &ctx.cfg.mesh, None).0;
     let error = if args.error {
         let (rows, written) = render_error::run(ctx, &mesh, args.reference_spp, args.results.as_deref())?;
         let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
