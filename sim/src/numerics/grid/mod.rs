@@ -55,6 +55,31 @@ impl ListChunk {
     fn close(&mut self) {
         self.start.push(self.index.len() as u32);
     }
+
+    /// Appends to the open list (particle `i` at `pi`) the `candidates` closer than
+    /// `sqrt(re2)` (m), in their order, with their distances.
+    #[inline]
+    fn filter(&mut self, positions: &[DVec3], pi: DVec3, i: usize, re2: f64, candidates: impl Iterator<Item = u32>) {
+        for j in candidates {
+            let d2 = positions[j as usize].distance_squared(pi);
+            if d2 < re2 && j as usize != i {
+                self.index.push(j);
+                self.dist.push(d2.sqrt());
+            }
+        }
+    }
+
+    /// Merges `extra` (pairs of index and distance, emptied) into the open list's entries
+    /// from `from` on, the whole in index order.
+    fn merge(&mut self, from: usize, extra: &mut Vec<(u32, f64)>) {
+        extra.extend(self.index[from..].iter().copied().zip(self.dist[from..].iter().copied()));
+        self.index.truncate(from);
+        self.dist.truncate(from);
+        extra.sort_unstable_by_key(|p| p.0);
+        self.index.extend(extra.iter().map(|p| p.0));
+        self.dist.extend(extra.iter().map(|p| p.1));
+        extra.clear();
+    }
 }
 
 impl Neighbours {

@@ -222,27 +222,19 @@ impl SkinLists {
                     let kept = &index[start[i] as usize..start[i + 1] as usize];
                     if !wanted[i] {
                     } else if let Some((fast, all)) = &grids {
-                        list.clear();
+                        let from = out.index.len();
                         if is_mover[i] {
                             // A mover's own list: a search over every particle.
                             all.for_each_candidate(pi, re, |j| near(j, &mut list));
                         } else {
                             // The kept candidates but the movers, straight into the list; then
-                            // the movers that came near, merged in index order.
-                            let from = out.index.len();
+                            // the movers that came near.
                             out.filter(positions, pi, i, re2, kept.iter().copied().filter(|&j| !is_mover[j as usize]));
                             fast.for_each_candidate(pi, re, |k| near(movers[k], &mut list));
-                            if list.is_empty() {
-                                out.close();
-                                continue;
-                            }
-                            list.extend(out.index[from..].iter().copied().zip(out.dist[from..].iter().copied()));
-                            out.index.truncate(from);
-                            out.dist.truncate(from);
                         }
-                        list.sort_unstable_by_key(|p| p.0);
-                        out.index.extend(list.iter().map(|p| p.0));
-                        out.dist.extend(list.iter().map(|p| p.1));
+                        if !list.is_empty() {
+                            out.merge(from, &mut list);
+                        }
                     } else {
                         // No movers: the kept candidates, filtered straight into the lists.
                         out.filter(positions, pi, i, re2, kept.iter().copied());
@@ -255,21 +247,6 @@ impl SkinLists {
         Neighbours {
             particles: n,
             chunks,
-        }
-    }
-}
-
-impl ListChunk {
-    /// Appends to the open list (particle `i` at `pi`) the `candidates` closer than
-    /// `sqrt(re2)` (m), in their order, with their distances.
-    #[inline]
-    fn filter(&mut self, positions: &[DVec3], pi: DVec3, i: usize, re2: f64, candidates: impl Iterator<Item = u32>) {
-        for j in candidates {
-            let d2 = positions[j as usize].distance_squared(pi);
-            if d2 < re2 && j as usize != i {
-                self.index.push(j);
-                self.dist.push(d2.sqrt());
-            }
         }
     }
 }
