@@ -1,6 +1,7 @@
 //! The rim-driven film (`sim::models::film::rim`) on the floating bubble of the shipped video
 //! scenes: held intact (`bubble_video_coarse`, l0 = 2 mm), the cap and the water around it stay at
-//! rest (the Young-Laplace equilibrium with the air at the cap's Laplace pressure); with a
+//! rest (the Young-Laplace equilibrium with the air at the cap's Laplace pressure), and at
+//! l0 = 1 mm (`bubble_video`) the water at its foot stays put; with a
 //! hole at the apex (`bubble_video`, l0 = 1 mm), one hole grows concentrically to the
 //! water line and its rim runs down the dome at Taylor-Culick's
 //! `V = sqrt(2 sigma / (rho h_film))` (Taylor 1959; Culick 1960;
@@ -41,6 +42,30 @@ fn intact_floating_cap_stays_at_rest_for_5_ms() {
     assert_eq!(s.state.particles.kind.iter().filter(|k| **k == Kind::Film).count(), film0, "film particles changed");
     assert_eq!(s.state.bonds.count(), bonds0, "bonds changed");
     assert!(s.state.events.hole_opened.is_none(), "a hole opened: {:?}", s.state.events);
+}
+
+/// bubble_video's intact cap at its own l0 = 1 mm holds the water at its foot
+/// (sim::models::pressure::held_film): after 4 ms the free-surface water within 1 mm of the
+/// foot's radius sinks at 11 mm/s on average (the pool's surface away from the bubble at 5,
+/// settling from its lattice); with `film.foot = "free"` it falls at 56 mm/s, the cavity
+/// collapsing from t = 0 as if the film were gone.
+#[test]
+fn intact_floating_cap_holds_its_foot_at_1_mm() {
+    let spec = video("bubble_video", None);
+    let sim::Geometry::Bubble(b) = &spec.geometry else { panic!("a bubble scene") };
+    let (axis, foot) = (b.axis(), b.profile().unwrap().foot_radius);
+    let mut s = Simulation::new(spec).unwrap();
+    while s.state.clock.time < 4e-3 - 1e-9 {
+        s.step().unwrap();
+    }
+    let p = &s.state.particles;
+    let band: Vec<f64> = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Surface && ((p.position[i].x - axis.x).hypot(p.position[i].y - axis.y) - foot).abs() < 1e-3)
+        .map(|i| p.velocity[i].z)
+        .collect();
+    assert!(band.len() > 100, "{} surface particles at the foot", band.len());
+    let w = band.iter().sum::<f64>() / band.len() as f64;
+    assert!(w.abs() < 0.02, "the water at the foot ({:.1} mm from the axis) moves at {:.1} mm/s after 4 ms", foot * 1e3, w * 1e3);
 }
 
 #[test]

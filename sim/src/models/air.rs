@@ -142,10 +142,11 @@ pub fn solve(p: &mut Particles, nb: &Neighbours, ops: &Operators, s: &AirSolve) 
 /// Stage 1's boundary condition at the air (Pa): free-surface water and film particles at
 /// the interface (an air particle closer than `touch`, m: the layer facing the air) take
 /// the `w`-weighted mean pressure of the air within `re`, clamped at 0 since water cannot
-/// carry tension; every other particle without an unknown is at the atmosphere's gauge
-/// pressure, 0. So the film's outer layer is at 0 and its inner layer at the air's
-/// pressure, and the compressed air pushes the film outwards.
-pub fn interface_pressures(p: &Particles, nb: &Neighbours, unknown: &[bool], re: f64, touch: f64) -> Vec<f64> {
+/// carry tension, or the air's one pressure `uniform` where the caller knows it (a sealed
+/// bubble, [`crate::models::pressure::held_film`]); every other particle without an
+/// unknown is at the atmosphere's gauge pressure, 0. So the film's outer layer is at 0 and
+/// its inner layer at the air's pressure, and the compressed air pushes the film outwards.
+pub fn interface_pressures(p: &Particles, nb: &Neighbours, unknown: &[bool], re: f64, touch: f64, uniform: Option<f64>) -> Vec<f64> {
     (0..p.len())
         .into_par_iter()
         .map(|i| {
@@ -156,6 +157,9 @@ pub fn interface_pressures(p: &Particles, nb: &Neighbours, unknown: &[bool], re:
             let is_air = |j: u32| p.kind[j as usize] == Kind::Air;
             if !idx.iter().zip(dist).any(|(&j, &d)| is_air(j) && d < touch) {
                 return 0.0;
+            }
+            if let Some(u) = uniform {
+                return u;
             }
             let (mut s, mut ws) = (0.0, 0.0);
             for (&j, &d) in idx.iter().zip(dist) {
@@ -292,14 +296,16 @@ mod tests {
         p.pressure[4] = 300.0;
         let nb = Neighbours::build(&p.position, re, |_| true);
         let unknown = vec![false, false, true, false, false];
-        let d = interface_pressures(&p, &nb, &unknown, re, 1.5 * l0);
+        let d = interface_pressures(&p, &nb, &unknown, re, 1.5 * l0, None);
         let (w1, w2) = (weight(l0, re), weight(2.0 * l0, re));
         assert!((d[0] - (100.0 * w1 + 300.0 * w2) / (w1 + w2)).abs() < 1e-9, "{}", d[0]);
         assert_eq!(d[1], 0.0, "the second layer is not at the interface");
         assert_eq!(d[2], 0.0, "interior water has an unknown");
         p.pressure[3] = -50.0;
         p.pressure[4] = -50.0;
-        assert_eq!(interface_pressures(&p, &nb, &unknown, re, 1.5 * l0)[0], 0.0, "no tension");
+        assert_eq!(interface_pressures(&p, &nb, &unknown, re, 1.5 * l0, None)[0], 0.0, "no tension");
+        let sealed = interface_pressures(&p, &nb, &unknown, re, 1.5 * l0, Some(21.5));
+        assert_eq!((sealed[0], sealed[1], sealed[2]), (21.5, 0.0, 0.0), "a sealed bubble's one pressure, at the interface alone");
     }
 
     /// A closed box of air compressed uniformly, walls and all: every air particle has the

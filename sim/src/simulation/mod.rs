@@ -23,7 +23,7 @@ use crate::SimError;
 use crate::models::air::AirScene;
 use crate::models::collision::{Collision, Walls};
 use crate::models::film::{self, Coupling, FilmModel, FilmNormal, FilmScene};
-use crate::models::pressure::{self, PressureScene, PressureSolver};
+use crate::models::pressure::{self, HeldFilm, PressureScene, PressureSolver};
 use crate::models::spray::{Spray, SprayScene};
 use crate::models::surface_tension::{self, SurfaceTensionModel};
 use crate::models::trapped_air::TrappedAirModel;
@@ -35,7 +35,7 @@ use crate::output::checkpoint::Saved;
 use crate::output::frame::FilmMass;
 use crate::params::SceneSpec;
 use crate::particles::{Kind, Particles};
-use crate::scenes::Geometry;
+use crate::scenes::{BubbleShape, Geometry};
 use crate::state::State;
 
 /// The models a scene runs, built once from its spec, each with the parameters it owns.
@@ -83,6 +83,16 @@ impl Models {
         });
         let coupling = film.as_ref().map(|f| f.coupling());
         let membrane = matches!(coupling, Some(Coupling::Membrane { .. }));
+        // A floating bubble's film held at its equilibrium: the water beside it there too.
+        let held_film = match (&spec.geometry, &film) {
+            (Geometry::Bubble(b), Some(f)) if f.holds_foot() && b.shape == BubbleShape::Floating && spec.air.is_some() => Some(HeldFilm {
+                level: b.water_depth,
+                rho_g: spec.physics.density * gravity.length(),
+                reach: ops.re,
+                bubble_pressure: air_rest_pressure(&spec.geometry),
+            }),
+            _ => None,
+        };
         let air = spec.air.as_ref().map(|a| AirScene::new(a, air_rest_pressure(&spec.geometry), spec.geometry.bubble(), nu.re_over_l0));
         let nu_film = spec.film.as_ref().and_then(|f| f.viscosity());
         let pressure_scene = PressureScene {
@@ -96,6 +106,7 @@ impl Models {
             tank: spec.geometry.tank(),
             ppe: nu.ppe.clone(),
             membrane,
+            held_film,
             air,
             trapped_air: spec.trapped_air.as_ref().map(|t| TrappedAirModel {
                 spec: t.clone(),

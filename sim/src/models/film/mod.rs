@@ -30,7 +30,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 pub use paper::PaperFilm;
-pub use rim::{RimFilm, Rupture};
+pub use rim::{Foot, RimFilm, Rupture};
 pub use rules::{classify, mean_surface_height, FilmRules};
 pub use thin::{quasi_static_air_pressure, thin_film_bond_force, ThinFilm};
 
@@ -156,6 +156,11 @@ pub trait FilmModel: Send + Sync + std::fmt::Debug {
     /// [`crate::state::Bonds::mass`]) rather than for water particles: the frames then carry
     /// it ([`crate::output::frame::FilmMass`]). False by default.
     fn real_film(&self) -> bool {
+        false
+    }
+    /// Whether the intact film is held at its equilibrium where it meets the water, on a
+    /// floating bubble ([`crate::models::pressure::held_film`]). False by default.
+    fn holds_foot(&self) -> bool {
         false
     }
     /// The classification rules at spacing `l0` (m), influence radius `re` (m) and

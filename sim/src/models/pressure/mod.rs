@@ -7,7 +7,12 @@
 //!   compressible PPE (eq. 10) with the water frozen as walls;
 //! - [`single_stage`] (`"single"`, a scene with air only): one PPE over water and air,
 //!   each with its own density: what the paper's split avoids, for stability studies.
+//!
+//! Where a floating bubble's film is held at its equilibrium (the rim film's intact cap),
+//! the two-stage solve puts the water beside it and the sealed bubble's air at that
+//! equilibrium ([`held_film`]).
 
+pub mod held_film;
 pub mod single_stage;
 pub mod two_stage;
 
@@ -15,6 +20,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::models::air::AirScene;
+pub use held_film::HeldFilm;
 use crate::models::free_surface::FreeSurface;
 use crate::models::surface_tension::SurfaceTensionModel;
 use crate::models::trapped_air::TrappedAirModel;
@@ -76,6 +82,10 @@ pub struct PressureScene {
     pub air: Option<AirScene>,
     /// The gas of the pockets the water closes, where the scene asks for it.
     pub trapped_air: Option<TrappedAirModel>,
+    /// The equilibrium where a held film meets the water ([`held_film`]), where the scene
+    /// has one: a floating bubble's rim film with `film.foot = "held"`. The two-stage
+    /// solve's; the single-stage one has no Dirichlet air pressure to set.
+    pub held_film: Option<HeldFilm>,
 }
 
 impl PressureScene {

@@ -84,6 +84,9 @@ fn water_stage(scene: &PressureScene, state: &mut State, nb: &Neighbours, tensio
     if let Some(jump) = &jump {
         dirichlet.par_iter_mut().zip(jump).for_each(|(d, j)| *d += j);
     }
+    if let Some(held) = &scene.held_film {
+        held.hold_foot(state, nb, &mut dirichlet);
+    }
     let (matrix, rhs) = assemble_water_ppe(scene, state, nb, &n_star, &rows, &dirichlet, mirror.as_ref());
     let t0 = state.timings.add(Stage::PpeAssembly, t0);
 
@@ -140,12 +143,14 @@ fn water_stage(scene: &PressureScene, state: &mut State, nb: &Neighbours, tensio
 
 /// The Dirichlet pressures of stage 1 (see [`air::interface_pressures`]); all zero
 /// without air. A membrane film carries the air's pressure itself: to the water beside
-/// it, it is a free surface at the atmosphere's pressure.
+/// it, it is a free surface at the atmosphere's pressure. A held film's sealed bubble
+/// ([`super::held_film`]) is at its one pressure.
 fn dirichlet_pressures(scene: &PressureScene, state: &State, nb: &Neighbours, unknown: &[bool]) -> Vec<f64> {
     if scene.air.is_none() {
         return vec![0.0; state.particles.len()];
     }
-    let mut d = air::interface_pressures(&state.particles, nb, unknown, scene.ops.re, 1.5 * scene.l0);
+    let sealed = scene.held_film.filter(|h| h.sealed(state)).map(|h| h.bubble_pressure);
+    let mut d = air::interface_pressures(&state.particles, nb, unknown, scene.ops.re, 1.5 * scene.l0, sealed);
     if scene.membrane {
         d.par_iter_mut().zip(&state.particles.kind).for_each(|(v, k)| {
             if *k == Kind::Film {

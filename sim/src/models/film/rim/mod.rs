@@ -39,6 +39,10 @@
 //!   added to the water's particles, so the water's volume is kept; it is booked as
 //!   `Counters::film_mass_to_water`. Where the scene has spray ([`crate::models::spray`]),
 //!   the rim sheds part of its mass as drops on the way.
+//! - on a floating bubble the water where the intact film stands on it, and the sealed
+//!   bubble's air, are held at the same equilibrium as the film until the rim comes
+//!   (`film.foot = "held"`, [`crate::models::pressure::held_film`]): the film's pull on
+//!   its foot is not resolved by the water's free surface.
 //!
 //! Area-gradient membrane models (e.g. a surface-tension force from the gradient of each
 //! particle's film area) pull everywhere in the film and need the film's area to be smooth
@@ -101,6 +105,23 @@ pub struct RimFilm {
     /// Kinematic viscosity of the film particles (m^2/s). Default: the water's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viscosity: Option<f64>,
+    /// Where the intact film meets the water on a floating bubble: `"held"` (default), the
+    /// water beside it and the sealed bubble's air at the equilibrium that holds the film
+    /// ([`crate::models::pressure::held_film`]); `"free"`, the water's surface there at its
+    /// fitted curvature's jump and the air at its own solve's pressure.
+    #[serde(default)]
+    pub foot: Foot,
+}
+
+/// How the intact film's foot meets the water (`film.foot`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Foot {
+    /// At the floating cap's equilibrium until the rim reaches it.
+    #[default]
+    Held,
+    /// As any free surface.
+    Free,
 }
 
 /// The nucleation of the hole (see the module doc).
@@ -131,7 +152,7 @@ impl RimFilm {
     /// A film `thickness` (m) thick that ruptures as `rupture` says, every other key at its
     /// default.
     pub fn new(thickness: f64, rupture: Option<Rupture>) -> Self {
-        Self { thickness, rupture, sweep_distance: default_sweep_distance(), viscosity: None }
+        Self { thickness, rupture, sweep_distance: default_sweep_distance(), viscosity: None, foot: Foot::default() }
     }
 
     /// Range checks at spacing `l0` (m): `Err((key, message))`.
@@ -288,6 +309,10 @@ impl FilmModel for Rim {
 
     fn real_film(&self) -> bool {
         true
+    }
+
+    fn holds_foot(&self) -> bool {
+        self.params.foot == Foot::Held
     }
 
     fn rules(&self, l0: f64, re: f64, beta_n0: f64) -> FilmRules {
