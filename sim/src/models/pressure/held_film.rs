@@ -81,3 +81,44 @@ impl HeldFilm {
         });
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec3;
+
+    use super::*;
+    use crate::particles::Particles;
+
+    /// A row of surface water under a film particle with a bond, one under a film particle
+    /// without (a rim's), and water out of reach: only what lies within `reach` of intact
+    /// film, and that film, take `rho g (h - z)`; the rest keeps its value.
+    #[test]
+    fn only_the_intact_films_foot_is_held() {
+        let (l0, level, rho_g) = (1e-3, 0.02, 9810.0);
+        let mut p = Particles::default();
+        p.push(DVec3::new(0.0, 0.0, 0.021), Kind::Film); // 0: intact (bonded to 1)
+        p.push(DVec3::new(0.0, 0.0, 0.022), Kind::Film); // 1: intact
+        p.push(DVec3::new(0.0, 0.0, 0.0205 - l0), Kind::Surface); // 2: beside intact film
+        p.push(DVec3::new(0.0, 0.0, 0.0205 - 2.0 * l0), Kind::Water); // 3: interior water
+        p.push(DVec3::new(0.02, 0.0, 0.021), Kind::Film); // 4: a rim's, no bonds
+        p.push(DVec3::new(0.02, 0.0, 0.0205 - l0), Kind::Surface); // 5: beside the rim alone
+        p.push(DVec3::new(0.01, 0.0, 0.02), Kind::Surface); // 6: far from any film
+        let mut state = State::new(p, 3.1 * l0, 0.5 * l0, 1e-4);
+        state.bonds.link(0, 1, l0);
+        let nb = state.neighbours();
+        let held = HeldFilm { level, rho_g, reach: 3.1 * l0, bubble_pressure: 21.5 };
+        let mut d = vec![7.0; 7];
+        held.hold_foot(&state, &nb, &mut d);
+        let z = |i: usize| state.particles.position[i].z;
+        for i in [0, 1, 2] {
+            assert!((d[i] - rho_g * (level - z(i))).abs() < 1e-9, "particle {i}: {} Pa", d[i]);
+        }
+        for i in [3, 4, 5, 6] {
+            assert_eq!(d[i], 7.0, "particle {i} is not at an intact film's foot");
+        }
+        assert!(d[0] < 0.0, "film above the level is at suction: {} Pa", d[0]);
+        assert!(held.sealed(&state));
+        state.counters.holes_nucleated = 1;
+        assert!(!held.sealed(&state));
+    }
+}
