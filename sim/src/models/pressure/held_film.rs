@@ -25,10 +25,10 @@
 //!   its equilibrium volume: until the hole opens, the water facing the air takes `P_b`.
 //!   Once it opens, the air's solve gives the pressure as before.
 //!
-//! Measured on bubble_video's floating cap at l0 = 1 mm with the hole never opened, the
-//! mean vertical speed of the surface water 11-13 mm from the axis (the foot at 12.4 mm)
-//! after 4 ms: -53 mm/s without this boundary, a few mm/s with it
-//! (`sim/tests/floating_cap.rs`).
+//! On bubble_video's floating cap at l0 = 1 mm with the hole never opened, the surface
+//! water within 1 mm of the foot's radius (12.4 mm) sinks at 11 mm/s after 4 ms with this
+//! boundary, at 56 mm/s without (`tests/dome.rs`): without it the cavity starts to collapse
+//! at t = 0, as if the film were gone.
 
 use rayon::prelude::*;
 
