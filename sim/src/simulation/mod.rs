@@ -83,17 +83,18 @@ impl Models {
         });
         let coupling = film.as_ref().map(|f| f.coupling());
         let membrane = matches!(coupling, Some(Coupling::Membrane { .. }));
+        let rest_pressure = air_rest_pressure(&spec.geometry);
         // A floating bubble's film held at its equilibrium: the water beside it there too.
         let held_film = match (&spec.geometry, &film) {
             (Geometry::Bubble(b), Some(f)) if f.holds_foot() && b.shape == BubbleShape::Floating && spec.air.is_some() => Some(HeldFilm {
                 level: b.water_depth,
                 rho_g: spec.physics.density * gravity.length(),
                 reach: ops.re,
-                bubble_pressure: air_rest_pressure(&spec.geometry),
+                bubble_pressure: rest_pressure,
             }),
             _ => None,
         };
-        let air = spec.air.as_ref().map(|a| AirScene::new(a, air_rest_pressure(&spec.geometry), spec.geometry.bubble(), nu.re_over_l0));
+        let air = spec.air.as_ref().map(|a| AirScene::new(a, rest_pressure, spec.geometry.bubble(), nu.re_over_l0));
         let nu_film = spec.film.as_ref().and_then(|f| f.viscosity());
         let pressure_scene = PressureScene {
             ops: *ops,
