@@ -13,6 +13,7 @@ use serde_json::json;
 use sim::output::frame::{Frame, FrameMeta};
 use sim::Simulation;
 
+use crate::cache::SimManifest;
 use crate::{mesh_stage, render_error};
 use crate::stages::Ctx;
 
@@ -252,6 +253,21 @@ fn bench_render(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     }))
 }
 
+/// Steps per output frame, and where the figure comes from: the cached run's own (the
+/// last frame's step over the frames) where a complete run of the scene's settings is
+/// cached, since an adaptive step (`numerics.adaptive`) is shorter than `numerics.dt`
+/// wherever the flow's limits bind; else the frame interval over `numerics.dt`.
+fn steps_per_frame(ctx: &Ctx) -> (f64, String) {
+    if let Ok(Some(m)) = SimManifest::read(&ctx.layout.sim_manifest()) {
+        if m.complete && m.sim_hash == ctx.hashes.sim && m.frames.len() > 1 {
+            let (steps, frames) = (m.frames[m.frames.len() - 1].step, m.frames.len() - 1);
+            return (steps as f64 / frames as f64, format!("the cached run: {steps} steps over {frames} frames"));
+        }
+    }
+    let nominal = (1.0 / ctx.scene.frame_rate / ctx.scene.numerics.dt).round().max(1.0);
+    (nominal, "the frame interval over numerics.dt (no complete cached run)".into())
+}
+
 /// Seconds per video frame per camera: the sim steps of one output frame (the scene's
 /// `frame_rate`; 5,000 fps for the bubble scenes, as the video), one mesh and one render.
 /// The sim's steps, then frame 0 as the mesh and render stages make it: its surfaces (the
@@ -267,7 +283,7 @@ fn bench_all(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
     let sheet = || surfaces.film.as_ref().map(|(m, h)| render::FilmSheet { mesh: m, thickness: *h as f32 });
     let (scene, s_build) = best_of(args.repeat, || Ok(render::RenderScene::with_film(&surfaces.water, sheet(), &stage, p, &env)?))?;
     let s_build_share = s_build / ctx.scene.cameras.len().max(1) as f64;
-    let steps_per_frame = (1.0 / ctx.scene.frame_rate / ctx.scene.numerics.dt).round().max(1.0);
+    let (steps_per_frame, steps_from) = steps_per_frame(ctx);
     let s_step = sim["s_per_step"].as_f64().unwrap_or(f64::NAN);
     let mut cameras = serde_json::Map::new();
     let mut worst: f64 = 0.0;
@@ -285,12 +301,13 @@ fn bench_all(ctx: &Ctx, args: &BenchArgs) -> Result<serde_json::Value> {
         "scene_build_s": s_build,
     });
     let frames = (ctx.scene.end_time * ctx.scene.frame_rate).round() + 1.0;
-    let steps = (ctx.scene.end_time / ctx.scene.numerics.dt).round();
+    let steps = steps_per_frame * (frames - 1.0);
     let renders: f64 = cameras.values().filter_map(|c| c["render_s_per_frame"].as_f64()).sum();
     Ok(json!({
         "stage": "all",
         "scene": ctx.name,
         "steps_per_video_frame": steps_per_frame,
+        "steps_per_video_frame_from": steps_from,
         "sim_s_per_step": s_step,
         "mesh_s_per_frame": s_mesh,
         "mesh": mesh,

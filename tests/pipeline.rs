@@ -265,6 +265,18 @@ fn bench_all_adds_up_the_stages_per_camera() {
         worst = worst.max(total);
     }
     assert!((v["s_per_video_frame_per_camera"].as_f64().unwrap() - worst).abs() < 1e-9 * worst);
+    assert!(v["steps_per_video_frame_from"].as_str().unwrap().contains("numerics.dt"), "{}", v["steps_per_video_frame_from"]);
+    // With a complete run cached, its own steps per frame: the last frame's step over the
+    // frames, as an adaptive step takes more where the flow's limits bind.
+    run.ok(&["sim"]);
+    let manifest: serde_json::Value = serde_json::from_slice(&std::fs::read(run.out().join("frames/sim.json")).unwrap()).unwrap();
+    let frames = manifest["frames"].as_array().unwrap();
+    let per_frame = frames.last().unwrap()["step"].as_f64().unwrap() / (frames.len() - 1) as f64;
+    let o = run.pipeline(&["bench", "all", "--json", "--steps", "2", "--repeat", "1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["steps_per_video_frame"].as_f64().unwrap(), per_frame);
+    assert!(v["steps_per_video_frame_from"].as_str().unwrap().contains("cached run"), "{}", v["steps_per_video_frame_from"]);
 }
 
 /// `bench render --error`: the path tracer's error against the reference falls with the

@@ -103,9 +103,10 @@ pub struct RenderParams {
     /// Denoise each image with Open Image Denoise, guided by albedo and normal images
     /// ([`denoise`]). Default true.
     pub denoise: bool,
-    /// The denoiser's quality: `high`, `balanced` or `fast` (OIDN's filter qualities; on
-    /// the CPU `fast` takes about half the time of the others, at a few percent more error
-    /// and a grainier thin film). Default `high`.
+    /// The denoiser's quality: `high`, `balanced` or `fast` (OIDN's filter qualities). On
+    /// the CPU `fast` takes about half the time of the others at the same error at 6 spp
+    /// and below (`pipeline bench render --error`, docs/render_error.md), so it is the
+    /// default; `high` errs 2-3% less from 8 spp up. Default `fast`.
     pub denoise_quality: denoise::Quality,
 }
 
@@ -129,7 +130,7 @@ impl Default for RenderParams {
             exposure: 1.0,
             seed: 0,
             denoise: true,
-            denoise_quality: denoise::Quality::High,
+            denoise_quality: denoise::Quality::Fast,
         }
     }
 }
