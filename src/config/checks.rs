@@ -298,8 +298,11 @@ impl Config {
                 need(s.film.is_none(), k("settle"), "cannot go with a [film] table: the film's bonds are made at t = 0 between the particles where the builder put them; remove the settle table");
             }
             match s.numerics.shifting {
-                sim::params::Shifting::InverseSquare { strength, .. } => {
-                    need(strength > 0.0 && strength <= 0.1, k("numerics.shifting.strength"), "must lie in (0, 0.1] (the shift per step in units of l0; 0.003 is the default)")
+                sim::params::Shifting::InverseSquare { strength, rate, .. } => {
+                    need(strength > 0.0 && strength <= 0.1, k("numerics.shifting.strength"), "must lie in (0, 0.1] (the shift per step in units of l0; 0.003 is the default)");
+                    if let Some(r) = rate {
+                        need(r > 0.0 && r * s.numerics.dt <= 0.1, k("numerics.shifting.rate"), "must lie in (0, 0.1 / numerics.dt] (1/s: the shift per second in units of l0, at most 0.1 l0 a step; 30 is 0.003 a step at dt = 1e-4 s)");
+                    }
                 }
                 sim::params::Shifting::InverseSquareSpeed { coefficient, .. } => need(
                     coefficient > 0.0 && coefficient <= 10.0,

@@ -72,6 +72,15 @@ pub enum Shifting {
         /// (dimensionless, > 0). Default 0.003: 0.006 left a drop at rest twice as stirred.
         #[serde(default = "default_strength")]
         strength: f64,
+        /// The shift per unit time in units of `l0` per unit of the inverse-square sum
+        /// (1/s, > 0), in `strength`'s place where set: each step shifts by `rate dt l0`.
+        /// A shift of fixed size per step moves the water faster the shorter the step (an
+        /// adaptive one while the flow is fast, or a smaller `numerics.dt`), and the
+        /// pressure answers each rearrangement; at a rate the shift is the same per unit
+        /// time at any step. `strength` = 0.003 at dt = 1e-4 s is a rate of 30 /s. Default
+        /// unset.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        rate: Option<f64>,
         /// Which particles at the free surface are shifted ([`SurfaceRule`]). Default `along`.
         #[serde(default, skip_serializing_if = "SurfaceRule::is_along")]
         surface: SurfaceRule,
@@ -154,7 +163,7 @@ impl Shifting {
         // The shift's size (m) per unit of the inverse-square sum, particle by particle.
         let (size, surface) = match *self {
             Shifting::None => return None,
-            Shifting::InverseSquare { strength, surface } => (Size::Fixed(strength * l0), surface),
+            Shifting::InverseSquare { strength, rate, surface } => (Size::Fixed(rate.map_or(strength, |r| r * dt) * l0), surface),
             Shifting::InverseSquareSpeed { coefficient, surface } => (Size::Speed(coefficient * dt), surface),
         };
         Some((0..p.len()).into_par_iter().map(|i| if surface == SurfaceRule::Inside && p.kind[i] == Kind::Surface { DVec3::ZERO } else { inverse_square(p, nb, i, re, l0, size.at(p, i)) }).collect())
@@ -224,7 +233,7 @@ mod tests {
     const DT: f64 = 1e-4;
 
     fn model() -> Shifting {
-        Shifting::InverseSquare { strength: default_strength(), surface: SurfaceRule::Along }
+        Shifting::InverseSquare { strength: default_strength(), rate: None, surface: SurfaceRule::Along }
     }
 
     /// On a regular lattice every interior particle's neighbours balance: nothing moves.
@@ -255,6 +264,25 @@ mod tests {
         assert!(d.y.abs() < 1e-9 * l0 && d.z.abs() < 1e-9 * l0, "shift {d:?} leaves the axis");
         // The nearest neighbour, 0.8 l0 away, alone pushes by strength l0 / 0.8^2.
         assert!(d.x.abs() > 0.5 * default_strength() * l0 && d.length() < MAX_SHIFT * l0, "shift {d:?}");
+    }
+
+    /// At a `rate` the shift is the same per unit time: twice the step, twice the shift,
+    /// and `rate dt` is the `strength` of that step; `strength` alone shifts by the same
+    /// amount whatever the step.
+    #[test]
+    fn a_rate_shifts_in_proportion_to_the_step() {
+        let l0 = 1e-3;
+        let re = 3.1 * l0;
+        let mut p = block(11, l0);
+        let centre = p.position.iter().position(|r| (*r - DVec3::splat(5.0 * l0)).length() < 1e-12).unwrap();
+        p.position[centre].x += 0.2 * l0;
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        let at_rate = Shifting::InverseSquare { strength: default_strength(), rate: Some(30.0), surface: SurfaceRule::Along };
+        let shift = |m: Shifting, dt: f64| m.displacements(&p, &nb, re, l0, dt).unwrap()[centre];
+        let (one, two) = (shift(at_rate, DT), shift(at_rate, 2.0 * DT));
+        assert!(one.length() > 0.0 && (two - 2.0 * one).length() < 1e-12 * l0, "{one:?} then {two:?}");
+        assert!((one - shift(model(), DT)).length() < 1e-12 * l0, "30 /s at 1e-4 s is 0.003 a step: {one:?}");
+        assert_eq!(shift(model(), DT), shift(model(), 2.0 * DT));
     }
 
     /// On the free surface (and within `re` of it) the shift keeps only its part along the
@@ -291,7 +319,7 @@ mod tests {
     fn inside_leaves_the_surface_particles_and_shifts_the_layer_below() {
         let l0 = 1e-3;
         let re = 3.1 * l0;
-        let inside = Shifting::InverseSquare { strength: default_strength(), surface: SurfaceRule::Inside };
+        let inside = Shifting::InverseSquare { strength: default_strength(), rate: None, surface: SurfaceRule::Inside };
         let mut p = block(11, l0);
         let at = |p: &Particles, x: DVec3| p.position.iter().position(|r| (*r - x * l0).length() < 1e-12).unwrap();
         let (top, below) = (at(&p, DVec3::new(5.0, 5.0, 10.0)), at(&p, DVec3::new(2.0, 2.0, 9.0)));

@@ -70,7 +70,7 @@ mod tests {
             physics: Physics { density: 1000.0, viscosity: 1e-6, gravity: [0.0; 3] },
             numerics: Numerics {
                 free_surface: crate::models::free_surface::FreeSurface::Centroid { offset: 0.25, extrapolation: Default::default() },
-                shifting: crate::models::shifting::Shifting::InverseSquare { strength: 0.003, surface: Default::default() },
+                shifting: crate::models::shifting::Shifting::InverseSquare { strength: 0.003, rate: None, surface: Default::default() },
                 ..Numerics::with_defaults(L0, 1e-4)
             },
             surface_tension: Some(SurfaceTension { model: SurfaceTensionMethod::PressureJump, sigma: 0.0727, curvature_radius: 3.1, surface_depth: 0.8, curvature_average: true, curvature_fit: Default::default() }),
