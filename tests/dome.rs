@@ -79,10 +79,13 @@ fn apex_hole_runs_down_the_dome_at_taylor_culick() {
     let dome = spec.geometry.dome().unwrap();
     let (h, l0) = (spec.film.as_ref().unwrap().thickness().unwrap(), spec.numerics.l0);
     let v_tc = (2.0 * spec.surface_tension.as_ref().unwrap().sigma / (spec.physics.density * h)).sqrt();
+    let frame = 2e-4; // s: a frame at the video's 5,000 fps, as the sim stage lands on them
     let mut s = Simulation::new(spec).unwrap();
     let water0 = s.state.particles.kind.iter().filter(|k| matches!(k, Kind::Water | Kind::Surface)).count();
+    // Frame by frame, as the sim stage runs it: the adaptive step keeps the rim within its
+    // CFL limit (its largest step, 0.2 ms, would carry the rim 0.36 l0 a step).
     while s.state.events.hole_at_water_line.is_none() && s.state.clock.time < 0.02 {
-        s.step().unwrap();
+        s.advance_to(s.state.clock.time + frame).unwrap();
         assert!(s.state.events.most_holes <= 1, "{} holes at t = {} s", s.state.events.most_holes, s.state.clock.time);
     }
     let e = &s.state.events;
