@@ -248,17 +248,22 @@ mod tests {
         assert!(d[centre].length() < 1e-12 * l0, "the centre moved {:e} m", d[centre].length());
     }
 
+    /// An 11^3 block at spacing `l0` whose centre particle is pushed 0.2 l0 along x off its
+    /// site: the particles, their lists within `re` and the centre's index.
+    fn displaced_centre(l0: f64, re: f64) -> (Particles, Neighbours, usize) {
+        let mut p = block(11, l0);
+        let centre = p.position.iter().position(|r| (*r - DVec3::splat(5.0 * l0)).length() < 1e-12).unwrap();
+        p.position[centre].x += 0.2 * l0;
+        let nb = Neighbours::build(&p.position, re, |_| true);
+        (p, nb, centre)
+    }
+
     /// A particle pushed off its lattice site is shifted back towards it, away from the
     /// neighbour it came close to, by `strength l0` times the imbalance.
     #[test]
     fn a_displaced_particle_is_pushed_back() {
-        let l0 = 1e-3;
-        let re = 3.1 * l0;
-        let mut p = block(11, l0);
-        let centre = p.position.iter().position(|r| (*r - DVec3::splat(5.0 * l0)).length() < 1e-12).unwrap();
-        let off = DVec3::new(0.2, 0.0, 0.0) * l0;
-        p.position[centre] += off;
-        let nb = Neighbours::build(&p.position, re, |_| true);
+        let (l0, re) = (1e-3, 3.1e-3);
+        let (p, nb, centre) = displaced_centre(l0, re);
         let d = model().displacements(&p, &nb, re, l0, DT).unwrap()[centre];
         assert!(d.x < 0.0, "shift {d:?} does not point back to the site");
         assert!(d.y.abs() < 1e-9 * l0 && d.z.abs() < 1e-9 * l0, "shift {d:?} leaves the axis");
@@ -271,12 +276,8 @@ mod tests {
     /// amount whatever the step.
     #[test]
     fn a_rate_shifts_in_proportion_to_the_step() {
-        let l0 = 1e-3;
-        let re = 3.1 * l0;
-        let mut p = block(11, l0);
-        let centre = p.position.iter().position(|r| (*r - DVec3::splat(5.0 * l0)).length() < 1e-12).unwrap();
-        p.position[centre].x += 0.2 * l0;
-        let nb = Neighbours::build(&p.position, re, |_| true);
+        let (l0, re) = (1e-3, 3.1e-3);
+        let (p, nb, centre) = displaced_centre(l0, re);
         let at_rate = Shifting::InverseSquare { strength: default_strength(), rate: Some(30.0), surface: SurfaceRule::Along };
         let shift = |m: Shifting, dt: f64| m.displacements(&p, &nb, re, l0, dt).unwrap()[centre];
         let (one, two) = (shift(at_rate, DT), shift(at_rate, 2.0 * DT));

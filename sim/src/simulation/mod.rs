@@ -281,10 +281,10 @@ impl Simulation {
             v.push(sp.summary());
         }
         match self.spec.numerics.shifting {
-            crate::models::shifting::Shifting::InverseSquare { strength, rate, surface } => v.push(match rate {
-                Some(r) => format!("particle shifting (inverse_square, rate {r} l0/s{})", surface.summary()),
-                None => format!("particle shifting (inverse_square, strength {strength}{})", surface.summary()),
-            }),
+            crate::models::shifting::Shifting::InverseSquare { strength, rate, surface } => {
+                let size = rate.map_or(format!("strength {strength}"), |r| format!("rate {r} l0/s"));
+                v.push(format!("particle shifting (inverse_square, {size}{})", surface.summary()))
+            }
             crate::models::shifting::Shifting::InverseSquareSpeed { coefficient, surface } => v.push(format!("particle shifting (inverse_square_speed, coefficient {coefficient}{})", surface.summary())),
             crate::models::shifting::Shifting::None => {}
         }
