@@ -100,6 +100,21 @@ pub struct Numerics {
     /// default) or `{ model = "inverse_square", strength = 0.003 }`.
     #[serde(default, skip_serializing_if = "is_unshifted")]
     pub shifting: Shifting,
+    /// The least pressure the water's PPE leaves a particle (Pa, gauge: relative to the
+    /// atmosphere's). Default 0: the paper's MPS water carries no tension, and a negative
+    /// solution is raised to zero. Under a concave free surface the Young-Laplace jump
+    /// (`surface_tension.model = "pressure_jump"`) sets the surface particles below the
+    /// atmosphere's pressure (`sigma kappa < 0`), and the water under them is below it too;
+    /// raised to zero, that water pushes the concave surface outwards harder than the
+    /// tension pulls it in. `-101325` is a vacuum's (water that cavitates). The gradient
+    /// of eq. (2) takes the least neighbour pressure as its reference (Koshizuka & Oka
+    /// 1996), so a negative pressure pulls no pair together.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub pressure_floor: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 fn is_unshifted(s: &Shifting) -> bool {
@@ -185,6 +200,7 @@ impl Numerics {
             wall_pressure: WallPressure::Solved,
             free_surface: FreeSurface::NumberDensity,
             shifting: Shifting::None,
+            pressure_floor: 0.0,
         }
     }
 

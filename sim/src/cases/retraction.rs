@@ -157,7 +157,7 @@ pub fn spec(l0: f64, width: f64, layers: u32, hole: f64, h_film: Option<f64>, nu
         geometry: Geometry::FlatFilm(FlatFilm { width, layers, hole_radius: hole, spring_radius: 0.01 }),
         physics: Physics { density: 1000.0, viscosity: nu, gravity: [0.0; 3] },
         numerics: Numerics { max_speed: 200.0, ..Numerics::with_defaults(l0, dt) },
-        surface_tension: Some(crate::params::SurfaceTension { model: Default::default(), sigma, curvature_radius: 3.1, surface_depth: 0.8, curvature_average: true, curvature_fit: Default::default() }),
+        surface_tension: Some(crate::params::SurfaceTension { model: Default::default(), sigma, curvature_radius: 3.1, surface_depth: 0.8, curvature_average: true, curvature_fit: Default::default(), curvature_sharpen: false }),
         air: None,
         film: Some(match h_film {
             Some(h) => FilmSpec::Thin(ThinFilm::with_thickness(h)),

@@ -15,6 +15,8 @@ pub mod guards;
 #[cfg(test)]
 mod pockets;
 pub mod settle;
+#[cfg(test)]
+mod void_collapse;
 pub mod step;
 
 use glam::DVec3;
@@ -102,6 +104,7 @@ impl Models {
             gravity,
             l0: nu.l0,
             beta: nu.beta,
+            pressure_floor: nu.pressure_floor,
             free_surface: nu.free_surface,
             wall_pressure: nu.wall_pressure,
             tank: spec.geometry.tank(),
@@ -272,7 +275,7 @@ impl Simulation {
         let mut v = vec![format!("viscosity ({}) + gravity", m.viscosity.name()), "collisions".into()];
         v.push(m.pressure.summary(self.spec.air.is_some()).into());
         if let Some(st) = &m.surface_tension {
-            v.push(format!("surface tension (eq. 2, {})", st.name()));
+            v.push(format!("surface tension (eq. 2, {})", st.describe()));
         }
         if let Some(f) = &m.film {
             v.push(format!("film `{}`: {}", f.name(), f.summary()));

@@ -20,7 +20,7 @@ fn bubble(trapped: bool, steps: usize) -> (Option<f64>, Option<f64>, u64) {
         geometry: Geometry::Drop(Drop { radius: 7.0 * L0 }),
         physics: Physics { density: 1000.0, viscosity: 1e-6, gravity: [0.0; 3] },
         numerics: Numerics { free_surface: FreeSurface::Centroid { offset: 0.25, extrapolation: Default::default() }, ..Numerics::with_defaults(L0, 1e-4) },
-        surface_tension: Some(SurfaceTension { model: SurfaceTensionMethod::PressureJump, sigma: 0.0727, curvature_radius: 3.1, surface_depth: 0.8, curvature_average: true, curvature_fit: Default::default() }),
+        surface_tension: Some(SurfaceTension { model: SurfaceTensionMethod::PressureJump, sigma: 0.0727, curvature_radius: 3.1, surface_depth: 0.8, curvature_average: true, curvature_fit: Default::default(), curvature_sharpen: false }),
         air: None,
         film: None,
         spray: None,

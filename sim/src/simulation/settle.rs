@@ -73,7 +73,7 @@ mod tests {
                 shifting: crate::models::shifting::Shifting::InverseSquare { strength: 0.003, rate: None, surface: Default::default() },
                 ..Numerics::with_defaults(L0, 1e-4)
             },
-            surface_tension: Some(SurfaceTension { model: SurfaceTensionMethod::PressureJump, sigma: 0.0727, curvature_radius: 3.1, surface_depth: 0.8, curvature_average: true, curvature_fit: Default::default() }),
+            surface_tension: Some(SurfaceTension { model: SurfaceTensionMethod::PressureJump, sigma: 0.0727, curvature_radius: 3.1, surface_depth: 0.8, curvature_average: true, curvature_fit: Default::default(), curvature_sharpen: false }),
             air: None,
             film: None,
             spray: None,

@@ -69,6 +69,9 @@ pub struct PressureScene {
     pub l0: f64,
     /// The free-surface threshold `beta` of eq. (3) (dimensionless).
     pub beta: f64,
+    /// The least pressure (Pa, gauge) the water's PPE leaves a particle
+    /// (`numerics.pressure_floor`).
+    pub pressure_floor: f64,
     pub free_surface: FreeSurface,
     pub wall_pressure: WallPressure,
     /// The tank's inside, lower and upper corners (m).

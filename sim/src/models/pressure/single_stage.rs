@@ -67,7 +67,7 @@ impl PressureSolver for SingleStage {
         let p = &mut state.particles;
         p.pressure.iter_mut().for_each(|v| *v = 0.0);
         for (&i, &v) in rows.of.iter().zip(&x) {
-            p.pressure[i as usize] = v.max(0.0);
+            p.pressure[i as usize] = v.max(scene.pressure_floor);
         }
         let fluid = |k: Kind| k.is_water() || k == Kind::Air;
         let grad = ops.pressure_gradient_over(nb, &p.kind, &p.position, &p.pressure, fluid, |k| k == Kind::Dummy);

@@ -108,8 +108,9 @@ fn water_stage(scene: &PressureScene, state: &mut State, nb: &Neighbours, tensio
         }
     });
     for (&i, &v) in rows.of.iter().zip(&x) {
-        // Negative pressures are clamped: MPS water cannot carry tension.
-        p.pressure[i as usize] = v.max(0.0);
+        // Raised to the floor (`numerics.pressure_floor`; zero: MPS water carries no
+        // tension).
+        p.pressure[i as usize] = v.max(scene.pressure_floor);
     }
     let t0 = state.timings.add(Stage::PpeSolve, t0);
 
@@ -123,8 +124,9 @@ fn water_stage(scene: &PressureScene, state: &mut State, nb: &Neighbours, tensio
     let (r, u, pr, kind) = (&p.position, &p.velocity, &p.pressure, &p.kind);
     let seen = |i: usize, j: usize| match (kind[j], &mirror) {
         (Kind::Air, _) | (Kind::Dummy, None) => None,
-        // No tension: a wall does not pull a particle that leaves it.
-        (k, Some(m)) if WallPressure::is_wall(k) => Some((pr[i] + m.increment(r, u, i, j)).max(0.0)),
+        // No more tension than the water's own floor: a wall pulls a particle that leaves
+        // it no harder than water would.
+        (k, Some(m)) if WallPressure::is_wall(k) => Some((pr[i] + m.increment(r, u, i, j)).max(scene.pressure_floor)),
         _ => Some(pr[j]),
     };
     let grad = ops.pressure_gradient_seen(nb, kind, r, pr, moved, seen, |i| corrected_surface && kind[i] == Kind::Surface);

@@ -39,6 +39,10 @@ pub enum SurfaceTensionMethod {
 /// A surface-tension model: a force on the surface, or a jump of its pressure.
 pub trait SurfaceTensionModel: Send + Sync + std::fmt::Debug {
     fn name(&self) -> &'static str;
+    /// The model and the options it runs with, for the run's summary.
+    fn describe(&self) -> String {
+        self.name().to_string()
+    }
     /// The surface-tension coefficient `sigma` (N/m).
     fn sigma(&self) -> f64;
     /// Accelerations (m/s^2) of every particle, for a model that acts as a force of
@@ -83,6 +87,12 @@ pub struct SurfaceTension {
     /// sphere or a cylinder of any radius; see [`pressure_jump`]).
     #[serde(default, skip_serializing_if = "CurvatureFit::is_quadric")]
     pub curvature_fit: CurvatureFit,
+    /// The `pressure_jump` model's fitted curvatures sharpened by their average,
+    /// `2 kappa - <kappa>` (an unsharp mask), in the average's place (default false): the
+    /// fit's and the average's loss on a short wave undone to first order (see
+    /// [`pressure_jump::sharpen`]), at the price of the unaveraged fit's noise, doubled.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub curvature_sharpen: bool,
 }
 
 /// How the `pressure_jump` model fits the surface's curvature.
@@ -110,6 +120,10 @@ fn is_true(v: &bool) -> bool {
     *v
 }
 
+fn is_false(v: &bool) -> bool {
+    !*v
+}
+
 fn default_surface_depth() -> f64 {
     0.8
 }
@@ -127,7 +141,7 @@ pub fn build(spec: &SurfaceTension, rho: f64, l0: f64, re: f64, walls: Option<(D
             Box::new(ParticleCount { curvature: Curvature::new(spec.curvature_radius, l0), sigma: spec.sigma, rho, re, l0 })
         }
         SurfaceTensionMethod::PressureJump => {
-            Box::new(PressureJump { sigma: spec.sigma, re, l0, depth: spec.surface_depth, walls, average: spec.curvature_average, fit: spec.curvature_fit })
+            Box::new(PressureJump { sigma: spec.sigma, re, l0, depth: spec.surface_depth, walls, average: spec.curvature_average, fit: spec.curvature_fit, sharpen: spec.curvature_sharpen })
         }
     }
 }

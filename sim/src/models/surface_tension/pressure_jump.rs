@@ -41,6 +41,17 @@
 //! relation; the fit without the average reads 0.70 and 0.92 at 6 and 12 l0, with three
 //! times the noise on a disordered flat surface.
 //!
+//! **Sharpened** (`surface_tension.curvature_sharpen = true`). The fit's curvatures less
+//! their average's loss, `2 kappa - <kappa>` ([`sharpen`], an unsharp mask, in the
+//! average's place): the fit reads a wave at `F` of its curvature and the average
+//! multiplies that by `A`, so the sharpened curvature reads `F (2 - A)`, and for this fit
+//! and this average `2 - A` is close to `1 / F`. By the quadric it reads 0.97, 1.03, 1.03
+//! and 1.02 of a wave's curvature at 6, 8, 12 and 24 l0, by the normals' fit 0.54, 0.74,
+//! 0.90 and 0.98 (`the_sharpened_curvature_reads_short_waves`); its noise on a disordered
+//! flat surface is 1.75 times the fit alone's, 5.5 times the averaged fit's. A capillary
+//! wave of 10 l0 then runs within 3% of its period with the centroid surface's hydrostatic
+//! extrapolation, 16% with the pressure gradient's (validation case `standing_wave`).
+//!
 //! **At a wall.** Where the surface meets a tank's wall, the fit at a particle within `re`
 //! of the wall also takes the mirror images of its surface neighbours across the wall's
 //! plane (and across both planes at an edge): the surface continued as its reflection,
@@ -78,11 +89,27 @@ pub struct PressureJump {
     pub average: bool,
     /// The curvature's fit (`surface_tension.curvature_fit`).
     pub fit: CurvatureFit,
+    /// Whether the fitted curvatures are sharpened by their average, `2 kappa - <kappa>`
+    /// (`surface_tension.curvature_sharpen`; in the average's place).
+    pub sharpen: bool,
 }
 
 impl SurfaceTensionModel for PressureJump {
     fn name(&self) -> &'static str {
         "pressure_jump"
+    }
+
+    fn describe(&self) -> String {
+        let fit = match self.fit {
+            CurvatureFit::Quadric => "quadric",
+            CurvatureFit::Normals => "normals'",
+        };
+        let filter = match (self.sharpen, self.average) {
+            (true, _) => "sharpened",
+            (false, true) => "averaged",
+            (false, false) => "not averaged",
+        };
+        format!("pressure_jump, the {fit} fit's curvature {filter}")
     }
 
     fn sigma(&self) -> f64 {
@@ -95,6 +122,7 @@ impl SurfaceTensionModel for PressureJump {
 
     fn surface_pressure(&self, p: &Particles, nb: &Neighbours) -> Option<Vec<f64>> {
         let kappa = match (self.fit, self.average) {
+            _ if self.sharpen => sharpen(&raw_curvatures(p, nb, self.fit, self.re, self.l0, self.depth, self.walls), nb, self.re),
             (CurvatureFit::Quadric, true) => curvatures(p, nb, self.re, self.l0, self.depth, self.walls),
             (CurvatureFit::Quadric, false) => fitted_curvatures(p, nb, self.re, self.l0, self.depth, self.walls),
             (CurvatureFit::Normals, average) => normal_curvatures(p, nb, self.re, self.l0, self.depth, self.walls, average),
@@ -121,13 +149,35 @@ pub fn fitted_curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth
 /// The curvature (1/m) at every `Surface` particle by the normals' fit
 /// ([`normal_fit_curvature`]), averaged once over the surface neighbours if `average`.
 pub fn normal_curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>, average: bool) -> Vec<f64> {
-    let normals = surface_normals(p, nb, re, walls);
-    let raw: Vec<Option<f64>> = (0..p.len()).into_par_iter().map(|i| normal_fit_curvature(p, nb, &normals, i, re, l0, depth, walls)).collect();
+    let raw = raw_curvatures(p, nb, CurvatureFit::Normals, re, l0, depth, walls);
     if average {
         smooth(&raw, nb, re)
     } else {
         raw.into_iter().map(|k| k.unwrap_or(0.0)).collect()
     }
+}
+
+/// Each surface particle's own fitted curvature (1/m) by `fit`, `None` where there is no
+/// surface to fit (and off the surface).
+pub fn raw_curvatures(p: &Particles, nb: &Neighbours, fit: CurvatureFit, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>) -> Vec<Option<f64>> {
+    match fit {
+        CurvatureFit::Quadric => (0..p.len()).into_par_iter().map(|i| fitted_curvature(p, nb, i, re, l0, depth, walls)).collect(),
+        CurvatureFit::Normals => {
+            let normals = surface_normals(p, nb, re, walls);
+            (0..p.len()).into_par_iter().map(|i| normal_fit_curvature(p, nb, &normals, i, re, l0, depth, walls)).collect()
+        }
+    }
+}
+
+/// The fitted curvatures sharpened by their average ([`smooth`]): `2 kappa - <kappa>`, an
+/// unsharp mask. The fit over `re` reads a wave of wavelength `lambda` at a fraction
+/// `F(lambda)` of its curvature and the average multiplies that by `A(lambda)`, so the
+/// sharpened curvature reads `F (2 - A)`: to first order in the average's loss, the fit's
+/// own loss undone too where `F` and `A` fall together (the module doc's resolution).
+/// Zero off the surface and where there is no surface to fit.
+pub fn sharpen(raw: &[Option<f64>], nb: &Neighbours, re: f64) -> Vec<f64> {
+    let mean = smooth(raw, nb, re);
+    raw.par_iter().zip(&mean).map(|(k, m)| k.map_or(0.0, |k| 2.0 * k - m)).collect()
 }
 
 /// One weighted average of the curvatures over the surface neighbours. One pass: more

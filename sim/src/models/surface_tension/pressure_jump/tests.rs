@@ -239,3 +239,58 @@ fn a_flat_surface_reads_zero() {
     let k = curvatures(&p, &nb, re, l0, 0.5, None)[centre];
     assert!(k.abs() < 1e-6, "kappa {k}");
 }
+
+/// The jittered flat surface of `the_normals_fit_reads_waves_as_the_averaged_quadric`
+/// (particles moved by up to 0.15 l0 each way, spacing `l0`, m), its lists at `re` (m), and
+/// the surface particles 6 l0 or less from its middle.
+fn jittered_flat(l0: f64, re: f64) -> (Particles, Neighbours, Vec<usize>) {
+    let mut s = 987654321u64;
+    let mut rnd = || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let mut p = Particles::default();
+    for k in -5..=0 {
+        for j in -10..=10 {
+            for i in -10..=10 {
+                let r = DVec3::new(i as f64 + 0.3 * rnd(), j as f64 + 0.3 * rnd(), k as f64 + 0.3 * rnd());
+                p.push(r * l0, if k == 0 { Kind::Surface } else { Kind::Water });
+            }
+        }
+    }
+    let nb = Neighbours::build(&p.position, re, |_| true);
+    let inner = (0..p.len()).filter(|&i| p.kind[i] == Kind::Surface && p.position[i].x.abs() < 6.0 * l0 && p.position[i].y.abs() < 6.0 * l0).collect();
+    (p, nb, inner)
+}
+
+/// The sharpened curvature (`curvature_sharpen`, `2 kappa - <kappa>`) on the standing waves
+/// of `a_short_wave_reads_low`: by either fit it reads more of a short wave's curvature than
+/// the fit alone, within 10% of `A k^2` at 8-24 l0 by the quadric, where the averaged
+/// quadric reads 0.61 at 8 l0; its noise on the jittered flat surface is at most 2.2 times
+/// the fit alone's (the unsharp mask's gain at the shortest wavelengths, two).
+#[test]
+fn the_sharpened_curvature_reads_short_waves() {
+    let l0 = 1e-3;
+    let re = 3.1 * l0;
+    let mut rows = Vec::new();
+    for lambda in [6.0f64, 8.0, 12.0, 24.0] {
+        let (p, nb, crest, exact) = standing_wave(lambda, l0, re);
+        let read = |fit: CurvatureFit| raw_curvatures(&p, &nb, fit, re, l0, 0.0, None)[crest].unwrap() / exact;
+        let sharp = |fit: CurvatureFit| sharpen(&raw_curvatures(&p, &nb, fit, re, l0, 0.0, None), &nb, re)[crest] / exact;
+        rows.push((lambda, read(CurvatureFit::Quadric), sharp(CurvatureFit::Quadric), read(CurvatureFit::Normals), sharp(CurvatureFit::Normals)));
+    }
+    eprintln!("wavelength (l0), read / exact: quadric fit, sharpened; normals' fit, sharpened: {rows:.3?}");
+    for &(lambda, q, qs, n, ns) in &rows {
+        assert!(qs > q && ns > n, "at {lambda} l0 the sharpened curvature reads less than the fit: {rows:.3?}");
+        if lambda >= 8.0 {
+            assert!((qs - 1.0).abs() < 0.1, "at {lambda} l0 the sharpened quadric reads {qs:.3}");
+        }
+    }
+    let (p, nb, inner) = jittered_flat(l0, re);
+    let rms = |v: &[f64]| (inner.iter().map(|&i| v[i].powi(2)).sum::<f64>() / inner.len() as f64).sqrt() * l0;
+    let raw = raw_curvatures(&p, &nb, CurvatureFit::Quadric, re, l0, 0.0, None);
+    let fit: Vec<f64> = raw.iter().map(|k| k.unwrap_or(0.0)).collect();
+    let (f, s) = (rms(&fit), rms(&sharpen(&raw, &nb, re)));
+    eprintln!("noise (1/l0): quadric fit {f:.4}, sharpened {s:.4}");
+    assert!(s < 2.2 * f, "noise: sharpened {s:.4} against the fit's {f:.4} / l0");
+}
