@@ -198,24 +198,9 @@ fn the_normals_fit_reads_waves_as_the_averaged_quadric() {
     }
     eprintln!("wavelength (l0), normals' fit / averaged quadric: {ratios:.3?}");
     assert!(ratios.iter().all(|(_, r)| (r - 1.0).abs() < 0.12), "{ratios:?}");
-    let mut s = 987654321u64;
-    let mut rnd = || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
-    let mut p = Particles::default();
-    for k in -5..=0 {
-        for j in -10..=10 {
-            for i in -10..=10 {
-                let r = DVec3::new(i as f64 + 0.3 * rnd(), j as f64 + 0.3 * rnd(), k as f64 + 0.3 * rnd());
-                p.push(r * l0, if k == 0 { Kind::Surface } else { Kind::Water });
-            }
-        }
-    }
-    let nb = Neighbours::build(&p.position, re, |_| true);
+    let (p, nb, inner) = jittered_flat(l0, re);
     let normals = normal_curvatures(&p, &nb, re, l0, 0.0, None, false);
     let quadric = fitted_curvatures(&p, &nb, re, l0, 0.0, None);
-    let inner: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Surface && p.position[i].x.abs() < 6.0 * l0 && p.position[i].y.abs() < 6.0 * l0).collect();
     let rms = |v: &[f64]| (inner.iter().map(|&i| v[i].powi(2)).sum::<f64>() / inner.len() as f64).sqrt() * l0;
     let (n, q) = (rms(&normals), rms(&quadric));
     eprintln!("noise (1/l0): normals' fit {n:.4}, quadric fit {q:.4}");
