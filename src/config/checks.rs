@@ -53,6 +53,7 @@ impl Config {
             need(n.wall_collision_distance >= 0.0 && n.wall_collision_distance < 1.0, k("numerics.wall_collision_distance"), "must lie in [0, 1) (units of l0)");
             need((0.0..=1.0).contains(&n.restitution), k("numerics.restitution"), "must lie in [0, 1]");
             need(n.max_speed > 0.0, k("numerics.max_speed"), "must be > 0 (m/s)");
+            need((-101_325.0..=0.0).contains(&n.pressure_floor), k("numerics.pressure_floor"), "must lie in [-101325, 0] (Pa, gauge: 0 holds the water at the atmosphere's pressure or above, as the paper's MPS; -101325 lets it fall to a vacuum's)");
             need(n.ppe.gamma > 0.0 && n.ppe.gamma <= 1.0, k("numerics.ppe.gamma"), "must lie in (0, 1]");
             need(n.ppe.tolerance > 0.0 && n.ppe.tolerance < 1.0, k("numerics.ppe.tolerance"), "must lie in (0, 1)");
             need(n.ppe.max_iterations >= 1, k("numerics.ppe.max_iterations"), "must be >= 1");

@@ -259,11 +259,13 @@ mod tests {
 
     #[test]
     fn out_of_range_values_name_their_key() {
-        let text = shipped().replacen("beta = 0.97", "beta = 1.5", 1).replacen("dt = 1.0e-3", "dt = -1.0", 1);
+        let text = shipped().replacen("beta = 0.97", "beta = 1.5", 1).replacen("dt = 1.0e-3", "dt = -1.0", 1).replacen("pressure_floor = -101325.0", "pressure_floor = 50.0", 1);
         let line = |pat: &str| text[..text.find(pat).unwrap()].lines().count() + 1;
         let e = Config::parse(&text, Path::new("p.toml")).unwrap_err().to_string();
         assert!(e.contains(&format!("scenes.dam_break.numerics.beta (line {}): must lie in (0, 1)", line("beta = 1.5"))), "{e}");
         assert!(e.contains(&format!("scenes.dam_break.numerics.dt (line {})", line("dt = -1.0"))), "{e}");
+        assert!(e.contains("scenes.open_cavity_fine_sharpened.numerics.pressure_floor"), "{e}");
+        assert!(e.contains("must lie in [-101325, 0] (Pa, gauge"), "{e}");
     }
 
     /// pipeline.toml as it was before its bubble variants inherited `bubble`, every scene
