@@ -121,12 +121,8 @@ impl SurfaceTensionModel for PressureJump {
     }
 
     fn surface_pressure(&self, p: &Particles, nb: &Neighbours) -> Option<Vec<f64>> {
-        let kappa = match (self.fit, self.average) {
-            _ if self.sharpen => sharpen(&raw_curvatures(p, nb, self.fit, self.re, self.l0, self.depth, self.walls), nb, self.re),
-            (CurvatureFit::Quadric, true) => curvatures(p, nb, self.re, self.l0, self.depth, self.walls),
-            (CurvatureFit::Quadric, false) => fitted_curvatures(p, nb, self.re, self.l0, self.depth, self.walls),
-            (CurvatureFit::Normals, average) => normal_curvatures(p, nb, self.re, self.l0, self.depth, self.walls, average),
-        };
+        let raw = raw_curvatures(p, nb, self.fit, self.re, self.l0, self.depth, self.walls);
+        let kappa = if self.sharpen { sharpen(&raw, nb, self.re) } else { filtered(raw, nb, self.re, self.average) };
         Some(kappa.into_iter().map(|k| self.sigma * k).collect())
     }
 }
@@ -136,20 +132,24 @@ impl SurfaceTensionModel for PressureJump {
 /// across the `walls` of a box tank (lower and upper corners, m; the top open) where it
 /// meets them.
 pub fn curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>) -> Vec<f64> {
-    let raw: Vec<Option<f64>> = (0..p.len()).into_par_iter().map(|i| fitted_curvature(p, nb, i, re, l0, depth, walls)).collect();
-    smooth(&raw, nb, re)
+    filtered(raw_curvatures(p, nb, CurvatureFit::Quadric, re, l0, depth, walls), nb, re, true)
 }
 
 /// [`curvatures`] without the average: each surface particle's own fit (zero where there
 /// is no surface to fit).
 pub fn fitted_curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>) -> Vec<f64> {
-    (0..p.len()).into_par_iter().map(|i| fitted_curvature(p, nb, i, re, l0, depth, walls).unwrap_or(0.0)).collect()
+    filtered(raw_curvatures(p, nb, CurvatureFit::Quadric, re, l0, depth, walls), nb, re, false)
 }
 
 /// The curvature (1/m) at every `Surface` particle by the normals' fit
 /// ([`normal_fit_curvature`]), averaged once over the surface neighbours if `average`.
 pub fn normal_curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>, average: bool) -> Vec<f64> {
-    let raw = raw_curvatures(p, nb, CurvatureFit::Normals, re, l0, depth, walls);
+    filtered(raw_curvatures(p, nb, CurvatureFit::Normals, re, l0, depth, walls), nb, re, average)
+}
+
+/// The fitted curvatures averaged once over the surface neighbours ([`smooth`]) if
+/// `average`, else as fitted; zero where there is no surface to fit.
+fn filtered(raw: Vec<Option<f64>>, nb: &Neighbours, re: f64, average: bool) -> Vec<f64> {
     if average {
         smooth(&raw, nb, re)
     } else {
