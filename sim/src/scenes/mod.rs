@@ -106,6 +106,27 @@ impl Geometry {
     }
 
     /// Places the particles for spacing `l0` (m) and influence radius `re` (m).
+    /// Why the lattice at spacing `l0` (m) puts a column of particles on a bubble's axis,
+    /// or `None` where the axis runs between four columns (or there is no bubble). The
+    /// tank's `tank_width / l0` cells put the axis, its centre line, on a cell's centre when
+    /// they are odd. The flow that converges on the axis (the capillary waves that close
+    /// the open cavity, the jet) is then focused on that one column by the lattice's own
+    /// symmetry, which the scheme keeps: at l0 = 0.7 mm the open cavity's 57 cells rose a
+    /// needle on the axis to 6.7 mm where 58 cells, the axis between columns, rose 4.4 mm.
+    pub fn axis_column(&self, l0: f64) -> Option<String> {
+        let Geometry::Bubble(b) = self else { return None };
+        let lattice = Lattice { l0, layers: 1 };
+        let n = lattice.count(b.tank_width);
+        (n % 2 == 1).then(|| {
+            format!(
+                "geometry.tank_width: {} m is {n} cells of l0 = {l0} m, an odd number, so a column of particles stands on the bubble's axis and the flow that converges there is focused on it (a needle); a width of an even number of cells ({:.4} or {:.4} m) puts the axis between columns",
+                b.tank_width,
+                (n - 1) as f64 * l0,
+                (n + 1) as f64 * l0
+            )
+        })
+    }
+
     pub fn build(&self, l0: f64, re: f64) -> Particles {
         let lattice = Lattice { l0, layers: wall_layers(l0, re) };
         match self {
@@ -279,5 +300,34 @@ mod tests {
         keys.sort();
         keys.dedup();
         assert_eq!(keys.len(), p.len(), "two particles share a site");
+    }
+
+    /// The tank's cells across decide where the bubble's axis meets the lattice: with an
+    /// odd number a water column stands on the axis and `axis_column` says so; with an
+    /// even one the nearest water lies half a diagonal, `l0 / sqrt 2`, from it and it is
+    /// silent.
+    #[test]
+    fn an_odd_tank_puts_a_column_on_the_bubble_axis() {
+        let l0 = 0.002;
+        for (width, column) in [(0.05, true), (0.048, false)] {
+            let b = Bubble { tank_width: width, ..Bubble::default() };
+            let axis = b.axis();
+            let g = Geometry::Bubble(b);
+            let p = g.build(l0, 3.1 * l0);
+            let nearest = p
+                .position
+                .iter()
+                .zip(&p.kind)
+                .filter(|(_, k)| k.is_water())
+                .map(|(x, _)| (x.x - axis.x).hypot(x.y - axis.y))
+                .fold(f64::INFINITY, f64::min);
+            let want = if column { 0.0 } else { l0 / 2f64.sqrt() };
+            assert!((nearest - want).abs() < 1e-9 * l0, "tank {width} m: nearest water {nearest} m from the axis, want {want} m");
+            let warned = g.axis_column(l0);
+            assert_eq!(warned.is_some(), column, "tank {width} m: {warned:?}");
+            if let Some(why) = warned {
+                assert!(why.starts_with("geometry.tank_width") && why.contains("25 cells"), "{why}");
+            }
+        }
     }
 }

@@ -38,7 +38,7 @@ use crate::output::frame::FilmMass;
 use crate::params::SceneSpec;
 use crate::particles::{Kind, Particles};
 use crate::scenes::{BubbleShape, Geometry};
-use crate::state::State;
+use crate::state::{State, Warning};
 
 /// The models a scene runs, built once from its spec, each with the parameters it owns.
 #[derive(Debug)]
@@ -177,6 +177,9 @@ impl Simulation {
     pub fn new(spec: SceneSpec) -> Result<Self, SimError> {
         let particles = spec.geometry.build(spec.numerics.l0, spec.numerics.re());
         let mut sim = Self::with_particles(spec, particles)?;
+        if let Some(why) = sim.spec.geometry.axis_column(sim.spec.numerics.l0) {
+            sim.state.warnings.raise(Warning::AxisColumn, || why);
+        }
         if let Some(settle) = sim.spec.settle.clone() {
             sim.settle(&settle)?;
         }

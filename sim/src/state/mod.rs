@@ -128,6 +128,8 @@ pub enum Warning {
     Capillary,
     WaterPpe,
     AirPpe,
+    /// A lattice column on a bubble's axis ([`crate::scenes::Geometry::axis_column`]).
+    AxisColumn,
 }
 
 /// The guards' warnings: each kind raised once per run, its message kept until the caller
