@@ -60,6 +60,8 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
         (Simulation::new(scene.spec())?, m, 0)
     };
     let kept = if resume { Vec::new() } else { later_frames(ctx, n_frames) };
+    // What this call runs (a resumed run's summary counts its own steps and frames).
+    let (step0, iterations0) = (sim.state.clock.step, sim.state.solves.iterations);
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create the output folder {}", dir.display()))?;
     let counts = sim.state.particles.count_by_frame_code();
     let ppe = &scene.numerics.ppe;
@@ -165,17 +167,17 @@ pub fn run(ctx: &Ctx, until: Option<f64>, resume: bool) -> Result<String> {
     }
     let wall = t0.elapsed().as_secs_f64();
     let tm = sim.state.timings;
-    let text = summary("sim", n_frames, "frames",
-        0,
+    let steps = sim.state.clock.step - step0;
+    let text = summary("sim", n_frames.saturating_sub(first), "frames",
+        first,
         wall,
         &format!(
-            "; {} steps, {:.4} s/step (neighbours {:.0}%, PPE assembly {:.0}%, PPE solve {:.0}%, mean {:.1} PCG it), {} particles",
-            sim.state.clock.step,
-            tm.total() / sim.state.clock.step.max(1) as f64,
+            "; {steps} steps, {:.4} s/step (neighbours {:.0}%, PPE assembly {:.0}%, PPE solve {:.0}%, mean {:.1} PCG it), {} particles",
+            tm.total() / steps.max(1) as f64,
             100.0 * tm.get(sim::Stage::Neighbours) / tm.total().max(1e-12),
             100.0 * tm.get(sim::Stage::PpeAssembly) / tm.total().max(1e-12),
             100.0 * tm.get(sim::Stage::PpeSolve) / tm.total().max(1e-12),
-            sim.state.solves.iterations as f64 / sim.state.clock.step.max(1) as f64,
+            (sim.state.solves.iterations - iterations0) as f64 / steps.max(1) as f64,
             sim.state.particles.len()
         ),
     );

@@ -108,6 +108,11 @@ fn killed_simulation_resumes_bit_for_bit() {
     let log = ok(cut.path(), &["sim", "--resume"]);
     assert!(log.contains("resuming after frame"), "{log}");
     assert_eq!(frames_listed(cut.path()), n);
+    // The summary counts what the resumed call ran: the frames after the checkpoint, the
+    // earlier ones kept.
+    let after: usize = log.split("resuming after frame ").nth(1).and_then(|r| r.split_whitespace().next()).and_then(|k| k.parse().ok()).unwrap_or_else(|| panic!("{log}"));
+    let ran = format!("sim: {} frames in", n - after - 1);
+    assert!(log.contains(&ran) && log.contains(&format!("({} up to date, skipped)", after + 1)), "wanted `{ran}` and {} kept in:\n{log}", after + 1);
     for k in 0..n {
         let name = format!("out/b/frames/frame_{k:06}.h5");
         let (a, b) = (sim::output::frame::read(&whole.path().join(&name)).unwrap(), sim::output::frame::read(&cut.path().join(&name)).unwrap());
