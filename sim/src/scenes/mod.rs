@@ -105,14 +105,13 @@ impl Geometry {
         }
     }
 
-    /// Places the particles for spacing `l0` (m) and influence radius `re` (m).
     /// Why the lattice at spacing `l0` (m) puts a column of particles on a bubble's axis,
     /// or `None` where the axis runs between four columns (or there is no bubble). The
     /// tank's `tank_width / l0` cells put the axis, its centre line, on a cell's centre when
     /// they are odd. The flow that converges on the axis (the capillary waves that close
     /// the open cavity, the jet) is then focused on that one column by the lattice's own
-    /// symmetry, which the scheme keeps: at l0 = 0.7 mm the open cavity's 57 cells rose a
-    /// needle on the axis to 6.7 mm where 58 cells, the axis between columns, rose 4.4 mm.
+    /// symmetry, which the scheme keeps: the open cavity at 0.7 mm in 57 cells raises a
+    /// needle there that 58 cells do not (README, the open cavity's cases).
     pub fn axis_column(&self, l0: f64) -> Option<String> {
         let Geometry::Bubble(b) = self else { return None };
         let lattice = Lattice { l0, layers: 1 };
@@ -127,6 +126,7 @@ impl Geometry {
         })
     }
 
+    /// Places the particles for spacing `l0` (m) and influence radius `re` (m).
     pub fn build(&self, l0: f64, re: f64) -> Particles {
         let lattice = Lattice { l0, layers: wall_layers(l0, re) };
         match self {
