@@ -127,26 +127,6 @@ impl SurfaceTensionModel for PressureJump {
     }
 }
 
-/// The smoothed mean curvature `kappa` (1/m) at every `Surface` particle (zero elsewhere),
-/// the centres lying `depth` (in units of `l0`) inside the surface, the surface mirrored
-/// across the `walls` of a box tank (lower and upper corners, m; the top open) where it
-/// meets them.
-pub fn curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>) -> Vec<f64> {
-    filtered(raw_curvatures(p, nb, CurvatureFit::Quadric, re, l0, depth, walls), nb, re, true)
-}
-
-/// [`curvatures`] without the average: each surface particle's own fit (zero where there
-/// is no surface to fit).
-pub fn fitted_curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>) -> Vec<f64> {
-    filtered(raw_curvatures(p, nb, CurvatureFit::Quadric, re, l0, depth, walls), nb, re, false)
-}
-
-/// The curvature (1/m) at every `Surface` particle by the normals' fit
-/// ([`normal_fit_curvature`]), averaged once over the surface neighbours if `average`.
-pub fn normal_curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>, average: bool) -> Vec<f64> {
-    filtered(raw_curvatures(p, nb, CurvatureFit::Normals, re, l0, depth, walls), nb, re, average)
-}
-
 /// The fitted curvatures averaged once over the surface neighbours ([`smooth`]) if
 /// `average`, else as fitted; zero where there is no surface to fit.
 fn filtered(raw: Vec<Option<f64>>, nb: &Neighbours, re: f64, average: bool) -> Vec<f64> {

@@ -1,5 +1,22 @@
 use super::*;
 
+/// The smoothed mean curvature `kappa` (1/m) at every `Surface` particle (zero elsewhere)
+/// by the quadric fit, as the model computes it by default: the centres lying `depth` (in
+/// units of `l0`) inside the surface, the surface mirrored across the `walls` of a box tank.
+fn curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>) -> Vec<f64> {
+    filtered(raw_curvatures(p, nb, CurvatureFit::Quadric, re, l0, depth, walls), nb, re, true)
+}
+
+/// [`curvatures`] without the average: each surface particle's own fit.
+fn fitted_curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>) -> Vec<f64> {
+    filtered(raw_curvatures(p, nb, CurvatureFit::Quadric, re, l0, depth, walls), nb, re, false)
+}
+
+/// The curvature by the normals' fit, averaged once over the surface neighbours if `average`.
+fn normal_curvatures(p: &Particles, nb: &Neighbours, re: f64, l0: f64, depth: f64, walls: Option<(DVec3, DVec3)>, average: bool) -> Vec<f64> {
+    filtered(raw_curvatures(p, nb, CurvatureFit::Normals, re, l0, depth, walls), nb, re, average)
+}
+
 /// The water of a cubic lattice of spacing `l0` (m) inside a ball of radius `r` l0 about
 /// the origin, or inside a cylinder of that radius along z (17 layers), its free surface
 /// marked by the centroid test; with its neighbour lists at `re` (m).
